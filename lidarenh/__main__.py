@@ -1,0 +1,5 @@
+import sys
+
+from lidarenh.cli import main
+
+sys.exit(main())

@@ -1,0 +1,51 @@
+"""`lidarenh` command line: one module per subcommand, each with `add_arguments` and `run`.
+
+Bad input raises :class:`lidarenh.errors.LidarEnhError`; `main` prints its one sentence and
+returns 2 (never a traceback). Every subcommand module is imported only when it is used, so
+`lidarenh info` does not pay for importing torch.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from lidarenh.errors import LidarEnhError
+
+# name -> (module under lidarenh.cli, one-line help)
+COMMANDS: dict[str, tuple[str, str]] = {
+    "info": ("info", "describe a recording: sensor, size, scans, channels, stagger, ground truth"),
+    "view": ("view", "write the four channels of one scan as a labelled PNG"),
+    "prepare": ("prepare", "write recordings into a prepared training store"),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The top-level parser with one sub-parser per command."""
+    parser = argparse.ArgumentParser(prog="lidarenh", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, (module, help_text) in COMMANDS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        mod = importlib.import_module(f"lidarenh.cli.{module}")
+        mod.add_arguments(p)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the `lidarenh` console script; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._run(args) or 0)
+    except LidarEnhError as exc:
+        print(f"lidarenh {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"lidarenh {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
