@@ -1,0 +1,241 @@
+"""CARN and CARN-M: Cascading Residual Networks for fast super-resolution.
+
+After Ahn, Kang and Sohn, "Fast, Accurate, and Lightweight Super-Resolution with Cascading
+Residual Network", ECCV 2018, and the authors' reference code (nmhkahn/CARN-pytorch).
+
+Both networks are an entry 3x3 convolution, three cascading blocks tied together by a global
+cascade, a pixel-shuffle upsampler and an exit 3x3 convolution:
+
+- a *cascade* runs three units in turn; after each unit the outputs so far (input included) are
+  concatenated and fused back to ``features`` channels by a 1x1 convolution + ReLU, which is
+  what the next unit reads. The cascading block uses it locally (units = residual units) and the
+  network globally (units = cascading blocks).
+- CARN's units are plain residual units (3x3, ReLU, 3x3, add, ReLU).
+- CARN-M's units are *efficient* residual units (grouped 3x3, ReLU, grouped 3x3, ReLU, 1x1,
+  add, ReLU) and the three units of one block share their weights; its upsampler is grouped.
+
+Lidar images have one channel, so ``in_channels=1`` and no mean shift are the defaults. With
+``in_channels=3, features=64, scale=0`` (x2/x3/x4 branches) and the reference's frozen RGB mean
+shift, CARN has 1,591,939 and CARN-M (``groups=4``) 414,787 trainable parameters, as in the
+reference code.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+# DIV2K RGB mean the reference code subtracts on entry and adds back on exit.
+REFERENCE_RGB_MEAN = (0.4488, 0.4371, 0.4040)
+MULTI_SCALE = 0  # `scale=0`: one upsampler branch per factor in SCALES, picked at call time
+SCALES = (2, 3, 4)
+SKIPS = ("none", "nearest", "bilinear", "bicubic")
+
+
+def conv_relu(in_channels: int, out_channels: int, kernel: int, groups: int = 1) -> nn.Sequential:
+    """A same-size convolution followed by ReLU."""
+    conv = nn.Conv2d(in_channels, out_channels, kernel, padding=kernel // 2, groups=groups)
+    return nn.Sequential(conv, nn.ReLU(inplace=True))
+
+
+class ResidualUnit(nn.Module):
+    """relu(x + conv3(relu(conv3(x)))): CARN's residual unit. (B, C, H, W) -> same."""
+
+    def __init__(self, features: int):
+        super().__init__()
+        self.body = nn.Sequential(
+            nn.Conv2d(features, features, 3, padding=1),
+            nn.ReLU(inplace=True),
+            nn.Conv2d(features, features, 3, padding=1),
+        )
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return F.relu(x + self.body(x))
+
+
+class EfficientResidualUnit(nn.Module):
+    """CARN-M's residual-E unit: two grouped 3x3 convolutions, then a 1x1 that mixes groups."""
+
+    def __init__(self, features: int, groups: int):
+        super().__init__()
+        self.body = nn.Sequential(
+            conv_relu(features, features, 3, groups=groups),
+            conv_relu(features, features, 3, groups=groups),
+            nn.Conv2d(features, features, 1),
+        )
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return F.relu(x + self.body(x))
+
+
+class Cascade(nn.Module):
+    """Run `depth` units, fusing the concatenation of everything so far after each one.
+
+    Args:
+        units: the units to run in order; a single unit is reused `depth` times (weight sharing).
+        features: channels of the input and of every unit's output.
+        depth: how many units run (and how many 1x1 fusions there are).
+    """
+
+    def __init__(self, units: Sequence[nn.Module], features: int, depth: int = 3):
+        super().__init__()
+        if len(units) not in (1, depth):
+            raise ValueError(f"Cascade needs 1 shared unit or {depth} units, got {len(units)}")
+        self.units = nn.ModuleList(units)
+        # fusion i sees the input plus i + 1 unit outputs
+        self.fuse = nn.ModuleList(conv_relu((i + 2) * features, features, 1) for i in range(depth))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        concat, out = x, x
+        for i, fuse in enumerate(self.fuse):
+            unit = self.units[i % len(self.units)]
+            concat = torch.cat([concat, unit(out)], dim=1)  # (B, (i + 2) * C, H, W)
+            out = fuse(concat)  # (B, C, H, W)
+        return out
+
+
+class PixelShuffleUpsampler(nn.Module):
+    """(B, C, h, w) -> (B, C, h * scale, w * scale) by conv + ReLU + pixel shuffle steps.
+
+    x2 and x4 are one or two x2 steps, x3 is one x3 step, as in the reference code.
+    """
+
+    def __init__(self, features: int, scale: int, groups: int = 1):
+        super().__init__()
+        if scale not in SCALES:
+            raise ValueError(f"upsampling factor must be one of {SCALES}, got {scale}")
+        steps = [3] if scale == 3 else [2] * (scale // 2)
+        layers: list[nn.Module] = []
+        for step in steps:
+            expand = conv_relu(features, features * step * step, 3, groups)
+            layers += [expand, nn.PixelShuffle(step)]  # (B, F*s*s, h, w) -> (B, F, h*s, w*s)
+        self.body = nn.Sequential(*layers)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.body(x)
+
+
+class CARN(nn.Module):
+    """Cascading Residual Network (Ahn et al. 2018).
+
+    Args:
+        in_channels: image channels in and out (1 for a lidar channel, 3 for RGB).
+        features: width of every internal layer (64 in the paper).
+        scale: upsampling factor 2, 3 or 4, or 0 for one network with x2/x3/x4 branches (the
+            factor is then given to `forward`).
+        groups: convolution groups of the upsampler (and, for CARN-M, of the residual-E units).
+        mean_shift: per-channel mean subtracted on entry and added on exit (frozen, not
+            trained), e.g. REFERENCE_RGB_MEAN; None for none.
+        skip: "none" (the reference) or an interpolation ("nearest", "bilinear", "bicubic") of
+            the input added to the output, so the network learns only the residual detail.
+
+    Input (B, in_channels, h, w) float32; output (B, in_channels, h * s, w * s) in the same
+    units as the input.
+    """
+
+    efficient = False  # CARN-M sets True: residual-E units with shared weights
+
+    def __init__(
+        self,
+        in_channels: int = 1,
+        features: int = 64,
+        scale: int = 2,
+        groups: int = 1,
+        mean_shift: Sequence[float] | None = None,
+        skip: str = "none",
+    ):
+        super().__init__()
+        if scale != MULTI_SCALE and scale not in SCALES:
+            raise ValueError(f"scale must be one of {SCALES} or 0 (multi-scale), got {scale}")
+        if features % groups:
+            raise ValueError(f"features ({features}) must be divisible by groups ({groups})")
+        if skip not in SKIPS:
+            raise ValueError(f"skip must be one of {SKIPS}, got {skip!r}")
+        if mean_shift is not None and len(mean_shift) != in_channels:
+            raise ValueError(f"mean_shift needs {in_channels} values, got {len(mean_shift)}")
+        # plain values, enough to rebuild the network from a checkpoint
+        self.config = dict(
+            in_channels=in_channels,
+            features=features,
+            scale=scale,
+            groups=groups,
+            mean_shift=None if mean_shift is None else [float(m) for m in mean_shift],
+            skip=skip,
+        )
+        self.scale = scale
+        self.scales = SCALES if scale == MULTI_SCALE else (scale,)
+        self.skip = skip
+        mean = torch.tensor(mean_shift or [0.0] * in_channels, dtype=torch.float32)
+        self.register_buffer("mean", mean.view(1, -1, 1, 1), persistent=False)
+
+        self.entry = nn.Conv2d(in_channels, features, 3, padding=1)
+        blocks = [self._block(features, groups) for _ in range(3)]
+        self.body = Cascade(blocks, features)
+        self.upsample = nn.ModuleDict(
+            {f"x{s}": PixelShuffleUpsampler(features, s, groups) for s in self.scales}
+        )
+        self.exit = nn.Conv2d(features, in_channels, 3, padding=1)
+
+    def _block(self, features: int, groups: int) -> Cascade:
+        """One cascading block of three residual units."""
+        return Cascade([ResidualUnit(features) for _ in range(3)], features)
+
+    def forward(self, x: torch.Tensor, scale: int | None = None) -> torch.Tensor:
+        scale = self._check_scale(scale)
+        shifted = x - self.mean
+        out = self.body(self.entry(shifted))  # (B, F, h, w)
+        out = self.upsample[f"x{scale}"](out)  # (B, F, h * s, w * s)
+        out = self.exit(out) + self.mean  # (B, C, h * s, w * s)
+        if self.skip != "none":
+            out = out + upsample_image(x, scale, self.skip)
+        return out
+
+    def _check_scale(self, scale: int | None) -> int:
+        if scale is None:
+            if len(self.scales) > 1:
+                raise ValueError(f"this multi-scale network needs a scale, one of {self.scales}")
+            return self.scales[0]
+        if scale not in self.scales:
+            raise ValueError(f"this network upsamples by {self.scales}, not {scale}")
+        return scale
+
+
+class CARNM(CARN):
+    """CARN-M, the mobile CARN: residual-E units, shared within each block, grouped convs.
+
+    Same arguments as CARN; `groups` defaults to 4 as in the paper.
+    """
+
+    efficient = True
+
+    def __init__(
+        self,
+        in_channels: int = 1,
+        features: int = 64,
+        scale: int = 2,
+        groups: int = 4,
+        mean_shift: Sequence[float] | None = None,
+        skip: str = "none",
+    ):
+        super().__init__(in_channels, features, scale, groups, mean_shift, skip)
+
+    def _block(self, features: int, groups: int) -> Cascade:
+        """One cascading block whose three steps reuse a single residual-E unit."""
+        return Cascade([EfficientResidualUnit(features, groups)], features)
+
+
+def upsample_image(x: torch.Tensor, scale: int, mode: str = "bicubic") -> torch.Tensor:
+    """Interpolate (B, C, h, w) to (B, C, h * scale, w * scale) with `mode`.
+
+    The baseline every super-resolution result is compared against (and CARN's optional skip).
+    """
+    align = False if mode in ("bilinear", "bicubic") else None
+    return F.interpolate(x, scale_factor=scale, mode=mode, align_corners=align)
+
+
+def count_parameters(net: nn.Module, trainable: bool = True) -> int:
+    """Number of (trainable) parameters, each shared tensor counted once."""
+    return sum(p.numel() for p in net.parameters() if p.requires_grad or not trainable)
