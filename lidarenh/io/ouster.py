@@ -1,0 +1,327 @@
+"""Ouster ``.pcap`` (+ metadata JSON) and ``.osf`` recordings, decoded by ouster-sdk.
+
+ouster-sdk (the ``ouster`` extra) only decodes packets into staggered channel images; the
+destaggering, the xyz and the projection use lidarenh's own :class:`SensorGeometry`, built from
+the same metadata JSON, so a frame read here agrees pixel for pixel with one read from a bag.
+
+Rules a user can rely on:
+
+* Metadata of a pcap: ``metadata=`` when given, else ``<stem>.json`` beside the pcap, else the
+  longest ``<prefix>.json`` beside it whose name starts the pcap's name up to a ``_``, ``-`` or
+  ``.`` (``OS-1-128_v2.3.0_1024x10.json`` for ``OS-1-128_v2.3.0_1024x10_lb_n3.pcap``). An
+  ``.osf`` carries its own metadata; ``metadata=`` replaces it for the geometry.
+* The "source cloud" of a pcap/osf scan is the destaggered H x W grid itself:
+  ``point_index[r, c] = r * W + c`` where there is a return, i.e. an index into
+  ``frame.xyz.reshape(-1, 3)``; ``frame.points`` is None.
+* Incomplete scans (columns of the column window missing: a recording that starts or stops
+  mid-revolution, dropped packets) are skipped; ``describe()`` says how many.
+* Dual-return profiles: only the first (strongest) return is read.
+* ``stamp_ns`` is the earliest column timestamp of the scan, in the sensor's clock (the stamp
+  ouster drivers put on the scan's messages); ``timestamps[m]`` is column m's time after it.
+* Ground truth: ``<stem>_poses_kitti.txt`` beside the recording, one KITTI 3x4 pose per
+  complete scan, stamped with the scans' ``stamp_ns``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+
+from lidarenh.errors import InputFileError, fail
+from lidarenh.io.frame import LidarFrame
+from lidarenh.io.trajectory import Trajectory
+from lidarenh.sensor.geometry import SensorGeometry
+from lidarenh.sensor.metadata import parse_metadata
+
+SUFFIXES = (".pcap", ".osf")
+# lidarenh channel -> ouster-sdk field of the first return
+CHANNEL_FIELDS = {"signal": "SIGNAL", "near_ir": "NEAR_IR", "reflectivity": "REFLECTIVITY"}
+POSES_SUFFIX = "_poses_kitti.txt"
+
+
+def open_ouster(path: str | Path, *, metadata: str | Path | None = None) -> OusterRecording:
+    """Open an Ouster ``.pcap`` (with its metadata JSON) or ``.osf`` recording.
+
+    Args:
+        path: the .pcap or .osf file.
+        metadata: the sensor metadata JSON file; for a pcap, found beside it when omitted (see
+            the module docstring); for an osf, overrides the embedded metadata.
+
+    Raises:
+        LidarEnhError: ouster-sdk missing, no such file, no metadata for a pcap, a corrupt or
+            truncated file, or no complete scan in it.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise fail(path, "an Ouster .pcap or .osf recording", "no such file")
+    if path.suffix.lower() not in SUFFIXES:
+        raise fail(path, "an Ouster recording ending in .pcap or .osf", f"'{path.suffix}'")
+    sdk = _import_sdk(path)
+    meta_path = Path(metadata) if metadata is not None else None
+    if meta_path is None and path.suffix.lower() == ".pcap":
+        meta_path = find_metadata(path)
+        if meta_path is None:
+            raise fail(
+                path,
+                f"Ouster sensor metadata ({path.stem}.json beside it, or metadata=...)",
+                "no metadata JSON",
+            )
+    if meta_path is not None and not meta_path.is_file():
+        raise fail(meta_path, "an Ouster metadata JSON file", "no such file")
+    return OusterRecording(path, meta_path, sdk)
+
+
+def find_metadata(pcap: Path) -> Path | None:
+    """The metadata JSON beside `pcap` by the naming rule of the module docstring, or None."""
+    exact = pcap.with_suffix(".json")
+    if exact.is_file():
+        return exact
+    candidates = []
+    for json_path in pcap.parent.glob("*.json"):
+        stem = json_path.stem
+        rest = pcap.stem[len(stem) :]
+        if pcap.stem.startswith(stem) and rest[:1] in ("_", "-", "."):
+            candidates.append(json_path)
+    return max(candidates, key=lambda p: len(p.stem), default=None)
+
+
+class OusterRecording:
+    """Complete scans of an Ouster pcap/osf as :class:`LidarFrame` objects (implements Recording).
+
+    Opening reads the file once to find the complete scans; ``rec[i]`` then decodes scan i.
+    """
+
+    def __init__(self, path: Path, metadata: Path | None, sdk) -> None:
+        self.path = path
+        self.metadata_path = metadata
+        self._core = sdk.core
+        self.format = path.suffix.lower().lstrip(".")
+        if metadata is not None:
+            meta_text = metadata.read_text(errors="replace")
+        else:
+            meta_text = _embedded_osf_metadata(path)
+        self._source = _open_source(sdk, path, metadata)
+        self.geometry: SensorGeometry = parse_metadata(meta_text)
+        self.geometry.source = str(metadata or path)
+        info = self._source.sensor_info[0]
+        if (info.h, info.w) != (self.geometry.H, self.geometry.W):
+            raise fail(
+                metadata or path,
+                f"metadata of the {info.h} x {info.w} sensor that recorded {path.name}",
+                f"a {self.geometry.H} x {self.geometry.W} sensor",
+            )
+        self.udp_profile = str(info.format.udp_profile_lidar).split(".")[-1]
+        self.serial = str(info.sn)
+        self._complete, self.stamps_ns, self.frame_ids, self.skipped = self._index_scans()
+        self.ground_truth: Trajectory | None = self._side_poses()
+
+    # --- Recording protocol ----------------------------------------------------------------
+    def __len__(self) -> int:
+        return len(self._complete)
+
+    def __getitem__(self, index: int) -> LidarFrame:
+        if not -len(self) <= index < len(self):
+            raise IndexError(f"{self.path.name} has {len(self)} complete scans, asked for {index}")
+        index %= len(self)
+        try:
+            scan = self._source[self._complete[index]][0]
+        except RuntimeError as exc:
+            raise fail(
+                self.path, "a readable Ouster recording", f"a decode error ({exc})"
+            ) from None
+        return self._to_frame(scan, index)
+
+    def __iter__(self) -> Iterator[LidarFrame]:
+        for i in range(len(self)):
+            yield self[i]
+
+    def describe(self) -> dict:
+        """Facts for ``lidarenh info``."""
+        first = self[0] if len(self) else None
+        present = first.channels_present() if first is not None else []
+        return {
+            "format": f"Ouster {self.format}",
+            "path": str(self.path),
+            "sensor": self.geometry.model,
+            "serial": self.serial,
+            "shape": [self.geometry.H, self.geometry.W],
+            "frequency_hz": self.geometry.frequency_hz,
+            "udp_profile": self.udp_profile,
+            "scans": len(self),
+            "incomplete_scans_skipped": self.skipped,
+            "channels_present": present,
+            "channels_absent": [c for c in ("range", *CHANNEL_FIELDS) if c not in present],
+            "stagger": f"from metadata, shifts {_shift_summary(self.geometry)}",
+            "metadata": str(self.metadata_path or f"{self.path} (embedded)"),
+            "ground_truth": (
+                f"{self.ground_truth.frame} ({len(self.ground_truth)} poses)"
+                if self.ground_truth is not None
+                else None
+            ),
+        }
+
+    def close(self) -> None:
+        """Release the file."""
+        self._source.close()
+
+    # --- internals -------------------------------------------------------------------------
+    def _index_scans(self) -> tuple[list[int], np.ndarray, np.ndarray, int]:
+        """(source indices of complete scans, their stamps ns, their frame ids, #skipped)."""
+        keep, stamps, ids, total = [], [], [], 0
+        try:
+            for i, frame_set in enumerate(self._source):
+                scan = frame_set[0]
+                if scan is None:
+                    continue
+                total += 1
+                if scan.complete():
+                    keep.append(i)
+                    stamps.append(_scan_stamp(scan))
+                    ids.append(int(scan.frame_id))
+        except RuntimeError as exc:
+            raise fail(
+                self.path, "a readable Ouster recording", f"a decode error ({exc})"
+            ) from None
+        if not keep:
+            if total:
+                found = f"{total} scan{'s' if total > 1 else ''}, none complete"
+            elif self.metadata_path is not None:
+                found = (
+                    f"no scan that decodes with {self.metadata_path.name} (metadata of another "
+                    "sensor or mode, or a corrupt or truncated file)"
+                )
+            else:
+                found = "no scans (a corrupt or truncated file)"
+            raise fail(self.path, "at least one complete Ouster scan", found)
+        return keep, np.asarray(stamps, np.int64), np.asarray(ids, np.int64), total - len(keep)
+
+    def _to_frame(self, scan, index: int) -> LidarFrame:
+        """Decode one ouster-sdk LidarFrame (staggered fields) into a destaggered LidarFrame."""
+        geo = self.geometry
+        range_mm = geo.destagger(scan.field("RANGE"))  # (H, W) uint32 millimetres
+        range_m = (range_mm * 1e-3).astype(np.float32)
+        channels = {
+            name: geo.destagger(scan.field(field)).astype(np.float32)
+            for name, field in CHANNEL_FIELDS.items()
+            if scan.has_field(field)
+        }
+        stamp = int(self.stamps_ns[index])
+        flat = np.arange(geo.H * geo.W, dtype=np.int64).reshape(geo.H, geo.W)
+        return LidarFrame(
+            range=range_m,
+            xyz=geo.xyz(range_m),
+            point_index=np.where(range_m > 0, flat, -1),
+            timestamps=_column_seconds(scan, stamp, geo),
+            stamp_ns=stamp,
+            geometry=geo,
+            source=str(self.path),
+            index=index,
+            **channels,
+        )
+
+    def _side_poses(self) -> Trajectory | None:
+        """Ground truth from ``<stem>_poses_kitti.txt`` beside the recording, if present."""
+        side = self.path.with_name(self.path.stem + POSES_SUFFIX)
+        if not side.is_file():
+            return None
+        poses = _read_kitti_poses(side)
+        if len(poses) != len(self):
+            raise fail(
+                side,
+                f"one pose per complete scan of {self.path.name} ({len(self)})",
+                f"{len(poses)} poses",
+            )
+        return Trajectory(self.stamps_ns, poses, frame=str(side))
+
+
+def _import_sdk(path: Path):
+    """The ``ouster.sdk`` package, or a LidarEnhError saying how to install it."""
+    try:
+        import ouster.sdk as sdk
+        import ouster.sdk.core  # noqa: F401 - makes sdk.core available
+    except ImportError:
+        raise InputFileError(
+            f"{path}: reading Ouster .pcap/.osf files needs ouster-sdk, which is not installed "
+            f'(pip install "lidarenh[ouster]")'
+        ) from None
+    return sdk
+
+
+def _open_source(sdk, path: Path, metadata: Path | None):
+    """An indexed, single-sensor ouster-sdk frame source for `path`."""
+    options = {"meta": [str(metadata)]} if metadata is not None and path.suffix == ".pcap" else {}
+    try:
+        return sdk.open_source(str(path), collate=False, sensor_idx=0, index=True, **options)
+    except Exception as exc:  # ouster-sdk raises SourceURLException/RuntimeError/ValueError
+        detail = str(exc).split("more details:")[-1].strip().rstrip(".") or type(exc).__name__
+        kind = "an Ouster pcap with matching metadata" if path.suffix == ".pcap" else "an OSF file"
+        raise fail(path, kind, f"a file ouster-sdk cannot read ({detail})") from None
+
+
+def _embedded_osf_metadata(path: Path) -> str:
+    """The sensor metadata JSON text an OSF file carries (first sensor)."""
+    from ouster.sdk import osf
+
+    try:
+        entries = osf.Reader(str(path)).meta_store.items()
+    except Exception as exc:  # ouster-sdk raises RuntimeError or its own types
+        found = f"a file ouster-sdk cannot read ({str(exc).rstrip('.')})"
+        raise fail(path, "an OSF file", found) from None
+    for _, entry in entries:
+        if isinstance(entry, osf.LidarSensor):
+            return entry.metadata
+    # OSF keeps its metadata at the end of the file: a cut-off file has none
+    raise fail(path, "an OSF file with sensor metadata", "none (the file is truncated)")
+
+
+def _scan_stamp(scan) -> int:
+    """Earliest valid column timestamp of a scan, ns (sensor clock)."""
+    ts = np.asarray(scan.timestamp, dtype=np.int64)
+    valid = (np.asarray(scan.status) & 1).astype(bool) & (ts > 0)
+    return int(ts[valid].min()) if valid.any() else int(ts.max())
+
+
+def _column_seconds(scan, stamp_ns: int, geo: SensorGeometry) -> np.ndarray:
+    """(W,) float64 seconds from `stamp_ns` per measurement column.
+
+    Columns without a timestamp (outside the azimuth window) get the nominal time of their
+    column, one revolution spread evenly over W columns.
+    """
+    ts = np.asarray(scan.timestamp, dtype=np.int64)
+    valid = (np.asarray(scan.status) & 1).astype(bool) & (ts > 0)
+    period = 1.0 / (geo.frequency_hz * geo.W)
+    first = int(np.argmax(valid))
+    out = (np.arange(geo.W) - first) * period
+    out[valid] = (ts[valid] - stamp_ns) * 1e-9
+    return out
+
+
+def _read_kitti_poses(path: Path) -> np.ndarray:
+    """(N, 4, 4) float64 poses from a KITTI file: 12 numbers (3x4 row-major) per line."""
+    rows = []
+    for number, line in enumerate(path.read_text(errors="replace").splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            values = [float(v) for v in line.split()]
+        except ValueError:
+            values = []
+        if len(values) != 12:
+            raise fail(path, "KITTI poses of 12 numbers per line", f"line {number}: {line[:40]!r}")
+        rows.append(values)
+    poses = np.tile(np.eye(4), (len(rows), 1, 1))
+    poses[:, :3, :] = np.asarray(rows, dtype=np.float64).reshape(-1, 3, 4)
+    return poses
+
+
+def _shift_summary(geo: SensorGeometry) -> str:
+    """Short text of the per-row shifts: the repeating pattern when there is one."""
+    shifts = geo.pixel_shift_by_row.tolist()
+    for period in (1, 2, 4, 8, 16):
+        if len(shifts) % period == 0 and shifts == shifts[:period] * (len(shifts) // period):
+            return ",".join(map(str, shifts[:period])) + (
+                " repeating" if period < len(shifts) else ""
+            )
+    return f"{min(shifts)}..{max(shifts)} by row"
