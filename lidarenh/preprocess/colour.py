@@ -1,0 +1,235 @@
+"""Pseudo-colour targets for colorization: colour built from a scan's other channels.
+
+There is no camera colour for a lidar image, so the colorizer learns a colour that the sensor
+itself defines. A target has the luminance the network sees (the signal image after the
+paper's preprocessing) and a chroma made from near-IR (Ouster's ambient channel) and
+reflectivity, so colour carries information that signal alone shows only indirectly.
+
+Two specs, chosen by name (``spec: lab`` / ``spec: rgb`` in YAML) or as a :class:`ColourSpec`:
+
+- ``"lab"``: CIE Lab with L = preprocessed luminance channel, a = near-IR contrast,
+  b = reflectivity contrast. "Contrast" is the robust z-score of log(1 + x) over the scan's
+  valid pixels (median and 1.4826 x MAD), squashed as ``chroma * tanh(z / softness)``, so a
+  pixel brighter than the scan's typical near-IR is red, darker is green; more reflective than
+  typical is yellow, less is blue.
+- ``"rgb"``: a false-colour composite R = luminance channel, G = near-IR, B = reflectivity
+  (each preprocessed like signal); its Lab chroma is the target, its luminance is replaced by
+  the input luminance so that every spec predicts chroma for the given L.
+
+Frames without a signal channel (the low-bandwidth Ouster profile, e.g. the city recording)
+use ``fallback_luminance`` (reflectivity by default) as luminance. Then the b chroma of the
+"lab" spec is a function of the input: report the a channel alone for such frames, or set
+``fallback_luminance=None`` to reject them.
+
+Tensors: luminance (1, H, W) float32 in [0, 1] = L / 100; chroma (2, H, W) float32 = Lab
+(a, b) / :data:`AB_UNIT`; valid (H, W) bool. Conversions use kornia.color.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from kornia.color import lab_to_rgb, rgb_to_lab
+
+from lidarenh.errors import LidarEnhError
+from lidarenh.preprocess.paper import DEFAULT_GAMMA, P_THRESH, preprocess_signal
+
+AB_UNIT = 128.0  # chroma tensors hold Lab a, b divided by this (Lab a, b lie in [-128, 127])
+CHANNEL_NAMES = ("signal", "near_ir", "reflectivity")
+
+
+@dataclass(frozen=True)
+class ColourSpec:
+    """How a pseudo-colour target is made from a scan's channels.
+
+    Attributes:
+        kind: "lab" (L = luminance, a = near-IR contrast, b = reflectivity contrast) or
+            "rgb" (chroma of the composite R = luminance, G = near-IR, B = reflectivity).
+        luminance: channel shown to the network as L.
+        fallback_luminance: channel used as L when `luminance` is absent; None rejects such
+            frames with a LidarEnhError.
+        chroma: "lab" only: peak |a|, |b| in Lab units (tanh saturates towards it).
+        softness: "lab" only: z-score that gives tanh(1) = 76 % of the peak chroma.
+        p_thresh: the paper's CLAHE threshold for the preprocessing of every channel.
+        gamma: the paper's gamma for the preprocessing of every channel.
+    """
+
+    kind: str = "lab"
+    luminance: str = "signal"
+    fallback_luminance: str | None = "reflectivity"
+    chroma: float = 60.0
+    softness: float = 2.0
+    p_thresh: int = P_THRESH
+    gamma: float = DEFAULT_GAMMA
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("lab", "rgb"):
+            raise ValueError(f"ColourSpec.kind: expected 'lab' or 'rgb', found {self.kind!r}")
+        for name in (self.luminance, self.fallback_luminance):
+            if name is not None and name not in CHANNEL_NAMES:
+                raise ValueError(
+                    f"ColourSpec: expected a channel in {CHANNEL_NAMES}, found {name!r}"
+                )
+
+
+SPECS: dict[str, ColourSpec] = {
+    "lab": ColourSpec(kind="lab"),
+    "rgb": ColourSpec(kind="rgb"),
+}
+
+
+@dataclass
+class PseudoColour:
+    """A pseudo-colour target of one scan (see the module docstring for units)."""
+
+    luminance: torch.Tensor  # (1, H, W) float32 in [0, 1]
+    chroma: torch.Tensor  # (2, H, W) float32, Lab (a, b) / AB_UNIT
+    valid: torch.Tensor  # (H, W) bool
+    luminance_channel: str  # which channel gave L ("signal", or the fallback)
+
+    @property
+    def rgb(self) -> torch.Tensor:
+        """(3, H, W) float32 sRGB in [0, 1]; black where invalid."""
+        return compose_rgb(self.luminance, self.chroma) * self.valid
+
+
+def resolve_spec(spec: str | ColourSpec) -> ColourSpec:
+    """A ColourSpec from a spec or its name in :data:`SPECS`."""
+    if isinstance(spec, ColourSpec):
+        return spec
+    if spec not in SPECS:
+        raise ValueError(f"unknown colour spec {spec!r}: expected one of {', '.join(SPECS)}")
+    return SPECS[spec]
+
+
+def compose_rgb(luminance: torch.Tensor, chroma: torch.Tensor) -> torch.Tensor:
+    """sRGB from luminance and chroma tensors, keeping the luminance exactly as given.
+
+    Args:
+        luminance: (..., 1, H, W) in [0, 1] (L / 100).
+        chroma: (..., 2, H, W) Lab (a, b) / AB_UNIT.
+
+    Returns:
+        (..., 3, H, W) sRGB in [0, 1] (out-of-gamut colours are clipped).
+    """
+    lab = torch.cat([luminance * 100.0, chroma * AB_UNIT], dim=-3)
+    return lab_to_rgb(lab, clip=True)
+
+
+def robust_contrast(image: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Robust z-score of log(1 + image) over the valid pixels; 0 where invalid.
+
+    Args:
+        image: (H, W) float, non-negative sensor units.
+        valid: (H, W) bool.
+
+    Returns:
+        (H, W) float32, unitless (about N(0, 1) for the scan's typical pixels).
+    """
+    log = np.log1p(np.maximum(image.astype(np.float32), 0.0))
+    if not valid.any():
+        return np.zeros_like(log)
+    centre = float(np.median(log[valid]))
+    spread = 1.4826 * float(np.median(np.abs(log[valid] - centre)))
+    # A flat channel (spread 0) has no contrast to show: zero chroma, not a division by zero.
+    z = (log - centre) / spread if spread > 1e-6 else np.zeros_like(log)
+    return np.where(valid, z, 0.0).astype(np.float32)
+
+
+def _channels(source) -> tuple[dict[str, np.ndarray], np.ndarray | None, str]:
+    """(channel images present, range or None, source name) of a LidarFrame or a mapping."""
+    if isinstance(source, Mapping):
+        get, name = source.get, str(source.get("source", "channels"))
+    else:
+        get, name = (lambda key: getattr(source, key, None)), source.source or "frame"
+    channels = {}
+    for key in CHANNEL_NAMES:
+        image = get(key)
+        if image is not None:
+            channels[key] = np.asarray(image, dtype=np.float32)
+    rng = get("range")
+    return channels, (None if rng is None else np.asarray(rng, dtype=np.float32)), name
+
+
+def pseudo_colour(frame_or_channels, spec: str | ColourSpec = "lab") -> PseudoColour:
+    """Build the pseudo-colour target of one scan.
+
+    Args:
+        frame_or_channels: a LidarFrame, or a mapping with (H, W) arrays under "signal",
+            "near_ir", "reflectivity" (float32 sensor units) and optionally "range" (metres,
+            0 = no return; without it a pixel is valid where the luminance channel is > 0).
+        spec: a :class:`ColourSpec` or the name of one in :data:`SPECS`.
+
+    Returns:
+        :class:`PseudoColour` with luminance (1, H, W), chroma (2, H, W), valid (H, W).
+
+    Raises:
+        LidarEnhError: the scan lacks near-IR or reflectivity, or lacks the luminance channel
+            and the spec has no fallback.
+    """
+    spec = resolve_spec(spec)
+    channels, rng, name = _channels(frame_or_channels)
+    lum_name = spec.luminance
+    if lum_name not in channels:
+        lum_name = spec.fallback_luminance
+    needed = {lum_name or spec.luminance, "near_ir", "reflectivity"}
+    missing = sorted(needed - set(channels))
+    if missing or lum_name is None:
+        have = ", ".join(channels) or "no intensity channel"
+        raise LidarEnhError(
+            f"{name}: expected {', '.join(sorted(needed))} for the {spec.kind!r} pseudo-colour, "
+            f"found {have}"
+        )
+    lum = channels[lum_name]
+    valid = rng > 0 if rng is not None else lum > 0
+    prep = {"p_thresh": spec.p_thresh, "gamma": spec.gamma}
+    luminance = preprocess_signal(lum, valid, **prep).astype(np.float32) / 255.0
+
+    if spec.kind == "lab":
+        a = spec.chroma * np.tanh(robust_contrast(channels["near_ir"], valid) / spec.softness)
+        b = spec.chroma * np.tanh(robust_contrast(channels["reflectivity"], valid) / spec.softness)
+        chroma = torch.from_numpy(np.stack([a, b]).astype(np.float32) / AB_UNIT)
+    else:
+        order = (lum_name, "near_ir", "reflectivity")  # R, G, B
+        composite = np.stack([preprocess_signal(channels[c], valid, **prep) for c in order])
+        composite = composite.astype(np.float32) / 255.0
+        chroma = rgb_to_lab(torch.from_numpy(composite))[1:] / AB_UNIT
+    valid_t = torch.from_numpy(valid)
+    return PseudoColour(
+        luminance=torch.from_numpy(luminance)[None],
+        chroma=chroma * valid_t,
+        valid=valid_t,
+        luminance_channel=lum_name,
+    )
+
+
+def colourfulness(rgb: torch.Tensor, valid: torch.Tensor | None = None) -> torch.Tensor:
+    """Hasler & Suesstrunk (2003) colourfulness of sRGB images, over the valid pixels.
+
+    M = sqrt(std_rg^2 + std_yb^2) + 0.3 sqrt(mean_rg^2 + mean_yb^2) with rg = R - G and
+    yb = (R + G) / 2 - B on the 0..255 scale; 0 for a grey image, ~100+ for vivid ones.
+
+    Args:
+        rgb: (B, 3, H, W) float in [0, 1].
+        valid: (B, H, W) or (B, 1, H, W) bool; default all pixels.
+
+    Returns:
+        (B,) float32.
+    """
+    if rgb.ndim != 4 or rgb.shape[1] != 3:
+        raise ValueError(f"colourfulness: expected (B, 3, H, W), found {tuple(rgb.shape)}")
+    r, g, b = (rgb.float() * 255.0).unbind(1)  # each (B, H, W)
+    rg, yb = r - g, 0.5 * (r + g) - b
+    w = torch.ones_like(rg) if valid is None else valid.reshape(rg.shape).float()
+    n = w.sum(dim=(1, 2)).clamp_min(1.0)
+
+    def mean_std(x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        mean = (x * w).sum(dim=(1, 2)) / n
+        var = ((x - mean[:, None, None]) ** 2 * w).sum(dim=(1, 2)) / n
+        return mean, var.sqrt()
+
+    (m_rg, s_rg), (m_yb, s_yb) = mean_std(rg), mean_std(yb)
+    return (s_rg**2 + s_yb**2).sqrt() + 0.3 * (m_rg**2 + m_yb**2).sqrt()
