@@ -1,0 +1,91 @@
+"""Trajectory errors with evo (Grupp, github.com/MichaelGrupp/evo), as the paper reports them.
+
+Only ``evo.core.*`` is imported: evo's tools and main modules write ``~/.evo`` on import.
+
+APE after SE(3) (Umeyama, no scale) alignment of the estimate to the reference (first-pose
+alignment when the path is too straight for Umeyama, reported as ``alignment``): translation
+mean and RMSE in metres, rotation-angle mean in degrees. RPE between consecutive frames:
+translation (m) and rotation (deg) RMSE, per frame of the sequence.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from lidarenh.errors import LidarEnhError
+
+
+@dataclass
+class TrajectoryErrors:
+    """Errors of one estimated trajectory against its reference (all after SE(3) alignment)."""
+
+    ape_trans_mean: float  # m
+    ape_trans_rmse: float  # m
+    ape_rot_mean: float  # deg
+    ape_rot_rmse: float  # deg
+    rpe_trans_rmse: float  # m per frame
+    rpe_rot_rmse: float  # deg per frame
+    frames: int
+    alignment: str = "se3"  # "origin" when SE(3) alignment was degenerate
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _evo_trajectory(poses: np.ndarray, stamps_s: np.ndarray):
+    from evo.core.trajectory import PoseTrajectory3D
+
+    return PoseTrajectory3D(poses_se3=[p for p in poses], timestamps=np.asarray(stamps_s, float))
+
+
+def trajectory_errors(
+    estimate: np.ndarray, reference: np.ndarray, stamps_s: np.ndarray | None = None
+) -> tuple[TrajectoryErrors, np.ndarray, np.ndarray]:
+    """APE and RPE of `estimate` against `reference`, both (N, 4, 4), frame-by-frame associated.
+
+    Returns:
+        (errors, aligned estimate (N, 4, 4), per-frame APE translation error (N,) metres).
+    """
+    from evo.core import metrics
+    from evo.core.geometry import GeometryException
+
+    est, ref = np.asarray(estimate, float), np.asarray(reference, float)
+    if est.shape != ref.shape or est.ndim != 3 or len(est) < 2:
+        raise LidarEnhError(
+            f"trajectory errors need two equally long lists of >= 2 poses, "
+            f"found {est.shape} and {ref.shape}"
+        )
+    stamps = np.arange(len(est), dtype=float) if stamps_s is None else np.asarray(stamps_s, float)
+    t_est, t_ref = _evo_trajectory(est, stamps), _evo_trajectory(ref, stamps)
+    alignment = "se3"
+    try:
+        t_est.align(t_ref, correct_scale=False)
+    except GeometryException:
+        # Umeyama needs positions spanning >= 2 dimensions (a straight or static path is
+        # degenerate): fall back to aligning the first poses, and say so in the result.
+        alignment = "origin"
+        t_est.align_origin(t_ref)
+    values = {}
+    for key, relation in (
+        ("trans", metrics.PoseRelation.translation_part),
+        ("rot", metrics.PoseRelation.rotation_angle_deg),
+    ):
+        ape = metrics.APE(relation)
+        ape.process_data((t_ref, t_est))
+        values[f"ape_{key}"] = ape
+        rpe = metrics.RPE(relation, delta=1, delta_unit=metrics.Unit.frames, all_pairs=False)
+        rpe.process_data((t_ref, t_est))
+        values[f"rpe_{key}"] = rpe
+    errors = TrajectoryErrors(
+        ape_trans_mean=float(values["ape_trans"].get_statistic(metrics.StatisticsType.mean)),
+        ape_trans_rmse=float(values["ape_trans"].get_statistic(metrics.StatisticsType.rmse)),
+        ape_rot_mean=float(values["ape_rot"].get_statistic(metrics.StatisticsType.mean)),
+        ape_rot_rmse=float(values["ape_rot"].get_statistic(metrics.StatisticsType.rmse)),
+        rpe_trans_rmse=float(values["rpe_trans"].get_statistic(metrics.StatisticsType.rmse)),
+        rpe_rot_rmse=float(values["rpe_rot"].get_statistic(metrics.StatisticsType.rmse)),
+        frames=len(est),
+        alignment=alignment,
+    )
+    return errors, np.stack(t_est.poses_se3), np.asarray(values["ape_trans"].error)

@@ -1,0 +1,152 @@
+"""A frame's images for keypoints: rng, sig, and their super-resolved / colorized versions.
+
+Follows the paper's Algorithm 1 with models trained here:
+
+* ``rng`` = gamma(range), ``sig`` = CLAHE-below-p_thresh + gamma(signal)
+  (lidarenh.preprocess.paper; 8-bit outputs);
+* ``rng_2r`` / ``sig_2r``: the SR network runs on the channel in the units it was trained in
+  (the checkpoint's normalization), its 2x output is then preprocessed like the native image.
+  The paper super-resolved the preprocessed 8-bit image with a camera-trained model; our models
+  are trained on normalised sensor units, so SR comes first and the 8-bit mapping second;
+* ``sig_c`` / ``sig_2r_c``: the colorizer predicts chroma for the preprocessed signal image as
+  luminance (L = pixel / 255), composed to sRGB with kornia (uint8 (H, W, 3)).
+
+Pixels without a return stay 0 in every image (SR outputs are masked by the nearest-upsampled
+validity), so no keypoint is placed on empty sky by the enhancement.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from lidarenh.errors import fail
+from lidarenh.io.frame import LidarFrame
+from lidarenh.preprocess.paper import preprocess_range, preprocess_signal
+from lidarenh.sampling.combos import IMAGE_KINDS
+
+
+class SuperResolver:
+    """An SR network from a checkpoint: (H, W) sensor units -> (sH, sW) sensor units."""
+
+    def __init__(self, net, info: dict, path: str = ""):
+        self.net, self.info, self.path = net, info, path
+        self.channel = info.get("channel", "range")
+        self.scale = int(info.get("scale", 2))
+        norm = info.get("normalization") or {}
+        from lidarenh.preprocess.normalize import DEFAULT_NORMS
+
+        default = DEFAULT_NORMS.get(self.channel, ("linear", 1.0))
+        self.transform = norm.get("transform", default[0])
+        self.norm_scale = float(norm.get("scale", default[1]))
+
+    def __call__(self, image: np.ndarray, valid: np.ndarray) -> np.ndarray:
+        import torch
+
+        from lidarenh.preprocess.normalize import denormalize, normalize
+
+        x = torch.from_numpy(np.asarray(image, np.float32))[None, None]  # (1, 1, H, W)
+        m = torch.from_numpy(np.asarray(valid, bool))[None, None]
+        with torch.inference_mode():
+            y = self.net(normalize(x, self.transform, self.norm_scale, m))  # (1, 1, sH, sW)
+            y = denormalize(y, self.transform, self.norm_scale).clamp_min(0)
+        keep = np.repeat(np.repeat(np.asarray(valid, bool), self.scale, 0), self.scale, 1)
+        return (y[0, 0].numpy() * keep).astype(np.float32)
+
+
+class ColorizerModel:
+    """A colorization network from a checkpoint: uint8 (H, W) luminance -> uint8 (H, W, 3) sRGB."""
+
+    def __init__(self, net, info: dict, path: str = ""):
+        self.net, self.info, self.path = net, info, path
+
+    def __call__(self, image: np.ndarray) -> np.ndarray:
+        import torch
+
+        from lidarenh.preprocess.colour import compose_rgb
+
+        lum = torch.from_numpy(np.asarray(image, np.float32) / 255.0)[None, None]  # (1, 1, H, W)
+        with torch.inference_mode():
+            rgb = compose_rgb(lum, self.net(lum))[0]  # (3, H, W) in [0, 1]
+        out = np.rint(rgb.permute(1, 2, 0).numpy() * 255.0).astype(np.uint8)
+        out[np.asarray(image) == 0] = 0
+        return out
+
+
+def load_super_resolver(path: str | Path) -> SuperResolver:
+    """An SR checkpoint (kind "sr") -> SuperResolver; wrong kind -> LidarEnhError."""
+    from lidarenh.checkpoint import load_checkpoint
+
+    net, info, _ = load_checkpoint(path, expected_kind="sr")
+    if int(info.get("scale", 2)) != 2:
+        raise fail(path, "a x2 super-resolution checkpoint", f"x{info.get('scale')}")
+    return SuperResolver(net, info, str(path))
+
+
+def load_colorizer(path: str | Path) -> ColorizerModel:
+    """A colorization checkpoint (kind "colorize") -> ColorizerModel; wrong kind -> error."""
+    from lidarenh.checkpoint import load_checkpoint
+
+    net, info, _ = load_checkpoint(path, expected_kind="colorize")
+    return ColorizerModel(net, info, str(path))
+
+
+@dataclass
+class Enhancer:
+    """Makes the image kinds of a frame.
+
+    Attributes:
+        super_resolvers: channel ("range" / "signal") -> SR model for that channel.
+        colorizer: colorization model, or None.
+        signal_channel: the frame channel used as ``sig`` (the paper's signal image).
+        preprocess: keyword options of the paper's preprocessing (gamma, p_thresh, ...).
+    """
+
+    super_resolvers: dict[str, SuperResolver] = field(default_factory=dict)
+    colorizer: ColorizerModel | None = None
+    signal_channel: str = "signal"
+    preprocess: dict = field(default_factory=dict)
+
+    def available(self, frame: LidarFrame) -> set[str]:
+        """Image kinds this enhancer can make for `frame`."""
+        have = {"range"} | (
+            {"signal"} if getattr(frame, self.signal_channel) is not None else set()
+        )
+        out = set()
+        for kind, (channel, sr, colour) in IMAGE_KINDS.items():
+            if (
+                channel in have
+                and (not sr or channel in self.super_resolvers)
+                and (not colour or self.colorizer is not None)
+            ):
+                out.add(kind)
+        return out
+
+    def _prep(self, channel: str, image: np.ndarray) -> np.ndarray:
+        opts = dict(self.preprocess)
+        if channel == "range":
+            opts.pop("p_thresh", None)
+            opts.pop("clip_limit", None)
+            opts.pop("tile_px", None)
+            return preprocess_range(image, **opts)
+        return preprocess_signal(image, **opts)
+
+    def __call__(self, frame: LidarFrame, kinds: list[str] | set[str]) -> dict[str, np.ndarray]:
+        """image kind -> image (uint8 (H, W) or (H, W, 3)) for each requested kind it can make."""
+        can = self.available(frame)
+        wanted = [k for k in kinds if k in can]
+        raw = {"range": frame.range, "signal": getattr(frame, self.signal_channel)}
+        out: dict[str, np.ndarray] = {}
+        for kind in sorted(wanted, key=lambda k: IMAGE_KINDS[k][1:]):  # base images first
+            channel, sr, colour = IMAGE_KINDS[kind]
+            base = f"{'rng' if channel == 'range' else 'sig'}{'_2r' if sr else ''}"
+            if base not in out:
+                image = raw[channel]
+                if sr:
+                    image = self.super_resolvers[channel](image, frame.valid)
+                out[base] = self._prep(channel, image)
+            if colour:
+                out[kind] = self.colorizer(out[base])
+        return {k: out[k] for k in wanted}

@@ -1,0 +1,65 @@
+"""Mutual-nearest-neighbour (MNN) matching of keypoints between two frames.
+
+The paper keeps only keypoints of frame t that are the mutual nearest neighbour, in descriptor
+space, of a keypoint of the same image kind in frame t-1. Binary (uint8) descriptors are
+compared with the Hamming distance, float descriptors with the Euclidean one. Colour images are
+matched plane by plane (R with R, ...), since a keypoint's descriptor is only comparable with
+descriptors from the same plane.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def descriptor_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(Na, Nb) float32 distances: Hamming bits for uint8 descriptors, else Euclidean."""
+    if a.dtype == np.uint8:
+        bits_a = np.unpackbits(a, axis=1).astype(np.float32)  # (Na, 8 D) in {0, 1}
+        bits_b = np.unpackbits(b, axis=1).astype(np.float32)
+        # differing bits = |a| + |b| - 2 a.b
+        return bits_a.sum(1)[:, None] + bits_b.sum(1)[None, :] - 2.0 * bits_a @ bits_b.T
+    fa, fb = a.astype(np.float32), b.astype(np.float32)
+    sq = (fa * fa).sum(1)[:, None] + (fb * fb).sum(1)[None, :] - 2.0 * fa @ fb.T
+    return np.sqrt(np.maximum(sq, 0.0))
+
+
+def mnn_match(
+    desc_a: np.ndarray, desc_b: np.ndarray, max_distance: float | None = None
+) -> np.ndarray:
+    """Mutual nearest neighbours between two descriptor sets.
+
+    Args:
+        desc_a: (Na, D) descriptors of frame A.
+        desc_b: (Nb, D) descriptors of frame B, same dtype and D.
+        max_distance: optional upper bound on the descriptor distance of a kept match.
+
+    Returns:
+        (M, 2) int64 pairs (index in A, index in B), sorted by the A index. Swapping A and B
+        gives the same pairs swapped: the rule is symmetric by construction.
+    """
+    if len(desc_a) == 0 or len(desc_b) == 0:
+        return np.zeros((0, 2), np.int64)
+    d = descriptor_distances(desc_a, desc_b)
+    a_to_b = np.argmin(d, axis=1)  # (Na,)
+    b_to_a = np.argmin(d, axis=0)  # (Nb,)
+    ia = np.flatnonzero(b_to_a[a_to_b] == np.arange(len(desc_a)))
+    pairs = np.stack([ia, a_to_b[ia]], axis=1).astype(np.int64)
+    if max_distance is not None:
+        pairs = pairs[d[pairs[:, 0], pairs[:, 1]] <= max_distance]
+    return pairs
+
+
+def match_features(prev: dict, cur: dict, max_distance: float | None = None) -> np.ndarray:
+    """MNN between two keypoint dicts (see keypoints.py), plane by plane.
+
+    Returns:
+        (M, 2) int64 pairs (index into `prev`, index into `cur`).
+    """
+    out = []
+    for plane in np.intersect1d(prev["plane"], cur["plane"]):
+        ia = np.flatnonzero(prev["plane"] == plane)
+        ib = np.flatnonzero(cur["plane"] == plane)
+        pairs = mnn_match(prev["descriptors"][ia], cur["descriptors"][ib], max_distance)
+        out.append(np.stack([ia[pairs[:, 0]], ib[pairs[:, 1]]], axis=1))
+    return np.concatenate(out) if out else np.zeros((0, 2), np.int64)
