@@ -1,0 +1,85 @@
+"""Losses and image-quality metrics that ignore invalid (no-return) pixels.
+
+Every function takes a prediction and a target of shape (B, C, H, W) float and a mask of the
+same shape (or broadcastable, e.g. (B, 1, H, W)) of dtype bool, True where the target pixel is
+valid. Values are in whatever unit the tensors are in (normalised units during training).
+An image without any valid pixel contributes nothing (its per-image metric is NaN and the batch
+reductions skip it).
+"""
+
+from __future__ import annotations
+
+import kornia
+import torch
+
+
+def _per_image_mean(values: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """(B, C, H, W) values, mask -> (B,) mean over valid pixels (NaN where none are valid)."""
+    mask = mask.expand_as(values).to(values.dtype)
+    count = mask.flatten(1).sum(1)
+    total = (values * mask).flatten(1).sum(1)
+    return torch.where(count > 0, total / count.clamp_min(1), torch.full_like(total, torch.nan))
+
+
+def masked_l1(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """Mean absolute error over all valid pixels of the batch; scalar (0 when none are valid)."""
+    mask = mask.expand_as(pred).to(pred.dtype)
+    return ((pred - target).abs() * mask).sum() / mask.sum().clamp_min(1)
+
+
+def masked_mae(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """(B,) mean absolute error of each image over its valid pixels."""
+    return _per_image_mean((pred - target).abs(), mask)
+
+
+def masked_psnr(
+    pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor, data_range: float = 1.0
+) -> torch.Tensor:
+    """(B,) peak signal-to-noise ratio in dB of each image over its valid pixels.
+
+    ``10 log10(data_range^2 / MSE)``; the MSE is floored at 1e-10 so identical images give a
+    large finite number rather than inf.
+    """
+    mse = _per_image_mean((pred - target).square(), mask)
+    return 10.0 * torch.log10(data_range**2 / mse.clamp_min(1e-10))
+
+
+def masked_ssim(
+    pred: torch.Tensor,
+    target: torch.Tensor,
+    mask: torch.Tensor,
+    data_range: float = 1.0,
+    window_size: int = 11,
+) -> torch.Tensor:
+    """(B,) structural similarity (Gaussian 11x11 window) averaged over valid pixels.
+
+    Invalid pixels are set to 0 in both images first so they add no difference of their own;
+    windows that straddle a hole still see it, which is the honest cost of holes.
+    """
+    m = mask.expand_as(pred).to(pred.dtype)
+    ssim_map = kornia.metrics.ssim(pred * m, target * m, window_size, max_val=data_range)
+    return _per_image_mean(ssim_map, mask)
+
+
+def masked_gradient_l1(
+    pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor
+) -> torch.Tensor:
+    """Edge loss: L1 between horizontal and vertical finite differences; scalar.
+
+    A difference counts only where both of its pixels are valid, so the edge of a hole is not
+    an edge to learn.
+    """
+    mask = mask.expand_as(pred)
+    loss = pred.new_zeros(())
+    for dim in (-1, -2):
+        both = mask.narrow(dim, 1, mask.shape[dim] - 1) & mask.narrow(dim, 0, mask.shape[dim] - 1)
+        d_pred = pred.diff(dim=dim)
+        d_target = target.diff(dim=dim)
+        loss = loss + masked_l1(d_pred, d_target, both)
+    return loss / 2
+
+
+def nanmean(values: torch.Tensor) -> torch.Tensor:
+    """Mean of the finite entries of `values` (0 when there are none)."""
+    finite = values[torch.isfinite(values)]
+    return finite.mean() if finite.numel() else values.new_zeros(())

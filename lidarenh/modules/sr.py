@@ -1,0 +1,250 @@
+"""`SRModule`: self-supervised super-resolution training of an injected network.
+
+The network (CARN, CARN-M, ...) comes in through the constructor, so with LightningCLI the YAML
+picks it by ``class_path``/``init_args``. Batches are the dicts of
+:class:`lidarenh.data.datamodule.LidarImageDataModule`: ``lr`` (B, 1, h, w), ``hr``
+(B, 1, h*s, w*s) float32 in normalised units, ``lr_mask``/``hr_mask`` bool, True = valid.
+
+Training minimises masked L1 (+ ``edge_loss_weight`` x masked gradient L1). Each validation
+(and test) measures the network AND bicubic and nearest upsampling of the same LR images:
+masked PSNR and SSIM in normalised units, and MAE in sensor units (metres for range). Keys:
+``val/psnr``, ``val/psnr_bicubic``, ``val/psnr_nearest``, ``val/psnr_gain_vs_bicubic``,
+``val/ssim*``, ``val/range_mae_m*`` (``val/<channel>_mae*`` for other channels) and
+``val/mae_reduction_vs_bicubic`` (1 - MAE / bicubic MAE).
+"""
+
+from __future__ import annotations
+
+import lightning as L
+import torch
+from lightning.pytorch.cli import LRSchedulerCallable, OptimizerCallable
+from lightning.pytorch.loggers import TensorBoardLogger
+from torch import nn
+from torchmetrics import MeanMetric
+
+from lidarenh.checkpoint import inference_spec, load_weights
+from lidarenh.errors import ConfigError
+from lidarenh.models.carn import upsample_image
+from lidarenh.modules.metrics import (
+    masked_gradient_l1,
+    masked_l1,
+    masked_mae,
+    masked_psnr,
+    masked_ssim,
+)
+from lidarenh.preprocess.normalize import ChannelNorm
+
+BASELINES = ("bicubic", "nearest")  # interpolations measured beside the network
+STAGES = ("val", "test")
+
+
+class SRModule(L.LightningModule):
+    """Masked-L1 super-resolution of one lidar channel.
+
+    Args:
+        net: maps (B, 1, h, w) -> (B, 1, h*scale, w*scale) in normalised units.
+        optimizer: builds the optimizer from the parameters (YAML: class_path torch.optim.AdamW).
+        scheduler: optional; builds the LR scheduler from the optimizer.
+        scheduler_interval: "epoch" or "step": when the scheduler steps.
+        edge_loss_weight: weight of the masked gradient (edge) L1 added to the pixel L1.
+        channel: lidar channel the model enhances ("range", "signal", "near_ir", "reflectivity").
+        scale: upsampling factor (linked from the datamodule by train/sr.py).
+        normalization: the channel's normalisation constants (ChannelNorm.to_dict()); linked
+            from the datamodule; None = the channel's documented default.
+        degradation: how LR was made from HR (recorded in the checkpoint).
+        init_from: weights-only initialisation (fine-tuning) from a checkpoint; distinct from
+            resuming a run with ``--ckpt_path``.
+        image_panels: how many validation images get a LR / bicubic / SR / HR panel.
+    """
+
+    def __init__(
+        self,
+        net: nn.Module,
+        optimizer: OptimizerCallable = torch.optim.AdamW,
+        scheduler: LRSchedulerCallable | None = None,
+        scheduler_interval: str = "epoch",
+        edge_loss_weight: float = 0.0,
+        channel: str = "range",
+        scale: int = 2,
+        normalization: dict | None = None,
+        degradation: str = "area",
+        init_from: str | None = None,
+        image_panels: int = 2,
+    ):
+        super().__init__()
+        if scheduler_interval not in ("epoch", "step"):
+            raise ConfigError(
+                f"scheduler_interval must be 'epoch' or 'step', not {scheduler_interval!r}"
+            )
+        net_scales = getattr(net, "scales", (scale,))
+        if scale not in net_scales:
+            raise ConfigError(f"the network upsamples by {tuple(net_scales)}, the data by {scale}")
+        if normalization:
+            norm = ChannelNorm.from_dict(normalization)
+        else:
+            norm = ChannelNorm.for_channel(channel)
+        normalization = norm.to_dict()
+        self.save_hyperparameters(ignore=["net", "optimizer", "scheduler"])
+        self.hparams["normalization"] = normalization
+        self.net = net
+        self.norm = norm
+        self.optimizer_factory = optimizer
+        self.scheduler_factory = scheduler
+        self.multi_scale = len(net_scales) > 1
+        names = ["psnr", "ssim", "mae"]
+        self.metrics = nn.ModuleDict(
+            {
+                stage: nn.ModuleDict(
+                    {
+                        f"{n}{s}": MeanMetric(nan_strategy="ignore")
+                        for n in names
+                        for s in ["", *(f"_{b}" for b in BASELINES)]
+                    }
+                    | {"psnr_gain_vs_bicubic": MeanMetric(nan_strategy="ignore")}
+                )
+                for stage in STAGES
+            }
+        )
+        if init_from:
+            load_weights(self.net, init_from)
+
+    # -- network ---------------------------------------------------------------------------
+    def forward(self, lr: torch.Tensor) -> torch.Tensor:
+        """(B, 1, h, w) normalised -> (B, 1, h*scale, w*scale) normalised."""
+        scale = self.hparams.scale
+        return self.net(lr, scale) if self.multi_scale else self.net(lr)
+
+    def _check_batch(self, batch: dict) -> None:
+        lr, hr = batch["lr"], batch["hr"]
+        s = self.hparams.scale
+        if hr.shape[-2:] != (lr.shape[-2] * s, lr.shape[-1] * s):
+            raise ConfigError(
+                f"batch lr {tuple(lr.shape[-2:])} and hr {tuple(hr.shape[-2:])} are not x{s} "
+                f"in both axes; this network upsamples rows and columns alike"
+            )
+
+    # -- training --------------------------------------------------------------------------
+    def training_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
+        self._check_batch(batch)
+        sr = self(batch["lr"])
+        hr, mask = batch["hr"], batch["hr_mask"]
+        l1 = masked_l1(sr, hr, mask)
+        loss = l1
+        size = hr.shape[0]
+        if self.hparams.edge_loss_weight > 0:
+            edge = masked_gradient_l1(sr, hr, mask)
+            loss = loss + self.hparams.edge_loss_weight * edge
+            self.log("train/edge_l1", edge, batch_size=size)
+        self.log("train/l1", l1, batch_size=size)
+        self.log("train/loss", loss, prog_bar=True, batch_size=size)
+        return loss
+
+    def configure_optimizers(self):
+        optimizer = self.optimizer_factory(self.parameters())
+        if self.scheduler_factory is None:
+            return optimizer
+        scheduler = self.scheduler_factory(optimizer)
+        interval = self.hparams.scheduler_interval
+        schedule = {"scheduler": scheduler, "interval": interval}
+        return {"optimizer": optimizer, "lr_scheduler": schedule}
+
+    # -- evaluation ------------------------------------------------------------------------
+    def validation_step(self, batch: dict, batch_idx: int) -> None:
+        self._evaluate(batch, batch_idx, "val")
+
+    def test_step(self, batch: dict, batch_idx: int) -> None:
+        self._evaluate(batch, batch_idx, "test")
+
+    def predict_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
+        return self(batch["lr"])
+
+    def _evaluate(self, batch: dict, batch_idx: int, stage: str) -> None:
+        self._check_batch(batch)
+        lr, hr, mask = batch["lr"], batch["hr"], batch["hr_mask"]
+        s = self.hparams.scale
+        preds = {"": self(lr)} | {f"_{b}": upsample_image(lr, s, b) for b in BASELINES}
+        metrics = self.metrics[stage]
+        hr_native = self.norm.inverse(hr)
+        valid = mask.expand_as(hr)
+        psnr = {}
+        for suffix, pred in preds.items():
+            psnr[suffix] = masked_psnr(pred, hr, mask)
+            metrics[f"psnr{suffix}"].update(psnr[suffix])
+            metrics[f"ssim{suffix}"].update(masked_ssim(pred, hr, mask))
+            # MAE in sensor units, weighted by valid pixels so it is a per-pixel mean overall
+            mae = masked_mae(self.norm.inverse(pred), hr_native, mask)
+            weight = valid.flatten(1).sum(1).to(mae.dtype)
+            metrics[f"mae{suffix}"].update(mae, weight)
+        metrics["psnr_gain_vs_bicubic"].update(psnr[""] - psnr["_bicubic"])
+        if batch_idx == 0:
+            self._log_panels(lr, preds, hr, mask, stage)
+
+    def on_validation_epoch_end(self) -> None:
+        self._log_epoch("val")
+
+    def on_test_epoch_end(self) -> None:
+        self._log_epoch("test")
+
+    def _log_epoch(self, stage: str) -> None:
+        channel = self.hparams.channel
+        mae_name = "range_mae_m" if channel == "range" else f"{channel}_mae"
+        values = {}
+        for name, metric in self.metrics[stage].items():
+            if metric.update_count == 0:
+                continue
+            values[f"{stage}/{name.replace('mae', mae_name, 1)}"] = metric.compute()
+            metric.reset()
+        mae = values.get(f"{stage}/{mae_name}")
+        mae_bicubic = values.get(f"{stage}/{mae_name}_bicubic")
+        if mae is not None and mae_bicubic is not None and mae_bicubic > 0:
+            values[f"{stage}/mae_reduction_vs_bicubic"] = 1.0 - mae / mae_bicubic
+        self.log_dict(values)
+
+    def _log_panels(self, lr, preds, hr, mask, stage: str) -> None:
+        """TensorBoard image: one row per image, LR (nearest) | bicubic | SR | HR side by side."""
+        n = self.hparams.image_panels
+        if n <= 0 or not self.trainer.is_global_zero:
+            return
+        logger = next((lg for lg in self.loggers if isinstance(lg, TensorBoardLogger)), None)
+        if logger is None:
+            return
+        rows = []
+        for i in range(min(n, hr.shape[0])):
+            valid = hr[i][mask[i].expand_as(hr[i])]
+            # display range: the HR image's 1st-99th percentile, so dark channels stay visible
+            lo, hi = (torch.quantile(valid.float(), torch.tensor([0.01, 0.99], device=hr.device))
+                      if valid.numel() else (hr.new_tensor(0.0), hr.new_tensor(1.0)))
+            panels = [preds["_nearest"][i], preds["_bicubic"][i], preds[""][i], hr[i]]
+            row = torch.cat([(p - lo) / (hi - lo).clamp_min(1e-6) for p in panels], dim=-1)
+            rows.append(row.clamp(0, 1))  # (1, H, 4W)
+        grid = torch.cat(rows, dim=-2).float().cpu()  # (1, n*H, 4W)
+        logger.experiment.add_image(
+            f"{stage}/lr_bicubic_sr_hr", grid, global_step=self.global_step, dataformats="CHW"
+        )
+
+    # -- checkpoint ------------------------------------------------------------------------
+    def on_save_checkpoint(self, checkpoint: dict) -> None:
+        """Add the inference facts (lidarenh.checkpoint): `lidarenh upsample` needs nothing else."""
+        dm = getattr(self.trainer, "datamodule", None) if self._trainer is not None else None
+        checkpoint["lidarenh"] = inference_spec(
+            "sr",
+            self.net,
+            "net.",
+            channel=self.hparams.channel,
+            scale=self.hparams.scale,
+            scales=[self.hparams.scale],
+            normalization=dict(self.hparams.normalization),
+            degradation=self.hparams.degradation,
+            data=_plain(dict(getattr(dm, "hparams", {}) or {})),
+        )
+
+
+def _plain(value):
+    """Reduce a hyper-parameter structure to JSON-like data (safe for weights-only loading)."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if value is None or isinstance(value, bool | int | float | str):
+        return value
+    return str(value)
