@@ -65,7 +65,9 @@ class SensorGeometry:
         self.columns = int(self.columns)
         h = len(self.beam_altitude_deg)
         if h == 0 or self.columns <= 0:
-            raise LidarEnhError(f"sensor geometry needs beams and columns, found {h} x {self.columns}")
+            raise LidarEnhError(
+                f"sensor geometry needs beams and columns, found {h} x {self.columns}"
+            )
         for name in ("beam_azimuth_deg", "pixel_shift_by_row"):
             if len(getattr(self, name)) != h:
                 raise LidarEnhError(
@@ -129,7 +131,11 @@ class SensorGeometry:
             az = enc - np.deg2rad(self.beam_azimuth_deg)[:, None]
             alt = np.deg2rad(self.beam_altitude_deg)[:, None]
             d = np.stack(
-                [np.cos(az) * np.cos(alt), np.sin(az) * np.cos(alt), np.broadcast_to(np.sin(alt), az.shape)],
+                [
+                    np.cos(az) * np.cos(alt),
+                    np.sin(az) * np.cos(alt),
+                    np.broadcast_to(np.sin(alt), az.shape),
+                ],
                 axis=-1,
             )
             self._cache["dir"] = d @ self.lidar_to_sensor[:3, :3].T
@@ -163,7 +169,9 @@ class SensorGeometry:
         return pts.astype(np.float32)
 
     # --- projection ------------------------------------------------------------------------
-    def project(self, points: np.ndarray, iterations: int = 3) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def project(
+        self, points: np.ndarray, iterations: int = 3
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Project sensor-frame points to destaggered pixels.
 
         Inverts :meth:`xyz`: the beam-origin offset is accounted for by a few fixed-point
@@ -185,12 +193,16 @@ class SensorGeometry:
         theta_e = np.arctan2(pl[:, 1], pl[:, 0])
         rows = np.zeros(len(p), dtype=np.int64)
         for _ in range(max(1, iterations)):
-            origin = np.stack([bx * np.cos(theta_e), bx * np.sin(theta_e), np.full_like(theta_e, bz)], -1)
+            origin = np.stack(
+                [bx * np.cos(theta_e), bx * np.sin(theta_e), np.full_like(theta_e, bz)], -1
+            )
             v = pl - origin
             elev = np.arctan2(v[:, 2], np.hypot(v[:, 0], v[:, 1]))
             rows = _nearest_angle_index(alt, elev)
             theta_e = np.arctan2(v[:, 1], v[:, 0]) + az[rows]
-        origin = np.stack([bx * np.cos(theta_e), bx * np.sin(theta_e), np.full_like(theta_e, bz)], -1)
+        origin = np.stack(
+            [bx * np.cos(theta_e), bx * np.sin(theta_e), np.full_like(theta_e, bz)], -1
+        )
         ranges = np.linalg.norm(pl - origin, axis=1) + self.beam_origin_m
         mcol = np.mod((2.0 * np.pi - theta_e) * self.W / (2.0 * np.pi), self.W)
         cols = np.mod(mcol + self.pixel_shift_by_row[rows], self.W)
@@ -209,7 +221,9 @@ class SensorGeometry:
         return parse_metadata(source)
 
     @classmethod
-    def from_model(cls, name: str, columns: int = 1024, frequency_hz: float = 10.0) -> SensorGeometry:
+    def from_model(
+        cls, name: str, columns: int = 1024, frequency_hz: float = 10.0
+    ) -> SensorGeometry:
         """Nominal geometry of a built-in model, e.g. ``"os0-128"``, ``"OS-1-64"``, ``"os2-32"``."""
         from lidarenh.sensor.models import nominal_geometry
 

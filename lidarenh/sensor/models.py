@@ -21,7 +21,11 @@ FAMILIES = {"os0": (90.0, 27.67), "os1": (45.0, 15.806), "os2": (22.5, 13.762)}
 BEAMS = (32, 64, 128)
 COLUMNS = (512, 1024, 2048)
 # Beam azimuth offsets (deg) repeating every 4 rows; larger spacing on fewer beams.
-AZIMUTH_PATTERN = {128: (4.22, 1.41, -1.40, -4.22), 64: (3.1, 0.9, -1.3, -3.1), 32: (2.8, 0.9, -0.9, -2.8)}
+AZIMUTH_PATTERN = {
+    128: (4.22, 1.41, -1.40, -4.22),
+    64: (3.1, 0.9, -1.3, -3.1),
+    32: (2.8, 0.9, -0.9, -2.8),
+}
 
 
 def parse_model_name(name: str) -> tuple[str, int]:
@@ -39,7 +43,10 @@ def nominal_geometry(name: str, columns: int = 1024, frequency_hz: float = 10.0)
     if columns not in COLUMNS:
         raise LidarEnhError(f"sensor {name}: expected columns in {COLUMNS}, found {columns}")
     if frequency_hz not in (10.0, 20.0) or (columns == 2048 and frequency_hz != 10.0):
-        raise LidarEnhError(f"sensor {name}: {columns} columns run at 10 Hz (512/1024 also 20 Hz), found {frequency_hz} Hz")
+        raise LidarEnhError(
+            f"sensor {name}: {columns} columns run at 10 Hz (512/1024 also 20 Hz), "
+            f"found {frequency_hz} Hz"
+        )
     fov, origin_mm = FAMILIES[family]
     altitude = np.linspace(fov / 2, -fov / 2, beams)
     azimuth = np.resize(np.asarray(AZIMUTH_PATTERN[beams]), beams)
