@@ -1,0 +1,145 @@
+"""Beam altitude angles of a spinning lidar, fitted from the elevations of its points.
+
+Every beam of a spinning lidar sweeps a cone of constant elevation, so the histogram of point
+elevations is a comb with one tooth per beam (spacing uniform or not: HDL-32E 1.33 deg,
+HDL-64E two blocks of ~0.4 and ~0.5 deg, Hesai XT32 1 deg). The fit finds the teeth:
+
+1. histogram the elevations in 0.02 deg bins, smooth lightly (sigma 0.04 deg);
+2. take the ``beams`` most prominent local maxima at least ``min_separation_deg`` apart;
+3. refine each to the centroid of the histogram mass within a quarter of the gap to its
+   neighbours (sub-bin precision without being pulled by the next beam).
+
+When fewer teeth than ``beams`` are visible (beams that hit the platform or see only sky
+return nothing), the missing beams are taken to be the lowest ones and placed below the lowest
+found beam at the median spacing. Near returns (< ``fit_min_range_m``) are left out of the fit:
+ego-vehicle hits and any offset between the cloud origin and the sensor smear them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+from scipy.signal import find_peaks
+
+from lidarenh.errors import LidarEnhError
+
+STANDARD_BEAMS = (16, 32, 64, 128)
+STANDARD_COLUMNS = (512, 1024, 2048, 4096)
+_BIN_DEG = 0.02
+
+
+def point_elevation_deg(xyz: np.ndarray) -> np.ndarray:
+    """(N,) float64 elevation of each (N, 3) point above the xy plane, degrees."""
+    xyz = np.asarray(xyz, dtype=np.float64).reshape(-1, 3)
+    return np.degrees(np.arctan2(xyz[:, 2], np.hypot(xyz[:, 0], xyz[:, 1])))
+
+
+def elevation_peaks(elevation_deg: np.ndarray, min_separation_deg: float = 0.1):
+    """Peaks of the smoothed elevation histogram.
+
+    Returns:
+        centres (K,) float64 degrees (ascending) and prominences (K,) float64 (counts).
+    """
+    e = np.asarray(elevation_deg, dtype=np.float64)
+    e = e[np.isfinite(e)]
+    if e.size == 0:
+        return np.empty(0), np.empty(0)
+    edges = np.arange(e.min() - 0.5, e.max() + 0.5 + _BIN_DEG, _BIN_DEG)
+    hist, _ = np.histogram(e, bins=edges)
+    smooth = gaussian_filter1d(hist.astype(np.float64), sigma=2.0, mode="constant")
+    distance = max(1, int(round(min_separation_deg / _BIN_DEG)))
+    peaks, props = find_peaks(smooth, distance=distance, prominence=1e-9)
+    centres = edges[peaks] + _BIN_DEG / 2
+    return centres, props["prominences"]
+
+
+def estimate_beam_count(elevation_deg: np.ndarray, ranges_m: np.ndarray | None = None) -> int:
+    """The standard beam count (16, 32, 64 or 128) nearest, in log scale, to the number of
+    elevation peaks of the farther half of the points (far points give the sharpest comb)."""
+    e = np.asarray(elevation_deg, dtype=np.float64)
+    if ranges_m is not None and len(ranges_m) == len(e) and len(e) > 100:
+        e = e[ranges_m >= np.median(ranges_m)]
+    centres, prominence = elevation_peaks(e)
+    if len(centres) == 0:
+        raise LidarEnhError("cannot estimate the beam count of a cloud with no valid points")
+    # Tiny ripples on the flanks of a dense beam are not beams.
+    found = int(np.sum(prominence >= 0.01 * prominence.max()))
+    return min(STANDARD_BEAMS, key=lambda b: abs(np.log2(b) - np.log2(max(found, 1))))
+
+
+def fit_beam_altitudes(
+    elevation_deg: np.ndarray,
+    beams: int,
+    *,
+    ranges_m: np.ndarray | None = None,
+    fit_min_range_m: float = 1.0,
+    min_separation_deg: float = 0.1,
+) -> np.ndarray:
+    """Fit `beams` beam altitudes to point elevations.
+
+    Args:
+        elevation_deg: (N,) elevation of each point, degrees.
+        beams: number of beams to fit.
+        ranges_m: (N,) range of each point; points nearer than `fit_min_range_m` are ignored
+            (unless that leaves too few points).
+        fit_min_range_m: near-return cut-off, metres.
+        min_separation_deg: smallest spacing between two beams.
+
+    Returns:
+        (beams,) float64 altitudes in degrees, descending (row 0 = top beam).
+    """
+    e = np.asarray(elevation_deg, dtype=np.float64)
+    if ranges_m is not None:
+        far = np.asarray(ranges_m) >= fit_min_range_m
+        if far.sum() >= max(10 * beams, 0.2 * len(e)):
+            e = e[far]
+    e = e[np.isfinite(e)]
+    if beams < 1 or e.size < beams:
+        raise LidarEnhError(f"cannot fit {beams} beams to a cloud of {e.size} valid points")
+    centres, prominence = elevation_peaks(e, min_separation_deg)
+    if len(centres) > beams:
+        centres = np.sort(centres[np.argsort(prominence)[::-1][:beams]])
+    centres = _refine(e, centres)
+    if len(centres) < beams:
+        gaps = np.diff(centres)
+        step = float(np.median(gaps)) if len(gaps) else 1.0
+        extra = centres[0] - step * np.arange(beams - len(centres), 0, -1)
+        centres = np.concatenate([extra, centres])
+    return centres[::-1].copy()
+
+
+def _refine(e: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """Centroid of the elevations within a quarter gap of each centre (ascending input)."""
+    if len(centres) < 2:
+        return centres
+    gaps = np.diff(centres)
+    half = 0.25 * np.minimum(np.r_[gaps[0], gaps], np.r_[gaps, gaps[-1]])
+    e = np.sort(e)
+    lo = np.searchsorted(e, centres - half)
+    hi = np.searchsorted(e, centres + half)
+    cumsum = np.r_[0.0, np.cumsum(e)]
+    counts = hi - lo
+    refined = np.where(counts > 0, (cumsum[hi] - cumsum[lo]) / np.maximum(counts, 1), centres)
+    return np.sort(refined)
+
+
+def nearest_beam(altitude_deg: np.ndarray, elevation_deg: np.ndarray) -> np.ndarray:
+    """(N,) int64 index of the beam (any order of `altitude_deg`) nearest each elevation."""
+    altitude_deg = np.asarray(altitude_deg, dtype=np.float64)
+    order = np.argsort(altitude_deg)
+    sorted_alt = altitude_deg[order]
+    if len(sorted_alt) == 1:
+        return np.zeros(len(elevation_deg), dtype=np.int64)
+    pos = np.clip(np.searchsorted(sorted_alt, elevation_deg), 1, len(sorted_alt) - 1)
+    below, above = sorted_alt[pos - 1], sorted_alt[pos]
+    pick = np.where(np.abs(elevation_deg - below) <= np.abs(above - elevation_deg), pos - 1, pos)
+    return order[pick]
+
+
+def estimate_columns(rows: np.ndarray, beams: int, scans: int = 1) -> int:
+    """The standard column count (512 ... 4096) nearest, in log scale, to the number of points
+    a busy beam has per revolution (90th percentile over beams of the points per row), from
+    the beam `rows` (N,) of the points of `scans` revolutions."""
+    counts = np.bincount(np.asarray(rows, dtype=np.int64), minlength=beams) / max(scans, 1)
+    busy = float(np.percentile(counts, 90)) if counts.any() else 1024.0
+    return min(STANDARD_COLUMNS, key=lambda w: abs(np.log2(w) - np.log2(max(busy, 1.0))))
