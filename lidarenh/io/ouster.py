@@ -31,7 +31,7 @@ import numpy as np
 
 from lidarenh.errors import InputFileError, fail
 from lidarenh.io.frame import LidarFrame
-from lidarenh.io.trajectory import Trajectory
+from lidarenh.io.trajectory import Trajectory, read_trajectory
 from lidarenh.sensor.geometry import SensorGeometry
 from lidarenh.sensor.metadata import parse_metadata
 
@@ -226,14 +226,8 @@ class OusterRecording:
         side = self.path.with_name(self.path.stem + POSES_SUFFIX)
         if not side.is_file():
             return None
-        poses = _read_kitti_poses(side)
-        if len(poses) != len(self):
-            raise fail(
-                side,
-                f"one pose per complete scan of {self.path.name} ({len(self)})",
-                f"{len(poses)} poses",
-            )
-        return Trajectory(self.stamps_ns, poses, frame=str(side))
+        # KITTI lines carry no stamps: pose k belongs to complete scan k
+        return read_trajectory(side, "kitti", stamps_ns=self.stamps_ns)
 
 
 def _import_sdk(path: Path):
@@ -296,24 +290,6 @@ def _column_seconds(scan, stamp_ns: int, geo: SensorGeometry) -> np.ndarray:
     out = (np.arange(geo.W) - first) * period
     out[valid] = (ts[valid] - stamp_ns) * 1e-9
     return out
-
-
-def _read_kitti_poses(path: Path) -> np.ndarray:
-    """(N, 4, 4) float64 poses from a KITTI file: 12 numbers (3x4 row-major) per line."""
-    rows = []
-    for number, line in enumerate(path.read_text(errors="replace").splitlines(), start=1):
-        if not line.strip():
-            continue
-        try:
-            values = [float(v) for v in line.split()]
-        except ValueError:
-            values = []
-        if len(values) != 12:
-            raise fail(path, "KITTI poses of 12 numbers per line", f"line {number}: {line[:40]!r}")
-        rows.append(values)
-    poses = np.tile(np.eye(4), (len(rows), 1, 1))
-    poses[:, :3, :] = np.asarray(rows, dtype=np.float64).reshape(-1, 3, 4)
-    return poses
 
 
 def _shift_summary(geo: SensorGeometry) -> str:

@@ -128,10 +128,10 @@ def test_bad_kitti_side_file_is_one_sentence(tmp_path):
     shutil.copy(shared_path(OS0_32_PCAP), pcap)
     shutil.copy(shared_path(OS0_32_PCAP).with_suffix(".json"), tmp_path / "scan.json")
     (tmp_path / "scan_poses_kitti.txt").write_text("1 0 0 0 0 1 0 0 0 0 1\n")
-    with pytest.raises(LidarEnhError, match="12 numbers per line"):
+    with pytest.raises(LidarEnhError, match=r"scan_poses_kitti\.txt: expected 12 numbers"):
         open_ouster(pcap)
     (tmp_path / "scan_poses_kitti.txt").write_text("1 0 0 0 0 1 0 0 0 0 1 0\n" * 2)
-    with pytest.raises(LidarEnhError, match=r"one pose per complete scan .*found 2 poses"):
+    with pytest.raises(LidarEnhError, match=r"expected one pose per stamp \(1\), found 2 poses"):
         open_ouster(pcap)
 
 
