@@ -91,12 +91,12 @@ class OusterRecording:
     """Complete scans of an Ouster pcap/osf as :class:`LidarFrame` objects (implements Recording).
 
     Opening reads the file once to find the complete scans; ``rec[i]`` then decodes scan i.
+    The recording pickles (for worker processes) by reopening the file on the other side.
     """
 
     def __init__(self, path: Path, metadata: Path | None, sdk) -> None:
         self.path = path
         self.metadata_path = metadata
-        self._core = sdk.core
         self.format = path.suffix.lower().lstrip(".")
         if metadata is not None:
             meta_text = metadata.read_text(errors="replace")
@@ -165,6 +165,14 @@ class OusterRecording:
     def close(self) -> None:
         """Release the file."""
         self._source.close()
+
+    def __getstate__(self) -> dict:
+        # the ouster-sdk source cannot be pickled (worker processes): reopen it on unpickling
+        return {k: v for k, v in self.__dict__.items() if k != "_source"}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._source = _open_source(_import_sdk(self.path), self.path, self.metadata_path)
 
     # --- internals -------------------------------------------------------------------------
     def _index_scans(self) -> tuple[list[int], np.ndarray, np.ndarray, int]:

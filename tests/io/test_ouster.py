@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pickle
 import shutil
 import subprocess
 import sys
@@ -111,6 +112,8 @@ def test_os0_32_pcap_one_scan():
     assert rec[-1].stamp_ns == frame.stamp_ns
     with pytest.raises(IndexError):
         rec[1]
+    copy = pickle.loads(pickle.dumps(rec))  # e.g. to a DataLoader worker
+    np.testing.assert_array_equal(copy[0].range, frame.range)
 
 
 def test_kitti_poses_beside_the_pcap_become_ground_truth():
