@@ -125,7 +125,7 @@ def read_trajectory(
     path = Path(path)
     if not path.exists():
         raise fail(path, "a trajectory file (TUM, KITTI, TIERS csv) or pose folder", "no such path")
-    fmt = format or _detect_format(path)
+    fmt = format or detect_format(path)
     if fmt not in FORMATS:
         raise fail(path, f"a trajectory format in {', '.join(FORMATS)}", f"format {fmt!r}")
     if fmt == "tum":
@@ -160,8 +160,9 @@ def write_kitti(trajectory: Trajectory, path: str | Path) -> Path:
     return path
 
 
-def _detect_format(path: Path) -> str:
-    """Guess the format from the content (folder, csv header, numbers per line)."""
+def detect_format(path: str | Path) -> str:
+    """The trajectory format of `path` by content: a folder, a csv header, numbers per line."""
+    path = Path(path)
     if path.is_dir():
         return "folder"
     for line in _data_lines(path):

@@ -73,26 +73,40 @@ def spherical_geometry(altitude_deg: np.ndarray, columns: int, source: str,
     )
 
 
-def fit_geometry(xyz: np.ndarray, *, rows: int | None = None, columns: int | None = 1024,
-                 frequency_hz: float = 10.0, scans: int = 1) -> SensorGeometry:
-    """Spherical geometry with beam altitudes fitted to the elevations of `xyz` (N, 3).
+def fit_geometry(
+    xyz: np.ndarray,
+    *,
+    ring: np.ndarray | None = None,
+    rows: int | None = None,
+    columns: int | None = 1024,
+    frequency_hz: float = 10.0,
+    scans: int = 1,
+) -> SensorGeometry:
+    """Spherical geometry whose beams are fitted to the points `xyz` (N, 3).
 
-    `rows` None estimates the beam count, `columns` None the column count (see
-    :mod:`lidarenh.sensor.beams`). Several scans may be stacked into `xyz` for a steadier
-    fit; `scans` says how many, so the points per beam and revolution come out right.
+    With `ring` (N,) each beam is one ring's median elevation; without, the beams are the
+    teeth of the elevation histogram (:func:`lidarenh.sensor.beams.fit_beam_altitudes`).
+    `rows` None means ring.max() + 1 or an estimated beam count, `columns` None an estimated
+    column count. Several scans may be stacked into `xyz` for a steadier fit; `scans` says
+    how many, so the points per beam and revolution come out right.
     """
     xyz = np.asarray(xyz, dtype=np.float64).reshape(-1, 3)
     ranges = np.linalg.norm(xyz, axis=1)
     keep = np.isfinite(ranges) & (ranges > 0)
-    elevation, ranges = point_elevation_deg(xyz[keep]), ranges[keep]
-    if elevation.size == 0:
+    if not keep.any():
         raise LidarEnhError("cannot fit beam angles to a cloud with no valid points")
-    beams = rows or estimate_beam_count(elevation, ranges)
-    altitude = fit_beam_altitudes(elevation, beams, ranges_m=ranges)
+    elevation, ranges = point_elevation_deg(xyz[keep]), ranges[keep]
+    if ring is not None:
+        ring = np.asarray(ring, dtype=np.int64).reshape(-1)[keep]
+        altitude = np.sort(_ring_altitudes(elevation, ring, rows or int(ring.max()) + 1))[::-1]
+        source = "ring field"
+    else:
+        beams = rows or estimate_beam_count(elevation, ranges)
+        altitude = fit_beam_altitudes(elevation, beams, ranges_m=ranges)
+        source = "fitted from point elevations"
     if columns is None:
-        rows_of_points = nearest_beam(altitude, elevation)
-        columns = estimate_columns(rows_of_points, beams, scans)
-    return spherical_geometry(altitude, columns, "fitted from point elevations", frequency_hz)
+        columns = estimate_columns(nearest_beam(altitude, elevation), len(altitude), scans)
+    return spherical_geometry(altitude, columns, source, frequency_hz)
 
 
 def project_unorganized(
@@ -136,23 +150,16 @@ def project_unorganized(
             raise LidarEnhError(
                 f"ring has {len(ring)} entries (min {ring.min()}), expected {len(xyz)} >= 0"
             )
-    beam_of_ring = None
-    if ring is not None:
-        ring_alt = _ring_altitudes(p64[valid], ring[valid], rows or int(ring.max()) + 1)
-        if geometry is None:
-            if columns is None:
-                columns = estimate_columns(ring[valid], len(ring_alt))
-            geometry = spherical_geometry(np.sort(ring_alt)[::-1], columns, "ring field")
-            beam_of_ring = np.argsort(np.argsort(-ring_alt, kind="stable"), kind="stable")
-        else:
-            beam_alt = geometry.beam_altitude_deg
-            beam_of_ring = np.argmin(np.abs(ring_alt[:, None] - beam_alt[None, :]), axis=1)
-    elif geometry is None:
-        geometry = fit_geometry(p64[valid], rows=rows, columns=columns)
+    if geometry is None:
+        geometry = fit_geometry(p64[valid], ring=None if ring is None else ring[valid],
+                                rows=rows, columns=columns)
     h, w = geometry.H, geometry.W
     beam, col, rng = geometry.project(p64[valid])
-    if beam_of_ring is not None:
-        beam = beam_of_ring[ring[valid]]
+    if ring is not None:
+        # Each ring goes to the beam nearest its median elevation in this scan.
+        ring_alt = _ring_altitudes(point_elevation_deg(p64[valid]), ring[valid],
+                                   int(ring.max()) + 1)
+        beam = nearest_beam(geometry.beam_altitude_deg, ring_alt)[ring[valid]]
     pixel = beam * w + np.rint(col).astype(np.int64) % w
     # Nearest return wins: sort by pixel, then range; keep the first of each pixel.
     order = np.lexsort((rng, pixel))
@@ -175,11 +182,10 @@ def project_unorganized(
     return projection
 
 
-def _ring_altitudes(p: np.ndarray, ring: np.ndarray, h: int) -> np.ndarray:
-    """(h,) median elevation (deg) of each ring's points; empty rings interpolated."""
+def _ring_altitudes(elevation: np.ndarray, ring: np.ndarray, h: int) -> np.ndarray:
+    """(h,) median elevation (deg) of each ring's points; rings without points interpolated."""
     if ring.max() >= h:
         raise LidarEnhError(f"ring values reach {ring.max()} but the sensor has {h} beams")
-    elevation = point_elevation_deg(p)
     order = np.argsort(ring, kind="stable")
     rings, starts = np.unique(ring[order], return_index=True)
     groups = np.split(elevation[order], starts[1:])
@@ -188,5 +194,4 @@ def _ring_altitudes(p: np.ndarray, ring: np.ndarray, h: int) -> np.ndarray:
     if len(rings) == 1:
         # One ring only: any spacing will do; 1 deg keeps rows distinct.
         return altitude[rings[0]] + rings[0] - np.arange(h, dtype=np.float64)
-    # Rings with no point in this scan get their angle from the neighbouring rings.
     return np.interp(np.arange(h), rings, altitude[rings])

@@ -1,0 +1,290 @@
+"""A folder of point cloud files (one scan each) as a :class:`~lidarenh.io.recording.Recording`.
+
+Layout it understands (the spinning/ data and KITTI-style exports)::
+
+    scans/                      or  scans/clouds/  (also velodyne/, velodyne_points/data/, ...)
+      0.pcd 1.pcd ... 10.pcd        sorted naturally, .pcd / .bin / .ply
+    scans/poses/0.txt ...       one 3x4 or 4x4 pose per scan, or
+    scans/poses.txt             KITTI (12 numbers a line), or a TUM / TIERS csv file
+
+Every scan is projected with ONE geometry for the whole folder, fitted to a few scans spread
+over the recording (ring medians when the clouds have a ``ring`` field, else the elevation
+histogram), so all frames share rows and columns.
+
+Scan stamps, in order of preference: a KITTI ``timestamps.txt`` (dates) or ``times.txt``
+(seconds) beside the clouds or one folder up; file names that are stamps (seconds with a
+decimal point, or integer ms / us / ns since the epoch); else ``index / frequency_hz`` (10 Hz
+unless told), i.e. nominal. Column timestamps are nominal too: column m at m / (W * f).
+Poses without stamps (KITTI, per-scan files) must number exactly one per scan; a stamped file
+(TUM, TIERS) is matched by stamp, or one-to-one when the scans have only nominal stamps and the
+counts agree.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+
+from lidarenh.errors import LidarEnhError, fail
+from lidarenh.io.clouds import CLOUD_SUFFIXES, cloud_xyz, read_cloud
+from lidarenh.io.frame import LidarFrame
+from lidarenh.io.paths import natural_sorted
+from lidarenh.io.trajectory import Trajectory, detect_format, read_trajectory
+from lidarenh.sensor.geometry import SensorGeometry
+from lidarenh.sensor.projection import fit_geometry, project_unorganized
+
+CLOUD_SUBFOLDERS = ("clouds", "velodyne", "velodyne_points/data", "pointclouds", "pcd", "points",
+                    "lidar")
+POSE_NAMES = ("poses", "poses.txt", "poses_kitti.txt", "groundtruth.txt", "ground_truth.txt",
+              "gt.txt", "trajectory.txt", "poses.tum", "groundtruth.csv", "ground_truth.csv")
+# Source fields -> LidarFrame channel (first match wins).
+CHANNEL_FIELDS = {
+    "signal": ("intensity", "signal", "i"),
+    "reflectivity": ("reflectivity",),
+    "near_ir": ("ambient", "near_ir", "nearir", "noise"),
+}
+
+
+class CloudFolderRecording:
+    """Scans of a folder of point cloud files, as lidar images with a shared geometry."""
+
+    def __init__(self, path: Path, files: list[Path], geometry: SensorGeometry,
+                 stamps_ns: np.ndarray, stamps_source: str,
+                 ground_truth: Trajectory | None = None, poses_source: str = "",
+                 min_range: float = 0.0):
+        self.path = path
+        self.files = files
+        self.geometry = geometry
+        self.stamps_ns = stamps_ns
+        self.stamps_source = stamps_source
+        self.ground_truth = ground_truth
+        self.poses_source = poses_source
+        self.min_range = min_range
+        self._fields: tuple[str, ...] | None = None
+
+    def __len__(self) -> int:
+        return len(self.files)
+
+    def __iter__(self) -> Iterator[LidarFrame]:
+        for i in range(len(self)):
+            yield self[i]
+
+    def __getitem__(self, index: int) -> LidarFrame:
+        if not -len(self) <= index < len(self):
+            raise IndexError(f"scan {index} of a recording with {len(self)} scans")
+        index %= len(self)
+        file = self.files[index]
+        points = read_cloud(file)
+        xyz = cloud_xyz(points, file)
+        names = points.dtype.names
+        ring = points["ring"] if "ring" in names else None
+        projection = project_unorganized(xyz, ring=ring, geometry=self.geometry,
+                                         min_range=self.min_range)
+        channels = {}
+        for channel, candidates in CHANNEL_FIELDS.items():
+            field = next((n for n in candidates if n in names), None)
+            if field is not None and points.dtype[field].shape == ():
+                channels[channel] = projection.gather(points[field].astype(np.float32))
+        w, f = self.geometry.W, self.geometry.frequency_hz
+        return LidarFrame(
+            range=projection.range,
+            xyz=projection.xyz,
+            point_index=projection.point_index,
+            timestamps=np.arange(w, dtype=np.float64) / (w * f),
+            stamp_ns=int(self.stamps_ns[index]),
+            geometry=self.geometry,
+            source=str(file),
+            index=index,
+            points=points,
+            **channels,
+        )
+
+    def fields(self) -> tuple[str, ...]:
+        """Field names of the first cloud (all scans of a folder are assumed alike)."""
+        if self._fields is None:
+            self._fields = read_cloud(self.files[0]).dtype.names
+        return self._fields
+
+    def describe(self) -> dict:
+        """Facts for ``lidarenh info``."""
+        names = self.fields()
+        present = ["range"] + [c for c, cands in CHANNEL_FIELDS.items()
+                               if any(n in names for n in cands)]
+        gt = self.ground_truth
+        return {
+            "format": f"folder of {len(self)} {self.files[0].suffix} point clouds",
+            "layout": "unorganized clouds, spherical projection",
+            "sensor": f"{self.geometry.model} ({self.geometry.source})",
+            "fields": list(names),
+            "channels_present": present,
+            "channels_absent": [c for c in ("range", "signal", "near_ir", "reflectivity")
+                                if c not in present],
+            "stagger": "none (spherical projection: zero shift per row)",
+            "stamps": self.stamps_source,
+            "ground_truth": None if gt is None else {
+                "source": self.poses_source,
+                "poses": len(gt),
+                "span_s": float((gt.stamps_ns[-1] - gt.stamps_ns[0]) * 1e-9),
+            },
+            "topics": None,
+        }
+
+
+def open_cloud_folder(
+    path: str | Path,
+    *,
+    poses: str | Path | None = None,
+    rows: int | None = None,
+    columns: int | None = None,
+    frequency_hz: float = 10.0,
+    gt_tolerance_s: float = 0.05,
+    min_range: float = 0.0,
+    fit_scans: int = 8,
+) -> CloudFolderRecording:
+    """Open a folder of point cloud files (or one cloud file) as a recording.
+
+    Args:
+        path: the folder (or a subfolder such as ``clouds/`` is looked for inside), or a
+            single ``.pcd`` / ``.bin`` / ``.ply`` file.
+        poses: ground-truth side file or per-scan pose folder; None looks beside the clouds
+            (``POSE_NAMES`` in the folder and one level up).
+        rows, columns: image size; None = estimated from the data.
+        frequency_hz: scan rate for nominal stamps and column timestamps.
+        gt_tolerance_s: how far a scan stamp may be from a stamped pose file's span.
+        min_range: metres; nearer points are left out of the images.
+        fit_scans: how many scans, spread over the folder, the beam fit uses.
+
+    Raises:
+        LidarEnhError: no such path, no cloud files, an unreadable cloud, or poses that do not
+            match the scans.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise fail(path, "a folder of point clouds or a cloud file", "no such path")
+    cloud_dir, files = find_cloud_files(path)
+    stamps, stamps_source = _scan_stamps(cloud_dir, files, frequency_hz)
+    pick = np.unique(np.linspace(0, len(files) - 1, min(fit_scans, len(files))).round())
+    sample = [read_cloud(files[int(i)]) for i in pick]
+    ring = None
+    if all("ring" in s.dtype.names for s in sample):
+        ring = np.concatenate([s["ring"] for s in sample])
+    xyz = np.concatenate([cloud_xyz(s, files[int(i)]) for s, i in zip(sample, pick, strict=True)])
+    geometry = fit_geometry(xyz, ring=ring, rows=rows, columns=columns,
+                            frequency_hz=frequency_hz, scans=len(sample))
+    pose_path = Path(poses) if poses is not None else find_poses(path, cloud_dir)
+    ground_truth, stamps = None, stamps
+    if pose_path is not None:
+        ground_truth, stamps = _match_poses(pose_path, stamps, stamps_source, gt_tolerance_s,
+                                            frequency_hz)
+    return CloudFolderRecording(path, files, geometry, stamps, stamps_source, ground_truth,
+                                str(pose_path or ""), min_range)
+
+
+def find_cloud_files(path: Path) -> tuple[Path, list[Path]]:
+    """The folder holding the clouds and its cloud files, naturally sorted."""
+    if path.is_file():
+        if path.suffix.lower() not in CLOUD_SUFFIXES:
+            raise fail(path, "a point cloud file (.pcd, .bin, .ply)", f"suffix {path.suffix!r}")
+        return path.parent, [path]
+    candidates = [path, *(path / sub for sub in CLOUD_SUBFOLDERS)]
+    candidates += sorted(p for p in path.iterdir() if p.is_dir() and p not in candidates)
+    for folder in candidates:
+        if folder.is_dir():
+            files = [p for p in folder.iterdir()
+                     if p.is_file() and p.suffix.lower() in CLOUD_SUFFIXES]
+            if files:
+                return folder, natural_sorted(files)
+    entries = sorted(p.name for p in path.iterdir())
+    if not entries:
+        raise fail(path, "point cloud files (.pcd, .bin, .ply)", "an empty folder")
+    shown = ", ".join(entries[:5]) + (", ..." if len(entries) > 5 else "")
+    raise fail(path, "point cloud files (.pcd, .bin, .ply)", f"only {shown}")
+
+
+def find_poses(path: Path, cloud_dir: Path) -> Path | None:
+    """The first ground-truth file or pose folder named in ``POSE_NAMES`` beside the clouds."""
+    for folder in dict.fromkeys([cloud_dir, path if path.is_dir() else cloud_dir,
+                                 cloud_dir.parent]):
+        for name in POSE_NAMES:
+            candidate = folder / name
+            if candidate.is_file() or (candidate.is_dir() and any(candidate.glob("*.txt"))):
+                return candidate
+    return None
+
+
+def _scan_stamps(cloud_dir: Path, files: list[Path], frequency_hz: float):
+    """(N,) int64 scan stamps and a phrase saying where they came from."""
+    for folder in (cloud_dir, cloud_dir.parent):
+        for name in ("timestamps.txt", "times.txt"):
+            side = folder / name
+            if side.is_file():
+                stamps = _read_stamp_file(side)
+                if len(stamps) != len(files):
+                    raise fail(side, f"one stamp per scan ({len(files)})", f"{len(stamps)} stamps")
+                return stamps, f"from {side.name}"
+    from_names = [_stamp_from_name(f.stem) for f in files]
+    if all(s is not None for s in from_names):
+        stamps = np.array(from_names, dtype=np.int64)
+        if len(stamps) == 1 or np.all(np.diff(stamps) > 0):
+            return stamps, "from the file names"
+    nominal = np.round(np.arange(len(files)) * (1e9 / frequency_hz)).astype(np.int64)
+    return nominal, f"nominal (index / {frequency_hz:g} Hz; the files carry no stamps)"
+
+
+def _read_stamp_file(path: Path) -> np.ndarray:
+    """KITTI raw ``2011-09-26 13:02:25.964389445`` lines or KITTI odometry seconds."""
+    stamps = []
+    for line in path.read_text().split("\n"):
+        line = line.strip()
+        if not line:
+            continue
+        try:
+            if "-" in line[1:] and ":" in line:
+                day, _, frac = line.partition(".")
+                base = dt.datetime.strptime(day, "%Y-%m-%d %H:%M:%S")
+                base = base.replace(tzinfo=dt.timezone.utc)
+                stamps.append(int(base.timestamp()) * 10**9 + int((frac + "0" * 9)[:9]))
+            else:
+                stamps.append(int(round(float(line) * 1e9)))
+        except ValueError:
+            raise fail(path, "one stamp per line (seconds or a date)", f"{line[:40]!r}") from None
+    return np.array(stamps, dtype=np.int64)
+
+
+def _stamp_from_name(stem: str) -> int | None:
+    """ns since the epoch if the file name is a stamp: 1634567890.123 (s) or 13/16/19 digits."""
+    if stem.isdigit():
+        scale = {13: 10**6, 16: 10**3, 19: 1}.get(len(stem))
+        return int(stem) * scale if scale else None
+    whole, dot, frac = stem.partition(".")
+    if dot and whole.isdigit() and frac.isdigit() and len(whole) == 10:
+        return int(whole) * 10**9 + int((frac + "0" * 9)[:9])
+    return None
+
+
+def _match_poses(pose_path: Path, stamps: np.ndarray, stamps_source: str, tolerance_s: float,
+                 frequency_hz: float) -> tuple[Trajectory, np.ndarray]:
+    """Ground truth for the scans and the (possibly updated) scan stamps."""
+    trajectory = read_trajectory(pose_path, stamps_ns=None, frequency_hz=frequency_hz)
+    stamped = not (pose_path.is_dir() or _is_unstamped(pose_path))
+    if not stamped:
+        if len(trajectory) != len(stamps):
+            raise fail(pose_path, f"one pose per scan ({len(stamps)} scans)",
+                       f"{len(trajectory)} poses")
+        return Trajectory(stamps, trajectory.poses, frame=str(pose_path)), stamps
+    if stamps_source.startswith("nominal") and len(trajectory) == len(stamps):
+        # Scans without stamps, one stamped pose each: the poses date the scans.
+        return trajectory, trajectory.stamps_ns.copy()
+    try:
+        trajectory.at(stamps, tolerance_s)
+    except LidarEnhError as exc:
+        raise LidarEnhError(f"{pose_path}: poses do not cover the scans ({exc})") from None
+    return trajectory, stamps
+
+
+def _is_unstamped(path: Path) -> bool:
+    """True for KITTI-style files (12 or 16 numbers a line, or a 3-4 line matrix)."""
+    return detect_format(path) == "kitti"
