@@ -1,0 +1,212 @@
+"""`LidarImageDataModule`: recordings or prepared stores -> SR training and validation batches."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import lightning as L
+from torch.utils.data import DataLoader, Dataset
+
+from lidarenh.data.datasets import SRPairs
+from lidarenh.data.split import assign_split, parse_holdout
+from lidarenh.data.store import MANIFEST, PreparedStore, ScanRef, prepare_store
+from lidarenh.errors import ConfigError
+from lidarenh.io.frame import CHANNELS
+from lidarenh.preprocess.degrade import scale_factors
+from lidarenh.preprocess.normalize import ChannelNorm
+
+
+def default_store_dir(sources: list[str], simulate: dict | None) -> Path:
+    """``$XDG_CACHE_HOME/lidarenh/stores/<hash of the inputs>`` (~/.cache when unset)."""
+    key = json.dumps([sorted(str(Path(s).resolve()) for s in sources), simulate], sort_keys=True)
+    cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return cache / "lidarenh" / "stores" / hashlib.sha1(key.encode()).hexdigest()[:12]
+
+
+class LidarImageDataModule(L.LightningDataModule):
+    """Self-supervised SR batches from recordings, prepared stores and/or the simulator.
+
+    Each source is a prepared store (a folder with manifest.json) or a recording that
+    :func:`lidarenh.io.sources.open_recording` reads; recordings (and the simulated sequence)
+    are prepared once into ``store_dir/store`` and read memory-mapped by every worker.
+
+    Batches (dicts, see :class:`lidarenh.data.datasets.SRPairs`): ``lr`` (B, 1, h, w),
+    ``hr`` (B, 1, H, W), ``lr_mask``/``hr_mask`` bool, normalised units
+    (:attr:`normalization`), ``source`` (list[str]), ``index`` (B,). Training uses random
+    crops wrapping in azimuth; validation uses full scans (batched when they share a size).
+
+    Args:
+        sources: paths of recordings or prepared stores.
+        channel: ``"range"``, ``"signal"``, ``"near_ir"`` or ``"reflectivity"``.
+        scale: 2, 3 or 4.
+        degradation: ``"area"``, ``"beams"`` or ``"both"`` (see lidarenh.preprocess.degrade).
+        crop: (h, w) of training crops; None trains on full scans.
+        batch_size: training batch size (validation too when full scans share a size).
+        num_workers: DataLoader worker processes (persistent when > 0).
+        holdout: validation scans/recordings, e.g. ``["os1-128-city-3scans.bag:2",
+            "os0-128-lab-2scans:1"]`` or ``{"os1-128-city-3scans.bag": [2]}``.
+        val_fraction: tail fraction of every other recording used for validation.
+        store_dir: working folder: ``store/`` (prepared store) and ``sim/`` (simulated
+            sequences); default a cache folder named by a hash of the inputs.
+        simulate: keyword arguments of :func:`lidarenh.sim.simulate_sequence` (``scene``,
+            ``scans``, ``sensor``, ``seed``, ...): that sequence is simulated into
+            ``store_dir/sim`` when absent and used as one more source.
+        flip: random horizontal flips in training.
+        crops_per_scan: random crops per training scan per epoch.
+    """
+
+    def __init__(
+        self,
+        sources: list[str] | None = None,
+        channel: str = "range",
+        scale: int = 2,
+        degradation: str = "area",
+        crop: tuple[int, int] | None = (64, 256),
+        batch_size: int = 8,
+        num_workers: int = 2,
+        holdout: dict | list[str] | None = None,
+        val_fraction: float = 0.1,
+        store_dir: str | None = None,
+        simulate: dict | None = None,
+        flip: bool = True,
+        crops_per_scan: int = 8,
+    ) -> None:
+        super().__init__()
+        self.save_hyperparameters()
+        if channel not in CHANNELS:
+            raise ConfigError(f"channel {channel!r} is not one of {', '.join(CHANNELS)}")
+        self.factors = scale_factors(degradation, scale)  # validates scale and degradation
+        if not sources and not simulate:
+            raise ConfigError("data: expected sources or a simulate section, found neither")
+        self.sources = [str(s) for s in sources or []]
+        self.channel = channel
+        self.scale = scale
+        self.degradation = degradation
+        self.crop = None if crop is None else (int(crop[0]), int(crop[1]))
+        self.batch_size = batch_size
+        self.num_workers = num_workers
+        self.holdout = parse_holdout(holdout)
+        self.val_fraction = val_fraction
+        self.simulate = dict(simulate) if simulate else None
+        self.store_dir = Path(store_dir) if store_dir else default_store_dir(self.sources, simulate)
+        self.flip = flip
+        self.crops_per_scan = crops_per_scan
+        self.stores: list[PreparedStore] = []
+        self._splits: dict[str, list[tuple[int, ScanRef]]] = {}
+
+    # --- what the model needs to know --------------------------------------------------------
+    @property
+    def normalization(self) -> dict:
+        """The channel's normalisation constants, ``ChannelNorm.to_dict()`` (for checkpoints)."""
+        return ChannelNorm.for_channel(self.channel).to_dict()
+
+    @property
+    def scale_factors(self) -> tuple[int, int]:
+        """(row, column) factor from LR to HR: (k, k), or (k, 1) for ``beams``."""
+        return self.factors
+
+    # --- data preparation -------------------------------------------------------------------
+    def _recording_sources(self) -> list[str]:
+        recordings = [s for s in self.sources if not (Path(s) / MANIFEST).is_file()]
+        if self.simulate:
+            recordings.append(str(self._simulated()))
+        return recordings
+
+    def _simulated(self) -> Path:
+        """Path of the simulated sequence, simulating it first when it is not there."""
+        sim = dict(self.simulate or {})
+        scene, scans = sim.pop("scene", "road"), int(sim.pop("scans", 20))
+        name = "-".join(
+            [scene, f"{scans}scans", *(f"{k}{sim[k]}" for k in sorted(sim) if k != "out")]
+        )
+        out = Path(sim.pop("out", self.store_dir / "sim" / name))
+        if out.exists():
+            return out
+        from lidarenh.sim import simulate_sequence
+
+        # Simulate into a private folder and move it in when done: a killed run leaves no
+        # half-written sequence that a later run would take for complete.
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=".sim-tmp-", dir=out.parent))
+        try:
+            made = Path(simulate_sequence(scene, scans, out=tmp / out.name, **sim))
+            for item in tmp.iterdir():  # the bag and its ground-truth file beside it
+                if not (out.parent / item.name).exists():
+                    os.rename(item, out.parent / item.name)
+            return out.parent / made.name
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+    def prepare_data(self) -> None:
+        """Simulate (if asked) and prepare the recording sources; a no-op once done."""
+        recordings = self._recording_sources()
+        if recordings:
+            prepare_store(
+                recordings, self.store_dir / "store", holdout=None, val_fraction=0.0
+            )
+
+    def setup(self, stage: str | None = None) -> None:
+        """Open the stores and split their scans into train and validation."""
+        if self.stores:
+            return
+        paths = [Path(s) for s in self.sources if (Path(s) / MANIFEST).is_file()]
+        if self._recording_sources():
+            if not (self.store_dir / "store" / MANIFEST).is_file():
+                self.prepare_data()
+            paths.append(self.store_dir / "store")
+        self.stores = [PreparedStore(p) for p in paths]
+        recs = [(s, r) for s, store in enumerate(self.stores) for r in store.recordings]
+        labels = assign_split(
+            [(r.names, r.shape[0]) for _, r in recs], self.holdout, self.val_fraction
+        )
+        self._splits = {"train": [], "val": []}
+        for (s, rec), rec_labels in zip(recs, labels, strict=True):
+            for i, label in enumerate(rec_labels):
+                self._splits[label].append((s, ScanRef(rec.id, i)))
+
+    def scans(self, split: str) -> list[tuple[int, ScanRef]]:
+        """(store number, scan) pairs of ``"train"`` or ``"val"`` (after :meth:`setup`)."""
+        return list(self._splits.get(split, []))
+
+    # --- datasets and loaders ---------------------------------------------------------------
+    def make_dataset(self, split: str) -> Dataset:
+        """The dataset of one split; COLOR's module overrides this for colour pairs."""
+        train = split == "train"
+        return SRPairs(
+            self.stores,
+            self.scans(split),
+            self.channel,
+            self.scale,
+            self.degradation,
+            crop=self.crop if train else None,
+            flip=self.flip and train,
+            repeats=self.crops_per_scan if train else 1,
+        )
+
+    def _loader(self, dataset: Dataset, batch_size: int, shuffle: bool) -> DataLoader:
+        return DataLoader(
+            dataset,
+            batch_size=batch_size,
+            shuffle=shuffle,
+            drop_last=shuffle and len(dataset) >= batch_size,
+            num_workers=self.num_workers,
+            persistent_workers=self.num_workers > 0,
+        )
+
+    def train_dataloader(self) -> DataLoader:
+        dataset = self.make_dataset("train")
+        return self._loader(dataset, self.batch_size, shuffle=True)
+
+    def val_dataloader(self) -> DataLoader | list:
+        if not self.scans("val"):
+            return []
+        dataset = self.make_dataset("val")
+        # Full scans batch only when every validation recording has the same size.
+        shapes = {self.stores[s].recording(ref.recording).shape[1:] for s, ref in self.scans("val")}
+        batch = self.batch_size if len(shapes) == 1 else 1
+        return self._loader(dataset, batch, shuffle=False)

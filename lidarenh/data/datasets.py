@@ -1,0 +1,175 @@
+"""Self-supervised SR pairs from a prepared store: HR = a real image, LR = degrade(HR)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset
+
+from lidarenh.data.crop import crop_wrapped, random_crop_origin
+from lidarenh.data.store import PreparedStore, ScanRef
+from lidarenh.errors import ConfigError, LidarEnhError
+from lidarenh.preprocess.degrade import crop_to_multiple, degrade, scale_factors
+from lidarenh.preprocess.normalize import ChannelNorm
+
+# A random crop is drawn again (up to this many times) while it has fewer valid pixels than
+# `min_crop_valid`: the OS0 lab recording is ~75 % empty, and all-invalid crops teach nothing.
+CROP_TRIES = 10
+
+
+def check_channel(
+    stores: Sequence[PreparedStore], scans: Sequence[tuple[int, ScanRef]], channel: str
+) -> None:
+    """Raise LidarEnhError naming the recording file when one of `scans` lacks `channel`."""
+    for s, rec_id in {(s, ref.recording) for s, ref in scans}:
+        rec = stores[s].recording(rec_id)
+        if channel not in rec.channels:
+            raise LidarEnhError(
+                f"{rec.source}: channel {channel!r} is absent from this recording "
+                f"(it has {', '.join(rec.channels)})"
+            )
+
+
+class ScanCrops(Dataset):
+    """Base of the pair datasets: picks a scan, crops (wrapping in azimuth) and flips.
+
+    Subclasses (SR pairs here, colour pairs in COLOR's module) turn the cropped channel
+    images into the sample dict in :meth:`make_sample`.
+
+    Args:
+        stores: the stores the scans come from.
+        scans: (store number, scan) pairs.
+        crop: (h, w) HR crop, or None for full scans (trimmed to a multiple of `multiple`).
+        flip: mirror horizontally (reverse azimuth) with probability 0.5.
+        repeats: each scan appears this many times per epoch (a new random crop each time).
+        multiple: (row, column) multiple HR sizes must have (the degradation's factors).
+        min_crop_valid: fraction of valid pixels a random crop should reach (see CROP_TRIES).
+    """
+
+    def __init__(
+        self,
+        stores: Sequence[PreparedStore],
+        scans: Sequence[tuple[int, ScanRef]],
+        *,
+        crop: tuple[int, int] | None = None,
+        flip: bool = False,
+        repeats: int = 1,
+        multiple: tuple[int, int] = (1, 1),
+        min_crop_valid: float = 0.05,
+    ) -> None:
+        if not scans:
+            raise ConfigError("dataset has no scans (every scan is held out or the store is empty)")
+        self.stores = list(stores)
+        self.scans = list(scans)
+        self.crop = None if crop is None else (int(crop[0]), int(crop[1]))
+        self.flip = flip
+        self.repeats = max(1, int(repeats))
+        self.multiple = multiple
+        self.min_crop_valid = min_crop_valid
+        if self.crop is not None:
+            if self.crop[0] % multiple[0] or self.crop[1] % multiple[1]:
+                raise ConfigError(
+                    f"crop {self.crop[0]} x {self.crop[1]} must be a multiple of {multiple[0]} "
+                    f"x {multiple[1]} (the degradation's scale)"
+                )
+            for s, rec_id in {(s, ref.recording) for s, ref in self.scans}:
+                rec = self.stores[s].recording(rec_id)
+                _, h, w = rec.shape
+                if self.crop[0] > h or self.crop[1] > w:
+                    raise ConfigError(
+                        f"{rec.source}: crop {self.crop[0]} x {self.crop[1]} is larger than its "
+                        f"{h} x {w} scans; choose a smaller crop"
+                    )
+
+    def __len__(self) -> int:
+        return len(self.scans) * self.repeats
+
+    def window(self, item: int, channels: Sequence[str], valid_of: str) -> dict:
+        """Crop the `channels` of scan `item` at one random place (or take the full scan).
+
+        Returns:
+            ``{channel: (h, w) float32, f"{channel}_valid": (h, w) bool, "ref": ScanRef,
+            "store": int}``; the crop is placed so `valid_of`'s mask is not nearly empty.
+        """
+        s, ref = self.scans[item % len(self.scans)]
+        store = self.stores[s]
+        images = {c: store.image(ref, c) for c in channels}
+        images.update({f"{c}_valid": store.valid(ref, c) for c in channels})
+        if self.crop is None:
+            out = {k: crop_to_multiple(v, self.multiple) for k, v in images.items()}
+        else:
+            mask = images[f"{valid_of}_valid"]
+            for _ in range(CROP_TRIES):
+                row0, col0 = random_crop_origin(mask.shape, self.crop)
+                if crop_wrapped(mask, row0, col0, self.crop).mean() >= self.min_crop_valid:
+                    break
+            out = {k: crop_wrapped(v, row0, col0, self.crop) for k, v in images.items()}
+        if self.flip and bool(torch.rand(()) < 0.5):
+            out = {k: v[:, ::-1] for k, v in out.items()}
+        out = {k: np.array(v) for k, v in out.items()}  # own, writable copies, not map views
+        return {**out, "ref": ref, "store": s}
+
+
+class SRPairs(ScanCrops):
+    """(LR, HR) pairs of one channel, in normalised units, with validity masks.
+
+    Each sample is a dict:
+        ``hr`` (1, H, W) float32 and ``hr_mask`` (1, H, W) bool: the real image (crop);
+        ``lr`` (1, H/ky, W/kx) float32 and ``lr_mask`` bool: degrade(HR), degraded in sensor
+        units (photons and metres average linearly) and then normalised;
+        ``source`` (str, recording path), ``index`` (int, scan number in that recording),
+        ``recording`` (str, id in the store).
+    Invalid pixels are 0 in ``lr``/``hr``; only the masks say which they are.
+
+    Args:
+        channel: ``"range"``, ``"signal"``, ``"near_ir"`` or ``"reflectivity"``.
+        scale, degradation: see :func:`lidarenh.preprocess.degrade`.
+        norm: the channel's normalisation (default: its documented constants).
+        Others: see :class:`ScanCrops`.
+    """
+
+    def __init__(
+        self,
+        stores: Sequence[PreparedStore],
+        scans: Sequence[tuple[int, ScanRef]],
+        channel: str = "range",
+        scale: int = 2,
+        degradation: str = "area",
+        *,
+        crop: tuple[int, int] | None = None,
+        flip: bool = False,
+        repeats: int = 1,
+        norm: ChannelNorm | None = None,
+        min_crop_valid: float = 0.05,
+    ) -> None:
+        factors = scale_factors(degradation, scale)
+        super().__init__(
+            stores, scans, crop=crop, flip=flip, repeats=repeats, multiple=factors,
+            min_crop_valid=min_crop_valid,
+        )
+        check_channel(self.stores, self.scans, channel)
+        self.channel = channel
+        self.scale = scale
+        self.degradation = degradation
+        self.norm = norm or ChannelNorm.for_channel(channel)
+
+    def __getitem__(self, item: int) -> dict:
+        w = self.window(item, [self.channel], self.channel)
+        hr = torch.from_numpy(w[self.channel])[None]  # (1, H, W) sensor units
+        hr_mask = torch.from_numpy(w[f"{self.channel}_valid"])[None]
+        lr, lr_mask = degrade(hr, hr_mask, self.scale, self.degradation)
+        rec = self.stores[w["store"]].recording(w["ref"].recording)
+        return {
+            "lr": self.norm(lr, lr_mask),
+            "hr": self.norm(hr, hr_mask),
+            "lr_mask": lr_mask,
+            "hr_mask": hr_mask,
+            "source": rec.source,
+            "index": w["ref"].index,
+            "recording": rec.id,
+        }
+
+
+__all__ = ["SRPairs", "ScanCrops", "check_channel"]

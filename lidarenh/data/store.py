@@ -1,0 +1,363 @@
+"""Prepared store: the frames of many recordings as memory-mappable arrays, for fast training.
+
+Layout of a store directory::
+
+    DIR/manifest.json                 sensor geometry, source fingerprints, channels, split
+    DIR/<recording id>/<channel>.npy        (N, H, W) float32, sensor units (range in metres)
+    DIR/<recording id>/<channel>_valid.npy  (N, H, W) bool, True = valid pixel
+
+Validity is per channel (:func:`channel_valid`): range and reflectivity are valid where the
+sensor got a return; signal and near-IR are light measured at every pixel, so they are also
+valid without a return wherever the sensor reported a value (sky, out-of-range walls).
+
+:func:`prepare_store` is idempotent (same inputs -> "up to date", nothing written) and atomic:
+it writes into ``DIR.tmp-<pid>-XXXX`` and renames that onto DIR only when complete, so an
+interrupted run leaves either no DIR or the previous valid store.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from lidarenh.data.fingerprint import fingerprint
+from lidarenh.data.split import Holdout, assign_split, parse_holdout
+from lidarenh.errors import LidarEnhError, fail
+from lidarenh.io.frame import CHANNELS, LidarFrame
+from lidarenh.io.recording import Recording
+from lidarenh.sensor.geometry import SensorGeometry
+
+STORE_FORMAT = 1
+MANIFEST = "manifest.json"
+
+
+def channel_valid(frame: LidarFrame, channel: str) -> np.ndarray:
+    """(H, W) bool validity of `channel` in `frame` (see the module docstring)."""
+    returned = frame.range > 0
+    if channel in ("signal", "near_ir"):
+        return returned | (frame.channel(channel) > 0)
+    frame.channel(channel)  # raises naming the file when the recording lacks it
+    return returned
+
+
+@dataclass(frozen=True)
+class ScanRef:
+    """One scan of a prepared store: recording id and scan index."""
+
+    recording: str
+    index: int
+
+
+@dataclass
+class StoredRecording:
+    """Manifest entry of one recording.
+
+    Attributes:
+        id: folder name inside the store, e.g. ``"00-os1-128-city-3scans"``.
+        source: absolute path the frames were read from.
+        names: names a hold-out may use (file name, stem, id).
+        shape: (N, H, W).
+        channels: channels stored, canonical order; `absent` the ones the recording lacks.
+        split: per-scan ``"train"`` / ``"val"``.
+        stamps_ns: per-scan stamps.
+        geometry: plain dict of the SensorGeometry (see :meth:`SensorGeometry.to_dict`).
+    """
+
+    id: str
+    source: str
+    names: list[str]
+    shape: tuple[int, int, int]
+    channels: list[str]
+    absent: list[str]
+    split: list[str]
+    stamps_ns: list[int]
+    geometry: dict
+    fingerprint: dict
+
+    @property
+    def sensor(self) -> SensorGeometry:
+        return SensorGeometry.from_dict(self.geometry)
+
+    def to_dict(self) -> dict:
+        return {**self.__dict__, "shape": list(self.shape)}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> StoredRecording:
+        return cls(**{**d, "shape": tuple(d["shape"])})
+
+
+class PreparedStore:
+    """Read side of a store; arrays are memory-mapped lazily, once per process.
+
+    Pickles without its open maps, so DataLoader workers each map the files themselves.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        manifest = self.path / MANIFEST
+        if not manifest.is_file():
+            raise fail(self.path, "a prepared store (a folder with manifest.json)", "no manifest")
+        try:
+            self.manifest = json.loads(manifest.read_text())
+            self.recordings = [StoredRecording.from_dict(r) for r in self.manifest["recordings"]]
+        except (ValueError, KeyError, TypeError) as exc:
+            raise fail(manifest, "a lidarenh store manifest", f"unreadable JSON ({exc})") from None
+        if self.manifest.get("format") != STORE_FORMAT:
+            raise fail(
+                manifest, f"store format {STORE_FORMAT}", f"format {self.manifest.get('format')}"
+            )
+        self._by_id = {r.id: r for r in self.recordings}
+        self._maps: dict[tuple[str, str], np.ndarray] = {}
+
+    def __getstate__(self) -> dict:
+        return {**self.__dict__, "_maps": {}}
+
+    def __len__(self) -> int:
+        return sum(r.shape[0] for r in self.recordings)
+
+    def recording(self, rec_id: str) -> StoredRecording:
+        return self._by_id[rec_id]
+
+    def scans(self, split: str | None = None) -> list[ScanRef]:
+        """Every scan, or those of one split (``"train"`` / ``"val"``), in store order."""
+        return [
+            ScanRef(r.id, i)
+            for r in self.recordings
+            for i, s in enumerate(r.split)
+            if split is None or s == split
+        ]
+
+    def image(self, ref: ScanRef, channel: str) -> np.ndarray:
+        """(H, W) float32 read-only view, sensor units (range in metres)."""
+        return self._array(ref.recording, channel)[ref.index]
+
+    def valid(self, ref: ScanRef, channel: str) -> np.ndarray:
+        """(H, W) bool read-only view, True = valid pixel of `channel`."""
+        return self._array(ref.recording, f"{channel}_valid")[ref.index]
+
+    def _array(self, rec_id: str, name: str) -> np.ndarray:
+        key = (rec_id, name)
+        if key not in self._maps:
+            rec = self._by_id[rec_id]
+            channel = name.removesuffix("_valid")
+            if channel not in rec.channels:
+                raise LidarEnhError(
+                    f"{rec.source}: channel {channel!r} is absent from this recording "
+                    f"(it has {', '.join(rec.channels)})"
+                )
+            self._maps[key] = np.load(self.path / rec_id / f"{name}.npy", mmap_mode="r")
+        return self._maps[key]
+
+
+def prepare_store(
+    sources: Sequence[str | Path | Recording],
+    out: str | Path,
+    *,
+    holdout: str | Sequence[str] | dict | None = None,
+    val_fraction: float = 0.0,
+    overwrite: bool = False,
+    progress: bool = True,
+) -> Path:
+    """Write the frames of `sources` into a prepared store at `out`; returns `out`.
+
+    Args:
+        sources: recording paths (anything :func:`lidarenh.io.sources.open_recording` reads)
+            or already opened recordings.
+        out: store directory. An existing store of other inputs is rebuilt; an existing
+            folder that is not a store is refused.
+        holdout: scans/recordings for validation (see :mod:`lidarenh.data.split`).
+        val_fraction: tail fraction of each other recording for validation.
+        overwrite: rebuild even when the store is up to date.
+        progress: show a rich progress bar.
+    """
+    from rich.console import Console
+
+    console = Console(stderr=True, quiet=not progress, soft_wrap=True)
+    out = Path(out)
+    held = parse_holdout(holdout)
+    entries = [_source_entry(s) for s in sources]
+    if not entries:
+        raise LidarEnhError("prepare: expected at least one source, found none")
+    _clean_stale(out)
+    old = _existing_manifest(out)
+    prints = [e[2] for e in entries]
+    if old is not None and not overwrite and _same_sources(old, prints):
+        recs = [StoredRecording.from_dict(r) for r in old["recordings"]]
+        split = assign_split([(r.names, r.shape[0]) for r in recs], held, val_fraction)
+        if split == [r.split for r in recs]:
+            console.print(f"store {out} is up to date ({sum(len(s) for s in split)} scans)")
+            return out
+        for rec, labels in zip(recs, split, strict=True):
+            rec.split = labels
+        _write_manifest(out, _manifest(recs, held, val_fraction))
+        console.print(f"store {out}: split updated, arrays unchanged")
+        return out
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f"{out.name}.tmp-{os.getpid()}-", dir=out.parent))
+    try:
+        recs = [
+            _write_recording(tmp, i, src, path, fp, console)
+            for i, (src, path, fp) in enumerate(entries)
+        ]
+        split = assign_split([(r.names, r.shape[0]) for r in recs], held, val_fraction)
+        for rec, labels in zip(recs, split, strict=True):
+            rec.split = labels
+        _write_manifest(tmp, _manifest(recs, held, val_fraction))
+        _swap_into_place(tmp, out)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+    console.print(f"store {out}: {sum(r.shape[0] for r in recs)} scans written")
+    return out
+
+
+def _source_entry(source: str | Path | Recording) -> tuple[object, Path, dict]:
+    path = Path(source.path if isinstance(source, Recording) else source).resolve()
+    if not path.exists():
+        raise fail(path, "a recording (bag, pcap, osf or folder of clouds)", "no such file")
+    return source, path, fingerprint(path)
+
+
+def _write_recording(
+    root: Path, i: int, source: object, path: Path, fp: dict, console
+) -> StoredRecording:
+    from rich.progress import Progress
+
+    if isinstance(source, Recording):
+        rec = source
+    else:
+        from lidarenh.io.sources import open_recording
+
+        rec = open_recording(path)
+    n = len(rec)
+    if n == 0:
+        raise fail(path, "at least one scan", "none")
+    rec_id = f"{i:02d}-{path.name.split('.')[0]}"
+    folder = root / rec_id
+    folder.mkdir()
+    arrays: dict[str, np.ndarray] = {}
+    stamps: list[int] = []
+    channels: list[str] = []
+    with Progress(console=console, transient=True) as bar:
+        task = bar.add_task(f"{path.name}", total=n)
+        for k in range(n):
+            frame = rec[k].validate()
+            if k == 0:
+                channels = frame.channels_present()
+                for c in channels:
+                    arrays[c] = _open(folder / f"{c}.npy", np.float32, (n, *frame.shape))
+                    arrays[f"{c}_valid"] = _open(folder / f"{c}_valid.npy", bool, (n, *frame.shape))
+            elif frame.channels_present() != channels or frame.shape != arrays["range"].shape[1:]:
+                raise fail(
+                    path,
+                    f"every scan with channels {channels} of size {arrays['range'].shape[1:]}",
+                    f"scan {k} with {frame.channels_present()} of size {frame.shape}",
+                )
+            for c in channels:
+                arrays[c][k] = frame.channel(c)
+                arrays[f"{c}_valid"][k] = channel_valid(frame, c)
+            stamps.append(int(frame.stamp_ns))
+            bar.advance(task)
+    for a in arrays.values():
+        a.flush()
+    del arrays
+    return StoredRecording(
+        id=rec_id,
+        source=str(path),
+        names=sorted({path.name, path.name.split(".")[0], path.stem, rec_id}),
+        shape=(n, rec.geometry.H, rec.geometry.W),
+        channels=channels,
+        absent=[c for c in CHANNELS if c not in channels],
+        split=["train"] * n,
+        stamps_ns=stamps,
+        geometry=rec.geometry.to_dict(),
+        fingerprint=fp,
+    )
+
+
+def _open(path: Path, dtype, shape: tuple[int, ...]) -> np.ndarray:
+    return np.lib.format.open_memmap(path, mode="w+", dtype=dtype, shape=shape)
+
+
+def _manifest(recs: list[StoredRecording], held: Holdout, val_fraction: float) -> dict:
+    from lidarenh import __version__
+
+    return {
+        "format": STORE_FORMAT,
+        "lidarenh_version": __version__,
+        "holdout": held,
+        "val_fraction": val_fraction,
+        "recordings": [r.to_dict() for r in recs],
+    }
+
+
+def _write_manifest(folder: Path, manifest: dict) -> None:
+    tmp = folder / f"{MANIFEST}.tmp-{os.getpid()}"
+    tmp.write_text(json.dumps(manifest, indent=1))
+    os.replace(tmp, folder / MANIFEST)  # atomic: readers see the old or the new manifest
+
+
+def _existing_manifest(out: Path) -> dict | None:
+    if not out.exists():
+        return None
+    if not out.is_dir() or not (out / MANIFEST).is_file():
+        if out.is_dir() and not any(out.iterdir()):
+            out.rmdir()
+            return None
+        raise fail(out, "an empty folder or a prepared store to (re)write", "other content")
+    try:
+        manifest = json.loads((out / MANIFEST).read_text())
+    except ValueError:
+        return {}
+    return manifest if manifest.get("format") == STORE_FORMAT else {}
+
+
+def _same_sources(manifest: dict, prints: list[dict]) -> bool:
+    return [r["fingerprint"] for r in manifest.get("recordings", [])] == prints
+
+
+def _swap_into_place(tmp: Path, out: Path) -> None:
+    """Rename the finished `tmp` onto `out`; a crash in between leaves `out` absent, not torn."""
+    old = None
+    if out.exists():
+        old = out.with_name(f"{out.name}.old-{os.getpid()}-{tmp.name.rsplit('-', 1)[-1]}")
+        os.rename(out, old)
+    os.rename(tmp, out)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def _clean_stale(out: Path) -> None:
+    """Tidy up after killed runs (``DIR.tmp-<pid>-*`` / ``DIR.old-<pid>-*`` whose pid is gone).
+
+    A half-written tmp folder is deleted; an old store whose replacement never got renamed
+    into place is put back as DIR.
+    """
+    if not out.parent.is_dir():
+        return
+    for p in out.parent.glob(f"{out.name}.*-*-*"):
+        kind, _, rest = p.name[len(out.name) + 1 :].partition("-")
+        pid = rest.split("-", 1)[0]
+        if kind not in ("tmp", "old") or not pid.isdigit() or _alive(int(pid)):
+            continue
+        if kind == "old" and not out.exists() and (p / MANIFEST).is_file():
+            os.rename(p, out)
+        else:
+            shutil.rmtree(p, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True

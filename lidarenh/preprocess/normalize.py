@@ -1,0 +1,140 @@
+"""Per-channel normalisation of lidar images into the units networks train in.
+
+Every channel maps sensor units to roughly [0, 1] by one invertible formula,
+``y = f(x) / f(scale)``:
+
+========== ========= ========= ===================================================================
+channel    f         scale     why
+========== ========= ========= ===================================================================
+range      identity  100 m     metres stay metres up to one factor, so range MAE converts back
+                               exactly; Ouster OS0/OS1 returns rarely pass 100 m (the city
+                               recording's 99.9th percentile is 74 m), farther ones map above 1.
+signal     log1p     8192      photon counts are heavy-tailed (median ~60-2000, 99.9th percentile
+                               ~5500-6500 on the OS0 recordings): log keeps dark texture apart.
+near_ir    log1p     65535     ambient light spans the full 16 bits (2 900 outdoors at night,
+                               58 000 under indoor lamps at the 99.9th percentile).
+reflectivity log1p   255       calibrated reflectivity is 8-bit (0-100 Lambertian, 101-255
+                               retro-reflectors); log stops retro-reflectors from flattening the
+                               rest.
+========== ========= ========= ===================================================================
+
+The constants are fixed rather than fitted to the training data so that checkpoints trained on
+different recordings (or fine-tuned from another sensor) share one unit; they are stored in every
+checkpoint through :meth:`ChannelNorm.to_dict`. Nothing is clipped, so the mapping is exactly
+invertible. Which pixels are valid is never encoded in the values: masks travel beside the
+images, and masked-out pixels are set to 0 here only so outputs are deterministic.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+
+from lidarenh.errors import ConfigError
+
+# channel -> (transform, scale in sensor units); see the module docstring for the reasons.
+DEFAULT_NORMS: dict[str, tuple[str, float]] = {
+    "range": ("linear", 100.0),
+    "signal": ("log1p", 8192.0),
+    "near_ir": ("log1p", 65535.0),
+    "reflectivity": ("log1p", 255.0),
+}
+TRANSFORMS = ("linear", "log1p")
+
+
+def _check(transform: str, scale: float) -> None:
+    if transform not in TRANSFORMS:
+        raise ConfigError(f"normalisation transform {transform!r} is not one of {TRANSFORMS}")
+    if not scale > 0:
+        raise ConfigError(f"normalisation scale must be positive, found {scale}")
+
+
+def _denominator(transform: str, scale: float) -> float:
+    return math.log1p(scale) if transform == "log1p" else float(scale)
+
+
+def normalize(
+    image: torch.Tensor,
+    transform: str,
+    scale: float,
+    mask: torch.Tensor | None = None,
+) -> torch.Tensor:
+    """Sensor units -> normalised units, ``f(x) / f(scale)``.
+
+    Args:
+        image: (*, H, W) float tensor in sensor units (metres for range), >= 0.
+        transform: ``"linear"`` (f = identity) or ``"log1p"``.
+        scale: sensor value that maps to 1.
+        mask: optional (*, H, W) bool, True = valid; invalid pixels come out as 0.
+
+    Returns:
+        Tensor of the same shape and dtype as `image`.
+    """
+    _check(transform, scale)
+    x = image.clamp_min(0)  # negative sensor values do not exist; log1p needs x > -1
+    y = (torch.log1p(x) if transform == "log1p" else x) / _denominator(transform, scale)
+    return y if mask is None else y * mask
+
+
+def denormalize(
+    image: torch.Tensor,
+    transform: str,
+    scale: float,
+    mask: torch.Tensor | None = None,
+) -> torch.Tensor:
+    """Inverse of :func:`normalize`: normalised units -> sensor units (metres for range)."""
+    _check(transform, scale)
+    y = image * _denominator(transform, scale)
+    x = torch.expm1(y) if transform == "log1p" else y
+    return x if mask is None else x * mask
+
+
+class ChannelNorm(nn.Module):
+    """Normalisation of one channel as a module; ``forward`` normalises, ``inverse`` undoes it.
+
+    Holds no trainable state; :meth:`to_dict` / :meth:`from_dict` carry it through checkpoints.
+
+    Example:
+        >>> norm = ChannelNorm.for_channel("range")
+        >>> norm(torch.tensor([[50.0]]))
+        tensor([[0.5000]])
+    """
+
+    def __init__(self, channel: str, transform: str, scale: float) -> None:
+        super().__init__()
+        _check(transform, scale)
+        self.channel = channel
+        self.transform = transform
+        self.scale = float(scale)
+
+    @classmethod
+    def for_channel(cls, channel: str, scale: float | None = None) -> ChannelNorm:
+        """The documented default for `channel`, optionally with another `scale`."""
+        if channel not in DEFAULT_NORMS:
+            raise ConfigError(
+                f"unknown channel {channel!r}: expected one of {', '.join(DEFAULT_NORMS)}"
+            )
+        transform, default_scale = DEFAULT_NORMS[channel]
+        return cls(channel, transform, default_scale if scale is None else scale)
+
+    def forward(self, image: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
+        """(*, H, W) sensor units -> normalised units; see :func:`normalize`."""
+        return normalize(image, self.transform, self.scale, mask)
+
+    def inverse(self, image: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
+        """(*, H, W) normalised units -> sensor units; see :func:`denormalize`."""
+        return denormalize(image, self.transform, self.scale, mask)
+
+    def to_dict(self) -> dict:
+        """Plain-JSON form, e.g. ``{"channel": "range", "transform": "linear", "scale": 100.0}``."""
+        return {"channel": self.channel, "transform": self.transform, "scale": self.scale}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> ChannelNorm:
+        """Inverse of :meth:`to_dict`."""
+        return cls(d["channel"], d["transform"], float(d["scale"]))
+
+    def extra_repr(self) -> str:
+        return f"channel={self.channel!r}, transform={self.transform!r}, scale={self.scale}"

@@ -1,0 +1,134 @@
+"""LidarImageDataModule and SRPairs: batches, masks, wrap-around crops, splits, config."""
+
+import numpy as np
+import pytest
+import torch
+
+from lidarenh.data.datamodule import LidarImageDataModule
+from lidarenh.data.datasets import SRPairs
+from lidarenh.data.store import PreparedStore, ScanRef, prepare_store
+from lidarenh.errors import ConfigError, LidarEnhError
+from lidarenh.preprocess.degrade import degrade
+from lidarenh.preprocess.normalize import ChannelNorm
+
+
+@pytest.fixture
+def store(synthetic, tmp_path):
+    recs = [synthetic("a.bag", n=4), synthetic("b.bag", n=2, seed=1, channels=("near_ir",))]
+    return prepare_store(recs, tmp_path / "store", progress=False)
+
+
+def test_batches_with_two_workers(store):
+    dm = LidarImageDataModule(
+        [str(store)], crop=(16, 128), batch_size=4, num_workers=2, holdout=["b.bag:1"],
+        val_fraction=0.25, crops_per_scan=2,
+    )
+    dm.prepare_data()
+    dm.setup("fit")
+    assert len(dm.scans("train")) == 4 and len(dm.scans("val")) == 2  # a:3 (tail), b:1
+    loader = dm.train_dataloader()
+    assert loader.persistent_workers and loader.num_workers == 2
+    batches = list(loader)
+    assert len(batches) == 2  # 4 scans x 2 crops / batch 4
+    b = batches[0]
+    assert b["hr"].shape == (4, 1, 16, 128) and b["lr"].shape == (4, 1, 8, 64)
+    assert b["hr_mask"].dtype == torch.bool and b["lr_mask"].shape == b["lr"].shape
+    assert (b["hr"][~b["hr_mask"]] == 0).all() and (b["hr"][b["hr_mask"]] > 0).all()
+    # range normalised by 100 m: the synthetic walls are 3-12.6 m
+    assert 0.02 < b["hr"][b["hr_mask"]].min() and b["hr"].max() < 0.13
+    val = next(iter(dm.val_dataloader()))
+    assert val["hr"].shape == (2, 1, 32, 512)  # full scans
+    assert sorted(zip(val["source"], val["index"].tolist(), strict=True)) == [
+        (str(store.parent / "a.bag"), 3),
+        (str(store.parent / "b.bag"), 1),
+    ]
+    assert dm.normalization == {"channel": "range", "transform": "linear", "scale": 100.0}
+
+
+def test_lr_is_degraded_hr_and_crop_wraps(store):
+    s = PreparedStore(store)
+    ds = SRPairs([s], [(0, ScanRef("00-a", 0))], "signal", 2, "area", crop=(8, 512))
+    torch.manual_seed(3)
+    sample = ds[0]
+    norm = ChannelNorm.for_channel("signal")
+    hr_units = norm.inverse(sample["hr"], sample["hr_mask"])
+    lr, lr_mask = degrade(hr_units, sample["hr_mask"], 2, "area")
+    torch.testing.assert_close(sample["lr"], norm(lr, lr_mask), rtol=1e-5, atol=1e-6)
+    assert torch.equal(sample["lr_mask"], lr_mask)
+    # a full-width crop is the scan rotated in azimuth: find the rotation and compare
+    full = s.image(ScanRef("00-a", 0), "signal")
+    hr = hr_units[0].numpy()
+    matches = [
+        (r, c) for r in range(full.shape[0] - 7) for c in range(512)
+        if np.allclose(np.roll(full[r : r + 8], -c, axis=1), hr, rtol=1e-4)
+    ]
+    assert len(matches) == 1
+
+
+def test_flip_reverses_azimuth(store):
+    s = PreparedStore(store)
+    plain = SRPairs([s], [(0, ScanRef("00-a", 1))], "range", crop=None, flip=False)[0]
+    flips = [SRPairs([s], [(0, ScanRef("00-a", 1))], "range", flip=True)[0] for _ in range(20)]
+    flipped = [f for f in flips if not torch.equal(f["hr"], plain["hr"])]
+    assert 0 < len(flipped) < 20
+    assert torch.equal(flipped[0]["hr"], plain["hr"].flip(-1))
+
+
+@pytest.mark.parametrize("mode,lr_shape", [("beams", (8, 512)), ("both", (10, 170))])
+def test_scale_and_modes_full_scans(store, mode, lr_shape):
+    s = PreparedStore(store)
+    scale = 4 if mode == "beams" else 3
+    sample = SRPairs([s], [(0, ScanRef("00-a", 0))], "range", scale, mode)[0]
+    assert sample["lr"].shape[1:] == lr_shape
+    assert sample["hr"].shape[1:] == (lr_shape[0] * scale, 512 if mode == "beams" else 510)
+
+
+def test_missing_channel_names_file_and_channel(store):
+    dm = LidarImageDataModule([str(store)], channel="reflectivity", num_workers=0, crop=(16, 64))
+    dm.setup("fit")
+    with pytest.raises(LidarEnhError, match=r"b\.bag: channel 'reflectivity' is absent"):
+        dm.train_dataloader()
+
+
+def test_bad_config():
+    with pytest.raises(ConfigError):
+        LidarImageDataModule(["x"], scale=5)
+    with pytest.raises(ConfigError):
+        LidarImageDataModule(["x"], channel="rgb")
+    with pytest.raises(ConfigError):
+        LidarImageDataModule(["x"], degradation="bicubic")
+
+
+def test_crop_too_big_or_not_multiple(store):
+    s = PreparedStore(store)
+    with pytest.raises(ConfigError, match="larger"):
+        SRPairs([s], [(0, r) for r in s.scans()], "range", crop=(64, 256))
+    with pytest.raises(ConfigError, match="multiple"):
+        SRPairs([s], [(0, r) for r in s.scans()], "range", 3, crop=(16, 128))
+
+
+def test_recordings_are_prepared_into_store_dir(synthetic, tmp_path):
+    a = synthetic("a.bag", n=2)
+    pytest.importorskip("lidarenh.io.sources")
+    dm = LidarImageDataModule([str(a.path)], store_dir=str(tmp_path / "work"), num_workers=0)
+    with pytest.raises(LidarEnhError):  # a text file is no recording
+        dm.prepare_data()
+
+
+def test_lightning_cli_config_schema(store):
+    from jsonargparse import ArgumentParser
+
+    parser = ArgumentParser()
+    parser.add_class_arguments(LidarImageDataModule, "data")
+    cfg = parser.parse_string(
+        "data:\n"
+        f"  sources: [{store}]\n"
+        "  channel: signal\n"
+        "  crop: [16, 64]\n"
+        "  holdout: [a.bag:1, 'b:0']\n"
+        "  simulate: {scene: road, scans: 4}\n"
+    )
+    init = parser.instantiate(cfg)
+    dm = init.data
+    assert dm.crop == (16, 64) and dm.holdout == {"a.bag": [1], "b": [0]}
+    assert dm.simulate == {"scene": "road", "scans": 4}
