@@ -1,0 +1,234 @@
+"""Turn one structured point cloud (fields by name) into a destaggered `LidarFrame`.
+
+Two shapes of cloud reach here: ORGANIZED Ouster clouds (H x W, either destaggered as
+ouster-ros >= 0.10 writes them, or staggered as ouster_example 2.x did), where every pixel's
+source point is known exactly; and UNORGANIZED clouds of any spinning lidar, which go through
+the spherical projection of :mod:`lidarenh.sensor.projection`.
+
+Channels come from the cloud's own fields (the driver's image topics are auto-exposed and
+square-rooted): ``intensity``/``signal`` -> signal, ``ambient``/``near_ir``/``noise`` ->
+near-IR, ``reflectivity`` -> reflectivity. A channel without a field is None.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lidarenh.errors import LidarEnhError
+from lidarenh.io.frame import LidarFrame
+from lidarenh.sensor.geometry import SensorGeometry
+
+# channel -> candidate field names, first match wins
+CHANNEL_FIELDS = {
+    "signal": ("signal", "intensity"),
+    "near_ir": ("near_ir", "ambient", "noise"),
+    "reflectivity": ("reflectivity", "reflec"),
+}
+TIME_FIELDS = ("t", "time", "timestamp", "offset_time", "time_offset")
+RING_FIELDS = ("ring", "channel", "laser_id", "line")
+
+
+def find_field(names: tuple[str, ...], candidates: tuple[str, ...]) -> str | None:
+    """The first of `candidates` among the cloud's field `names`, or None."""
+    return next((c for c in candidates if c in names), None)
+
+
+def channel_fields(names: tuple[str, ...]) -> dict[str, str | None]:
+    """channel -> the field it is read from (None when the cloud lacks it)."""
+    return {channel: find_field(names, options) for channel, options in CHANNEL_FIELDS.items()}
+
+
+def cloud_xyz(cloud: np.ndarray, where: str) -> np.ndarray:
+    """(..., 3) float32 x, y, z of a structured cloud; raises when a coordinate is missing."""
+    names = cloud.dtype.names or ()
+    missing = [n for n in "xyz" if n not in names]
+    if missing:
+        raise LidarEnhError(
+            f"{where}: expected a point cloud with x, y and z fields, found fields "
+            f"{', '.join(names) or 'none'}"
+        )
+    return np.stack([cloud["x"], cloud["y"], cloud["z"]], axis=-1).astype(np.float32)
+
+
+def range_field_m(cloud: np.ndarray) -> np.ndarray | None:
+    """The cloud's ``range`` field in metres (integer fields are mm, as Ouster writes them)."""
+    if "range" not in (cloud.dtype.names or ()):
+        return None
+    values = cloud["range"]
+    scale = 1e-3 if values.dtype.kind in "iu" else 1.0
+    return values.astype(np.float64) * scale
+
+
+def times_s(values: np.ndarray) -> np.ndarray:
+    """Per-point time field -> float64 seconds (integer fields are ns, float fields seconds)."""
+    scale = 1e-9 if values.dtype.kind in "iu" else 1.0
+    return values.astype(np.float64) * scale
+
+
+def returns_mask(xyz: np.ndarray, range_m: np.ndarray | None) -> np.ndarray:
+    """True where a point is a return: finite, not at the origin, and range > 0 if known."""
+    valid = np.isfinite(xyz).all(axis=-1) & (xyz != 0).any(axis=-1)
+    if range_m is not None:
+        valid &= range_m > 0
+    return valid
+
+
+def organized_frame(
+    cloud: np.ndarray,
+    geometry: SensorGeometry,
+    *,
+    staggered: bool,
+    stamp_ns: int,
+    source: str = "",
+    index: int = 0,
+) -> LidarFrame:
+    """LidarFrame of an organized Ouster cloud.
+
+    Args:
+        cloud: (H, W) structured array; x, y, z in metres (NaN or 0 = no return), optional
+            `range` (u32 mm), `t` (u32 ns from scan start) and channel fields.
+        geometry: the sensor, H x W as the cloud; its shifts say which point each pixel is.
+        staggered: True when cloud column j is measurement column j (ouster_example 2.x),
+            False when the cloud is already destaggered (ouster-ros >= 0.10).
+        stamp_ns: the cloud's header stamp.
+
+    Returns:
+        A LidarFrame whose pixel (r, c) holds source point ``r*W + (c - shift[r]) % W``
+        (staggered) or ``r*W + c`` (destaggered); ``point_index`` is -1 where there is no return.
+        ``points`` is the source cloud, flattened, with its original fields.
+    """
+    h, w = geometry.H, geometry.W
+    if cloud.shape != (h, w):
+        raise LidarEnhError(
+            f"{source or 'cloud'}: expected an organized {h} x {w} cloud for this sensor, "
+            f"found {cloud.shape[0]} x {cloud.shape[1]}"
+        )
+    flat = np.ascontiguousarray(cloud).reshape(-1)
+    mcol = geometry.measurement_columns()
+    rows = np.arange(h)[:, None]
+    src = rows * w + (mcol if staggered else np.arange(w)[None, :])  # (H, W) source point index
+    pix = flat[src]  # (H, W) structured, destaggered
+    xyz = cloud_xyz(pix, source)
+    rng = range_field_m(pix)
+    valid = returns_mask(xyz, rng)
+    if rng is None:  # reported range = distance from the beam origin + origin offset
+        rng = np.linalg.norm(xyz - geometry.ray_origins(), axis=-1) + geometry.beam_origin_m
+    xyz[~valid] = 0.0
+    names = cloud.dtype.names or ()
+    channels = {
+        channel: None if name is None else pix[name].astype(np.float32)
+        for channel, name in channel_fields(names).items()
+    }
+    return LidarFrame(
+        range=np.where(valid, rng, 0.0).astype(np.float32),
+        xyz=xyz,
+        point_index=np.where(valid, src, -1).astype(np.int64),
+        timestamps=_organized_column_times(cloud, geometry, staggered),
+        stamp_ns=int(stamp_ns),
+        geometry=geometry,
+        source=source,
+        index=index,
+        points=flat.copy(),
+        **channels,
+    )
+
+
+def _organized_column_times(cloud: np.ndarray, geometry: SensorGeometry, staggered: bool):
+    """(W,) float64 seconds from scan start per MEASUREMENT column."""
+    name = find_field(cloud.dtype.names or (), TIME_FIELDS)
+    if name is None:
+        return nominal_column_times(geometry)
+    t = times_s(cloud[name])
+    t_by_measurement = t if staggered else geometry.stagger(t)  # (H, W), column = m
+    # Every beam of a column fires at once; max ignores drivers that zero t for no-returns.
+    return t_by_measurement.max(axis=0)
+
+
+def nominal_column_times(geometry: SensorGeometry) -> np.ndarray:
+    """(W,) float64 seconds: column m at m / (W * frequency), for clouds without a time field."""
+    return np.arange(geometry.W, dtype=np.float64) / (geometry.W * geometry.frequency_hz)
+
+
+def unorganized_frame(
+    cloud: np.ndarray,
+    *,
+    geometry: SensorGeometry | None = None,
+    rows: int | None = None,
+    columns: int = 1024,
+    stamp_ns: int,
+    source: str = "",
+    index: int = 0,
+) -> LidarFrame:
+    """LidarFrame of an unorganized cloud by spherical projection (rows from ring or elevation).
+
+    Args:
+        cloud: (N,) structured array with x, y, z (m) and any of ring, t/time, intensity,
+            ambient/noise, reflectivity.
+        geometry: a geometry fitted on an earlier scan of the same recording, so all frames
+            share one image grid; None fits it from this scan.
+        rows, columns: image size when `geometry` is None (rows default: ring count / fit).
+
+    Returns:
+        LidarFrame with ``point_index`` into `cloud`; channels gathered through it.
+    """
+    from lidarenh.sensor.projection import project_unorganized
+
+    flat = np.ascontiguousarray(cloud).reshape(-1)
+    xyz = cloud_xyz(flat, source)
+    keep = returns_mask(xyz, range_field_m(flat))
+    kept = np.flatnonzero(keep)
+    if kept.size == 0:
+        raise LidarEnhError(f"{source or 'cloud'}: scan {index} has no valid point")
+    names = flat.dtype.names or ()
+    ring_name = find_field(names, RING_FIELDS)
+    ring = None if ring_name is None else flat[ring_name][kept].astype(np.int64)
+    proj = project_unorganized(
+        xyz[kept].astype(np.float64), ring=ring, rows=rows, columns=columns, geometry=geometry
+    )
+    hit = proj.point_index >= 0
+    point_index = np.where(hit, kept[np.where(hit, proj.point_index, 0)], -1).astype(np.int64)
+    safe = np.where(hit, point_index, 0)
+    channels = {}
+    for channel, name in channel_fields(names).items():
+        channels[channel] = None if name is None else np.where(
+            hit, flat[name][safe].astype(np.float32), np.float32(0)
+        )
+    geo = proj.geometry
+    return LidarFrame(
+        range=proj.range.astype(np.float32),
+        xyz=proj.xyz.astype(np.float32),
+        point_index=point_index,
+        timestamps=_unorganized_column_times(flat, point_index, geo),
+        stamp_ns=int(stamp_ns),
+        geometry=geo,
+        source=source,
+        index=index,
+        points=flat.copy(),
+        **channels,
+    )
+
+
+def _unorganized_column_times(flat: np.ndarray, point_index: np.ndarray, geometry) -> np.ndarray:
+    """(W,) float64 seconds from the scan's first point: mean time of each column's points.
+
+    Columns without a point are interpolated; without a time field, nominal times.
+    """
+    name = find_field(flat.dtype.names or (), TIME_FIELDS)
+    if name is None:
+        return nominal_column_times(geometry)
+    t = times_s(flat[name])
+    finite = np.isfinite(t)
+    if not finite.any():
+        return nominal_column_times(geometry)
+    t = t - t[finite].min()  # absolute (Hesai) or relative (Velodyne, Ouster) -> from scan start
+    w = geometry.W
+    hit = point_index >= 0
+    cols = np.broadcast_to(np.arange(w), point_index.shape)[hit]
+    values = t[point_index[hit]]
+    sums = np.bincount(cols, weights=values, minlength=w)
+    counts = np.bincount(cols, minlength=w)
+    have = counts > 0
+    if not have.any():
+        return nominal_column_times(geometry)
+    mean = sums[have] / counts[have]
+    return np.interp(np.arange(w), np.flatnonzero(have), mean).astype(np.float64)

@@ -1,0 +1,102 @@
+"""Open a bag with rosbags' AnyReader, turning every way that can fail into one sentence.
+
+rosbags raises its own errors for some damage and plain struct/Unicode/lz4/sqlite errors for
+others; none of them may reach the user. The checks here run before rosbags so the sentence
+can say what is wrong (no such path, not a bag at all, a truncated ROS1 file, a ROS2 folder
+without metadata.yaml).
+"""
+
+from __future__ import annotations
+
+import struct
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from lidarenh.errors import LidarEnhError, fail
+
+ROS1_MAGIC = b"#ROSBAG V2.0\n"
+EXPECTED = "a ROS1 .bag file or a ROS2 bag folder"
+
+
+def resolve_bag_path(path: Path) -> Path:
+    """The path rosbags wants: a .bag file or a ROS2 folder (given its yaml/db3/mcap too)."""
+    if not path.exists():
+        raise fail(path, EXPECTED, "no such file or folder")
+    if path.is_file() and (path.name == "metadata.yaml" or path.suffix in (".db3", ".mcap")):
+        if (path.parent / "metadata.yaml").is_file():
+            return path.parent
+        raise fail(path, "a ROS2 bag folder with metadata.yaml", f"a lone {path.suffix} file")
+    if path.is_dir() and not (path / "metadata.yaml").is_file():
+        raise fail(path, EXPECTED, "a folder without metadata.yaml")
+    return path
+
+
+def _ros1_problem(path: Path) -> str | None:
+    """Why a ROS1 file cannot be a readable bag, from its first bytes, or None if it may be."""
+    size = path.stat().st_size
+    with path.open("rb") as f:
+        head = f.read(4096)
+    if not head:
+        return "an empty file"
+    if not head.startswith(ROS1_MAGIC):
+        if head.startswith(b"#ROSBAG V1"):
+            return "a ROS1 bag of format 1.x (only 2.0 is read; run `rosbag fix` on it)"
+        return "a file that does not start with the ROS1 bag header (#ROSBAG V2.0)"
+    # The bag header record says where the index starts; past the end means truncated.
+    try:
+        header_len = struct.unpack_from("<i", head, len(ROS1_MAGIC))[0]
+        pos, end = len(ROS1_MAGIC) + 4, len(ROS1_MAGIC) + 4 + header_len
+        while pos < end:
+            field_len = struct.unpack_from("<i", head, pos)[0]
+            name, _, value = head[pos + 4 : pos + 4 + field_len].partition(b"=")
+            if name == b"index_pos":
+                index_pos = struct.unpack("<Q", value[:8])[0]
+                if index_pos == 0:
+                    return "a bag without index (an interrupted recording; `rosbag reindex` it)"
+                if index_pos >= size:
+                    return (f"a truncated bag ({size} bytes, but its index starts at byte "
+                            f"{index_pos})")
+            pos += 4 + field_len
+    except struct.error:
+        return "a damaged ROS1 bag header"
+    return None
+
+
+def _reason(exc: BaseException) -> str:
+    """A short, one-line description of an exception from rosbags or below."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if len(text) <= 120 else text[:117] + "..."
+
+
+def bag_reader(path: Path):
+    """An OPEN rosbags AnyReader on `path` (close it), or LidarEnhError naming the file."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    path = resolve_bag_path(Path(path))
+    if path.is_file():
+        problem = _ros1_problem(path)
+        if problem:
+            raise fail(path, EXPECTED, problem)
+    try:
+        # Types for ROS2 bags that embed no message definitions (older rosbag2 recordings).
+        reader = AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            reader.open()
+    except Exception as exc:  # rosbags, struct, sqlite3, yaml, lz4 ... all mean "unreadable"
+        raise fail(path, EXPECTED, f"a damaged or unreadable bag ({_reason(exc)})") from None
+    return reader
+
+
+@contextmanager
+def read_errors(path: Path, what: str) -> Iterator[None]:
+    """Turn any failure while reading `what` from the bag into one LidarEnhError sentence."""
+    try:
+        yield
+    except LidarEnhError:
+        raise
+    except Exception as exc:
+        raise fail(path, f"a readable {what}", f"a damaged one ({_reason(exc)})") from None
