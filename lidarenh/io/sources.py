@@ -1,0 +1,207 @@
+"""`open_recording(path)`: open any supported recording, choosing the reader by content.
+
+What is read, by the first bytes of a file (the suffix only decides what a mismatch is
+called) or by what a folder holds:
+
+=====================================  =====================================================
+``#ROSBAG V2.0`` (any suffix)          ROS1 bag -> :func:`lidarenh.io.rosbag.open_bag`
+folder with ``metadata.yaml``,         ROS2 bag -> :func:`lidarenh.io.rosbag.open_bag`
+``*.db3`` or ``*.mcap``; SQLite or
+MCAP file
+libpcap / pcapng magic; ``OSF``        Ouster pcap / osf -> :func:`lidarenh.io.ouster.open_ouster`
+folder of .pcd/.bin/.ply, or one       :func:`lidarenh.io.cloud_folder.open_cloud_folder`
+such file
+=====================================  =====================================================
+
+Readers are imported only when used, so reading a folder of clouds never imports rosbags or
+ouster-sdk. ``ground_truth=`` (a TUM, KITTI, TIERS csv file or pose folder) replaces the
+recording's own poses.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+from lidarenh.errors import ConfigError, LidarEnhError, fail
+from lidarenh.io.clouds import CLOUD_SUFFIXES
+from lidarenh.io.frame import LidarFrame
+from lidarenh.io.trajectory import Trajectory, detect_format, read_trajectory
+
+EXPECTED = "a recording (ROS1 .bag, ROS2 bag folder, Ouster .pcap/.osf, or point cloud files)"
+PCAP_MAGIC = (b"\xd4\xc3\xb2\xa1", b"\xa1\xb2\xc3\xd4", b"\x4d\x3c\xb2\xa1", b"\xa1\xb2\x3c\x4d",
+              b"\x0a\x0d\x0d\x0a")
+# What each reader accepts besides the path (anything else given is a ConfigError).
+READER_OPTIONS = {
+    "bag": ("topic", "layout", "metadata", "gt_topic", "columns"),
+    "ouster": ("metadata",),
+    "clouds": ("rows", "columns", "poses", "frequency_hz", "min_range", "fit_scans"),
+}
+
+
+def open_recording(
+    path: str | Path,
+    *,
+    topic: str | None = None,
+    layout: str | None = None,
+    metadata: object = None,
+    ground_truth: str | Path | None = None,
+    gt_tolerance_s: float = 0.05,
+    **options,
+):
+    """Open a recording of lidar scans; returns a :class:`~lidarenh.io.recording.Recording`.
+
+    Args:
+        path: a ROS1 bag, a ROS2 bag folder (or its .db3/.mcap), an Ouster .pcap/.osf, a
+            folder of point cloud files, or one cloud file.
+        topic, layout: for bags (see :func:`lidarenh.io.rosbag.open_bag`).
+        metadata: Ouster metadata JSON for bags and pcaps.
+        ground_truth: side file or folder of poses replacing the recording's own.
+        gt_tolerance_s: largest gap between a scan stamp and the poses that consumers
+            (and the cloud-folder reader) accept; kept as ``rec.gt_tolerance_s``.
+        options: reader-specific (bags: gt_topic, columns; clouds: rows, columns,
+            frequency_hz, min_range, fit_scans).
+
+    Raises:
+        LidarEnhError: no such path, an empty folder, content no reader knows, an option the
+            reader does not take, or whatever the reader itself rejects.
+    """
+    path = Path(path)
+    kind = detect_kind(path)
+    given = {"topic": topic, "layout": layout, "metadata": metadata, **options}
+    given = {k: v for k, v in given.items() if v is not None}
+    unknown = sorted(set(given) - set(READER_OPTIONS[kind]))
+    if unknown:
+        raise ConfigError(
+            f"{path}: option {unknown[0]!r} does not apply to {_KIND_NAMES[kind]} "
+            f"(it takes {', '.join(READER_OPTIONS[kind])})"
+        )
+    if kind == "bag":
+        from lidarenh.io.rosbag import open_bag
+
+        rec = open_bag(path, **given)
+    elif kind == "ouster":
+        from lidarenh.io.ouster import open_ouster
+
+        rec = open_ouster(path, **given)
+    else:
+        from lidarenh.io.cloud_folder import open_cloud_folder
+
+        if ground_truth is not None and "poses" in given:
+            raise ConfigError(f"{path}: give ground_truth or poses, not both")
+        if ground_truth is not None:
+            given["poses"] = ground_truth
+        rec = open_cloud_folder(path, gt_tolerance_s=gt_tolerance_s, **given)
+        rec.gt_tolerance_s = gt_tolerance_s
+        return rec
+    if ground_truth is not None:
+        rec = WithGroundTruth(rec, Path(ground_truth))
+    rec.gt_tolerance_s = gt_tolerance_s
+    return rec
+
+
+_KIND_NAMES = {"bag": "a ROS bag", "ouster": "an Ouster pcap/osf", "clouds": "point clouds"}
+
+
+def detect_kind(path: Path) -> str:
+    """"bag", "ouster" or "clouds" for `path`, from its content; raises for anything else."""
+    if not path.exists():
+        raise fail(path, EXPECTED, "no such file or folder")
+    if path.is_dir():
+        entries = list(path.iterdir())
+        if not entries:
+            raise fail(path, EXPECTED, "an empty folder")
+        names = {p.name for p in entries}
+        if "metadata.yaml" in names or any(p.suffix in (".db3", ".mcap") for p in entries):
+            return "bag"
+        from lidarenh.io.cloud_folder import find_cloud_files
+
+        try:
+            find_cloud_files(path)
+        except LidarEnhError:
+            shown = ", ".join(sorted(names)[:5]) + (", ..." if len(names) > 5 else "")
+            raise fail(path, EXPECTED, f"a folder holding only {shown}") from None
+        return "clouds"
+    try:
+        with path.open("rb") as f:
+            head = f.read(16)
+    except OSError as exc:
+        raise fail(path, EXPECTED, exc.strerror or "an unreadable file") from None
+    suffix = path.suffix.lower()
+    if head.startswith(b"#ROSBAG V2.0"):
+        return "bag"
+    if head.startswith(b"SQLite format 3\x00") or head.startswith(b"\x89MCAP"):
+        return "bag"
+    if head[:4] in PCAP_MAGIC or b"OSF" in head:
+        return "ouster"
+    if suffix in CLOUD_SUFFIXES:
+        return "clouds"
+    expected = {
+        ".bag": "a ROS1 bag starting with '#ROSBAG V2.0'",
+        ".db3": "a ROS2 SQLite bag",
+        ".mcap": "a ROS2 MCAP bag",
+        ".pcap": "a pcap capture (libpcap or pcapng magic)",
+        ".osf": "an Ouster OSF file",
+    }.get(suffix, EXPECTED)
+    raise fail(path, expected, describe_bytes(head, path.stat().st_size))
+
+
+def describe_bytes(head: bytes, size: int) -> str:
+    """A few words on what a file's first bytes look like (for error messages)."""
+    if size == 0:
+        return "an empty file"
+    if head.startswith(b"#ROSBAG"):
+        return f"ROS bag version {head[8:12].decode(errors='replace').strip()}"
+    if head and all(32 <= b < 127 or b in (9, 10, 13) for b in head):
+        return f"text starting {head.decode().splitlines()[0][:16]!r}"
+    return f"{size} bytes of unknown content starting {head[:4].hex(' ')}"
+
+
+class WithGroundTruth:
+    """A recording whose poses come from a side file (implements Recording by delegation).
+
+    A stamped file (TUM, TIERS csv) is used as it is; an unstamped one (KITTI, pose folder)
+    must have one pose per scan and is stamped with the scans' ``stamp_ns`` on first use.
+    """
+
+    def __init__(self, recording, side_file: Path):
+        self._recording = recording
+        self.side_file = side_file
+        self.path = recording.path
+        self.geometry = recording.geometry
+        fmt = detect_format(side_file) if side_file.exists() else None
+        self._stamped = fmt in ("tum", "tiers")
+        self._truth: Trajectory | None = read_trajectory(side_file) if self._stamped else None
+        if not self._stamped:
+            poses = read_trajectory(side_file)  # checks the file now, stamps later
+            if len(poses) != len(recording):
+                raise fail(side_file, f"one pose per scan ({len(recording)} scans)",
+                           f"{len(poses)} poses")
+            self._poses = poses.poses
+
+    @property
+    def ground_truth(self) -> Trajectory:
+        if self._truth is None:
+            stamps = [frame.stamp_ns for frame in self._recording]
+            self._truth = Trajectory(stamps, self._poses, frame=str(self.side_file))
+        return self._truth
+
+    def __len__(self) -> int:
+        return len(self._recording)
+
+    def __getitem__(self, index: int) -> LidarFrame:
+        return self._recording[index]
+
+    def __iter__(self) -> Iterator[LidarFrame]:
+        return iter(self._recording)
+
+    def describe(self) -> dict:
+        facts = dict(self._recording.describe())
+        facts["ground_truth"] = f"{self.side_file} (side file)"
+        return facts
+
+    def __getattr__(self, name: str):
+        # Reader-specific extras (topic, close, ...) pass through to the wrapped recording.
+        if name.startswith("__") or name == "_recording":
+            raise AttributeError(name)
+        return getattr(self._recording, name)
