@@ -112,10 +112,14 @@ class LidarImageDataModule(L.LightningDataModule):
 
     # --- data preparation -------------------------------------------------------------------
     def _recording_sources(self) -> list[str]:
+        """Sources that are recordings (not stores), with the simulated one, simulating it."""
         recordings = [s for s in self.sources if not (Path(s) / MANIFEST).is_file()]
         if self.simulate:
             recordings.append(str(self._simulated()))
         return recordings
+
+    def _has_recordings(self) -> bool:
+        return bool(self.simulate) or any(not (Path(s) / MANIFEST).is_file() for s in self.sources)
 
     def _simulated(self) -> Path:
         """Path of the simulated sequence, simulating it first when it is not there."""
@@ -155,7 +159,7 @@ class LidarImageDataModule(L.LightningDataModule):
         if self.stores:
             return
         paths = [Path(s) for s in self.sources if (Path(s) / MANIFEST).is_file()]
-        if self._recording_sources():
+        if self._has_recordings():
             if not (self.store_dir / "store" / MANIFEST).is_file():
                 self.prepare_data()
             paths.append(self.store_dir / "store")

@@ -239,7 +239,8 @@ def _write_recording(
     n = len(rec)
     if n == 0:
         raise fail(path, "at least one scan", "none")
-    rec_id = f"{i:02d}-{path.name.split('.')[0]}"
+    stem = path.stem if path.is_file() else path.name
+    rec_id = f"{i:02d}-{stem}"
     folder = root / rec_id
     folder.mkdir()
     arrays: dict[str, np.ndarray] = {}
@@ -271,7 +272,7 @@ def _write_recording(
     return StoredRecording(
         id=rec_id,
         source=str(path),
-        names=sorted({path.name, path.name.split(".")[0], path.stem, rec_id}),
+        names=sorted({path.name, stem, rec_id}),
         shape=(n, rec.geometry.H, rec.geometry.W),
         channels=channels,
         absent=[c for c in CHANNELS if c not in channels],
