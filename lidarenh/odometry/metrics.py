@@ -61,10 +61,13 @@ def trajectory_errors(
     t_est, t_ref = _evo_trajectory(est, stamps), _evo_trajectory(ref, stamps)
     alignment = "se3"
     try:
+        if not _spans_a_plane(ref[:, :3, 3]):
+            raise GeometryException("path too straight for a well-posed SE(3) alignment")
         t_est.align(t_ref, correct_scale=False)
     except GeometryException:
-        # Umeyama needs positions spanning >= 2 dimensions (a straight or static path is
-        # degenerate): fall back to aligning the first poses, and say so in the result.
+        # Umeyama needs positions spanning >= 2 dimensions; on a (nearly) straight or static
+        # path the rotation about the path is not determined and a tiny sideways wiggle would
+        # pick it. Align the first poses instead, and say so in the result.
         alignment = "origin"
         t_est.align_origin(t_ref)
     values = {}
@@ -89,3 +92,10 @@ def trajectory_errors(
         alignment=alignment,
     )
     return errors, np.stack(t_est.poses_se3), np.asarray(values["ape_trans"].error)
+
+
+def _spans_a_plane(positions: np.ndarray, ratio: float = 0.05) -> bool:
+    """True when the path's second principal extent is >= `ratio` of its first."""
+    centred = positions - positions.mean(axis=0)
+    sv = np.linalg.svd(centred, compute_uv=False)
+    return bool(sv[0] > 0 and sv[1] >= ratio * sv[0])

@@ -35,7 +35,7 @@ IMAGE_KINDS: dict[str, tuple[str, bool, bool]] = {
     "sig_2r_c": ("signal", True, True),
 }
 
-# The paper's Table "combinations", plus two range-only ones for recordings without signal.
+# The paper's Table "combinations"; EXTRA_COMBOS: native-only and range-only ones (no signal).
 PAPER_COMBOS: dict[str, tuple[str, ...]] = {
     "comb_0": ("rng", "sig", "sig_2r"),
     "comb_1": ("rng", "sig", "sig_c"),
@@ -45,7 +45,11 @@ PAPER_COMBOS: dict[str, tuple[str, ...]] = {
     "comb_5": ("rng", "rng_2r", "sig_2r", "sig_2r_c"),
     "comb_6": ("rng", "rng_2r", "sig", "sig_2r_c"),
 }
-RANGE_COMBOS: dict[str, tuple[str, ...]] = {"rng_only": ("rng",), "rng_rng2r": ("rng", "rng_2r")}
+EXTRA_COMBOS: dict[str, tuple[str, ...]] = {
+    "rng_sig": ("rng", "sig"),  # native images only: what runs without any model
+    "rng_only": ("rng",),
+    "rng_rng2r": ("rng", "rng_2r"),
+}
 
 
 @dataclass(frozen=True)
@@ -116,7 +120,7 @@ def load_combos(path: str | Path) -> list[Combination]:
         raise ConfigError(f"{path}: {exc}") from None
 
 
-def paper_combos(with_range_only: bool = True) -> list[Combination]:
-    """comb_0..comb_6 (and the range-only ones) as Combinations."""
-    table = {**PAPER_COMBOS, **(RANGE_COMBOS if with_range_only else {})}
+def paper_combos(with_extra: bool = True) -> list[Combination]:
+    """comb_0..comb_6 (and the extra native and range-only ones) as Combinations."""
+    table = {**PAPER_COMBOS, **(EXTRA_COMBOS if with_extra else {})}
     return combos_from_mapping(dict(table))

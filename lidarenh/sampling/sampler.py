@@ -106,9 +106,16 @@ class KeypointSampler:
             kinds += ["rng", "sig"]
         return list(dict.fromkeys(kinds))
 
-    def track(self, kind: str, image: np.ndarray) -> dict:
-        """Detect on `image`, MNN-match with the previous frame's `kind`; adds ``tracked`` (N,)."""
+    def track(self, kind: str, image: np.ndarray, frame: LidarFrame) -> dict:
+        """Detect on `image`, MNN-match with the previous frame's `kind`; adds ``tracked`` (N,).
+
+        Keypoints whose native pixel has no return are dropped before matching: detectors fire
+        on the edge between returns and empty pixels, and such a keypoint names no point.
+        """
         feats = self.detector({"image": image})
+        rows, cols = native_pixels(feats["keypoints"], image.shape[:2], frame.shape)
+        on_point = frame.point_index[rows, cols] >= 0
+        feats = {k: v[on_point] for k, v in feats.items()}
         prev = self.previous.get(kind)
         tracked = np.zeros(len(feats["keypoints"]), bool)
         if prev is None:
@@ -132,7 +139,7 @@ class KeypointSampler:
         for kind in self.kinds():
             if kind not in images:
                 continue
-            feats = self.track(kind, images[kind])
+            feats = self.track(kind, images[kind], frame)
             self.features[kind] = feats
             kp = feats["keypoints"][feats["tracked"]]
             rows, cols = native_pixels(kp, feats["image_shape"], frame.shape)

@@ -1,0 +1,154 @@
+"""`evaluate_odometry`: recordings x model sets x combinations x baselines -> a results folder.
+
+This typed function IS the config schema of ``eval/odometry.py`` (jsonargparse builds the CLI
+and the YAML format from its signature; see configs/eval/*.yaml). Results folder::
+
+    out/config.yaml                resolved configuration (rerun with --config out/config.yaml)
+    out/metrics.json               every row (recording x model x method), notes, repeatability
+    out/errors.md|csv points.md|csv percent_of_raw.* rpe.* time.* repeatability.* leaderboard.md
+    out/<recording>_trajectory.png  XY ground truth vs methods;  <recording>_error.png APE(t)
+    out/<recording>/<model>/<method>.tum|.kitti   trajectories
+"""
+
+from __future__ import annotations
+
+import json
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict
+from multiprocessing import get_context
+from pathlib import Path
+
+from lidarenh.errors import ConfigError
+from lidarenh.odometry.pipeline import (
+    ModelSpec,
+    OdometrySettings,
+    RecordingSpec,
+    SamplingSettings,
+    build_enhancer,
+    evaluate_recording,
+)
+from lidarenh.odometry.report import TABLES, leaderboard, plot_recording, write_repeatability
+from lidarenh.odometry.report import write_table as _write_table
+from lidarenh.sampling.combos import combos_from_mapping, load_combos
+from lidarenh.sampling.neighbourhood import PAPER_PRIOR_WORK, PriorWork
+
+DEFAULT_COMBOS = Path(__file__).resolve().parents[2] / "configs" / "eval" / "combos.yaml"
+
+
+def evaluate_odometry(
+    recordings: list[RecordingSpec],
+    out: str = "results/odometry",
+    models: list[ModelSpec] | None = None,
+    combos: str | dict | None = None,
+    baselines: list[str] = ("raw", "voxel"),
+    prior_work: list[str] = PAPER_PRIOR_WORK,
+    sampling: SamplingSettings | None = None,
+    odometry: OdometrySettings | None = None,
+    workers: int = 1,
+) -> dict:
+    """Score keypoint sampling for KISS-ICP odometry on every recording (Algorithm 1).
+
+    Args:
+        recordings: recordings with (or without) ground truth.
+        out: results folder (created; existing files are overwritten).
+        models: SR / colorization checkpoint sets; none = native images only.
+        combos: YAML file or mapping name -> image kinds (default configs/eval/combos.yaml).
+        baselines: any of "raw" (all points, KISS-ICP as shipped) and "voxel".
+        prior_work: k_j neighbourhood settings "sig_rng" (paper: 4_7, 5_5, 7_5).
+        sampling: detector and preprocessing settings.
+        odometry: KISS-ICP settings shared by every method.
+        workers: recordings evaluated in parallel (processes).
+
+    Returns:
+        {"rows": [...], "notes": [...], "out": path}.
+    """
+    models = list(models) if models else [ModelSpec()]
+    sampling = sampling or SamplingSettings()
+    odometry = odometry or OdometrySettings()
+    if not recordings:
+        raise ConfigError("evaluate_odometry: expected at least one recording, found none")
+    unknown = [b for b in baselines if b not in ("raw", "voxel")]
+    if unknown:
+        raise ConfigError(f"baselines: expected raw and/or voxel, found {unknown}")
+    if isinstance(combos, dict):
+        combo_list = combos_from_mapping(combos)
+    else:
+        combo_list = load_combos(combos or DEFAULT_COMBOS)
+    priors = [PriorWork.parse(p) for p in prior_work]
+    for model in models:  # fail fast (exit 2) on a checkpoint of the wrong kind
+        build_enhancer(model, sampling)
+    out_dir = Path(out)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    _write_config(
+        out_dir, recordings, models, combo_list, baselines, prior_work, sampling, odometry, workers
+    )
+    args = [
+        (spec, models, combo_list, list(baselines), priors, sampling, odometry, out_dir, i)
+        for i, spec in enumerate(recordings)
+    ]
+    if workers > 1 and len(recordings) > 1:
+        with ProcessPoolExecutor(
+            min(workers, len(recordings)), mp_context=get_context("spawn")
+        ) as pool:
+            results = list(pool.map(_evaluate_one, args))
+    else:
+        results = [_evaluate_one(a) for a in args]
+    return write_results(results, out_dir)
+
+
+def _evaluate_one(args: tuple) -> dict:
+    return evaluate_recording(*args)
+
+
+def write_results(results: list[dict], out_dir: Path) -> dict:
+    """metrics.json, every table, plots and the leaderboard; prints the tables."""
+    rows = [row for res in results for row in res["rows"]]
+    notes = [note for res in results for note in res["notes"]]
+    metrics = {
+        "rows": rows,
+        "notes": notes,
+        "recordings": [
+            {
+                k: res[k]
+                for k in (
+                    "recording",
+                    "path",
+                    "frames",
+                    "channels",
+                    "repeatability",
+                    "stage_seconds",
+                )
+            }
+            for res in results
+        ],
+    }
+    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=1))
+    texts = [_write_table(rows, name, out_dir) for name in TABLES]
+    texts.append(write_repeatability(results, out_dir))
+    texts.append(leaderboard(results, out_dir))
+    for res in results:
+        plot_recording(res, out_dir)
+    print("\n".join(texts))
+    if notes:
+        print("Notes:\n" + "\n".join(f"- {n}" for n in notes))
+    print(f"results in {out_dir}")
+    return {"rows": rows, "notes": notes, "out": str(out_dir)}
+
+
+def _write_config(
+    out_dir: Path, recordings, models, combos, baselines, prior_work, sampling, odometry, workers
+) -> None:
+    import yaml
+
+    config = {
+        "recordings": [asdict(r) for r in recordings],
+        "out": str(out_dir),
+        "models": [asdict(m) for m in models],
+        "combos": {c.name: list(c.images) for c in combos},
+        "baselines": list(baselines),
+        "prior_work": list(prior_work),
+        "sampling": asdict(sampling),
+        "odometry": asdict(odometry),
+        "workers": workers,
+    }
+    (out_dir / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))

@@ -1,0 +1,194 @@
+"""Tables (Markdown + CSV, the paper's layout), plots and the leaderboard of an odometry run.
+
+Paper layout: one row per method (comb_0..comb_6, then the baselines and the prior work's
+k_j), one column per recording. The error table's cells read
+``(APE trans mean/rmse m, APE rot mean deg)``; the points table gives points per frame.
+Extra tables the paper lacks: RPE, percent of raw points, time per frame, repeatability.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+GROUP_ORDER = {"combo": 0, "baseline": 1, "prior": 2}
+
+
+def _row_key(row: dict, many_models: bool) -> str:
+    if row["group"] == "combo" and many_models:
+        return f"{row['model']}/{row['method']}"
+    return row["method"]
+
+
+def _fmt(value, digits=3) -> str:
+    return (
+        "-"
+        if value is None or (isinstance(value, float) and math.isnan(value))
+        else (f"{value:.{digits}f}")
+    )
+
+
+def pivot(rows: list[dict], cell) -> tuple[list[str], list[str], dict]:
+    """(method keys, recordings, {(key, recording): text}) in the paper's row order."""
+    many = len({r["model"] for r in rows if r["group"] == "combo"}) > 1
+    recordings = list(dict.fromkeys(r["recording"] for r in rows))
+    ordered = sorted(rows, key=lambda r: (GROUP_ORDER[r["group"]], r["model"], r["method"]))
+    keys = list(dict.fromkeys(_row_key(r, many) for r in ordered))
+    cells = {(_row_key(r, many), r["recording"]): cell(r) for r in rows}
+    return keys, recordings, cells
+
+
+def error_cell(row: dict) -> str:
+    if "ape_trans_mean" not in row:
+        return "no gt"
+    return (
+        f"({_fmt(row['ape_trans_mean'])}/{_fmt(row['ape_trans_rmse'])}, "
+        f"{_fmt(row['ape_rot_mean'])})"
+    )
+
+
+TABLES = {
+    "errors": ("Translation error (mean/rmse, m), rotation error (mean, deg)", error_cell),
+    "points": ("Number of points per frame", lambda r: f"{r['points_per_frame']:.0f}"),
+    "percent_of_raw": ("Points per frame, percent of raw", lambda r: f"{r['percent_of_raw']:.2f}"),
+    "rpe": (
+        "RPE per frame (trans rmse m, rot rmse deg)",
+        lambda r: (
+            "no gt"
+            if "rpe_trans_rmse" not in r
+            else f"({_fmt(r['rpe_trans_rmse'])}, {_fmt(r['rpe_rot_rmse'])})"
+        ),
+    ),
+    "time": (
+        "ms per frame (sampling + registration)",
+        lambda r: f"{r['ms_per_frame_sampling'] + r['ms_per_frame_register']:.1f}",
+    ),
+}
+
+
+def write_table(rows: list[dict], name: str, out: Path) -> str:
+    """Write table `name` (see TABLES) as out/<name>.md and .csv; returns the Markdown."""
+    title, cell = TABLES[name]
+    keys, recordings, cells = pivot(rows, cell)
+    lines = [
+        f"**{title}**",
+        "",
+        "| Combination | " + " | ".join(recordings) + " |",
+        "|---|" + "---|" * len(recordings),
+    ]
+    for key in keys:
+        lines.append(
+            f"| {key} | " + " | ".join(cells.get((key, r), "-") for r in recordings) + " |"
+        )
+    text = "\n".join(lines) + "\n"
+    (out / f"{name}.md").write_text(text)
+    with open(out / f"{name}.csv", "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(["method", *recordings])
+        for key in keys:
+            writer.writerow([key, *(cells.get((key, r), "") for r in recordings)])
+    return text
+
+
+def write_repeatability(results: list[dict], out: Path) -> str:
+    """Repeatability (3 px) per model/image kind x recording, Markdown + CSV."""
+    recordings = [r["recording"] for r in results]
+    keys = list(dict.fromkeys(k for r in results for k in r["repeatability"]))
+    lines = [
+        "**3 px repeatability (detector on each image kind, consecutive frames)**",
+        "",
+        "| model/image | " + " | ".join(recordings) + " |",
+        "|---|" + "---|" * len(recordings),
+    ]
+    with open(out / "repeatability.csv", "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(["model/image", *recordings])
+        for key in keys:
+            values = [r["repeatability"].get(key) for r in results]
+            lines.append(f"| {key} | " + " | ".join(_fmt(v) for v in values) + " |")
+            writer.writerow([key, *("" if v is None else f"{v:.4f}" for v in values)])
+    text = "\n".join(lines) + "\n"
+    (out / "repeatability.md").write_text(text)
+    return text
+
+
+def leaderboard(results: list[dict], out: Path) -> str:
+    """Rank model sets by the mean over recordings of their best combination's APE rmse."""
+    by_model: dict[str, list[float]] = {}
+    mean_combo: dict[str, list[float]] = {}
+    for res in results:
+        best: dict[str, float] = {}
+        for row in res["rows"]:
+            if row["group"] != "combo" or "ape_trans_rmse" not in row:
+                continue
+            best[row["model"]] = min(best.get(row["model"], math.inf), row["ape_trans_rmse"])
+            mean_combo.setdefault(row["model"], []).append(row["ape_trans_rmse"])
+        for model, value in best.items():
+            by_model.setdefault(model, []).append(value)
+    rep: dict[str, list[float]] = {}
+    for res in results:
+        for key, value in res["repeatability"].items():
+            rep.setdefault(key.split("/")[0], []).append(value)
+    ranked = sorted(by_model, key=lambda m: np.mean(by_model[m]))
+    lines = [
+        "**Leaderboard of model sets** (lower is better)",
+        "",
+        "| rank | model set | best-combo APE rmse (m, mean over recordings) | "
+        "all-combo APE rmse (m) | repeatability |",
+        "|---|---|---|---|---|",
+    ]
+    for i, model in enumerate(ranked, 1):
+        lines.append(
+            f"| {i} | {model} | {np.mean(by_model[model]):.3f} | "
+            f"{np.mean(mean_combo[model]):.3f} | "
+            f"{_fmt(float(np.nanmean(rep[model])) if model in rep else None)} |"
+        )
+    if not ranked:
+        lines.append("| - | no recording with ground truth | - | - | - |")
+    text = "\n".join(lines) + "\n"
+    (out / "leaderboard.md").write_text(text)
+    return text
+
+
+def plot_recording(result: dict, out: Path) -> list[Path]:
+    """XY trajectory (ground truth vs methods) and APE-over-time PNGs of one recording."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from lidarenh.odometry.pipeline import _safe
+
+    plot, label = result["plot"], result["recording"]
+    paths = []
+    fig, ax = plt.subplots(figsize=(7, 6))
+    if plot["gt"] is not None:
+        gt = np.asarray(plot["gt"])
+        ax.plot(gt[:, 0], gt[:, 1], "k-", lw=2.5, label="ground truth")
+    for name, xyz in plot["methods"].items():
+        p = np.asarray(xyz)
+        ax.plot(p[:, 0], p[:, 1], lw=1, label=name)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(f"{label}: trajectories" + (" (SE(3)-aligned)" if plot["gt"] is not None else ""))
+    ax.legend(fontsize=6, ncol=2)
+    paths.append(out / f"{_safe(label)}_trajectory.png")
+    fig.savefig(paths[-1], dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    if plot["errors"]:
+        fig, ax = plt.subplots(figsize=(8, 4))
+        t = np.asarray(plot["stamps_s"])
+        for name, err in plot["errors"].items():
+            ax.plot(t[: len(err)], err, lw=1, label=name)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("APE translation (m)")
+        ax.set_title(f"{label}: error over time")
+        ax.legend(fontsize=6, ncol=2)
+        paths.append(out / f"{_safe(label)}_error.png")
+        fig.savefig(paths[-1], dpi=120, bbox_inches="tight")
+        plt.close(fig)
+    return paths
