@@ -117,18 +117,21 @@ class CloudFolderRecording:
         return {
             "format": f"folder of {len(self)} {self.files[0].suffix} point clouds",
             "layout": "unorganized clouds, spherical projection",
-            "sensor": f"{self.geometry.model} ({self.geometry.source})",
+            "path": str(self.path),
+            "sensor": self.geometry.model,
+            "shape": [self.geometry.H, self.geometry.W],
+            "frequency_hz": self.geometry.frequency_hz,
+            "scans": len(self),
+            "geometry": f"{self.geometry.source} ({len(self.geometry.beam_altitude_deg)} beams, "
+                        f"{self.geometry.beam_altitude_deg.min():.2f} .. "
+                        f"{self.geometry.beam_altitude_deg.max():.2f} deg)",
             "fields": list(names),
             "channels_present": present,
             "channels_absent": [c for c in ("range", "signal", "near_ir", "reflectivity")
                                 if c not in present],
             "stagger": "none (spherical projection: zero shift per row)",
             "stamps": self.stamps_source,
-            "ground_truth": None if gt is None else {
-                "source": self.poses_source,
-                "poses": len(gt),
-                "span_s": float((gt.stamps_ns[-1] - gt.stamps_ns[0]) * 1e-9),
-            },
+            "ground_truth": None if gt is None else f"{self.poses_source} ({len(gt)} poses)",
             "topics": None,
         }
 
