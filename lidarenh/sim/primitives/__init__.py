@@ -1,0 +1,1 @@
+"""Analytic shapes and the vectorised ray caster."""

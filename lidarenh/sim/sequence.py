@@ -1,0 +1,141 @@
+"""`simulate_sequence`: a whole simulated recording written as a ROS bag plus a TUM file."""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from lidarenh.errors import ConfigError
+from lidarenh.io.rosbag_write import LAYOUTS, BagWriter, ouster_metadata
+from lidarenh.sensor.geometry import SensorGeometry
+from lidarenh.sim.scan import ScanSimulator
+from lidarenh.sim.scenes import SCENES, build_scene
+
+# Fixed bag start time (2020-09-13 12:26:40 UTC): stamps never depend on the wall clock.
+START_NS = 1_600_000_000 * 10**9
+
+
+def sim_geometry(sensor: str, columns: int, frequency_hz: float) -> SensorGeometry:
+    """The nominal geometry of `sensor`, passed through its own metadata JSON.
+
+    The round trip makes the simulator use exactly the numbers a reader of the bag's
+    ``/ouster/metadata`` reconstructs (millimetre <-> metre conversions included).
+    """
+    from lidarenh.sensor.metadata import parse_metadata
+
+    nominal = SensorGeometry.from_model(sensor, columns=columns, frequency_hz=frequency_hz)
+    geometry = parse_metadata(ouster_metadata(nominal))
+    geometry.source = f"simulated {nominal.model}"
+    return geometry
+
+
+def tum_path(out: Path) -> Path:
+    """Where the TUM ground truth goes beside bag `out`: x.bag -> x.tum, folder -> folder.tum."""
+    out = Path(out)
+    return out.with_suffix(".tum") if out.suffix == ".bag" else out.parent / f"{out.name}.tum"
+
+
+def write_tum_lines(stamps_ns: np.ndarray, poses: np.ndarray) -> str:
+    """TUM text: ``stamp_s tx ty tz qx qy qz qw`` per line, fixed formatting."""
+    quats = Rotation.from_matrix(poses[:, :3, :3]).as_quat()
+    lines = []
+    for s, p, q in zip(stamps_ns, poses, quats, strict=True):
+        sec = f"{int(s) // 10**9}.{int(s) % 10**9:09d}"
+        lines.append(sec + " " + " ".join(f"{v:.9f}" for v in (*p[:3, 3], *q)))
+    return "\n".join(lines) + "\n"
+
+
+def _check(scene: str, scans: int, layout: str, out: Path, overwrite: bool) -> None:
+    if scene not in SCENES:
+        raise ConfigError(f"unknown scene {scene!r}: expected one of {', '.join(SCENES)}")
+    if not isinstance(scans, (int, np.integer)) or scans <= 0:
+        raise ConfigError(f"--scans: expected a positive number of scans, found {scans}")
+    if layout not in LAYOUTS:
+        raise ConfigError(f"unknown layout {layout!r}: expected one of {', '.join(LAYOUTS)}")
+    if layout == "tiers" and out.suffix != ".bag":
+        raise ConfigError(
+            f"{out}: expected a .bag file name for the ROS1 tiers layout, found "
+            f"suffix {out.suffix or 'none'}"
+        )
+    if layout == "ouster-ros" and out.suffix == ".bag":
+        raise ConfigError(
+            f"{out}: expected a folder name for the ROS2 ouster-ros layout, found a .bag file name"
+        )
+    if not overwrite:
+        for p in (out, tum_path(out)):
+            if p.exists():
+                raise ConfigError(
+                    f"{p}: expected a new output path, found an existing one "
+                    "(pass overwrite / --overwrite to replace it)"
+                )
+
+
+def simulate_sequence(
+    scene: str,
+    scans: int,
+    *,
+    sensor: str = "os0-128",
+    out: Path | str,
+    layout: str = "ouster-ros",
+    seed: int = 0,
+    columns: int = 1024,
+    frequency_hz: float = 10.0,
+    overwrite: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> Path:
+    """Simulate `scans` sweeps of `sensor` moving through `scene` and write them as a bag.
+
+    Args:
+        scene: one of :data:`lidarenh.sim.scenes.SCENES`.
+        scans: number of scans (> 0).
+        sensor: Ouster model, e.g. ``"os0-128"``, ``"os1-64"``.
+        out: the .bag file (layout ``"tiers"``, ROS1) or bag folder (``"ouster-ros"``, ROS2).
+        seed: the scene layout and all sensor noise follow from it: same seed, same bytes.
+        columns, frequency_hz: lidar mode (512/1024/2048 x 10/20).
+        overwrite: replace an existing `out` (and its TUM file).
+        progress: called as ``progress(done, total)`` after each scan.
+
+    Returns:
+        `out`. Ground truth (sensor pose at each scan's first column) is in the bag on
+        ``/vrpn_client_node/lidarenh_sim/pose`` and in the TUM file :func:`tum_path` (out).
+        Written to a temporary sibling first and renamed at the end, so an interrupted run
+        leaves nothing half-written at `out`.
+    """
+    out = Path(out)
+    _check(scene, scans, layout, out, overwrite)
+    geometry = sim_geometry(sensor, columns, frequency_hz)
+    period_ns = int(round(1e9 / geometry.frequency_hz))
+    world = build_scene(scene, seed=seed, duration_s=scans * period_ns * 1e-9 + 1.0)
+    simulator = ScanSimulator(world, geometry)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 1]))  # noise, apart from layout
+
+    staging = out.parent / f".{out.name}.partial"
+    if staging.exists():
+        shutil.rmtree(staging)
+    staging.mkdir(parents=True)
+    try:
+        bag, tum = staging / out.name, staging / tum_path(out).name
+        stamps, poses = [], []
+        with BagWriter(bag, layout, geometry) as writer:
+            for i in range(scans):
+                scan = simulator.scan(i * period_ns * 1e-9, rng)
+                stamp = START_NS + i * period_ns
+                writer.write_scan(stamp, scan.as_fields(), scan.pose)
+                stamps.append(stamp)
+                poses.append(scan.pose)
+                if progress is not None:
+                    progress(i + 1, scans)
+        tum.write_text(write_tum_lines(np.array(stamps), np.array(poses)))
+        for src, dst in ((bag, out), (tum, tum_path(out))):
+            if dst.is_dir():
+                shutil.rmtree(dst)
+            elif dst.exists():
+                dst.unlink()
+            src.rename(dst)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return out
