@@ -18,6 +18,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "info": ("info", "describe a recording: sensor, size, scans, channels, stagger, ground truth"),
     "view": ("view", "write the four channels of one scan as a labelled PNG"),
     "prepare": ("prepare", "write recordings into a prepared training store"),
+    "simulate": ("simulate", "write a simulated Ouster sequence (ROS bag + TUM ground truth)"),
 }
 
 

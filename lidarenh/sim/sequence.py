@@ -49,7 +49,9 @@ def write_tum_lines(stamps_ns: np.ndarray, poses: np.ndarray) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _check(scene: str, scans: int, layout: str, out: Path, overwrite: bool) -> None:
+def check_arguments(scene: str, scans: int, layout: str, out: Path, overwrite: bool) -> None:
+    """Raise ConfigError (one sentence) for a bad scene, scan count, layout or output path."""
+    out = Path(out)
     if scene not in SCENES:
         raise ConfigError(f"unknown scene {scene!r}: expected one of {', '.join(SCENES)}")
     if not isinstance(scans, (int, np.integer)) or scans <= 0:
@@ -106,7 +108,7 @@ def simulate_sequence(
         leaves nothing half-written at `out`.
     """
     out = Path(out)
-    _check(scene, scans, layout, out, overwrite)
+    check_arguments(scene, scans, layout, out, overwrite)
     geometry = sim_geometry(sensor, columns, frequency_hz)
     period_ns = int(round(1e9 / geometry.frequency_hz))
     world = build_scene(scene, seed=seed, duration_s=scans * period_ns * 1e-9 + 1.0)

@@ -1,0 +1,56 @@
+"""`lidarenh simulate --scene NAME --scans N --out PATH`: write a simulated Ouster sequence.
+
+Writes a ROS2 bag folder (``--layout ouster-ros``, the default) or a ROS1 .bag
+(``--layout tiers``) plus a TUM ground-truth file beside it; see :mod:`lidarenh.sim`.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from lidarenh.sim.scenes import SCENES
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scene", required=True, help=f"one of: {', '.join(SCENES)}")
+    parser.add_argument("--scans", type=int, required=True, help="number of scans (> 0)")
+    parser.add_argument("--sensor", default="os0-128", help="Ouster model (default os0-128)")
+    parser.add_argument("--out", required=True, help="output .bag (tiers) or bag folder")
+    parser.add_argument("--layout", default="ouster-ros", choices=("ouster-ros", "tiers"),
+                        help="ouster-ros: ROS2 folder (default); tiers: ROS1 .bag")
+    parser.add_argument("--seed", type=int, default=0, help="scene and noise seed (default 0)")
+    parser.add_argument("--columns", type=int, default=1024, help="512, 1024 or 2048")
+    parser.add_argument("--frequency", type=float, default=10.0, help="10 or 20 Hz")
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing output")
+
+
+def run(args: argparse.Namespace) -> int:
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
+
+    from lidarenh.sim.sequence import check_arguments, sim_geometry, simulate_sequence, tum_path
+
+    # bad arguments fail before the progress bar is drawn
+    check_arguments(args.scene, args.scans, args.layout, args.out, args.overwrite)
+    sim_geometry(args.sensor, args.columns, args.frequency)
+    columns = (
+        "[progress.description]{task.description}",
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, transient=True) as bar:
+        task = bar.add_task(f"simulating {args.scene}", total=max(args.scans, 0))
+        out = simulate_sequence(
+            args.scene,
+            args.scans,
+            sensor=args.sensor,
+            out=args.out,
+            layout=args.layout,
+            seed=args.seed,
+            columns=args.columns,
+            frequency_hz=args.frequency,
+            overwrite=args.overwrite,
+            progress=lambda done, total: bar.update(task, completed=done),
+        )
+    print(f"wrote {out} ({args.scans} scans, {args.layout}) and {tum_path(out)}")
+    return 0

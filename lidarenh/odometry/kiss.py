@@ -1,0 +1,94 @@
+"""KISS-ICP (PRBonn/kiss-icp) over a stream of scans, as shipped or in sampled-points mode.
+
+``downsample=True`` is KISS-ICP as shipped: it voxelizes each input scan (0.5 x and 1.5 x the
+voxel size) before registration. ``downsample=False`` is the paper's sampled-points mode: the
+few points a keypoint sampler kept are all registered and all go into the map (the map's own
+voxel grid and its points-per-voxel limit are unchanged).
+
+Deskewing needs per-point timestamps that actually vary; a scan without them (None, or all
+equal, e.g. a cloud folder without a time field) is registered without deskewing, because
+KISS-ICP's deskewer divides by the timestamp spread and takes the process down otherwise.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from lidarenh.errors import LidarEnhError
+
+
+def make_config(max_range: float, min_range: float, voxel_size: float | None, deskew: bool):
+    """A KISSConfig from plain values; voxel size defaults to max_range / 100 as KISS-ICP's
+    ``load_config`` does (a bare KISSConfig would leave it None)."""
+    from kiss_icp.config import KISSConfig
+    from kiss_icp.config.config import DataConfig, MappingConfig
+
+    if max_range <= min_range:
+        raise LidarEnhError(
+            f"KISS-ICP: expected max_range > min_range, found {max_range} <= {min_range}"
+        )
+    voxel = float(voxel_size) if voxel_size else float(max_range) / 100.0
+    return KISSConfig(
+        data=DataConfig(max_range=float(max_range), min_range=float(min_range), deskew=deskew),
+        mapping=MappingConfig(voxel_size=voxel),
+    )
+
+
+def run_kiss_icp(
+    scans: Iterable[tuple[np.ndarray, np.ndarray | None]],
+    *,
+    max_range: float = 100.0,
+    min_range: float = 0.0,
+    voxel_size: float | None = None,
+    downsample: bool = True,
+    deskew: bool = True,
+) -> np.ndarray:
+    """Register scans one after another and return the estimated sensor poses.
+
+    Args:
+        scans: (points (N, 3) float64 sensor frame metres, timestamps (N,) float64 per point
+            or None). Timestamps may be seconds from scan start or normalised to [0, 1]
+            (KISS-ICP normalises them); filter them together with the points.
+        max_range, min_range: KISS-ICP's range crop, metres.
+        voxel_size: map voxel size in metres (None: max_range / 100).
+        downsample: False disables KISS-ICP's voxelization of the input scan.
+        deskew: motion-compensate scans that carry usable timestamps.
+
+    Returns:
+        (M, 4, 4) float64 poses, world = first scan's frame, one per input scan.
+    """
+    from kiss_icp.kiss_icp import KissICP
+    from kiss_icp.preprocess import get_preprocessor
+
+    config = make_config(max_range, min_range, voxel_size, deskew)
+    odometry = KissICP(config)
+    plain = get_preprocessor(make_config(max_range, min_range, voxel_size, False))
+    skewed = odometry.preprocessor
+    if not downsample:
+        odometry.voxelize = lambda frame: (frame, frame)  # register and map every input point
+    poses = []
+    for i, (points, stamps) in enumerate(scans):
+        pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
+        ok = np.isfinite(pts).all(axis=1)
+        if stamps is None:
+            t = np.zeros(len(pts))
+        else:
+            t = np.asarray(stamps, dtype=np.float64).reshape(-1)
+            if len(t) != len(ok):
+                raise LidarEnhError(
+                    f"KISS-ICP scan {i}: expected one timestamp per point ({len(ok)}), "
+                    f"found {len(t)}"
+                )
+        pts, t = pts[ok], np.ascontiguousarray(t[ok])
+        usable = deskew and len(t) > 1 and float(np.ptp(t)) > 0.0
+        odometry.preprocessor = skewed if usable else plain
+        if len(pts) == 0:
+            # nothing to register: keep the constant-velocity prediction
+            odometry.last_pose = odometry.last_pose @ odometry.last_delta
+            poses.append(odometry.last_pose.copy())
+            continue
+        odometry.register_frame(pts, t)
+        poses.append(odometry.last_pose.copy())
+    return np.array(poses).reshape(-1, 4, 4)
