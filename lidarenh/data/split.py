@@ -65,6 +65,15 @@ def _index(name: object, value: object) -> int:
         raise ConfigError(f"hold-out {name}: scan index {value!r} is not an integer") from None
 
 
+def check_names(holdout: Holdout, recordings: Sequence[Iterable[str]]) -> None:
+    """Raise ConfigError when a hold-out names none of the `recordings` (each a set of names)."""
+    named = [set(names) for names in recordings]
+    known = sorted({name for names in named for name in names})
+    for name in holdout:
+        if not any(name in names for names in named):
+            raise ConfigError(f"hold-out {name!r} names no recording; known: {', '.join(known)}")
+
+
 def assign_split(
     recordings: Sequence[tuple[Iterable[str], int]],
     holdout: Holdout,
@@ -86,10 +95,7 @@ def assign_split(
     if not 0.0 <= val_fraction < 1.0:
         raise ConfigError(f"val_fraction must be in [0, 1), found {val_fraction}")
     named = [(set(names), n) for names, n in recordings]
-    known = sorted({name for names, _ in named for name in names})
-    for name in holdout:
-        if not any(name in names for names, _ in named):
-            raise ConfigError(f"hold-out {name!r} names no recording; known: {', '.join(known)}")
+    check_names(holdout, [names for names, _ in named])
     splits = []
     for names, n in named:
         labels = ["train"] * n

@@ -24,15 +24,19 @@ import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from lidarenh.data.fingerprint import fingerprint
-from lidarenh.data.split import Holdout, assign_split, parse_holdout
+from lidarenh.data.split import Holdout, assign_split, check_names, parse_holdout
 from lidarenh.errors import LidarEnhError, fail
 from lidarenh.io.frame import CHANNELS, LidarFrame
 from lidarenh.io.recording import Recording
 from lidarenh.sensor.geometry import SensorGeometry
+
+if TYPE_CHECKING:
+    from rich.progress import Progress
 
 STORE_FORMAT = 1
 MANIFEST = "manifest.json"
@@ -178,6 +182,7 @@ def prepare_store(
         progress: show a rich progress bar.
     """
     from rich.console import Console
+    from rich.progress import Progress
 
     console = Console(stderr=True, quiet=not progress, soft_wrap=True)
     out = Path(out)
@@ -185,6 +190,7 @@ def prepare_store(
     entries = [_source_entry(s) for s in sources]
     if not entries:
         raise LidarEnhError("prepare: expected at least one source, found none")
+    check_names(held, [_names(i, path)[2] for i, (_, path, _) in enumerate(entries)])
     _clean_stale(out)
     old = _existing_manifest(out)
     prints = [e[2] for e in entries]
@@ -202,10 +208,11 @@ def prepare_store(
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f"{out.name}.tmp-{os.getpid()}-", dir=out.parent))
     try:
-        recs = [
-            _write_recording(tmp, i, src, path, fp, console)
-            for i, (src, path, fp) in enumerate(entries)
-        ]
+        with Progress(console=console, transient=True, disable=not console.is_terminal) as bar:
+            recs = [
+                _write_recording(tmp, i, src, path, fp, bar)
+                for i, (src, path, fp) in enumerate(entries)
+            ]
         split = assign_split([(r.names, r.shape[0]) for r in recs], held, val_fraction)
         for rec, labels in zip(recs, split, strict=True):
             rec.split = labels
@@ -225,11 +232,16 @@ def _source_entry(source: str | Path | Recording) -> tuple[object, Path, dict]:
     return source, path, fingerprint(path)
 
 
-def _write_recording(
-    root: Path, i: int, source: object, path: Path, fp: dict, console
-) -> StoredRecording:
-    from rich.progress import Progress
+def _names(i: int, path: Path) -> tuple[str, str, list[str]]:
+    """(id in the store, stem, every name a hold-out may use) of source number `i`."""
+    stem = path.stem if path.is_file() else path.name
+    rec_id = f"{i:02d}-{stem}"
+    return rec_id, stem, sorted({path.name, stem, rec_id})
 
+
+def _write_recording(
+    root: Path, i: int, source: object, path: Path, fp: dict, bar: Progress
+) -> StoredRecording:
     if isinstance(source, Recording):
         rec = source
     else:
@@ -239,40 +251,38 @@ def _write_recording(
     n = len(rec)
     if n == 0:
         raise fail(path, "at least one scan", "none")
-    stem = path.stem if path.is_file() else path.name
-    rec_id = f"{i:02d}-{stem}"
+    rec_id, stem, names = _names(i, path)
     folder = root / rec_id
     folder.mkdir()
     arrays: dict[str, np.ndarray] = {}
     stamps: list[int] = []
     channels: list[str] = []
-    with Progress(console=console, transient=True) as bar:
-        task = bar.add_task(f"{path.name}", total=n)
-        for k in range(n):
-            frame = rec[k].validate()
-            if k == 0:
-                channels = frame.channels_present()
-                for c in channels:
-                    arrays[c] = _open(folder / f"{c}.npy", np.float32, (n, *frame.shape))
-                    arrays[f"{c}_valid"] = _open(folder / f"{c}_valid.npy", bool, (n, *frame.shape))
-            elif frame.channels_present() != channels or frame.shape != arrays["range"].shape[1:]:
-                raise fail(
-                    path,
-                    f"every scan with channels {channels} of size {arrays['range'].shape[1:]}",
-                    f"scan {k} with {frame.channels_present()} of size {frame.shape}",
-                )
+    task = bar.add_task(f"{path.name}", total=n)
+    for k in range(n):
+        frame = rec[k].validate()
+        if k == 0:
+            channels = frame.channels_present()
             for c in channels:
-                arrays[c][k] = frame.channel(c)
-                arrays[f"{c}_valid"][k] = channel_valid(frame, c)
-            stamps.append(int(frame.stamp_ns))
-            bar.advance(task)
+                arrays[c] = _open(folder / f"{c}.npy", np.float32, (n, *frame.shape))
+                arrays[f"{c}_valid"] = _open(folder / f"{c}_valid.npy", bool, (n, *frame.shape))
+        elif frame.channels_present() != channels or frame.shape != arrays["range"].shape[1:]:
+            raise fail(
+                path,
+                f"every scan with channels {channels} of size {arrays['range'].shape[1:]}",
+                f"scan {k} with {frame.channels_present()} of size {frame.shape}",
+            )
+        for c in channels:
+            arrays[c][k] = frame.channel(c)
+            arrays[f"{c}_valid"][k] = channel_valid(frame, c)
+        stamps.append(int(frame.stamp_ns))
+        bar.advance(task)
     for a in arrays.values():
         a.flush()
     del arrays
     return StoredRecording(
         id=rec_id,
         source=str(path),
-        names=sorted({path.name, stem, rec_id}),
+        names=names,
         shape=(n, rec.geometry.H, rec.geometry.W),
         channels=channels,
         absent=[c for c in CHANNELS if c not in channels],
