@@ -211,6 +211,8 @@ def unorganized_frame(
 def _unorganized_column_times(flat: np.ndarray, point_index: np.ndarray, geometry) -> np.ndarray:
     """(W,) float64 seconds from the scan's first point: mean time of each column's points.
 
+    The mean is taken on the circle of one revolution: the column where the scan starts and
+    ends holds points of both ends (t ~ 0 and t ~ period), whose plain mean would be mid-scan.
     Columns without a point are interpolated; without a time field, nominal times.
     """
     name = find_field(flat.dtype.names or (), TIME_FIELDS)
@@ -218,17 +220,20 @@ def _unorganized_column_times(flat: np.ndarray, point_index: np.ndarray, geometr
         return nominal_column_times(geometry)
     t = times_s(flat[name])
     finite = np.isfinite(t)
-    if not finite.any():
+    if not finite.any() or np.ptp(t[finite]) <= 0:
         return nominal_column_times(geometry)
     t = t - t[finite].min()  # absolute (Hesai) or relative (Velodyne, Ouster) -> from scan start
     w = geometry.W
+    span = float(t[finite].max())
+    period = span * (1.0 + 1.0 / w)  # the last column fires one column before the next scan
     hit = point_index >= 0
     cols = np.broadcast_to(np.arange(w), point_index.shape)[hit]
-    values = t[point_index[hit]]
-    sums = np.bincount(cols, weights=values, minlength=w)
-    counts = np.bincount(cols, minlength=w)
-    have = counts > 0
+    phase = np.exp(2j * np.pi * t[point_index[hit]] / period)
+    sums = np.bincount(cols, weights=phase.real, minlength=w) + 1j * np.bincount(
+        cols, weights=phase.imag, minlength=w
+    )
+    have = np.abs(sums) > 0
     if not have.any():
         return nominal_column_times(geometry)
-    mean = sums[have] / counts[have]
+    mean = np.clip(np.angle(sums[have]) % (2 * np.pi) * period / (2 * np.pi), 0.0, span)
     return np.interp(np.arange(w), np.flatnonzero(have), mean).astype(np.float64)
