@@ -65,7 +65,7 @@ def open_ouster(path: str | Path, *, metadata: str | Path | None = None) -> Oust
         if meta_path is None:
             raise fail(
                 path,
-                f"Ouster sensor metadata ({path.stem}.json beside it, or metadata=...)",
+                f"Ouster sensor metadata ({path.stem}.json beside it, or given with --metadata)",
                 "no metadata JSON",
             )
     if meta_path is not None and not meta_path.is_file():
