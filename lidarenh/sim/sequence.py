@@ -3,20 +3,21 @@
 from __future__ import annotations
 
 import shutil
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from lidarenh.errors import ConfigError
-from lidarenh.io.rosbag_write import LAYOUTS, BagWriter, ouster_metadata
+from lidarenh.io.rosbag_write import GT_NAME, LAYOUTS, BagWriter, ouster_metadata
+from lidarenh.io.trajectory import Trajectory, write_tum
 from lidarenh.sensor.geometry import SensorGeometry
-from lidarenh.sim.scan import ScanSimulator
+from lidarenh.sim.scan import ScanSimulator, SimScan
 from lidarenh.sim.scenes import SCENES, build_scene
 
 # Fixed bag start time (2020-09-13 12:26:40 UTC): stamps never depend on the wall clock.
 START_NS = 1_600_000_000 * 10**9
+GT_TOPIC = f"/vrpn_client_node/{GT_NAME}/pose"
 
 
 def sim_geometry(sensor: str, columns: int, frequency_hz: float) -> SensorGeometry:
@@ -37,16 +38,6 @@ def tum_path(out: Path) -> Path:
     """Where the TUM ground truth goes beside bag `out`: x.bag -> x.tum, folder -> folder.tum."""
     out = Path(out)
     return out.with_suffix(".tum") if out.suffix == ".bag" else out.parent / f"{out.name}.tum"
-
-
-def write_tum_lines(stamps_ns: np.ndarray, poses: np.ndarray) -> str:
-    """TUM text: ``stamp_s tx ty tz qx qy qz qw`` per line, fixed formatting."""
-    quats = Rotation.from_matrix(poses[:, :3, :3]).as_quat()
-    lines = []
-    for s, p, q in zip(stamps_ns, poses, quats, strict=True):
-        sec = f"{int(s) // 10**9}.{int(s) % 10**9:09d}"
-        lines.append(sec + " " + " ".join(f"{v:.9f}" for v in (*p[:3, 3], *q)))
-    return "\n".join(lines) + "\n"
 
 
 def check_arguments(scene: str, scans: int, layout: str, out: Path, overwrite: bool) -> None:
@@ -74,6 +65,29 @@ def check_arguments(scene: str, scans: int, layout: str, out: Path, overwrite: b
                     f"{p}: expected a new output path, found an existing one "
                     "(pass overwrite / --overwrite to replace it)"
                 )
+
+
+def simulate_scans(
+    scene: str,
+    scans: int,
+    *,
+    sensor: str = "os0-128",
+    seed: int = 0,
+    columns: int = 1024,
+    frequency_hz: float = 10.0,
+) -> Iterator[tuple[int, SimScan, SensorGeometry]]:
+    """The scans :func:`simulate_sequence` writes, without writing them.
+
+    Yields:
+        (stamp_ns, scan, geometry) per scan; stamps start at :data:`START_NS`.
+    """
+    geometry = sim_geometry(sensor, columns, frequency_hz)
+    period_ns = int(round(1e9 / geometry.frequency_hz))
+    world = build_scene(scene, seed=seed, duration_s=scans * period_ns * 1e-9 + 1.0)
+    simulator = ScanSimulator(world, geometry)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 1]))  # noise, apart from layout
+    for i in range(scans):
+        yield START_NS + i * period_ns, simulator.scan(i * period_ns * 1e-9, rng), geometry
 
 
 def simulate_sequence(
@@ -110,11 +124,9 @@ def simulate_sequence(
     out = Path(out)
     check_arguments(scene, scans, layout, out, overwrite)
     geometry = sim_geometry(sensor, columns, frequency_hz)
-    period_ns = int(round(1e9 / geometry.frequency_hz))
-    world = build_scene(scene, seed=seed, duration_s=scans * period_ns * 1e-9 + 1.0)
-    simulator = ScanSimulator(world, geometry)
-    rng = np.random.default_rng(np.random.SeedSequence([seed, 1]))  # noise, apart from layout
-
+    stream = simulate_scans(
+        scene, scans, sensor=sensor, seed=seed, columns=columns, frequency_hz=frequency_hz
+    )
     staging = out.parent / f".{out.name}.partial"
     if staging.exists():
         shutil.rmtree(staging)
@@ -123,15 +135,13 @@ def simulate_sequence(
         bag, tum = staging / out.name, staging / tum_path(out).name
         stamps, poses = [], []
         with BagWriter(bag, layout, geometry) as writer:
-            for i in range(scans):
-                scan = simulator.scan(i * period_ns * 1e-9, rng)
-                stamp = START_NS + i * period_ns
+            for i, (stamp, scan, _) in enumerate(stream):
                 writer.write_scan(stamp, scan.as_fields(), scan.pose)
                 stamps.append(stamp)
                 poses.append(scan.pose)
                 if progress is not None:
                     progress(i + 1, scans)
-        tum.write_text(write_tum_lines(np.array(stamps), np.array(poses)))
+        write_tum(Trajectory(np.array(stamps), np.array(poses), GT_TOPIC), tum)
         for src, dst in ((bag, out), (tum, tum_path(out))):
             if dst.is_dir():
                 shutil.rmtree(dst)
