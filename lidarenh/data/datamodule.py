@@ -5,8 +5,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import lightning as L
@@ -122,29 +120,32 @@ class LidarImageDataModule(L.LightningDataModule):
         return bool(self.simulate) or any(not (Path(s) / MANIFEST).is_file() for s in self.sources)
 
     def _simulated(self) -> Path:
-        """Path of the simulated sequence, simulating it first when it is not there."""
+        """Path of the simulated sequence, simulating it first when it is not there.
+
+        simulate_sequence writes to a staging sibling and renames at the end, so a killed run
+        never leaves a half-written sequence that would pass for complete here.
+        """
         sim = dict(self.simulate or {})
         scene, scans = sim.pop("scene", "road"), int(sim.pop("scans", 20))
-        name = "-".join(
-            [scene, f"{scans}scans", *(f"{k}{sim[k]}" for k in sorted(sim) if k != "out")]
-        )
-        out = Path(sim.pop("out", self.store_dir / "sim" / name))
+        suffix = ".bag" if sim.get("layout") == "tiers" else ""
+        name = "-".join([scene, f"{scans}scans", *(f"{k}{sim[k]}" for k in sorted(sim))])
+        out = Path(sim.pop("out", self.store_dir / "sim" / f"{name}{suffix}"))
         if out.exists():
             return out
+        from rich.console import Console
+        from rich.progress import Progress
+
         from lidarenh.sim import simulate_sequence
 
-        # Simulate into a private folder and move it in when done: a killed run leaves no
-        # half-written sequence that a later run would take for complete.
         out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=".sim-tmp-", dir=out.parent))
-        try:
-            made = Path(simulate_sequence(scene, scans, out=tmp / out.name, **sim))
-            for item in tmp.iterdir():  # the bag and its ground-truth file beside it
-                if not (out.parent / item.name).exists():
-                    os.rename(item, out.parent / item.name)
-            return out.parent / made.name
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
+        console = Console(stderr=True)
+        with Progress(console=console, transient=True, disable=not console.is_terminal) as bar:
+            task = bar.add_task(f"simulating {out.name}", total=scans)
+            simulate_sequence(
+                scene, scans, out=out, progress=lambda done, _: bar.update(task, completed=done),
+                **sim,
+            )
+        return out
 
     def prepare_data(self) -> None:
         """Simulate (if asked) and prepare the recording sources; a no-op once done."""

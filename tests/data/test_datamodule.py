@@ -132,3 +132,25 @@ def test_lightning_cli_config_schema(store):
     dm = init.data
     assert dm.crop == (16, 64) and dm.holdout == {"a.bag": [1], "b": [0]}
     assert dm.simulate == {"scene": "road", "scans": 4}
+
+
+def test_simulated_sequence_on_a_fresh_machine(tmp_path, monkeypatch):
+    pytest.importorskip("lidarenh.sim")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    sim = {"scene": "corridor", "scans": 2, "sensor": "os1-32", "columns": 512}
+    dm = LidarImageDataModule(simulate=sim, crop=(16, 64), batch_size=2, num_workers=0)
+    assert dm.store_dir.is_relative_to(tmp_path / "cache" / "lidarenh" / "stores")
+    dm.prepare_data()
+    sims = sorted(p.name for p in (dm.store_dir / "sim").iterdir())
+    assert sims[0].startswith("corridor-2scans")
+    dm.setup("fit")
+    rec = dm.stores[0].recordings[0]
+    assert rec.shape == (2, 32, 512) and "signal" in rec.channels
+    batch = next(iter(dm.train_dataloader()))
+    assert batch["hr"].shape == (2, 1, 16, 64) and batch["hr_mask"].any()
+    # a second module with the same settings finds the sequence and the store
+    stamp = (dm.store_dir / "store" / "manifest.json").stat().st_mtime_ns
+    again = LidarImageDataModule(simulate=sim, num_workers=0)
+    again.prepare_data()
+    assert again.store_dir == dm.store_dir
+    assert (dm.store_dir / "store" / "manifest.json").stat().st_mtime_ns == stamp
