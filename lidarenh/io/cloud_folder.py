@@ -139,7 +139,7 @@ class CloudFolderRecording:
 def open_cloud_folder(
     path: str | Path,
     *,
-    poses: str | Path | None = None,
+    poses: str | Path | bool | None = None,
     rows: int | None = None,
     columns: int | None = None,
     frequency_hz: float = 10.0,
@@ -153,7 +153,7 @@ def open_cloud_folder(
         path: the folder (or a subfolder such as ``clouds/`` is looked for inside), or a
             single ``.pcd`` / ``.bin`` / ``.ply`` file.
         poses: ground-truth side file or per-scan pose folder; None looks beside the clouds
-            (``POSE_NAMES`` in the folder and one level up).
+            (``POSE_NAMES`` in the folder and one level up); False means no ground truth.
         rows, columns: image size; None = estimated from the data.
         frequency_hz: scan rate for nominal stamps and column timestamps.
         gt_tolerance_s: how far a scan stamp may be from a stamped pose file's span.
@@ -171,13 +171,13 @@ def open_cloud_folder(
     stamps, stamps_source = _scan_stamps(cloud_dir, files, frequency_hz)
     pick = np.unique(np.linspace(0, len(files) - 1, min(fit_scans, len(files))).round())
     sample = [read_cloud(files[int(i)]) for i in pick]
-    ring = None
-    if all("ring" in s.dtype.names for s in sample):
-        ring = np.concatenate([s["ring"] for s in sample])
-    xyz = np.concatenate([cloud_xyz(s, files[int(i)]) for s, i in zip(sample, pick, strict=True)])
-    geometry = fit_geometry(xyz, ring=ring, rows=rows, columns=columns,
-                            frequency_hz=frequency_hz, scans=len(sample))
-    pose_path = Path(poses) if poses is not None else find_poses(path, cloud_dir)
+    ring = [s["ring"] for s in sample] if all("ring" in s.dtype.names for s in sample) else None
+    xyz = [cloud_xyz(s, files[int(i)]) for s, i in zip(sample, pick, strict=True)]
+    geometry = fit_geometry(xyz, ring=ring, rows=rows, columns=columns, frequency_hz=frequency_hz)
+    if poses is False:
+        pose_path = None
+    else:
+        pose_path = Path(poses) if poses is not None else find_poses(path, cloud_dir)
     ground_truth, stamps = None, stamps
     if pose_path is not None:
         ground_truth, stamps = _match_poses(pose_path, stamps, stamps_source, gt_tolerance_s,

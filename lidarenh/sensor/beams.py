@@ -136,10 +136,29 @@ def nearest_beam(altitude_deg: np.ndarray, elevation_deg: np.ndarray) -> np.ndar
     return order[pick]
 
 
-def estimate_columns(rows: np.ndarray, beams: int, scans: int = 1) -> int:
-    """The standard column count (512 ... 4096) nearest, in log scale, to the number of points
-    a busy beam has per revolution (90th percentile over beams of the points per row), from
-    the beam `rows` (N,) of the points of `scans` revolutions."""
-    counts = np.bincount(np.asarray(rows, dtype=np.int64), minlength=beams) / max(scans, 1)
-    busy = float(np.percentile(counts, 90)) if counts.any() else 1024.0
-    return min(STANDARD_COLUMNS, key=lambda w: abs(np.log2(w) - np.log2(max(busy, 1.0))))
+def estimate_columns(azimuth_rad: np.ndarray, rows: np.ndarray) -> int:
+    """The standard column count (512 ... 4096) nearest, in log scale, to 2 pi over the
+    azimuth step of one scan's beams.
+
+    The step of a beam is the median gap between its sorted point azimuths; the median over
+    beams with at least 50 points is used. This holds for clouds cropped to an azimuth window
+    too, where counting points per beam would not.
+
+    Args:
+        azimuth_rad: (N,) azimuth of each point of ONE scan, radians.
+        rows: (N,) beam of each point.
+    """
+    azimuth_rad, rows = np.asarray(azimuth_rad, dtype=np.float64), np.asarray(rows)
+    order = np.lexsort((azimuth_rad, rows))
+    az, beam = azimuth_rad[order], rows[order]
+    gaps = np.diff(az)
+    same = (beam[1:] == beam[:-1]) & (gaps > 0)
+    steps = []
+    for b in np.unique(beam):
+        g = gaps[same & (beam[1:] == b)]
+        if g.size >= 50:
+            steps.append(np.median(g))
+    if not steps:
+        return 1024
+    per_revolution = 2 * np.pi / float(np.median(steps))
+    return min(STANDARD_COLUMNS, key=lambda w: abs(np.log2(w) - np.log2(per_revolution)))

@@ -74,38 +74,48 @@ def spherical_geometry(altitude_deg: np.ndarray, columns: int, source: str,
 
 
 def fit_geometry(
-    xyz: np.ndarray,
+    xyz: np.ndarray | list[np.ndarray],
     *,
-    ring: np.ndarray | None = None,
+    ring: np.ndarray | list[np.ndarray] | None = None,
     rows: int | None = None,
     columns: int | None = 1024,
     frequency_hz: float = 10.0,
-    scans: int = 1,
 ) -> SensorGeometry:
-    """Spherical geometry whose beams are fitted to the points `xyz` (N, 3).
+    """Spherical geometry whose beams are fitted to the points of one or more scans.
 
-    With `ring` (N,) each beam is one ring's median elevation; without, the beams are the
-    teeth of the elevation histogram (:func:`lidarenh.sensor.beams.fit_beam_altitudes`).
-    `rows` None means ring.max() + 1 or an estimated beam count, `columns` None an estimated
-    column count. Several scans may be stacked into `xyz` for a steadier fit; `scans` says
-    how many, so the points per beam and revolution come out right.
+    Args:
+        xyz: (N, 3) points of one scan, or a list of such arrays (a steadier fit).
+        ring: (N,) ring of each point (or a list, as `xyz`): each beam is then one ring's
+            median elevation; without it the beams are the teeth of the elevation histogram
+            (:func:`lidarenh.sensor.beams.fit_beam_altitudes`).
+        rows: beam count; None = ring.max() + 1, or estimated.
+        columns: image width; None = estimated from the azimuth step (first scan).
+        frequency_hz: rotation rate stored in the geometry.
     """
-    xyz = np.asarray(xyz, dtype=np.float64).reshape(-1, 3)
-    ranges = np.linalg.norm(xyz, axis=1)
-    keep = np.isfinite(ranges) & (ranges > 0)
-    if not keep.any():
-        raise LidarEnhError("cannot fit beam angles to a cloud with no valid points")
-    elevation, ranges = point_elevation_deg(xyz[keep]), ranges[keep]
+    scans = [np.asarray(p, dtype=np.float64).reshape(-1, 3) for p in
+             (xyz if isinstance(xyz, list | tuple) else [xyz])]
+    rings = None
     if ring is not None:
-        ring = np.asarray(ring, dtype=np.int64).reshape(-1)[keep]
-        altitude = np.sort(_ring_altitudes(elevation, ring, rows or int(ring.max()) + 1))[::-1]
+        rings = [np.asarray(r, dtype=np.int64).reshape(-1) for r in
+                 (ring if isinstance(ring, list | tuple) else [ring])]
+    keeps = [np.isfinite(p).all(axis=1) & (np.abs(p).sum(axis=1) > 0) for p in scans]
+    points = np.concatenate([p[k] for p, k in zip(scans, keeps, strict=True)])
+    if len(points) == 0:
+        raise LidarEnhError("cannot fit beam angles to a cloud with no valid points")
+    elevation, ranges = point_elevation_deg(points), np.linalg.norm(points, axis=1)
+    if rings is not None:
+        ring_all = np.concatenate([r[k] for r, k in zip(rings, keeps, strict=True)])
+        beams = rows or int(ring_all.max()) + 1
+        altitude = np.sort(_ring_altitudes(elevation, ring_all, beams))[::-1]
         source = "ring field"
     else:
         beams = rows or estimate_beam_count(elevation, ranges)
         altitude = fit_beam_altitudes(elevation, beams, ranges_m=ranges)
         source = "fitted from point elevations"
     if columns is None:
-        columns = estimate_columns(nearest_beam(altitude, elevation), len(altitude), scans)
+        first = scans[0][keeps[0]]
+        azimuth = np.arctan2(first[:, 1], first[:, 0])
+        columns = estimate_columns(azimuth, nearest_beam(altitude, point_elevation_deg(first)))
     return spherical_geometry(altitude, columns, source, frequency_hz)
 
 

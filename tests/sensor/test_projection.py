@@ -70,8 +70,11 @@ def test_beam_count_is_estimated_when_not_given():
 def test_columns_are_estimated_from_points_per_beam():
     xyz, _, _ = synthetic_scan(columns=2048, keep=0.97)
     assert fit_geometry(xyz, rows=32, columns=None).W == 2048
-    stacked = np.concatenate([synthetic_scan(columns=512, seed=s)[0] for s in range(4)])
-    assert fit_geometry(stacked, rows=32, columns=None, scans=4).W == 512
+    scans = [synthetic_scan(columns=512, seed=s)[0] for s in range(4)]
+    assert fit_geometry(scans, rows=32, columns=None).W == 512
+    # a cloud cropped to a quarter of the circle still has the full-circle resolution
+    xyz, _, col = synthetic_scan(columns=2048)
+    assert fit_geometry(xyz[col < 512], rows=32, columns=None).W == 2048
 
 
 def test_missing_lowest_beams_are_placed_below_at_the_median_spacing():

@@ -1,0 +1,292 @@
+"""Point cloud files (.pcd ascii/binary/binary_compressed, KITTI .bin, .ply) and folders."""
+
+from __future__ import annotations
+
+import struct
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from lidarenh.errors import LidarEnhError
+from lidarenh.io.clouds import open_cloud_folder, read_cloud
+from lidarenh.io.lzf import lzf_compress, lzf_decompress
+from lidarenh.io.pcd import write_pcd
+from tests.conftest import shared_path
+
+CLOUD_DTYPE = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("intensity", "<f4"),
+                        ("t", "<u4"), ("ring", "<u2"), ("normal", "<f4", (3,))])
+
+
+def realistic_cloud(n=2000, seed=0):
+    """A 16-beam scan with the fields lidar drivers write (xyz, intensity, t, ring, normals)."""
+    rng = np.random.default_rng(seed)
+    ring = rng.integers(0, 16, n)
+    azimuth = rng.uniform(-np.pi, np.pi, n)
+    elevation = np.deg2rad(-15 + 2 * ring)
+    r = rng.uniform(1, 60, n)
+    pts = np.empty(n, CLOUD_DTYPE)
+    pts["x"] = r * np.cos(elevation) * np.cos(azimuth)
+    pts["y"] = r * np.cos(elevation) * np.sin(azimuth)
+    pts["z"] = r * np.sin(elevation)
+    pts["intensity"] = rng.uniform(0, 255, n).round()
+    pts["t"] = np.sort(rng.integers(0, 100_000_000, n))
+    pts["ring"] = ring
+    pts["normal"] = rng.normal(size=(n, 3))
+    pts["x"][:3] = np.nan  # no-return points as PCL writes them
+    return pts
+
+
+def assert_same(a, b):
+    assert a.dtype.names == b.dtype.names
+    for name in a.dtype.names:
+        np.testing.assert_array_equal(a[name], b[name])
+
+
+# --- LZF -------------------------------------------------------------------------------------
+def test_lzf_decodes_literals_and_overlapping_back_references():
+    # literal "abc", then 5 bytes from 3 back (overlapping): "abcab"
+    assert lzf_decompress(bytes([2]) + b"abc" + bytes([0x60, 2]), 8) == b"abcabcab"
+    # long reference: length 7 + 13 + 2 = 22 bytes of the single byte 1 back
+    assert lzf_decompress(bytes([0]) + b"z" + bytes([0xE0, 13, 0]), 23) == b"z" * 23
+
+
+def test_lzf_rejects_corrupt_streams():
+    with pytest.raises(LidarEnhError, match="corrupt"):
+        lzf_decompress(bytes([0x60, 10]), 5)  # reference before the start
+    with pytest.raises(LidarEnhError, match="decompressing to 10 bytes, found 3"):
+        lzf_decompress(bytes([2]) + b"abc", 10)
+    with pytest.raises(LidarEnhError, match="corrupt"):
+        lzf_decompress(bytes([9]) + b"abc", 10)  # literal run past the end of the input
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.sampled_from([b"ab", b"xyz", b"\x00" * 7, b"q", bytes(range(40))]),
+                max_size=300), st.binary(max_size=200))
+def test_lzf_round_trip(chunks, noise):
+    data = b"".join(chunks) + noise
+    assert lzf_decompress(lzf_compress(data), len(data)) == data
+
+
+# --- PCD -------------------------------------------------------------------------------------
+@pytest.mark.parametrize("kind", ["ascii", "binary", "binary_compressed"])
+def test_pcd_round_trip_keeps_every_field(tmp_path, kind):
+    pts = realistic_cloud()
+    back = read_cloud(write_pcd(tmp_path / "scan.pcd", pts, data=kind))
+    assert_same(pts, back)
+
+
+def test_pcd_hand_written_ascii_with_padding_and_organized_header(tmp_path):
+    text = (
+        "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z _ rgb\n"
+        "SIZE 4 4 4 1 4\nTYPE F F F U U\nCOUNT 1 1 1 4 1\nWIDTH 2\nHEIGHT 2\n"
+        "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 4\nDATA ascii\n"
+        "1 2 3 0 0 0 0 4278190335\n4 5 6 0 0 0 0 255\nnan nan nan 0 0 0 0 0\n7 8 9 0 0 0 0 1\n"
+    )
+    (tmp_path / "a.pcd").write_text(text)
+    pts = read_cloud(tmp_path / "a.pcd")
+    assert pts.dtype.names == ("x", "y", "z", "rgb") and len(pts) == 4
+    np.testing.assert_array_equal(pts["z"], [3, 6, np.nan, 9])
+    assert pts["rgb"][0] == 4278190335 and pts["rgb"].dtype == np.uint32
+
+
+def test_pcd_binary_compressed_is_stored_field_by_field(tmp_path):
+    # written by hand the way PCL does: all x, then all y, ... LZF-compressed
+    x, i = np.arange(5, dtype="<f4"), np.arange(10, 15, dtype="<u2")
+    raw = x.tobytes() + i.tobytes()
+    packed = lzf_compress(raw)
+    header = ("VERSION 0.7\nFIELDS x i\nSIZE 4 2\nTYPE F U\nCOUNT 1 1\nWIDTH 5\nHEIGHT 1\n"
+              "POINTS 5\nDATA binary_compressed\n")
+    path = tmp_path / "c.pcd"
+    path.write_bytes(header.encode() + struct.pack("<II", len(packed), len(raw)) + packed)
+    pts = read_cloud(path)
+    np.testing.assert_array_equal(pts["x"], x)
+    np.testing.assert_array_equal(pts["i"], i)
+
+
+def test_pcd_truncated_or_corrupt_data_raises(tmp_path):
+    pts = realistic_cloud(100)
+    for kind, cut in (("binary", 200), ("binary_compressed", 50), ("ascii", 300)):
+        blob = write_pcd(tmp_path / "s.pcd", pts, data=kind).read_bytes()
+        (tmp_path / "s.pcd").write_bytes(blob[:-cut])
+        with pytest.raises(LidarEnhError, match="s.pcd: expected"):
+            read_cloud(tmp_path / "s.pcd")
+    (tmp_path / "r.pcd").write_bytes(np.random.default_rng(0).bytes(500))
+    with pytest.raises(LidarEnhError, match="r.pcd: expected"):
+        read_cloud(tmp_path / "r.pcd")
+
+
+def test_real_pcd_files():
+    nuscenes = read_cloud(shared_path("spinning/nuscenes/clouds/0.pcd"))
+    assert nuscenes.dtype.names == ("x", "y", "z") and len(nuscenes) == 34688
+    kitti = read_cloud(shared_path("spinning/kitti-raw-intensity/clouds/0000000000.pcd"))
+    assert kitti.dtype.names == ("x", "y", "z", "intensity") and len(kitti) == 119978
+    assert 0 <= kitti["intensity"].min() and kitti["intensity"].max() <= 1
+
+
+# --- KITTI .bin and PLY ------------------------------------------------------------------------
+def test_kitti_bin(tmp_path):
+    table = np.random.default_rng(0).normal(size=(300, 4)).astype("<f4")
+    table.tofile(tmp_path / "000000.bin")
+    pts = read_cloud(tmp_path / "000000.bin")
+    assert pts.dtype.names == ("x", "y", "z", "intensity")
+    np.testing.assert_array_equal(pts["intensity"], table[:, 3])
+    (tmp_path / "bad.bin").write_bytes(table.tobytes()[:-3])
+    with pytest.raises(LidarEnhError, match="multiple of 16"):
+        read_cloud(tmp_path / "bad.bin")
+
+
+@pytest.mark.parametrize("fmt", ["ascii", "binary_little_endian", "binary_big_endian"])
+def test_ply_vertices_in_every_format(tmp_path, fmt):
+    rng = np.random.default_rng(1)
+    n = 50
+    order = ">" if fmt == "binary_big_endian" else "<"
+    pts = np.empty(n, [("x", order + "f4"), ("y", order + "f4"), ("z", order + "f4"),
+                       ("intensity", order + "u2"), ("ring", "u1")])
+    for name in ("x", "y", "z"):
+        pts[name] = rng.normal(size=n)
+    pts["intensity"], pts["ring"] = rng.integers(0, 4000, n), rng.integers(0, 32, n)
+    header = (f"ply\nformat {fmt} 1.0\ncomment written by a test\nelement vertex {n}\n"
+              "property float x\nproperty float y\nproperty float z\n"
+              "property ushort intensity\nproperty uchar ring\n"
+              "element face 1\nproperty list uchar int vertex_indices\nend_header\n")
+    if fmt == "ascii":
+        body = "".join(f"{x!r} {y!r} {z!r} {i} {r}\n" for x, y, z, i, r in pts.tolist())
+        body += "3 0 1 2\n"
+        blob = header.encode() + body.encode()
+    else:
+        face = b"\x03" + np.array([0, 1, 2], order + "i4").tobytes()
+        blob = header.encode() + pts.tobytes() + face
+    (tmp_path / "s.ply").write_bytes(blob)
+    back = read_cloud(tmp_path / "s.ply")
+    assert back.dtype.names == pts.dtype.names
+    for name in pts.dtype.names:
+        np.testing.assert_array_equal(back[name], pts[name])
+    (tmp_path / "t.ply").write_bytes(blob[: len(header) + 40])
+    with pytest.raises(LidarEnhError, match="t.ply: expected"):
+        read_cloud(tmp_path / "t.ply")
+
+
+# --- folders -----------------------------------------------------------------------------------
+def scan_folder(tmp_path, count=12, poses=True):
+    """A folder of `count` scans 0.pcd ... with point counts 1000 + i, and poses/i.txt."""
+    folder = tmp_path / "run"
+    (folder / "clouds").mkdir(parents=True)
+    for i in range(count):
+        write_pcd(folder / "clouds" / f"{i}.pcd", realistic_cloud(1000 + i, seed=i))
+    if poses:
+        (folder / "poses").mkdir()
+        for i in range(count):
+            (folder / "poses" / f"{i}.txt").write_text(f"1 0 0 {i} 0 1 0 0 0 0 1 0\n")
+    return folder
+
+
+def test_folder_is_read_in_natural_order_with_its_poses(tmp_path):
+    rec = open_cloud_folder(scan_folder(tmp_path))
+    assert len(rec) == 12
+    assert [len(rec[i].points) for i in (2, 10, 11)] == [1002, 1010, 1011]
+    np.testing.assert_array_equal(rec.ground_truth.positions[:, 0], np.arange(12))
+    np.testing.assert_array_equal(rec.ground_truth.stamps_ns, np.arange(12) * 100_000_000)
+    frame = rec[10].validate()
+    assert frame.geometry.H == 16  # rings 0..15 of the cloud's ring field
+    assert frame.channels_present() == ["range", "signal"]
+    valid = frame.point_index >= 0
+    np.testing.assert_array_equal(frame.signal[valid],
+                                  frame.points["intensity"][frame.point_index[valid]])
+    assert frame.timestamps.shape == (frame.geometry.W,) and frame.timestamps[-1] < 0.1
+
+
+def test_folder_stamps_from_kitti_timestamps_and_file_names(tmp_path):
+    folder = scan_folder(tmp_path, count=3, poses=False)
+    (folder / "timestamps.txt").write_text(
+        "2011-09-26 13:02:25.964389445\n2011-09-26 13:02:26.074864145\n"
+        "2011-09-26 13:02:26.185419624\n")
+    rec = open_cloud_folder(folder)
+    assert rec.stamps_ns[0] == 1317042145_964389445
+    assert rec[1].stamp_ns - rec[0].stamp_ns == 110_474_700
+    named = tmp_path / "named"
+    named.mkdir()
+    for stamp in ("1565340816.911679", "1565340817.011679"):
+        write_pcd(named / f"{stamp}.pcd", realistic_cloud(500))
+    assert open_cloud_folder(named).stamps_ns[1] == 1565340817_011679000
+
+
+def test_folder_with_a_tum_side_file_is_matched_by_stamp(tmp_path):
+    folder = scan_folder(tmp_path, count=3, poses=False)
+    lines = [f"{0.1 * i + 0.02:.3f} {i} 0 0 0 0 0 1" for i in range(-1, 5)]
+    (folder / "groundtruth.txt").write_text("# t x y z qx qy qz qw\n" + "\n".join(lines) + "\n")
+    rec = open_cloud_folder(folder)
+    np.testing.assert_allclose(rec.ground_truth.at(rec.stamps_ns)[:, 0, 3], [-0.2, 0.8, 1.8])
+
+
+def test_folder_errors_are_one_sentence(tmp_path):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(LidarEnhError, match="empty: expected point cloud files.*empty folder"):
+        open_cloud_folder(empty)
+    folder = scan_folder(tmp_path, count=4)
+    (folder / "poses" / "3.txt").unlink()
+    with pytest.raises(LidarEnhError, match=r"one pose per scan \(4 scans\), found 3 poses"):
+        open_cloud_folder(folder)
+    (folder / "clouds" / "2.pcd").write_bytes(b"\x00\x01garbage" * 30)
+    rec = open_cloud_folder(folder, poses=False, fit_scans=1)
+    assert rec.ground_truth is None
+    with pytest.raises(LidarEnhError, match="2.pcd: expected"):
+        rec[2]
+    with pytest.raises(LidarEnhError, match="no such path"):
+        open_cloud_folder(tmp_path / "nothing")
+
+
+# --- real unorganized scans -------------------------------------------------------------------
+def assert_exact_round_trip(frame):
+    """Each kept pixel's point projects back to that pixel with the frame's geometry."""
+    rows, cols = np.nonzero(frame.point_index >= 0)
+    index = frame.point_index[rows, cols]
+    xyz = np.stack([frame.points[n][index] for n in "xyz"], axis=-1).astype(np.float64)
+    r, c, rng = frame.geometry.project(xyz)
+    np.testing.assert_array_equal(r, rows)
+    np.testing.assert_array_equal(np.rint(c).astype(np.int64) % frame.geometry.W, cols)
+    np.testing.assert_array_equal(frame.xyz[rows, cols], xyz.astype(np.float32))
+    np.testing.assert_allclose(frame.range[rows, cols], rng, rtol=1e-6)
+
+
+# HDL-32E at 20 Hz fires ~1080 times a turn, Hesai XT32 at 10 Hz 2000 times.
+@pytest.mark.parametrize("name, scans, beams, columns",
+                         [("nuscenes", 39, 32, 1024), ("hilti", 30, 32, 2048)])
+def test_real_spinning_folders_round_trip(name, scans, beams, columns):
+    rec = open_cloud_folder(shared_path(f"spinning/{name}"))
+    assert len(rec) == scans and len(rec.ground_truth) == scans
+    assert rec.geometry.H == beams and rec.geometry.W == columns
+    for i in (0, scans - 1):
+        frame = rec[i].validate()
+        assert_exact_round_trip(frame)
+        # most points have a pixel of their own (few collisions)
+        assert (frame.point_index >= 0).sum() > 0.75 * len(frame.points)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["nuscenes", "hilti"])
+def test_real_spinning_folders_every_scan_round_trips(name):
+    rec = open_cloud_folder(shared_path(f"spinning/{name}"))
+    for frame in rec:
+        assert_exact_round_trip(frame.validate())
+
+
+def test_nuscenes_beams_are_the_hdl32e_comb():
+    rec = open_cloud_folder(shared_path("spinning/nuscenes"))
+    # HDL-32E: 32 beams from +10.67 to -30.67 deg, 1.33 deg apart
+    np.testing.assert_allclose(rec.geometry.beam_altitude_deg, np.linspace(10.67, -30.67, 32),
+                               atol=0.15)
+
+
+def test_kitti_raw_gives_range_and_signal_from_intensity():
+    rec = open_cloud_folder(shared_path("spinning/kitti-raw-intensity"))
+    assert len(rec) == 22 and rec.ground_truth is None and rec.geometry.H == 64
+    frame = rec[5].validate()
+    assert frame.channels_present() == ["range", "signal"]
+    valid = frame.valid
+    np.testing.assert_array_equal(frame.signal[valid],
+                                  frame.points["intensity"][frame.point_index[valid]])
+    assert frame.signal[valid].std() > 0.05
+    assert np.percentile(frame.range[valid], 90) > 15
