@@ -75,15 +75,15 @@ def evaluate_odometry(
     else:
         combo_list = load_combos(combos or DEFAULT_COMBOS)
     priors = [PriorWork.parse(p) for p in prior_work]
-    for model in models:  # fail fast (exit 2) on a checkpoint of the wrong kind
-        build_enhancer(model, sampling)
+    # loaded here, so a checkpoint of the wrong kind stops the run (exit 2) before any work
+    enhancers = [(model.name, build_enhancer(model, sampling)) for model in models]
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
     _write_config(
         out_dir, recordings, models, combo_list, baselines, prior_work, sampling, odometry, workers
     )
     args = [
-        (spec, models, combo_list, list(baselines), priors, sampling, odometry, out_dir, i)
+        (spec, enhancers, combo_list, list(baselines), priors, sampling, odometry, out_dir, i)
         for i, spec in enumerate(recordings)
     ]
     if workers > 1 and len(recordings) > 1:

@@ -3,7 +3,8 @@
 Only ``evo.core.*`` is imported: evo's tools and main modules write ``~/.evo`` on import.
 
 APE after SE(3) (Umeyama, no scale) alignment of the estimate to the reference (first-pose
-alignment when the path is too straight for Umeyama, reported as ``alignment``): translation
+alignment when the path is too straight or too short for a well-posed Umeyama rotation,
+reported as ``alignment``): translation
 mean and RMSE in metres, rotation-angle mean in degrees. RPE between consecutive frames:
 translation (m) and rotation (deg) RMSE, per frame of the sequence.
 """
@@ -94,8 +95,9 @@ def trajectory_errors(
     return errors, np.stack(t_est.poses_se3), np.asarray(values["ape_trans"].error)
 
 
-def _spans_a_plane(positions: np.ndarray, ratio: float = 0.05) -> bool:
-    """True when the path's second principal extent is >= `ratio` of its first."""
+def _spans_a_plane(positions: np.ndarray, ratio: float = 0.05, min_extent_m: float = 0.2) -> bool:
+    """True when the path's second principal extent (RMS, metres) is >= `ratio` of its first
+    and >= `min_extent_m`: otherwise the alignment's rotation would be fitted to noise."""
     centred = positions - positions.mean(axis=0)
-    sv = np.linalg.svd(centred, compute_uv=False)
-    return bool(sv[0] > 0 and sv[1] >= ratio * sv[0])
+    rms = np.linalg.svd(centred, compute_uv=False) / np.sqrt(max(len(positions), 1))
+    return bool(rms[0] > 0 and rms[1] >= ratio * rms[0] and rms[1] >= min_extent_m)

@@ -289,16 +289,17 @@ def _skip_notes(
 
 def evaluate_recording(
     spec: RecordingSpec,
-    models: list[ModelSpec],
+    enhancers: list[tuple[str, Enhancer]],
     combos: list[Combination],
     baselines: list[str],
     prior_work: list[PriorWork],
     sampling: SamplingSettings,
     odometry: OdometrySettings,
-    out: Path,
+    out: Path | None,
     position: int = 0,
 ) -> dict:
-    """Everything for one recording; writes its trajectories under ``out/<label>/``.
+    """Everything for one recording; writes its trajectories under ``out/<label>/`` (unless
+    `out` is None). `enhancers`: (model-set name, Enhancer) pairs, see build_enhancer.
 
     Returns a plain dict: label, frames, notes, rows (one per model x method), repeatability,
     plot data (ground truth and aligned positions, per-frame APE), stage seconds.
@@ -328,7 +329,6 @@ def evaluate_recording(
         ground_truth_poses(rec, spec, [first.stamp_ns, rec[n - 1].stamp_ns])  # overlap check
         gt = rec.ground_truth
         gt_at = lambda stamp: gt.at([stamp], tolerance_s=spec.gt_tolerance_s)[0]  # noqa: E731
-    enhancers = [(m.name, build_enhancer(m, sampling)) for m in models]
     for i, (name, enh) in enumerate(enhancers):
         notes += _skip_notes(label, name, enh, first, combos, prior_work, i == 0)
     frames = (rec[i] for i in range(n))
@@ -368,11 +368,14 @@ def evaluate_recording(
     )
     raw_mean = float(np.mean(raw_points))
     for run, poses, sec in results:
-        folder = out / _safe(label) / _safe(run.model)
-        folder.mkdir(parents=True, exist_ok=True)
-        traj = Trajectory(np.asarray(stamps, np.int64), poses, frame=f"{run.model}/{run.method}")
-        write_tum(traj, folder / f"{run.method}.tum")
-        write_kitti(traj, folder / f"{run.method}.kitti")
+        if out is not None:
+            folder = out / _safe(label) / _safe(run.model)
+            folder.mkdir(parents=True, exist_ok=True)
+            traj = Trajectory(
+                np.asarray(stamps, np.int64), poses, frame=f"{run.model}/{run.method}"
+            )
+            write_tum(traj, folder / f"{run.method}.tum")
+            write_kitti(traj, folder / f"{run.method}.kitti")
         row = {
             "recording": label,
             "model": run.model,
@@ -387,7 +390,9 @@ def evaluate_recording(
             "points_per_kind": {k: v / max(len(poses), 1) for k, v in run.counts.items()},
         }
         key = (
-            run.method if run.group != "combo" or len(models) == 1 else f"{run.model}/{run.method}"
+            run.method
+            if run.group != "combo" or len(enhancers) == 1
+            else f"{run.model}/{run.method}"
         )
         if gt_rel is not None:
             errors, aligned, per_frame = trajectory_errors(poses, gt_rel, plot["stamps_s"])
