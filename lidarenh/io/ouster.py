@@ -29,8 +29,15 @@ from pathlib import Path
 
 import numpy as np
 
-from lidarenh.errors import InputFileError, fail
+from lidarenh.errors import fail
 from lidarenh.io.frame import LidarFrame
+from lidarenh.io.ouster_sdk import (
+    column_seconds,
+    embedded_osf_metadata,
+    import_sdk,
+    open_frame_source,
+    scan_stamp_ns,
+)
 from lidarenh.io.trajectory import Trajectory, read_trajectory
 from lidarenh.sensor.geometry import SensorGeometry
 from lidarenh.sensor.metadata import parse_metadata
@@ -58,7 +65,7 @@ def open_ouster(path: str | Path, *, metadata: str | Path | None = None) -> Oust
         raise fail(path, "an Ouster .pcap or .osf recording", "no such file")
     if path.suffix.lower() not in SUFFIXES:
         raise fail(path, "an Ouster recording ending in .pcap or .osf", f"'{path.suffix}'")
-    sdk = _import_sdk(path)
+    sdk = import_sdk(path)
     meta_path = Path(metadata) if metadata is not None else None
     if meta_path is None and path.suffix.lower() == ".pcap":
         meta_path = find_metadata(path)
@@ -101,8 +108,8 @@ class OusterRecording:
         if metadata is not None:
             meta_text = metadata.read_text(errors="replace")
         else:
-            meta_text = _embedded_osf_metadata(path)
-        self._source = _open_source(sdk, path, metadata)
+            meta_text = embedded_osf_metadata(path)
+        self._source = open_frame_source(sdk, path, metadata)
         self.geometry: SensorGeometry = parse_metadata(meta_text)
         self.geometry.source = str(metadata or path)
         info = self._source.sensor_info[0]
@@ -172,7 +179,7 @@ class OusterRecording:
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
-        self._source = _open_source(_import_sdk(self.path), self.path, self.metadata_path)
+        self._source = open_frame_source(import_sdk(self.path), self.path, self.metadata_path)
 
     # --- internals -------------------------------------------------------------------------
     def _index_scans(self) -> tuple[list[int], np.ndarray, np.ndarray, int]:
@@ -186,7 +193,7 @@ class OusterRecording:
                 total += 1
                 if scan.complete():
                     keep.append(i)
-                    stamps.append(_scan_stamp(scan))
+                    stamps.append(scan_stamp_ns(scan))
                     ids.append(int(scan.frame_id))
         except RuntimeError as exc:
             raise fail(
@@ -221,7 +228,7 @@ class OusterRecording:
             range=range_m,
             xyz=geo.xyz(range_m),
             point_index=np.where(range_m > 0, flat, -1),
-            timestamps=_column_seconds(scan, stamp, geo),
+            timestamps=column_seconds(scan, stamp, geo),
             stamp_ns=stamp,
             geometry=geo,
             source=str(self.path),
@@ -236,68 +243,6 @@ class OusterRecording:
             return None
         # KITTI lines carry no stamps: pose k belongs to complete scan k
         return read_trajectory(side, "kitti", stamps_ns=self.stamps_ns)
-
-
-def _import_sdk(path: Path):
-    """The ``ouster.sdk`` package, or a LidarEnhError saying how to install it."""
-    try:
-        import ouster.sdk as sdk
-        import ouster.sdk.core  # noqa: F401 - makes sdk.core available
-    except ImportError:
-        raise InputFileError(
-            f"{path}: reading Ouster .pcap/.osf files needs ouster-sdk, which is not installed "
-            f'(pip install "lidarenh[ouster]")'
-        ) from None
-    return sdk
-
-
-def _open_source(sdk, path: Path, metadata: Path | None):
-    """An indexed, single-sensor ouster-sdk frame source for `path`."""
-    options = {"meta": [str(metadata)]} if metadata is not None and path.suffix == ".pcap" else {}
-    try:
-        return sdk.open_source(str(path), collate=False, sensor_idx=0, index=True, **options)
-    except Exception as exc:  # ouster-sdk raises SourceURLException/RuntimeError/ValueError
-        detail = str(exc).split("more details:")[-1].strip().rstrip(".") or type(exc).__name__
-        kind = "an Ouster pcap with matching metadata" if path.suffix == ".pcap" else "an OSF file"
-        raise fail(path, kind, f"a file ouster-sdk cannot read ({detail})") from None
-
-
-def _embedded_osf_metadata(path: Path) -> str:
-    """The sensor metadata JSON text an OSF file carries (first sensor)."""
-    from ouster.sdk import osf
-
-    try:
-        entries = osf.Reader(str(path)).meta_store.items()
-    except Exception as exc:  # ouster-sdk raises RuntimeError or its own types
-        found = f"a file ouster-sdk cannot read ({str(exc).rstrip('.')})"
-        raise fail(path, "an OSF file", found) from None
-    for _, entry in entries:
-        if isinstance(entry, osf.LidarSensor):
-            return entry.metadata
-    # OSF keeps its metadata at the end of the file: a cut-off file has none
-    raise fail(path, "an OSF file with sensor metadata", "none (the file is truncated)")
-
-
-def _scan_stamp(scan) -> int:
-    """Earliest valid column timestamp of a scan, ns (sensor clock)."""
-    ts = np.asarray(scan.timestamp, dtype=np.int64)
-    valid = (np.asarray(scan.status) & 1).astype(bool) & (ts > 0)
-    return int(ts[valid].min()) if valid.any() else int(ts.max())
-
-
-def _column_seconds(scan, stamp_ns: int, geo: SensorGeometry) -> np.ndarray:
-    """(W,) float64 seconds from `stamp_ns` per measurement column.
-
-    Columns without a timestamp (outside the azimuth window) get the nominal time of their
-    column, one revolution spread evenly over W columns.
-    """
-    ts = np.asarray(scan.timestamp, dtype=np.int64)
-    valid = (np.asarray(scan.status) & 1).astype(bool) & (ts > 0)
-    period = 1.0 / (geo.frequency_hz * geo.W)
-    first = int(np.argmax(valid))
-    out = (np.arange(geo.W) - first) * period
-    out[valid] = (ts[valid] - stamp_ns) * 1e-9
-    return out
 
 
 def _shift_summary(geo: SensorGeometry) -> str:
