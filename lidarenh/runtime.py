@@ -1,0 +1,197 @@
+"""Run exported models (``lidarenh export``) with onnxruntime or TorchScript only.
+
+This module imports neither Lightning nor any training code: numpy at the top, onnxruntime or
+torch (for TorchScript files) when a model is loaded. Exported SR and colorization models get
+the same call signatures as the in-process models of :mod:`lidarenh.sampling.enhance`, so the
+sampler treats both alike:
+
+* :class:`ExportedSuperResolver`: ``(image (H, W) sensor units, valid (H, W) bool) ->
+  (sH, sW) float32 sensor units``, 0 where the nearest-upsampled validity is False;
+* :class:`ExportedColorizer`: ``uint8 (H, W) luminance -> uint8 (H, W, 3) sRGB``, black where
+  the luminance is 0.
+
+Every folder is checked before use: ``model.json`` must be a lidarenh card and the model file's
+sha256 must match the one the card records; a corrupt model file is refused in one sentence.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from lidarenh.errors import fail
+
+CARD_FORMAT = "lidarenh-exported/1"
+MODEL_FILES = {"onnx": "model.onnx", "torchscript": "model.pt"}
+
+
+def sha256_file(path: Path) -> str:
+    """Hex sha256 of a file's bytes."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def read_card(folder: str | Path) -> dict:
+    """The validated ``model.json`` of an exported model folder."""
+    folder = Path(folder)
+    card_path = folder / "model.json"
+    if not folder.is_dir():
+        raise fail(folder, "an exported model folder (lidarenh export)", "no such folder")
+    if not card_path.is_file():
+        raise fail(folder, "an exported model folder with model.json", "no model.json")
+    try:
+        card = json.loads(card_path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        raise fail(card_path, "a model card in JSON", "invalid JSON") from None
+    if not isinstance(card, dict) or card.get("format") != CARD_FORMAT:
+        raise fail(card_path, f"a {CARD_FORMAT} model card", "another kind of file")
+    for key in ("kind", "backend", "file", "sha256"):
+        if key not in card:
+            raise fail(card_path, f"a model card with {key!r}", "none")
+    if card["backend"] not in MODEL_FILES:
+        raise fail(card_path, f"backend onnx or torchscript", repr(card["backend"]))
+    return card
+
+
+class Backend:
+    """One exported graph: ``(B, C, H, W) float32 -> float32`` numpy in, numpy out."""
+
+    def __init__(self, backend: str, path: Path):
+        self.backend, self.path = backend, Path(path)
+        try:
+            if backend == "onnx":
+                import onnxruntime as ort
+
+                options = ort.SessionOptions()
+                options.log_severity_level = 3
+                self._session = ort.InferenceSession(
+                    str(path), options, providers=["CPUExecutionProvider"]
+                )
+            else:
+                import torch
+
+                self._module = torch.jit.load(str(path), map_location="cpu").eval()
+        except ImportError as exc:
+            raise fail(path, f"the {exc.name} package to run it", "it is not installed "
+                       '(pip install "lidarenh[export]")') from None
+        except Exception as exc:  # onnxruntime/torch raise many types for a damaged file
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:120]
+            raise fail(path, f"a loadable {backend} model", f"a damaged file ({first})") from None
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        x = np.ascontiguousarray(x, dtype=np.float32)
+        if self.backend == "onnx":
+            return self._session.run(None, {"input": x})[0]
+        import torch
+
+        with torch.inference_mode():
+            return self._module(torch.from_numpy(x)).numpy()
+
+
+def run_backend(backend: str, path: Path, x: np.ndarray) -> np.ndarray:
+    """Load `path` with `backend` and run it once on `x` (used by the export parity check)."""
+    return Backend(backend, path)(x)
+
+
+class ExportedModel:
+    """An exported model folder: its card and its graph, checked against each other."""
+
+    def __init__(self, folder: str | Path):
+        self.folder = Path(folder)
+        self.card = read_card(self.folder)
+        model_path = self.folder / self.card["file"]
+        if not model_path.is_file():
+            raise fail(self.folder, f"the model file {self.card['file']} named in model.json",
+                       "no such file")
+        if sha256_file(model_path) != self.card["sha256"]:
+            raise fail(model_path, "the weights model.json describes (sha256 "
+                       f"{self.card['sha256'][:12]}...)", "a file with another checksum")
+        self.kind: str = self.card["kind"]
+        self.multiple = int(self.card.get("pad_multiple") or 1)
+        self.graph = Backend(self.card["backend"], model_path)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """(B, C, H, W) float32 -> the graph's output, padded to its multiple and cropped."""
+        h, w = x.shape[-2:]
+        ph, pw = (-h) % self.multiple, (-w) % self.multiple
+        if pw:
+            x = np.concatenate([x, x[..., :pw]], axis=-1)  # azimuth wraps around
+        if ph:
+            x = np.concatenate([x, np.repeat(x[..., -1:, :], ph, axis=-2)], axis=-2)
+        y = self.graph(x)
+        s = y.shape[-1] // x.shape[-1]
+        return y[..., : h * s, : w * s]
+
+
+def _normalize(x: np.ndarray, norm: dict) -> np.ndarray:
+    """numpy twin of lidarenh.preprocess.normalize.normalize (no mask)."""
+    transform, scale = norm.get("transform", "linear"), float(norm.get("scale", 1.0))
+    x = np.maximum(x, 0.0)
+    if transform == "log1p":
+        return np.log1p(x) / math.log1p(scale)
+    return x / scale
+
+
+def _denormalize(y: np.ndarray, norm: dict) -> np.ndarray:
+    """numpy twin of lidarenh.preprocess.normalize.denormalize (no mask)."""
+    transform, scale = norm.get("transform", "linear"), float(norm.get("scale", 1.0))
+    if transform == "log1p":
+        return np.expm1(y * math.log1p(scale))
+    return y * scale
+
+
+class ExportedSuperResolver:
+    """An exported SR model with the call signature of enhance.SuperResolver."""
+
+    def __init__(self, folder: str | Path):
+        self.model = ExportedModel(folder)
+        if self.model.kind != "sr":
+            raise fail(folder, "an exported 'sr' model", f"a {self.model.kind!r} model")
+        self.info = self.model.card
+        self.channel = self.info.get("channel") or "range"
+        self.scale = int(self.info.get("scale") or 2)
+        self.norm = self.info.get("normalization") or {}
+        self.path = str(folder)
+
+    def __call__(self, image: np.ndarray, valid: np.ndarray) -> np.ndarray:
+        valid = np.asarray(valid, bool)
+        x = _normalize(np.asarray(image, np.float32), self.norm) * valid  # (H, W)
+        y = self.model(x[None, None].astype(np.float32))[0, 0]  # (sH, sW)
+        y = np.maximum(_denormalize(y, self.norm), 0.0)
+        keep = np.repeat(np.repeat(valid, self.scale, 0), self.scale, 1)
+        return (y * keep).astype(np.float32)
+
+
+class ExportedColorizer:
+    """An exported colorization model with the call signature of enhance.ColorizerModel."""
+
+    def __init__(self, folder: str | Path):
+        self.model = ExportedModel(folder)
+        if self.model.kind != "colorize":
+            raise fail(folder, "an exported 'colorize' model", f"a {self.model.kind!r} model")
+        self.info = self.model.card
+        self.path = str(folder)
+
+    def __call__(self, image: np.ndarray) -> np.ndarray:
+        lum = np.asarray(image, np.float32)[None, None] / 255.0  # (1, 1, H, W)
+        rgb = self.model(lum)[0]  # (3, H, W) in [0, 1]
+        out = np.rint(np.transpose(rgb, (1, 2, 0)) * 255.0).clip(0, 255).astype(np.uint8)
+        out[np.asarray(image) == 0] = 0
+        return out
+
+
+def load_exported(folder: str | Path) -> ExportedSuperResolver | ExportedColorizer:
+    """The runtime model of an exported folder, by the kind its card states."""
+    kind = read_card(folder)["kind"]
+    if kind == "sr":
+        return ExportedSuperResolver(folder)
+    if kind == "colorize":
+        return ExportedColorizer(folder)
+    raise fail(folder, "an exported 'sr' or 'colorize' model", f"a {kind!r} model")
