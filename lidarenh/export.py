@@ -108,8 +108,10 @@ def model_input(frame: LidarFrame, kind: str, info: dict, multiple: int = 1) -> 
 
         spec = info.get("spec") or {}
         spec = resolve_spec("lab") if not spec else resolve_spec_dict(spec)
-        name = spec.luminance if getattr(frame, spec.luminance) is not None else spec.fallback_luminance
-        lum = frame.channel(name or spec.luminance)
+        name = spec.luminance
+        if getattr(frame, name) is None and spec.fallback_luminance is not None:
+            name = spec.fallback_luminance
+        lum = frame.channel(name)
         prep = preprocess_signal(lum, frame.valid, p_thresh=spec.p_thresh, gamma=spec.gamma)
         x = torch.from_numpy(prep.astype(np.float32) / 255.0)[None, None]
     return pad_to_multiple(x, multiple)
@@ -154,7 +156,7 @@ def _checkpoint_metrics(ckpt: dict) -> dict:
     """Validation metrics a Lightning checkpoint remembers (ModelCheckpoint scores)."""
     out: dict = {}
     for key, state in (ckpt.get("callbacks") or {}).items():
-        if not (isinstance(key, str) and key.startswith("ModelCheckpoint") and isinstance(state, dict)):
+        if not isinstance(state, dict) or not str(key).startswith("ModelCheckpoint"):
             continue
         monitor = state.get("monitor")
         score = state.get("best_model_score")
@@ -175,7 +177,9 @@ def _parity_frame(check_on: str | Path | None, scan: int) -> tuple[LidarFrame, s
 
         recording = open_recording(check_on)
         if not 0 <= scan < len(recording):
-            raise ConfigError(f"{check_on}: scan {scan} does not exist (it has {len(recording)} scans)")
+            raise ConfigError(
+                f"{check_on}: scan {scan} does not exist (it has {len(recording)} scans)"
+            )
         return recording[scan], f"{check_on}#{scan}"
     from lidarenh.sim import simulate_sequence
 
@@ -240,8 +244,8 @@ def export_checkpoint(
         exported = run_backend(fmt, model_path, x.numpy())
         if exported.shape != eager.shape:
             raise LidarEnhError(
-                f"{checkpoint}: the exported model gives shape {exported.shape} on {parity_source}, "
-                f"the checkpoint {eager.shape}; not written"
+                f"{checkpoint}: the exported model gives shape {exported.shape} on "
+                f"{parity_source}, the checkpoint {eager.shape}; not written"
             )
         diff = float(np.abs(exported - eager).max())
         if not diff <= tolerance:

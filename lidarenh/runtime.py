@@ -56,7 +56,7 @@ def read_card(folder: str | Path) -> dict:
         if key not in card:
             raise fail(card_path, f"a model card with {key!r}", "none")
     if card["backend"] not in MODEL_FILES:
-        raise fail(card_path, f"backend onnx or torchscript", repr(card["backend"]))
+        raise fail(card_path, "backend onnx or torchscript", repr(card["backend"]))
     return card
 
 
