@@ -8,7 +8,7 @@ import numpy as np
 
 from lidarenh.sensor.geometry import SensorGeometry
 from lidarenh.sim.channels import max_range_for, render_channels
-from lidarenh.sim.primitives.raycast import ScanView, cast_rays
+from lidarenh.sim.primitives.raycast import Hits, ScanView, cast_rays
 from lidarenh.sim.scenes import Scene
 
 
@@ -66,16 +66,29 @@ class ScanSimulator:
         self.column_time_ns = np.round(np.arange(w) * 1e9 / (w * geometry.frequency_hz))
         self.column_time_ns = self.column_time_ns.astype(np.uint32)
 
-    def scan(self, start_s: float, rng: np.random.Generator) -> SimScan:
-        """Simulate the sweep that starts at `start_s` seconds into the sequence."""
-        g = self.geometry
+    def rays(self, start_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """World rays of the sweep starting at `start_s`, each from its own column's pose.
+
+        Returns:
+            origins (H, W, 3), directions (H, W, 3) world, and the column poses (W, 4, 4).
+        """
         poses = self.scene.poses(start_s + self.column_time_ns * 1e-9)  # (W, 4, 4)
         rot, trans = poses[:, :3, :3][self.mcol], poses[:, :3, 3][self.mcol]  # (H, W, 3, 3)
         origins = np.einsum("hwij,hwj->hwi", rot, self.origins) + trans
         directions = np.einsum("hwij,hwj->hwi", rot, self.directions)
+        return origins, directions, poses
+
+    def hits(self, start_s: float) -> tuple[Hits, np.ndarray, np.ndarray]:
+        """Noise-free ray hits of the sweep: (hits, world directions, column poses)."""
+        origins, directions, poses = self.rays(start_s)
         view = self._view(poses)
-        hits = cast_rays(self.scene.primitives, origins, directions, view)
-        lighting = self.scene.lamps_near(view.origin, self.max_range)
+        return cast_rays(self.scene.primitives, origins, directions, view), directions, poses
+
+    def scan(self, start_s: float, rng: np.random.Generator) -> SimScan:
+        """Simulate the sweep that starts at `start_s` seconds into the sequence."""
+        g = self.geometry
+        hits, directions, poses = self.hits(start_s)
+        lighting = self.scene.lamps_near(poses[len(poses) // 2, :3, 3], self.max_range)
         ch = render_channels(hits, directions, g.beam_origin_m, self.max_range, lighting, rng)
         range_m = ch.range_mm.astype(np.float64) / 1000.0
         return SimScan(
