@@ -67,7 +67,9 @@ def times_s(values: np.ndarray) -> np.ndarray:
 
 def returns_mask(xyz: np.ndarray, range_m: np.ndarray | None) -> np.ndarray:
     """True where a point is a return: finite, not at the origin, and range > 0 if known."""
-    valid = np.isfinite(xyz).all(axis=-1) & (xyz != 0).any(axis=-1)
+    x, y, z = xyz[..., 0], xyz[..., 1], xyz[..., 2]
+    # isfinite(x + y + z) is one pass instead of three; a NaN or inf anywhere propagates.
+    valid = np.isfinite(x + y + z) & ((x != 0) | (y != 0) | (z != 0))
     if range_m is not None:
         valid &= range_m > 0
     return valid
@@ -95,7 +97,8 @@ def organized_frame(
     Returns:
         A LidarFrame whose pixel (r, c) holds source point ``r*W + (c - shift[r]) % W``
         (staggered) or ``r*W + c`` (destaggered); ``point_index`` is -1 where there is no return.
-        ``points`` is the source cloud, flattened, with its original fields.
+        ``points`` is the source cloud, flattened, with its original fields (a view of the
+        message's data, read-only when that is).
     """
     h, w = geometry.H, geometry.W
     if cloud.shape != (h, w):
@@ -103,20 +106,38 @@ def organized_frame(
             f"{source or 'cloud'}: expected an organized {h} x {w} cloud for this sensor, "
             f"found {cloud.shape[0]} x {cloud.shape[1]}"
         )
-    flat = np.ascontiguousarray(cloud).reshape(-1)
-    mcol = geometry.measurement_columns()
+    flat = np.ascontiguousarray(cloud).reshape(-1)  # a view unless rows were padded
+    names = cloud.dtype.names or ()
     rows = np.arange(h)[:, None]
-    src = rows * w + (mcol if staggered else np.arange(w)[None, :])  # (H, W) source point index
-    pix = flat[src]  # (H, W) structured, destaggered
-    xyz = cloud_xyz(pix, source)
-    rng = range_field_m(pix)
+    if staggered:
+        src = rows * w + geometry.measurement_columns()  # (H, W) source point of each pixel
+        flat_src = src.reshape(-1)
+
+        def field(name: str) -> np.ndarray:  # (H, W) destaggered values of one field
+            return flat[name][flat_src].reshape(h, w)
+    else:
+        src = rows * w + np.arange(w)[None, :]
+
+        def field(name: str) -> np.ndarray:
+            return flat[name].reshape(h, w)
+
+    missing = [n for n in "xyz" if n not in names]
+    if missing:
+        raise LidarEnhError(f"{source or 'cloud'}: expected a point cloud with x, y and z "
+                            f"fields, found fields {', '.join(names) or 'none'}")
+    xyz = np.empty((h, w, 3), dtype=np.float32)
+    for axis, name in enumerate("xyz"):
+        xyz[..., axis] = field(name)
+    rng = None
+    if "range" in names:
+        values = field("range")
+        rng = values * (1e-3 if values.dtype.kind in "iu" else 1.0)
     valid = returns_mask(xyz, rng)
     if rng is None:  # reported range = distance from the beam origin + origin offset
         rng = np.linalg.norm(xyz - geometry.ray_origins(), axis=-1) + geometry.beam_origin_m
     xyz[~valid] = 0.0
-    names = cloud.dtype.names or ()
     channels = {
-        channel: None if name is None else pix[name].astype(np.float32)
+        channel: None if name is None else field(name).astype(np.float32)
         for channel, name in channel_fields(names).items()
     }
     return LidarFrame(
@@ -128,7 +149,7 @@ def organized_frame(
         geometry=geometry,
         source=source,
         index=index,
-        points=flat.copy(),
+        points=flat,
         **channels,
     )
 
@@ -203,7 +224,7 @@ def unorganized_frame(
         geometry=geo,
         source=source,
         index=index,
-        points=flat.copy(),
+        points=flat,
         **channels,
     )
 

@@ -130,7 +130,9 @@ def estimate_geometry(
 
     # Rough pass in the usual Ouster sensor frame -> field of view -> nominal model.
     ouster_frame = nominal_geometry("os1-128").lidar_to_sensor
-    rough = stagger.fit_beam_angles(xyz, valid, mcol, lidar_to_sensor=ouster_frame)
+    every = slice(None, None, 8)  # an eighth of the columns is plenty for a model choice
+    rough = stagger.fit_beam_angles(xyz[:, every], valid[:, every], mcol[:, every],
+                                    lidar_to_sensor=ouster_frame, columns=w)
     fov = float(np.ptp(rough.beam_altitude_deg))
     model = choose_model(h, fov)
     if model is not None:

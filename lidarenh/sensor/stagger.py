@@ -47,13 +47,22 @@ def _wrap(angle: np.ndarray) -> np.ndarray:
     return (angle + np.pi) % (2.0 * np.pi) - np.pi
 
 
+def _row_median(values: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """(H,) median of each row's valid values (0 for a row without any); one sort, no loop."""
+    ordered = np.sort(np.where(valid, values, np.inf), axis=1)  # invalid ones sort last
+    n = valid.sum(axis=1)
+    rows = np.arange(len(ordered))
+    lo, hi = np.maximum((n - 1) // 2, 0), np.maximum(n // 2, 0)
+    with np.errstate(invalid="ignore"):
+        median = 0.5 * (ordered[rows, lo] + ordered[rows, hi])
+    return np.where(n > 0, median, 0.0)
+
+
 def _row_circular_median(angle: np.ndarray, valid: np.ndarray) -> np.ndarray:
     """(H,) median of each row's valid angles, taken around the row's circular mean."""
     unit = np.where(valid, np.exp(1j * angle), 0)
     centre = np.angle(unit.sum(axis=1))
-    offsets = np.where(valid, _wrap(angle - centre[:, None]), np.nan)
-    with np.errstate(all="ignore"):
-        return centre + np.nan_to_num(np.nanmedian(offsets, axis=1))
+    return centre + _row_median(_wrap(angle - centre[:, None]), valid)
 
 
 def fit_beam_angles(
@@ -64,6 +73,7 @@ def fit_beam_angles(
     beam_to_lidar: np.ndarray | None = None,
     lidar_to_sensor: np.ndarray | None = None,
     min_range_m: float = 1.0,
+    columns: int | None = None,
 ) -> BeamFit:
     """Fit each beam's altitude and azimuth offset from an organized scan.
 
@@ -75,12 +85,15 @@ def fit_beam_angles(
         beam_to_lidar: (4, 4) metres, beam origin (x radius, z height); default none.
         lidar_to_sensor: (4, 4) metres; default identity (points in the lidar frame).
         min_range_m: points closer than this are ignored (their angles are least precise).
+        columns: measurement columns per revolution; default the cloud's width (give it when
+            passing a subset of the columns).
 
     Returns:
         :class:`BeamFit`; rows without any usable point get 0 degrees.
     """
-    h, w = valid.shape
-    pts = np.asarray(xyz, dtype=np.float64).reshape(h, w, 3)
+    h, n = valid.shape
+    w = columns or n
+    pts = np.asarray(xyz, dtype=np.float64).reshape(h, n, 3)
     l2s = np.eye(4) if lidar_to_sensor is None else np.asarray(lidar_to_sensor, dtype=np.float64)
     b2l = np.eye(4) if beam_to_lidar is None else np.asarray(beam_to_lidar, dtype=np.float64)
     lidar = (pts - l2s[:3, 3]) @ l2s[:3, :3]  # R^T (p - t): back to the lidar frame
@@ -93,8 +106,7 @@ def fit_beam_angles(
     use = valid & (np.hypot(horizontal, v[..., 2]) >= min_range_m)
     elevation = np.arctan2(v[..., 2], horizontal)
     offset = _wrap(theta_e - np.arctan2(v[..., 1], v[..., 0]))
-    with np.errstate(all="ignore"):
-        altitude = np.nan_to_num(np.nanmedian(np.where(use, elevation, np.nan), axis=1))
+    altitude = _row_median(elevation, use)
     azimuth = _row_circular_median(offset, use)
     residual = _wrap(offset - azimuth[:, None])[use]
     mad = float(np.median(np.abs(residual))) if residual.size else float("inf")
