@@ -24,7 +24,7 @@ from scipy.signal import find_peaks
 from lidarenh.errors import LidarEnhError
 
 STANDARD_BEAMS = (16, 32, 64, 128)
-STANDARD_COLUMNS = (512, 1024, 2048, 4096)
+COLUMN_STEP = 64  # image widths are multiples of this (crops and 2x models need even sizes)
 _BIN_DEG = 0.02
 
 
@@ -137,12 +137,13 @@ def nearest_beam(altitude_deg: np.ndarray, elevation_deg: np.ndarray) -> np.ndar
 
 
 def estimate_columns(azimuth_rad: np.ndarray, rows: np.ndarray) -> int:
-    """The standard column count (512 ... 4096) nearest, in log scale, to 2 pi over the
-    azimuth step of one scan's beams.
+    """Image width for a scan: the largest multiple of 64 not above its firings per turn.
 
-    The step of a beam is the median gap between its sorted point azimuths; the median over
-    beams with at least 50 points is used. This holds for clouds cropped to an azimuth window
-    too, where counting points per beam would not.
+    Firings per turn = 2 pi over the azimuth step, the step of a beam being the median gap
+    between its sorted point azimuths (median over beams with at least 50 points); this
+    holds for clouds cropped to an azimuth window too, where counting points would not.
+    Rounding DOWN (with 0.5% slack, so an exact 1024 stays 1024) means no column is
+    systematically empty; the price is a few percent of points losing a collision.
 
     Args:
         azimuth_rad: (N,) azimuth of each point of ONE scan, radians.
@@ -161,4 +162,4 @@ def estimate_columns(azimuth_rad: np.ndarray, rows: np.ndarray) -> int:
     if not steps:
         return 1024
     per_revolution = 2 * np.pi / float(np.median(steps))
-    return min(STANDARD_COLUMNS, key=lambda w: abs(np.log2(w) - np.log2(per_revolution)))
+    return max(COLUMN_STEP, COLUMN_STEP * int(per_revolution * 1.005 // COLUMN_STEP))

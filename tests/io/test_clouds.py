@@ -253,7 +253,7 @@ def assert_exact_round_trip(frame):
 
 # HDL-32E at 20 Hz fires ~1080 times a turn, Hesai XT32 at 10 Hz 2000 times.
 @pytest.mark.parametrize("name, scans, beams, columns",
-                         [("nuscenes", 39, 32, 1024), ("hilti", 30, 32, 2048)])
+                         [("nuscenes", 39, 32, 1024), ("hilti", 30, 32, 1984)])
 def test_real_spinning_folders_round_trip(name, scans, beams, columns):
     rec = open_cloud_folder(shared_path(f"spinning/{name}"))
     assert len(rec) == scans and len(rec.ground_truth) == scans
