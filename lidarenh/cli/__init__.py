@@ -19,6 +19,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "view": ("view", "write the four channels of one scan as a labelled PNG"),
     "prepare": ("prepare", "write recordings into a prepared training store"),
     "simulate": ("simulate", "write a simulated Ouster sequence (ROS bag + TUM ground truth)"),
+    "upsample": ("upsample", "super-resolve the scans of a recording with an SR checkpoint"),
 }
 
 

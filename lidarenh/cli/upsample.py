@@ -1,0 +1,107 @@
+"""`lidarenh upsample CKPT INPUT --out DIR`: super-resolve the scans of a recording.
+
+For every scan (or only ``--scan N``) the checkpoint's channel is normalised as in training,
+upsampled over the full 360 degrees (wrap-around in azimuth, column tiles with circular
+context, seam-free), de-normalised and written as
+
+- ``<stem>_<scan>_<channel>_x<s>.npy``: float32 (sH, sW) in sensor units (metres for range),
+  0 where the native pixel under it had no return;
+- ``<stem>_<scan>_<channel>_x<s>.png``: 16-bit PNG; range in 4 mm units (as the Ouster driver's
+  range image; 0 = no return), other channels in sensor units clipped to 0..65535;
+
+plus ``upsample.json`` saying which checkpoint, channel, scale and units produced them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from lidarenh.errors import ConfigError, fail
+
+RANGE_PNG_UNIT_M = 0.004  # metres per PNG count for range, like the Ouster range image
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("checkpoint", help="a super-resolution checkpoint (.ckpt) of train/sr.py")
+    parser.add_argument("input", help="a recording open_recording reads (bag, pcap, osf, folder)")
+    parser.add_argument("--out", required=True, help="output folder (created)")
+    parser.add_argument("--scan", type=int, default=None, help="only this scan (0-based)")
+    parser.add_argument("--scale", type=int, default=None,
+                        help="upsampling factor; must be one the checkpoint was trained for")
+    parser.add_argument("--tile-columns", type=int, default=256,
+                        help="LR columns per tile (bounds memory); 0 = whole scan at once")
+    parser.add_argument("--margin", type=int, default=None,
+                        help="circular context columns per tile side (default 24)")
+    parser.add_argument("--topic", default=None, help="point-cloud topic of a bag")
+    parser.add_argument("--metadata", default=None, help="sensor metadata JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+    import torch
+
+    from lidarenh.checkpoint import load_checkpoint
+    from lidarenh.data.store import channel_valid
+    from lidarenh.io.sources import open_recording
+    from lidarenh.models.tiled import DEFAULT_MARGIN, upsample_wrapped
+    from lidarenh.preprocess.normalize import ChannelNorm
+
+    net, info, _ = load_checkpoint(args.checkpoint, expected_kind="sr", scale=args.scale)
+    scale = args.scale or int(info["scale"])
+    channel = info["channel"]
+    norm = ChannelNorm.from_dict(info["normalization"])
+    recording = open_recording(args.input, topic=args.topic, metadata=args.metadata)
+    scans = range(len(recording)) if args.scan is None else [args.scan]
+    if args.scan is not None and not 0 <= args.scan < len(recording):
+        raise ConfigError(
+            f"{args.input}: expected a scan number in 0..{len(recording) - 1}, found {args.scan}"
+        )
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stem = Path(args.input).name.split(".")[0]
+    margin = DEFAULT_MARGIN if args.margin is None else args.margin
+    multi = len(getattr(net, "scales", (scale,))) > 1  # a multi-scale net is told the factor
+
+    def apply(x: torch.Tensor) -> torch.Tensor:
+        return net(x, scale) if multi else net(x)
+
+    written = []
+    for i in scans:
+        frame = recording[i]
+        image = torch.from_numpy(np.ascontiguousarray(frame.channel(channel), np.float32))
+        valid = torch.from_numpy(channel_valid(frame, channel))
+        x = norm(image, valid)[None, None]  # (1, 1, H, W) normalised, 0 where invalid
+        with torch.inference_mode():
+            y = upsample_wrapped(apply, x, scale, tile_columns=args.tile_columns or None,
+                                 margin=margin)
+        keep = valid.repeat_interleave(scale, 0).repeat_interleave(scale, 1)  # (sH, sW)
+        sr = (norm.inverse(y[0, 0]).clamp_min(0) * keep).numpy().astype(np.float32)
+        name = f"{stem}_{frame.index:05d}_{channel}_x{scale}"
+        np.save(out / f"{name}.npy", sr)
+        write_png16(out / f"{name}.png", sr, channel)
+        written.append(name)
+    (out / "upsample.json").write_text(json.dumps({
+        "checkpoint": str(Path(args.checkpoint).resolve()),
+        "input": str(Path(args.input).resolve()),
+        "channel": channel,
+        "scale": scale,
+        "normalization": info["normalization"],
+        "npy_units": "metres" if channel == "range" else "sensor units",
+        "png_units": f"{RANGE_PNG_UNIT_M} m" if channel == "range" else "sensor units",
+        "scans": written,
+    }, indent=2))
+    print(f"wrote {len(written)} x{scale} {channel} image(s) to {out}")
+    return 0
+
+
+def write_png16(path: Path, image, channel: str) -> None:
+    """(H, W) float32 sensor units -> 16-bit PNG (range in 4 mm counts)."""
+    import cv2
+    import numpy as np
+
+    counts = image / RANGE_PNG_UNIT_M if channel == "range" else image
+    data = np.clip(np.rint(counts), 0, 65535).astype(np.uint16)
+    if not cv2.imwrite(str(path), data):
+        raise fail(path, "a writable PNG path", "a write error")

@@ -1,0 +1,60 @@
+"""Super-resolution training: ``python train/sr.py fit --config configs/trainer/default.yaml
+--config configs/sr/quickstart.yaml``.
+
+A thin LightningCLI over :class:`lidarenh.modules.sr.SRModule` (network injected by
+``model.net.class_path``) and :class:`lidarenh.data.datamodule.LidarImageDataModule`. Values
+that must agree are linked, so they are set once under ``data``: the upsampling factor
+(``data.scale`` -> ``model.scale`` and ``model.net.init_args.scale``), the channel, the
+degradation, and the normalisation constants the datamodule uses (read from the instantiated
+datamodule). The resolved config is written as ``config.yaml`` beside the run's checkpoints.
+
+Resume a run with ``--ckpt_path last`` (same config: the run folder is named by
+``trainer.logger.init_args.version``); fine-tune from other weights with
+``--model.init_from PATH`` (weights only, new optimizer and step count).
+"""
+
+from __future__ import annotations
+
+import sys
+
+from lightning.pytorch.cli import LightningCLI
+
+from lidarenh.data.datamodule import LidarImageDataModule
+from lidarenh.errors import LidarEnhError
+from lidarenh.modules.sr import SRModule
+
+
+class SRCLI(LightningCLI):
+    """LightningCLI with the links between data and model arguments."""
+
+    def add_arguments_to_parser(self, parser) -> None:
+        parser.link_arguments("data.scale", "model.scale")
+        parser.link_arguments("data.scale", "model.net.init_args.scale")
+        parser.link_arguments("data.channel", "model.channel")
+        parser.link_arguments("data.degradation", "model.degradation")
+        parser.link_arguments("data.normalization", "model.normalization", apply_on="instantiate")
+
+
+def cli_main(args: list[str] | None = None, run: bool = True) -> SRCLI:
+    """Run the CLI on `args` (sys.argv when None); returns it (tests read ``cli.trainer``)."""
+    return SRCLI(
+        SRModule,
+        LidarImageDataModule,
+        args=args,
+        run=run,
+        save_config_kwargs={"overwrite": True},
+    )
+
+
+def main() -> int:
+    """Console entry: bad input (LidarEnhError) is one sentence on stderr and exit status 2."""
+    try:
+        cli_main()
+    except LidarEnhError as exc:
+        print(f"train/sr.py: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
