@@ -37,6 +37,8 @@ class LidarImageDataModule(L.LightningDataModule):
     ``hr`` (B, 1, H, W), ``lr_mask``/``hr_mask`` bool, normalised units
     (:attr:`normalization`), ``source`` (list[str]), ``index`` (B,). Training uses random
     crops wrapping in azimuth; validation uses full scans (batched when they share a size).
+    The split always follows `holdout` and `val_fraction` given here, also for store sources
+    (whose manifest split is what `lidarenh prepare` was told).
 
     Args:
         sources: paths of recordings or prepared stores.

@@ -107,12 +107,13 @@ def test_crop_too_big_or_not_multiple(store):
         SRPairs([s], [(0, r) for r in s.scans()], "range", 3, crop=(16, 128))
 
 
-def test_recordings_are_prepared_into_store_dir(synthetic, tmp_path):
-    a = synthetic("a.bag", n=2)
+def test_source_that_is_no_recording(synthetic, tmp_path):
+    a = synthetic("a.bag", n=2)  # a small text file named .bag
     pytest.importorskip("lidarenh.io.sources")
     dm = LidarImageDataModule([str(a.path)], store_dir=str(tmp_path / "work"), num_workers=0)
-    with pytest.raises(LidarEnhError):  # a text file is no recording
+    with pytest.raises(LidarEnhError, match="a.bag"):
         dm.prepare_data()
+    assert not (tmp_path / "work" / "store").exists()
 
 
 def test_lightning_cli_config_schema(store):

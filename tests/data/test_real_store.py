@@ -50,11 +50,13 @@ def test_store_of_the_real_bags(bags, real_store, capsys):
     assert "up to date" in capsys.readouterr().err
 
 
-def test_datamodule_on_real_scans(real_store):
+def test_datamodule_on_real_bags(bags, tmp_path):
     dm = LidarImageDataModule(
-        [str(real_store)], channel="range", crop=(64, 256), batch_size=2, num_workers=0,
-        holdout=HOLDOUT, val_fraction=0.0, crops_per_scan=2,
+        [str(b) for b in bags], channel="range", crop=(64, 256), batch_size=2, num_workers=0,
+        holdout=HOLDOUT, val_fraction=0.0, crops_per_scan=2, store_dir=str(tmp_path / "work"),
     )
+    dm.prepare_data()
+    assert (tmp_path / "work" / "store" / "manifest.json").is_file()
     dm.setup("fit")
     batch = next(iter(dm.train_dataloader()))
     assert batch["hr"].shape == (2, 1, 64, 256) and batch["lr"].shape == (2, 1, 32, 128)
