@@ -35,14 +35,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import cv2
 
+    out = Path(args.out)
+    if not out.parent.is_dir():
+        raise LidarEnhError(f"{out}: expected an existing folder to write into, found no "
+                            f"folder {out.parent}")
     rec = open_from_args(args)
     if not 0 <= args.scan < len(rec):
         raise LidarEnhError(f"{args.path}: expected a scan number in 0..{len(rec) - 1}, "
                             f"found {args.scan}")
     image = render_frame(rec[args.scan])
-    out = Path(args.out)
-    if not out.parent.is_dir():
-        raise LidarEnhError(f"{out}: expected an existing folder to write into, found none")
     if not cv2.imwrite(str(out), image):
         raise LidarEnhError(f"{out}: expected a writable .png path, found it cannot be written")
     print(f"wrote {out} ({image.shape[1]} x {image.shape[0]}, scan {args.scan} of {len(rec)})")
