@@ -39,7 +39,7 @@ from lidarenh.io.cloud_frame import (
 )
 from lidarenh.io.frame import CHANNELS, LidarFrame
 from lidarenh.io.pointcloud2 import cloud_to_array
-from lidarenh.io.rosbag_open import bag_reader, read_errors
+from lidarenh.io.rosbag_open import bag_reader, message_stamps, read_errors
 from lidarenh.io.trajectory import Trajectory
 from lidarenh.sensor.estimate import estimate_geometry, looks_staggered
 from lidarenh.sensor.geometry import SensorGeometry
@@ -199,13 +199,15 @@ class BagRecording:
     def __getstate__(self) -> dict:
         """Pickle without the open file (DataLoader workers reopen it)."""
         state = dict(self.__dict__)
-        state["_reader"] = None
+        for name in ("_reader", "_connections", "_clouds"):  # they hold the file handle
+            state[name] = None
         return state
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._reader = bag_reader(self.path)
-        self._clouds = [c for c in self._reader.connections if c.topic == self.topic]
+        self._connections = list(self._reader.connections)
+        self._clouds = [c for c in self._connections if c.topic == self.topic]
 
     # --- frames ------------------------------------------------------------------------------
     def _frame(self, msg, bag_time: int, index: int) -> LidarFrame:
@@ -344,19 +346,10 @@ class BagRecording:
         return None, ""
 
     def _message_stamps(self) -> np.ndarray:
-        """(N,) sorted bag times of the cloud messages, from the bag index when possible."""
+        """(N,) sorted bag times of the cloud messages (read once, from the index if possible)."""
         if self._stamps is None:
-            stamps = []
-            for conn in self._clouds:
-                index = getattr(getattr(conn, "owner", None), "indexes", None)
-                if not isinstance(index, dict) or conn.id not in index:
-                    stamps = None
-                    break
-                stamps.extend(int(entry.time) for entry in index[conn.id])
-            if stamps is None:
-                with read_errors(self.path, f"the messages of {self.topic}"):
-                    stamps = [t for _, t, _ in self._reader.messages(connections=self._clouds)]
-            self._stamps = np.sort(np.asarray(stamps, dtype=np.int64))
+            with read_errors(self.path, f"the message times of {self.topic}"):
+                self._stamps = message_stamps(self._reader, self.path, self._clouds)
         return self._stamps
 
     def _read_truth(self) -> Trajectory | None:

@@ -8,11 +8,14 @@ without metadata.yaml).
 
 from __future__ import annotations
 
+import sqlite3
 import struct
 import warnings
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import closing, contextmanager
 from pathlib import Path
+
+import numpy as np
 
 from lidarenh.errors import LidarEnhError, fail
 
@@ -100,3 +103,40 @@ def read_errors(path: Path, what: str) -> Iterator[None]:
         raise
     except Exception as exc:
         raise fail(path, f"a readable {what}", f"a damaged one ({_reason(exc)})") from None
+
+
+def message_stamps(reader, path: Path, connections: list) -> np.ndarray:
+    """(N,) int64 sorted bag times of the messages on `connections`, without reading them.
+
+    ROS1: rosbags' in-memory index of the bag; ROS2 sqlite3: one query on the timestamp
+    column. Anything else (mcap, compressed files, other rosbags versions) falls back to one
+    pass over the messages.
+    """
+    stamps: list[int] | None = []
+    for conn in connections:
+        index = getattr(getattr(conn, "owner", None), "indexes", None)
+        if not isinstance(index, dict) or conn.id not in index:
+            stamps = None
+            break
+        stamps.extend(int(entry.time) for entry in index[conn.id])
+    if stamps is None and reader.is2:
+        stamps = _sqlite_stamps(path, {c.topic for c in connections})
+    if stamps is None:
+        stamps = [t for _, t, _ in reader.messages(connections=connections)]
+    return np.sort(np.asarray(stamps, dtype=np.int64))
+
+
+def _sqlite_stamps(folder: Path, topics: set[str]) -> list[int] | None:
+    """Message times of `topics` from the .db3 files of a ROS2 folder, or None if not sqlite."""
+    files = sorted(folder.glob("*.db3"))
+    if not files:
+        return None
+    marks = ",".join("?" * len(topics))
+    query = ("SELECT m.timestamp FROM messages m JOIN topics t ON m.topic_id = t.id "
+             f"WHERE t.name IN ({marks})")
+    stamps: list[int] = []
+    for db in files:
+        # immutable: the recording may sit on a read-only disk; nothing is written here
+        with closing(sqlite3.connect(f"file:{db}?immutable=1", uri=True)) as conn:
+            stamps.extend(row[0] for row in conn.execute(query, sorted(topics)))
+    return stamps

@@ -155,7 +155,26 @@ def test_lab_geometry_xyz_agrees_with_the_bag(lab):
         assert err.max() < 0.01
 
 
+def test_lab_random_access_matches_iteration(lab):
+    _, rec, frames = lab
+    for i in (1, 0):
+        np.testing.assert_array_equal(rec[i].signal, frames[i].signal)
+        assert rec[i].stamp_ns == frames[i].stamp_ns
+
+
 def test_lab_timestamps_from_t_field(lab):
     _, _, frames = lab
     t = frames[0].timestamps
     assert t.shape == (1024,) and t[0] == 0.0 and np.all(np.diff(t) > 0)
+
+
+def test_recording_pickles_for_dataloader_workers(city):
+    import pickle
+
+    _, rec, frames = city
+    clone = pickle.loads(pickle.dumps(rec))
+    try:
+        np.testing.assert_array_equal(clone[1].range, frames[1].range)
+        assert clone.geometry.pixel_shift_by_row.tolist() == [24, 16, 8, 0] * 32
+    finally:
+        clone.close()

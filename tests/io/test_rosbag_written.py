@@ -1,4 +1,5 @@
-"""Unorganized clouds and odometry/TF ground truth in bags, written from the real city scans."""
+"""Bags written in the test from the real city scans: unorganized clouds, odometry and TF
+ground truth, and the TIERS layout as older drivers wrote it."""
 
 from __future__ import annotations
 
@@ -134,3 +135,46 @@ def test_tf_ground_truth_by_child_frame(velodyne_like_bag):
         np.testing.assert_allclose(truth.positions[:, 0], [0.0, 2.0, 4.0])
     with open_bag(velodyne_like_bag, gt_topic="") as rec:
         assert rec.ground_truth is None
+
+
+@pytest.fixture(scope="module")
+def tiers_variant_bag(tmp_path_factory):
+    """The city clouds as an older driver wrote them: topic /os_cloud_nodee/points, `noise`
+    instead of `ambient`, no `range` field (its bytes left as padding), no image topics."""
+    path = tmp_path_factory.mktemp("bags") / "tiers_variant.bag"
+    with AnyReader([shared_path("bags/os1-128-city-3scans.bag")]) as reader:
+        conns = [c for c in reader.connections if c.topic == "/os_cloud_node/points"]
+        msgs = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(conns)]
+    with Writer(path) as writer:
+        conn = writer.add_connection("/os_cloud_nodee/points", "sensor_msgs/msg/PointCloud2",
+                                     typestore=STORE)
+        for i, msg in enumerate(msgs):
+            fields = [T["sensor_msgs/msg/PointField"](
+                name="noise" if f.name == "ambient" else f.name, offset=f.offset,
+                datatype=f.datatype, count=f.count) for f in msg.fields if f.name != "range"]
+            out = T["sensor_msgs/msg/PointCloud2"](
+                header=_header(10**9 + i * 10**8, "os_sensor"), height=msg.height,
+                width=msg.width, fields=fields, is_bigendian=False, point_step=msg.point_step,
+                row_step=msg.row_step, data=msg.data, is_dense=False)
+            writer.write(conn, 10**9 + i * 10**8, STORE.serialize_ros1(out, out.__msgtype__))
+    return path, [cloud_to_array(m) for m in msgs]
+
+
+def test_tiers_variant_without_range_field_or_images(tiers_variant_bag):
+    path, originals = tiers_variant_bag
+    with open_bag(path) as rec:
+        assert rec.layout == "tiers" and rec.topic == "/os_cloud_nodee/points"
+        assert rec.geometry.pixel_shift_by_row.tolist() == [24, 16, 8, 0] * 32
+        assert "point azimuths" in rec.describe()["stagger"]
+        assert rec.ground_truth is None
+        for frame, original in zip(rec, originals, strict=True):
+            assert frame.channels_present() == ["range", "near_ir", "reflectivity"]
+            valid = frame.valid
+            idx = frame.point_index[valid]
+            truth = original.reshape(-1)
+            # range derived from xyz and the estimated geometry = the driver's range field
+            np.testing.assert_allclose(frame.range[valid], truth["range"][idx] * 1e-3, atol=1e-3)
+            np.testing.assert_array_equal(frame.near_ir[valid], truth["ambient"][idx])
+            assert (truth["range"].reshape(-1)[frame.point_index[valid]] > 0).all()
+            assert (frame.point_index[~valid] == -1).all()
+            assert valid.sum() == (truth["range"] > 0).sum()
