@@ -18,6 +18,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "info": ("info", "describe a recording: sensor, size, scans, channels, stagger, ground truth"),
     "view": ("view", "write the four channels of one scan as a labelled PNG"),
     "prepare": ("prepare", "write recordings into a prepared training store"),
+    "colorize": ("colorize", "colour PNGs of scans or SR outputs with a colorization checkpoint"),
     "simulate": ("simulate", "write a simulated Ouster sequence (ROS bag + TUM ground truth)"),
     "upsample": ("upsample", "super-resolve the scans of a recording with an SR checkpoint"),
 }

@@ -18,7 +18,7 @@ weights for export with identical outputs.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import torch
 import torch.nn.functional as F
@@ -165,20 +165,30 @@ class Colorizer(nn.Module):
     Input luminance is L / 100 in [0, 1]; output is Lab (a, b) / 128 (see
     lidarenh.preprocess.colour). Any H, W works; multiples of 2**len(widths) avoid padding.
 
-    Args:
-        config: a :class:`ColorizerConfig`; or pass its fields as keyword arguments.
+    Args: the fields of :class:`ColorizerConfig` (defaults: the "small" CPU preset); or
+        ``Colorizer.from_preset("tiny" | "small" | "deoldify")``. ``self.config`` is the plain
+        dict of these arguments (stored in checkpoints to rebuild the network).
     """
 
-    def __init__(self, config: ColorizerConfig | None = None, **fields):
+    def __init__(
+        self,
+        widths: tuple[int, ...] | list[int] = ColorizerConfig.widths,
+        blocks: tuple[int, ...] | list[int] = ColorizerConfig.blocks,
+        stem: int = ColorizerConfig.stem,
+        in_channels: int = 1,
+        out_channels: int = 2,
+        attention_scale: int = 8,
+        spectral: bool = True,
+    ):
         super().__init__()
-        cfg = config or ColorizerConfig(**{k: tuple(v) if isinstance(v, list) else v
-                                           for k, v in fields.items()})
+        cfg = ColorizerConfig(tuple(widths), tuple(blocks), stem, in_channels, out_channels,
+                              attention_scale, spectral)
         if len(cfg.widths) != len(cfg.blocks) or len(cfg.widths) < 3:
             raise ValueError(
                 f"Colorizer: expected widths and blocks of equal length >= 3, found "
                 f"{cfg.widths} and {cfg.blocks}"
             )
-        self.config = cfg
+        self.config = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(cfg).items()}
         sn = cfg.spectral
         self.stem = nn.Sequential(
             _conv(cfg.in_channels, cfg.stem), nn.BatchNorm2d(cfg.stem), nn.ReLU(inplace=True)
@@ -210,16 +220,23 @@ class Colorizer(nn.Module):
         )
         self.out = _conv(x_ch, cfg.out_channels, 1, spectral=sn)
 
+    @classmethod
+    def from_preset(cls, name: str, **overrides) -> Colorizer:
+        """A Colorizer of one of :data:`PRESETS`, with fields overridden by keyword."""
+        if name not in PRESETS:
+            raise ValueError(f"unknown Colorizer preset {name!r}: expected one of {list(PRESETS)}")
+        return cls(**{**asdict(PRESETS[name]), **overrides})
+
     @property
     def multiple(self) -> int:
         """Input sides that are multiples of this need no padding."""
-        return 2 ** len(self.config.widths)
+        return 2 ** len(self.config["widths"])
 
     def forward(self, luminance: torch.Tensor) -> torch.Tensor:
         """(B, 1, H, W) luminance in [0, 1] -> (B, 2, H, W) chroma in [-1, 1]."""
-        if luminance.ndim != 4 or luminance.shape[1] != self.config.in_channels:
+        if luminance.ndim != 4 or luminance.shape[1] != self.config["in_channels"]:
             raise ValueError(
-                f"Colorizer: expected (B, {self.config.in_channels}, H, W), "
+                f"Colorizer: expected (B, {self.config['in_channels']}, H, W), "
                 f"found {tuple(luminance.shape)}"
             )
         h, w = luminance.shape[-2:]

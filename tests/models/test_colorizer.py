@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+from dataclasses import asdict
+
 import pytest
 import torch
 
 from lidarenh.models.colorizer import (
-    PRESETS,
     Colorizer,
     ColorizerConfig,
     SelfAttention,
@@ -19,7 +20,7 @@ from lidarenh.models.critic import PatchCritic
 @pytest.fixture(scope="module")
 def tiny():
     torch.manual_seed(0)
-    return Colorizer(PRESETS["tiny"])
+    return Colorizer.from_preset("tiny")
 
 
 @pytest.mark.parametrize("hw", [(128, 1024), (256, 2048), (40, 300)])
@@ -46,7 +47,7 @@ def test_one_attention_layer_at_one_eighth(tiny):
 
 def test_spectral_norm_present_and_removable_with_identical_outputs():
     torch.manual_seed(1)
-    model = Colorizer(PRESETS["tiny"])
+    model = Colorizer.from_preset("tiny")
     assert has_spectral_norm(model)
     # A few training steps so the power-iteration vectors and batch-norm stats are non-trivial.
     opt = torch.optim.Adam(model.parameters(), 1e-3)
@@ -72,7 +73,7 @@ def test_spectral_norm_present_and_removable_with_identical_outputs():
 def test_learns_a_chroma_pattern():
     """Smoke training: the network fits chroma that is a function of luminance."""
     torch.manual_seed(0)
-    model = Colorizer(PRESETS["tiny"])
+    model = Colorizer.from_preset("tiny")
     lum = torch.rand(4, 1, 32, 128)
     target = torch.cat([lum - 0.5, 0.5 - lum], dim=1)
     opt = torch.optim.Adam(model.parameters(), 3e-3)
@@ -88,13 +89,15 @@ def test_learns_a_chroma_pattern():
 
 def test_config_fields_and_errors():
     model = Colorizer(widths=[8, 16, 16], blocks=[1, 1, 1], stem=8, spectral=False)
-    expected = ColorizerConfig(widths=(8, 16, 16), blocks=(1, 1, 1), stem=8, spectral=False)
-    assert model.config == expected
+    expected = asdict(ColorizerConfig(widths=(8, 16, 16), blocks=(1, 1, 1), stem=8, spectral=False))
+    assert model.config == {k: list(v) if isinstance(v, tuple) else v for k, v in expected.items()}
+    rebuilt = Colorizer(**model.config)
+    assert rebuilt.config == model.config
     assert not has_spectral_norm(model)
     with pytest.raises(ValueError, match="widths and blocks"):
         Colorizer(widths=(8, 16, 32), blocks=(1, 1))
     with pytest.raises(ValueError, match="expected"):
-        Colorizer(PRESETS["tiny"])(torch.rand(1, 3, 32, 32))
+        Colorizer.from_preset("tiny")(torch.rand(1, 3, 32, 32))
 
 
 @pytest.mark.parametrize("hw", [(128, 1024), (64, 256)])

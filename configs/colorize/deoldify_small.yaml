@@ -1,0 +1,65 @@
+# The CPU-sized DeOldify generator (1.2 M parameters) on the simulator plus the real scans,
+# holding out city scan 2 and lab scan 1 (the numbers in the report come from this config):
+#   python train/colorize.py fit --config configs/trainer/default.yaml \
+#       --config configs/colorize/deoldify_small.yaml
+# The city recording has no signal channel: its luminance is reflectivity (data.spec's
+# fallback), so its b chroma follows from the input; val/chroma_l1_a is the honest number there.
+trainer:
+  max_epochs: 12            # = the sum of model.phases epochs
+  log_every_n_steps: 10
+  logger:
+    class_path: lightning.pytorch.loggers.TensorBoardLogger
+    init_args:
+      save_dir: checkpoints
+      name: colorize
+      version: deoldify_small
+      default_hp_metric: false
+  callbacks:
+    - class_path: lightning.pytorch.callbacks.ModelCheckpoint
+      init_args:
+        monitor: val/chroma_l1
+        mode: min
+        save_top_k: 1
+        save_last: true
+        filename: "best-epoch{epoch:03d}-l1{val/chroma_l1:.2f}"
+        auto_insert_metric_name: false
+    - class_path: lidarenh.modules.interrupt.CheckpointOnInterrupt
+    - class_path: lightning.pytorch.callbacks.LearningRateMonitor
+      init_args:
+        logging_interval: epoch
+    - class_path: lightning.pytorch.callbacks.RichProgressBar
+model:
+  net:
+    class_path: lidarenh.models.colorizer.Colorizer
+    init_args:              # the "small" preset
+      widths: [16, 32, 64, 128]
+      blocks: [1, 1, 2, 1]
+      stem: 16
+  critic:
+    class_path: lidarenh.models.critic.PatchCritic
+    init_args:
+      width: 32
+      n_down: 3
+      dropout: 0.15
+  phases:
+    - {name: generator, epochs: 8}
+    - {name: critic, epochs: 2}
+    - {name: gan, epochs: 2}
+  lr: 0.001
+  critic_lr: 0.0002
+  ssim_weight: 0.5
+  adversarial_weight: 0.05
+data:
+  sources:
+    - ../shared/data/bags/os1-128-city-3scans.bag
+    - ../shared/data/bags/os0-128-lab-2scans
+  holdout: ["os1-128-city-3scans.bag:2", "os0-128-lab-2scans:1"]
+  val_fraction: 0.0
+  simulate:
+    scene: road
+    scans: 24
+  spec: lab
+  crop: [64, 256]
+  batch_size: 8
+  num_workers: 1
+  crops_per_scan: 8

@@ -1,0 +1,128 @@
+"""`lidarenh colorize CKPT INPUT --out DIR`: colour images of lidar scans or SR outputs.
+
+INPUT is a recording (anything open_recording reads), or SR outputs of ``lidarenh upsample``:
+one ``.npy`` file or a folder of them, float32 images of the luminance channel in sensor units
+(0 = no return). The luminance is made exactly as in training (the checkpoint's colour spec:
+the paper's CLAHE below p_thresh + gamma on signal, or on the fallback channel, reflectivity,
+for recordings without signal); the network predicts its chroma and
+
+- ``<stem>_<scan>_colour.png``: 8-bit sRGB colour image (H x W; black = no return);
+- with ``--side-by-side``: ``<stem>_<scan>_panel.png``: input | prediction | target (the
+  pseudo-colour target when the recording has near-IR and reflectivity, else input | prediction);
+
+plus ``colorize.json`` naming the checkpoint, spec and files.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from lidarenh.errors import ConfigError, fail
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("checkpoint", help="a colorization checkpoint (.ckpt) of train/colorize.py")
+    parser.add_argument("input", help="a recording, or an SR output .npy / folder of .npy")
+    parser.add_argument("--out", required=True, help="output folder (created)")
+    parser.add_argument("--scan", type=int, default=None, help="only this scan (0-based)")
+    parser.add_argument("--side-by-side", action="store_true",
+                        help="also write input | prediction | target panels")
+    parser.add_argument("--topic", default=None, help="point-cloud topic of a bag")
+    parser.add_argument("--metadata", default=None, help="sensor metadata JSON")
+
+
+def _images(args) -> list[tuple[str, dict]]:
+    """(name, channels mapping) per scan or .npy image, in order."""
+    import numpy as np
+
+    from lidarenh.io.sources import open_recording
+
+    path = Path(args.input)
+    npys = sorted(path.glob("*.npy")) if path.is_dir() else [path] if path.suffix == ".npy" else []
+    if npys:
+        out = []
+        for f in npys:
+            try:
+                image = np.load(f, allow_pickle=False)
+            except (ValueError, OSError) as exc:
+                raise fail(f, "a .npy image", f"an unreadable file ({exc})") from None
+            if image.ndim != 2 or image.dtype.kind not in "fiu":
+                raise fail(f, "a 2-D numeric image (H, W)", f"{image.dtype} {image.shape}")
+            out.append((f.stem, {"luminance": image.astype(np.float32), "source": str(f)}))
+        return out
+    recording = open_recording(path, topic=args.topic, metadata=args.metadata)
+    if args.scan is not None and not 0 <= args.scan < len(recording):
+        raise ConfigError(
+            f"{args.input}: expected a scan number in 0..{len(recording) - 1}, found {args.scan}"
+        )
+    scans = range(len(recording)) if args.scan is None else [args.scan]
+    stem = path.name.split(".")[0]
+    return [(f"{stem}_{i:05d}", {"frame": recording[i]}) for i in scans]
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+    import torch
+
+    from lidarenh.checkpoint import load_checkpoint
+    from lidarenh.modules.colorize import colour_panel
+    from lidarenh.preprocess.colour import ColourSpec, compose_rgb, pseudo_colour
+    from lidarenh.preprocess.paper import preprocess_signal
+
+    net, info, _ = load_checkpoint(args.checkpoint, expected_kind="colorize")
+    spec = ColourSpec(**info.get("spec", {}))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, item in _images(args):
+        target = None
+        if "frame" in item:
+            frame = item["frame"]
+            lum_name = spec.luminance if getattr(frame, spec.luminance) is not None \
+                else spec.fallback_luminance
+            if lum_name is None or getattr(frame, lum_name) is None:
+                frame.channel(spec.luminance)  # raises: names the file and the channels it has
+            valid = frame.valid
+            lum = preprocess_signal(frame.channel(lum_name), valid, p_thresh=spec.p_thresh,
+                                    gamma=spec.gamma)
+            if frame.near_ir is not None and frame.reflectivity is not None:
+                target = pseudo_colour(frame, spec)
+        else:
+            image = item["luminance"]
+            valid = image > 0
+            lum = preprocess_signal(image, valid, p_thresh=spec.p_thresh, gamma=spec.gamma)
+        x = torch.from_numpy(lum.astype(np.float32) / 255.0)[None, None]  # (1, 1, H, W)
+        mask = torch.from_numpy(valid)[None, None]
+        with torch.inference_mode():
+            chroma = net(x)
+        rgb = (compose_rgb(x, chroma) * mask)[0]  # (3, H, W)
+        _write_rgb(out / f"{name}_colour.png", rgb)
+        files = [f"{name}_colour.png"]
+        if args.side_by_side:
+            truth = target.chroma[None] if target is not None else None
+            panel = colour_panel(x, chroma, truth if truth is not None else chroma, mask)
+            if truth is None:
+                panel = panel[..., : 2 * x.shape[-1]]  # input | prediction only
+            _write_rgb(out / f"{name}_panel.png", panel)
+            files.append(f"{name}_panel.png")
+        written.extend(files)
+    (out / "colorize.json").write_text(json.dumps({
+        "checkpoint": str(Path(args.checkpoint).resolve()),
+        "input": str(Path(args.input).resolve()),
+        "spec": info.get("spec"),
+        "files": written,
+    }, indent=2))
+    print(f"wrote {len(written)} colour image(s) to {out}")
+    return 0
+
+
+def _write_rgb(path: Path, rgb) -> None:
+    """(3, H, W) float sRGB in [0, 1] -> 8-bit PNG."""
+    import cv2
+    import numpy as np
+
+    data = np.rint(rgb.clamp(0, 1).permute(1, 2, 0).numpy() * 255).astype(np.uint8)
+    if not cv2.imwrite(str(path), cv2.cvtColor(data, cv2.COLOR_RGB2BGR)):
+        raise fail(path, "a writable PNG path", "a write error")

@@ -1,0 +1,336 @@
+"""`ColorizeModule`: DeOldify's NoGAN schedule for an injected colorizer and critic.
+
+NoGAN (jantic/DeOldify) trains a GAN without most of its instability: the generator first
+learns with a pixel loss alone, the critic then learns to tell its outputs from targets while
+the generator is frozen, and only a short adversarial phase follows. Here the phases are data:
+
+.. code-block:: yaml
+
+    phases:
+      - {name: generator, epochs: 8}   # chroma L1 + ssim_weight x (1 - SSIM)
+      - {name: critic, epochs: 2}      # critic on frozen generator outputs vs targets
+      - {name: gan, epochs: 2}         # critic step, then generator: adversarial + pixel loss
+
+Epochs are counted from the start of training, so resuming (``--ckpt_path last``) continues
+in the right phase. Optimisation is manual (two optimisers, phase-dependent steps).
+
+Batches are those of :class:`lidarenh.data.colour_pairs.ColourDataModule`: ``luminance``
+(B, 1, H, W) in [0, 1], ``chroma`` (B, 2, H, W) Lab (a, b) / 128, ``mask`` (B, 1, H, W) bool.
+Each validation measures the network and two baselines on the same batches: grey (zero
+chroma) and the mean training chroma. Keys (Lab units): ``val/chroma_l1``,
+``val/chroma_l1_grey``, ``val/chroma_l1_mean``, ``val/chroma_l1_vs_mean`` (ratio),
+``val/chroma_l1_a*`` (a channel only), ``val/colourfulness*`` and the spatial-coherence
+numbers ``val/roughness`` / ``_target`` / ``_noise`` / ``_target_noise``,
+``val/roughness_vs_target`` and ``val/coherence_vs_noise`` = roughness / roughness of the same
+colours shuffled over the scan (1 = as rough as noise, well below 1 = coherent regions; see
+lidarenh.modules.colour_metrics).
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from dataclasses import asdict, dataclass
+
+import kornia
+import lightning as L
+import torch
+import torch.nn.functional as F
+from lightning.pytorch.callbacks import BaseFinetuning
+from lightning.pytorch.loggers import TensorBoardLogger
+from torch import nn
+
+from lidarenh.checkpoint import inference_spec, load_weights
+from lidarenh.errors import ConfigError
+from lidarenh.modules.colour_metrics import chroma_l1, chroma_roughness, noise_roughness
+from lidarenh.preprocess.colour import colourfulness, compose_rgb, resolve_spec
+
+PHASES = ("generator", "critic", "gan")
+
+
+@dataclass
+class Phase:
+    """One step of the NoGAN schedule: ``name`` in generator / critic / gan, for ``epochs``."""
+
+    name: str = "generator"
+    epochs: int = 1
+
+
+class ColorizeModule(L.LightningModule):
+    """NoGAN training of a colorizer (luminance -> chroma) with a patch critic.
+
+    Args:
+        net: the generator, e.g. :class:`lidarenh.models.colorizer.Colorizer`.
+        critic: e.g. :class:`lidarenh.models.critic.PatchCritic` on (L, a, b); required when
+            a phase is "critic" or "gan".
+        phases: the schedule (see the module docstring); default one generator phase.
+        lr: generator learning rate (AdamW, betas (0.5, 0.99) as DeOldify's GAN phase uses).
+        critic_lr: critic learning rate.
+        weight_decay: AdamW weight decay for both.
+        ssim_weight: weight of (1 - masked SSIM of the chroma) in the pixel loss.
+        adversarial_weight: weight of the adversarial term in the gan phase's generator loss
+            (the pixel loss keeps weight ``pixel_weight``).
+        pixel_weight: weight of the pixel loss in the gan phase.
+        init_from: weights-only initialisation of `net` from a checkpoint (fine-tuning);
+            distinct from resuming with ``--ckpt_path``.
+        image_panels: images in the TensorBoard input / prediction / target panel.
+    """
+
+    def __init__(
+        self,
+        net: nn.Module,
+        critic: nn.Module | None = None,
+        phases: list[Phase] | None = None,
+        lr: float = 1e-3,
+        critic_lr: float = 2e-4,
+        weight_decay: float = 1e-4,
+        ssim_weight: float = 0.5,
+        adversarial_weight: float = 0.05,
+        pixel_weight: float = 1.0,
+        init_from: str | None = None,
+        image_panels: int = 2,
+    ) -> None:
+        super().__init__()
+        self.save_hyperparameters(ignore=["net", "critic"])
+        self.automatic_optimization = False
+        self.net = net
+        self.critic = critic
+        self.phases = [p if isinstance(p, Phase) else Phase(**p) for p in phases or [Phase()]]
+        for p in self.phases:
+            if p.name not in PHASES or p.epochs < 1:
+                raise ConfigError(
+                    f"phase {p.name!r} x {p.epochs}: expected a name in {', '.join(PHASES)} "
+                    f"and epochs >= 1"
+                )
+        if critic is None and any(p.name != "generator" for p in self.phases):
+            raise ConfigError("phases 'critic' and 'gan' need a model.critic, found none")
+        # The mean-chroma baseline; filled from the datamodule, saved with the weights.
+        self.register_buffer("mean_chroma", torch.zeros(2))
+        self.spec: dict | None = None
+        self._val: dict[str, list[torch.Tensor]] = defaultdict(list)
+        if init_from:
+            load_weights(self.net, init_from)
+
+    # -- schedule ----------------------------------------------------------------------------
+    def phase_at(self, epoch: int) -> str:
+        """Phase name of `epoch` (0-based); the last phase continues past the schedule."""
+        end = 0
+        for p in self.phases:
+            end += p.epochs
+            if epoch < end:
+                return p.name
+        return self.phases[-1].name
+
+    @property
+    def phase(self) -> str:
+        return self.phase_at(self.current_epoch)
+
+    def setup(self, stage: str) -> None:
+        dm = getattr(self.trainer, "datamodule", None)
+        if dm is not None and hasattr(dm, "mean_chroma"):
+            self.mean_chroma.copy_(dm.mean_chroma)
+            self.spec = asdict(resolve_spec(dm.spec))
+
+    # -- losses ------------------------------------------------------------------------------
+    def forward(self, luminance: torch.Tensor) -> torch.Tensor:
+        """(B, 1, H, W) luminance in [0, 1] -> (B, 2, H, W) chroma (Lab / 128)."""
+        return self.net(luminance)
+
+    def pixel_loss(self, pred, target, mask) -> torch.Tensor:
+        """Masked chroma L1 + ssim_weight x (1 - masked SSIM), chroma in [-1, 1]."""
+        m = mask.expand_as(pred).to(pred.dtype)
+        l1 = ((pred - target).abs() * m).sum() / m.sum().clamp_min(1)
+        if self.hparams.ssim_weight <= 0:
+            return l1
+        ssim = kornia.metrics.ssim(pred * m, target * m, 11, max_val=2.0)
+        ssim = (ssim * m).sum() / m.sum().clamp_min(1)
+        return l1 + self.hparams.ssim_weight * (1 - ssim)
+
+    def critic_input(self, luminance, chroma, mask) -> torch.Tensor:
+        """(B, 3, H, W) critic input; invalid pixels zeroed alike in real and generated."""
+        return torch.cat([luminance, chroma], dim=1) * mask
+
+    def critic_loss(self, real_logits, fake_logits) -> torch.Tensor:
+        return 0.5 * (
+            F.binary_cross_entropy_with_logits(real_logits, torch.ones_like(real_logits))
+            + F.binary_cross_entropy_with_logits(fake_logits, torch.zeros_like(fake_logits))
+        )
+
+    # -- training ----------------------------------------------------------------------------
+    def _optimizers(self):
+        opts = self.optimizers()
+        return (opts[0], opts[1]) if isinstance(opts, list | tuple) else (opts, None)
+
+    def training_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
+        lum, target, mask = batch["luminance"], batch["chroma"], batch["mask"]
+        opt_g, opt_c = self._optimizers()
+        phase = self.phase
+        logs = {}
+        if phase == "generator":
+            loss = self.pixel_loss(self.net(lum), target, mask)
+            self._step(opt_g, loss)
+            logs["train/pixel_loss"] = loss
+        else:
+            if phase == "critic":
+                self.net.eval()  # frozen generator: fixed batch-norm statistics, no grads
+                with torch.no_grad():
+                    pred = self.net(lum)
+            else:
+                pred = self.net(lum)
+            real = self.critic(self.critic_input(lum, target, mask))
+            fake = self.critic(self.critic_input(lum, pred.detach(), mask))
+            loss = self.critic_loss(real, fake)
+            self._step(opt_c, loss)
+            logs["train/critic_loss"] = loss
+            logs["train/critic_real"] = torch.sigmoid(real).mean()
+            logs["train/critic_fake"] = torch.sigmoid(fake).mean()
+            if phase == "gan":
+                logits = self.critic(self.critic_input(lum, pred, mask))
+                adversarial = F.binary_cross_entropy_with_logits(logits, torch.ones_like(logits))
+                pixel = self.pixel_loss(pred, target, mask)
+                hp = self.hparams
+                loss = hp.pixel_weight * pixel + hp.adversarial_weight * adversarial
+                self._step(opt_g, loss)
+                logs.update({"train/pixel_loss": pixel, "train/adversarial": adversarial})
+        logs["train/loss"] = loss
+        self.log_dict(logs, prog_bar=False, batch_size=lum.shape[0])
+        self.log("phase", float(PHASES.index(phase)), prog_bar=True, batch_size=lum.shape[0])
+        return loss
+
+    def _step(self, optimizer, loss: torch.Tensor) -> None:
+        optimizer.zero_grad(set_to_none=True)
+        self.manual_backward(loss)
+        optimizer.step()
+
+    def configure_optimizers(self):
+        def adamw(params, lr):
+            params = [p for p in params if p.requires_grad]  # BaseFinetuning may freeze some
+            return torch.optim.AdamW(params, lr=lr, betas=(0.5, 0.99),
+                                     weight_decay=self.hparams.weight_decay)
+
+        opt_g = adamw(self.net.parameters(), self.hparams.lr)
+        if self.critic is None:
+            return opt_g
+        return [opt_g, adamw(self.critic.parameters(), self.hparams.critic_lr)]
+
+    # -- evaluation --------------------------------------------------------------------------
+    def validation_step(self, batch: dict, batch_idx: int) -> None:
+        self._evaluate(batch, batch_idx, "val")
+
+    def test_step(self, batch: dict, batch_idx: int) -> None:
+        self._evaluate(batch, batch_idx, "test")
+
+    def _evaluate(self, batch: dict, batch_idx: int, stage: str) -> None:
+        lum, target, mask = batch["luminance"], batch["chroma"], batch["mask"]
+        pred = self.net(lum)
+        grey = torch.zeros_like(target)
+        mean = self.mean_chroma.view(1, 2, 1, 1).expand_as(target) * mask
+        values = {
+            "chroma_l1": chroma_l1(pred, target, mask),
+            "chroma_l1_grey": chroma_l1(grey, target, mask),
+            "chroma_l1_mean": chroma_l1(mean, target, mask),
+            "chroma_l1_a": chroma_l1(pred[:, :1], target[:, :1], mask),
+            "chroma_l1_a_mean": chroma_l1(mean[:, :1], target[:, :1], mask),
+            "roughness": chroma_roughness(pred, mask),
+            "roughness_target": chroma_roughness(target, mask),
+            "roughness_noise": noise_roughness(pred, mask, seed=batch_idx),
+            "roughness_target_noise": noise_roughness(target, mask, seed=batch_idx),
+        }
+        for name, chroma in (("", pred), ("_target", target), ("_mean", mean)):
+            values[f"colourfulness{name}"] = colourfulness(compose_rgb(lum, chroma), mask)
+        for key, v in values.items():
+            self._val[f"{stage}/{key}"].append(v.detach().float().cpu())
+        if batch_idx == 0:
+            self._log_panels(lum, pred, target, mask, stage)
+
+    def on_validation_epoch_end(self) -> None:
+        self._log_epoch("val")
+
+    def on_test_epoch_end(self) -> None:
+        self._log_epoch("test")
+
+    def _log_epoch(self, stage: str) -> None:
+        if not self._val:
+            return
+        values = {k: torch.cat(v).nanmean() for k, v in self._val.items()}
+        self._val.clear()
+        values[f"{stage}/chroma_l1_vs_mean"] = (
+            values[f"{stage}/chroma_l1"] / values[f"{stage}/chroma_l1_mean"]
+        )
+        values[f"{stage}/roughness_vs_target"] = (
+            values[f"{stage}/roughness"] / values[f"{stage}/roughness_target"]
+        )
+        # Spatial coherence: roughness over that of the same colours shuffled (1 = noise).
+        values[f"{stage}/coherence_vs_noise"] = (
+            values[f"{stage}/roughness"] / values[f"{stage}/roughness_noise"]
+        )
+        self.log_dict(values, sync_dist=True)
+
+    def _log_panels(self, lum, pred, target, mask, stage: str) -> None:
+        """TensorBoard image: one row per image, input | prediction | target side by side."""
+        n = self.hparams.image_panels
+        if n <= 0 or self._trainer is None or not self.trainer.is_global_zero:
+            return
+        logger = next((lg for lg in self.loggers if isinstance(lg, TensorBoardLogger)), None)
+        if logger is None:
+            return
+        grid = colour_panel(lum[:n], pred[:n], target[:n], mask[:n])
+        logger.experiment.add_image(
+            f"{stage}/input_prediction_target", grid, global_step=self.global_step,
+            dataformats="CHW",
+        )
+
+    # -- checkpoint --------------------------------------------------------------------------
+    def on_save_checkpoint(self, checkpoint: dict) -> None:
+        """Add the inference facts (lidarenh.checkpoint): `lidarenh colorize` needs no more."""
+        checkpoint["lidarenh"] = inference_spec(
+            "colorize",
+            self.net,
+            "net.",
+            spec=self.spec or asdict(resolve_spec("lab")),
+            mean_chroma=[float(v) for v in self.mean_chroma],
+            phases=[asdict(p) for p in self.phases],
+        )
+
+
+def colour_panel(lum, pred, target, mask) -> torch.Tensor:
+    """(3, n*H, 3*W) float image: rows of input (grey) | prediction | target, black holes."""
+    rows = []
+    for i in range(lum.shape[0]):
+        m = mask[i].to(lum.dtype)
+        grey = lum[i].expand(3, -1, -1) * m
+        rows.append(torch.cat([grey, compose_rgb(lum[i], pred[i]) * m,
+                               compose_rgb(lum[i], target[i]) * m], dim=-1))
+    return torch.cat(rows, dim=-2).detach().float().cpu().clamp(0, 1)
+
+
+class FreezeEncoder(BaseFinetuning):
+    """Freeze the colorizer's stem and encoder for fine-tuning; optionally thaw them later.
+
+    Args:
+        unfreeze_at_epoch: epoch at which the encoder joins training (at ``lr x
+            unfreeze_lr_factor``); None keeps it frozen.
+        train_bn: keep batch norm of the frozen encoder updating its statistics.
+    """
+
+    def __init__(self, unfreeze_at_epoch: int | None = None, unfreeze_lr_factor: float = 0.1,
+                 train_bn: bool = False) -> None:
+        super().__init__()
+        self.unfreeze_at_epoch = unfreeze_at_epoch
+        self.unfreeze_lr_factor = unfreeze_lr_factor
+        self.train_bn = train_bn
+
+    @staticmethod
+    def encoder(pl_module: L.LightningModule) -> list[nn.Module]:
+        net = pl_module.net
+        return [net.stem, net.encoder]
+
+    def freeze_before_training(self, pl_module: L.LightningModule) -> None:
+        self.freeze(self.encoder(pl_module), train_bn=self.train_bn)
+
+    def finetune_function(self, pl_module, current_epoch: int, optimizer) -> None:
+        if optimizer is not pl_module.trainer.optimizers[0]:
+            return  # the encoder belongs to the generator's optimiser, not the critic's
+        if self.unfreeze_at_epoch is not None and current_epoch == self.unfreeze_at_epoch:
+            lr = optimizer.param_groups[0]["lr"] * self.unfreeze_lr_factor
+            self.unfreeze_and_add_param_group(self.encoder(pl_module), optimizer, lr=lr,
+                                              train_bn=True)

@@ -1,0 +1,47 @@
+"""Colorization training: ``python train/colorize.py fit --config configs/trainer/default.yaml
+--config configs/colorize/quickstart.yaml``.
+
+A thin LightningCLI over :class:`lidarenh.modules.colorize.ColorizeModule` (generator and
+critic injected by ``model.net`` / ``model.critic`` class paths, NoGAN phases in
+``model.phases``) and :class:`lidarenh.data.colour_pairs.ColourDataModule` (the pseudo-colour
+spec is ``data.spec``). The resolved config is written as ``config.yaml`` beside the run.
+
+Resume with ``--ckpt_path last`` (same config: the phase follows from the epoch); fine-tune
+with ``--model.init_from PATH`` (generator weights only) and freeze the encoder by adding the
+callback ``lidarenh.modules.colorize.FreezeEncoder`` to ``trainer.callbacks``.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from lightning.pytorch.cli import LightningCLI
+
+from lidarenh.data.colour_pairs import ColourDataModule
+from lidarenh.errors import LidarEnhError
+from lidarenh.modules.colorize import ColorizeModule
+
+
+def cli_main(args: list[str] | None = None, run: bool = True) -> LightningCLI:
+    """Run the CLI on `args` (sys.argv when None); returns it (tests read ``cli.trainer``)."""
+    return LightningCLI(
+        ColorizeModule,
+        ColourDataModule,
+        args=args,
+        run=run,
+        save_config_kwargs={"overwrite": True},
+    )
+
+
+def main() -> int:
+    """Console entry: bad input (LidarEnhError) is one sentence on stderr and exit status 2."""
+    try:
+        cli_main()
+    except LidarEnhError as exc:
+        print(f"train/colorize.py: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
