@@ -14,7 +14,8 @@ histogram), so all frames share rows and columns.
 Scan stamps, in order of preference: a KITTI ``timestamps.txt`` (dates) or ``times.txt``
 (seconds) beside the clouds or one folder up; file names that are stamps (seconds with a
 decimal point, or integer ms / us / ns since the epoch); else ``index / frequency_hz`` (10 Hz
-unless told), i.e. nominal. Column timestamps are nominal too: column m at m / (W * f).
+unless told), i.e. nominal. Column timestamps come from a per-point time field (t, time,
+timestamp, ...) when the clouds have one, else nominal: column m at m / (W * f).
 Poses without stamps (KITTI, per-scan files) must number exactly one per scan; a stamped file
 (TUM, TIERS) is matched by stamp, or one-to-one when the scans have only nominal stamps and the
 counts agree.
@@ -29,32 +30,24 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.errors import LidarEnhError, fail
+from lidarenh.io.cloud_frame import RING_FIELDS, channel_fields, find_field, unorganized_frame
 from lidarenh.io.clouds import CLOUD_SUFFIXES, cloud_xyz, read_cloud
 from lidarenh.io.frame import LidarFrame
 from lidarenh.io.paths import natural_sorted
 from lidarenh.io.trajectory import Trajectory, detect_format, read_trajectory
 from lidarenh.sensor.geometry import SensorGeometry
-from lidarenh.sensor.projection import fit_geometry, project_unorganized
+from lidarenh.sensor.projection import fit_geometry
 
 CLOUD_SUBFOLDERS = ("clouds", "velodyne", "velodyne_points/data", "pointclouds", "pcd", "points",
                     "lidar")
 POSE_NAMES = ("poses", "poses.txt", "poses_kitti.txt", "groundtruth.txt", "ground_truth.txt",
               "gt.txt", "trajectory.txt", "poses.tum", "groundtruth.csv", "ground_truth.csv")
-# Source fields -> LidarFrame channel (first match wins).
-CHANNEL_FIELDS = {
-    "signal": ("intensity", "signal", "i"),
-    "reflectivity": ("reflectivity",),
-    "near_ir": ("ambient", "near_ir", "nearir", "noise"),
-}
-
-
 class CloudFolderRecording:
     """Scans of a folder of point cloud files, as lidar images with a shared geometry."""
 
     def __init__(self, path: Path, files: list[Path], geometry: SensorGeometry,
                  stamps_ns: np.ndarray, stamps_source: str,
-                 ground_truth: Trajectory | None = None, poses_source: str = "",
-                 min_range: float = 0.0):
+                 ground_truth: Trajectory | None = None, poses_source: str = ""):
         self.path = path
         self.files = files
         self.geometry = geometry
@@ -62,7 +55,6 @@ class CloudFolderRecording:
         self.stamps_source = stamps_source
         self.ground_truth = ground_truth
         self.poses_source = poses_source
-        self.min_range = min_range
         self._fields: tuple[str, ...] | None = None
 
     def __len__(self) -> int:
@@ -77,30 +69,11 @@ class CloudFolderRecording:
             raise IndexError(f"scan {index} of a recording with {len(self)} scans")
         index %= len(self)
         file = self.files[index]
-        points = read_cloud(file)
-        xyz = cloud_xyz(points, file)
-        names = points.dtype.names
-        ring = points["ring"] if "ring" in names else None
-        projection = project_unorganized(xyz, ring=ring, geometry=self.geometry,
-                                         min_range=self.min_range)
-        channels = {}
-        for channel, candidates in CHANNEL_FIELDS.items():
-            field = next((n for n in candidates if n in names), None)
-            if field is not None and points.dtype[field].shape == ():
-                channels[channel] = projection.gather(points[field].astype(np.float32))
-        w, f = self.geometry.W, self.geometry.frequency_hz
-        return LidarFrame(
-            range=projection.range,
-            xyz=projection.xyz,
-            point_index=projection.point_index,
-            timestamps=np.arange(w, dtype=np.float64) / (w * f),
-            stamp_ns=int(self.stamps_ns[index]),
-            geometry=self.geometry,
-            source=str(file),
-            index=index,
-            points=points,
-            **channels,
-        )
+        # The same frame builder as unorganized clouds in bags: channels and column times
+        # from the cloud's fields, pixels by the recording's one geometry.
+        return unorganized_frame(read_cloud(file), geometry=self.geometry,
+                                 stamp_ns=int(self.stamps_ns[index]), source=str(file),
+                                 index=index)
 
     def fields(self) -> tuple[str, ...]:
         """Field names of the first cloud (all scans of a folder are assumed alike)."""
@@ -111,8 +84,7 @@ class CloudFolderRecording:
     def describe(self) -> dict:
         """Facts for ``lidarenh info``."""
         names = self.fields()
-        present = ["range"] + [c for c, cands in CHANNEL_FIELDS.items()
-                               if any(n in names for n in cands)]
+        present = ["range"] + [c for c, f in channel_fields(names).items() if f is not None]
         gt = self.ground_truth
         return {
             "format": f"folder of {len(self)} {self.files[0].suffix} point clouds",
@@ -144,7 +116,6 @@ def open_cloud_folder(
     columns: int | None = None,
     frequency_hz: float = 10.0,
     gt_tolerance_s: float = 0.05,
-    min_range: float = 0.0,
     fit_scans: int = 8,
 ) -> CloudFolderRecording:
     """Open a folder of point cloud files (or one cloud file) as a recording.
@@ -157,7 +128,6 @@ def open_cloud_folder(
         rows, columns: image size; None = estimated from the data.
         frequency_hz: scan rate for nominal stamps and column timestamps.
         gt_tolerance_s: how far a scan stamp may be from a stamped pose file's span.
-        min_range: metres; nearer points are left out of the images.
         fit_scans: how many scans, spread over the folder, the beam fit uses.
 
     Raises:
@@ -171,7 +141,10 @@ def open_cloud_folder(
     stamps, stamps_source = _scan_stamps(cloud_dir, files, frequency_hz)
     pick = np.unique(np.linspace(0, len(files) - 1, min(fit_scans, len(files))).round())
     sample = [read_cloud(files[int(i)]) for i in pick]
-    ring = [s["ring"] for s in sample] if all("ring" in s.dtype.names for s in sample) else None
+    ring_name = find_field(sample[0].dtype.names, RING_FIELDS)
+    ring = None
+    if ring_name is not None and all(ring_name in s.dtype.names for s in sample):
+        ring = [s[ring_name] for s in sample]
     xyz = [cloud_xyz(s, files[int(i)]) for s, i in zip(sample, pick, strict=True)]
     geometry = fit_geometry(xyz, ring=ring, rows=rows, columns=columns, frequency_hz=frequency_hz)
     if poses is False:
@@ -183,7 +156,7 @@ def open_cloud_folder(
         ground_truth, stamps = _match_poses(pose_path, stamps, stamps_source, gt_tolerance_s,
                                             frequency_hz)
     return CloudFolderRecording(path, files, geometry, stamps, stamps_source, ground_truth,
-                                str(pose_path or ""), min_range)
+                                str(pose_path or ""))
 
 
 def find_cloud_files(path: Path) -> tuple[Path, list[Path]]:

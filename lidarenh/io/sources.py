@@ -35,7 +35,7 @@ PCAP_MAGIC = (b"\xd4\xc3\xb2\xa1", b"\xa1\xb2\xc3\xd4", b"\x4d\x3c\xb2\xa1", b"\
 READER_OPTIONS = {
     "bag": ("topic", "layout", "metadata", "gt_topic", "columns"),
     "ouster": ("metadata",),
-    "clouds": ("rows", "columns", "poses", "frequency_hz", "min_range", "fit_scans"),
+    "clouds": ("rows", "columns", "poses", "frequency_hz", "fit_scans"),
 }
 
 
@@ -60,7 +60,7 @@ def open_recording(
         gt_tolerance_s: largest gap between a scan stamp and the poses that consumers
             (and the cloud-folder reader) accept; kept as ``rec.gt_tolerance_s``.
         options: reader-specific (bags: gt_topic, columns; clouds: rows, columns,
-            frequency_hz, min_range, fit_scans).
+            frequency_hz, fit_scans).
 
     Raises:
         LidarEnhError: no such path, an empty folder, content no reader knows, an option the

@@ -31,7 +31,8 @@ def realistic_cloud(n=2000, seed=0):
     pts["y"] = r * np.cos(elevation) * np.sin(azimuth)
     pts["z"] = r * np.sin(elevation)
     pts["intensity"] = rng.uniform(0, 255, n).round()
-    pts["t"] = np.sort(rng.integers(0, 100_000_000, n))
+    # ns from scan start of a clockwise 10 Hz sweep (Ouster convention: column m at m/W turns)
+    pts["t"] = (1 - np.mod(azimuth, 2 * np.pi) / (2 * np.pi)) * 100_000_000
     pts["ring"] = ring
     pts["normal"] = rng.normal(size=(n, 3))
     pts["x"][:3] = np.nan  # no-return points as PCL writes them
@@ -194,7 +195,10 @@ def test_folder_is_read_in_natural_order_with_its_poses(tmp_path):
     valid = frame.point_index >= 0
     np.testing.assert_array_equal(frame.signal[valid],
                                   frame.points["intensity"][frame.point_index[valid]])
-    assert frame.timestamps.shape == (frame.geometry.W,) and frame.timestamps[-1] < 0.1
+    # column times come from the t field: column c of W at c / W of the 0.1 s turn
+    w = frame.geometry.W
+    assert frame.timestamps.shape == (w,)
+    np.testing.assert_allclose(frame.timestamps[8:-8], np.arange(w)[8:-8] / w * 0.1, atol=0.002)
 
 
 def test_folder_stamps_from_kitti_timestamps_and_file_names(tmp_path):
