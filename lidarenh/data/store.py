@@ -20,27 +20,22 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import tempfile
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from lidarenh.data.atomic import clean_stale, staging_dir, swap_into_place
 from lidarenh.data.fingerprint import fingerprint
+from lidarenh.data.manifest import MANIFEST, STORE_FORMAT, ScanRef, StoredRecording
 from lidarenh.data.split import Holdout, assign_split, check_names, parse_holdout
 from lidarenh.errors import LidarEnhError, fail
 from lidarenh.io.frame import CHANNELS, LidarFrame
 from lidarenh.io.recording import Recording
-from lidarenh.sensor.geometry import SensorGeometry
 
 if TYPE_CHECKING:
     from rich.progress import Progress
-
-STORE_FORMAT = 1
-MANIFEST = "manifest.json"
-
 
 def channel_valid(frame: LidarFrame, channel: str) -> np.ndarray:
     """(H, W) bool validity of `channel` in `frame` (see the module docstring)."""
@@ -49,52 +44,6 @@ def channel_valid(frame: LidarFrame, channel: str) -> np.ndarray:
         return returned | (frame.channel(channel) > 0)
     frame.channel(channel)  # raises naming the file when the recording lacks it
     return returned
-
-
-@dataclass(frozen=True)
-class ScanRef:
-    """One scan of a prepared store: recording id and scan index."""
-
-    recording: str
-    index: int
-
-
-@dataclass
-class StoredRecording:
-    """Manifest entry of one recording.
-
-    Attributes:
-        id: folder name inside the store, e.g. ``"00-os1-128-city-3scans"``.
-        source: absolute path the frames were read from.
-        names: names a hold-out may use (file name, stem, id).
-        shape: (N, H, W).
-        channels: channels stored, canonical order; `absent` the ones the recording lacks.
-        split: per-scan ``"train"`` / ``"val"``.
-        stamps_ns: per-scan stamps.
-        geometry: plain dict of the SensorGeometry (see :meth:`SensorGeometry.to_dict`).
-    """
-
-    id: str
-    source: str
-    names: list[str]
-    shape: tuple[int, int, int]
-    channels: list[str]
-    absent: list[str]
-    split: list[str]
-    stamps_ns: list[int]
-    geometry: dict
-    fingerprint: dict
-
-    @property
-    def sensor(self) -> SensorGeometry:
-        return SensorGeometry.from_dict(self.geometry)
-
-    def to_dict(self) -> dict:
-        return {**self.__dict__, "shape": list(self.shape)}
-
-    @classmethod
-    def from_dict(cls, d: dict) -> StoredRecording:
-        return cls(**{**d, "shape": tuple(d["shape"])})
 
 
 class PreparedStore:
@@ -191,7 +140,7 @@ def prepare_store(
     if not entries:
         raise LidarEnhError("prepare: expected at least one source, found none")
     check_names(held, [_names(i, path)[2] for i, (_, path, _) in enumerate(entries)])
-    _clean_stale(out)
+    clean_stale(out, MANIFEST)
     old = _existing_manifest(out)
     prints = [e[2] for e in entries]
     if old is not None and not overwrite and _same_sources(old, prints):
@@ -205,8 +154,7 @@ def prepare_store(
         _write_manifest(out, _manifest(recs, held, val_fraction))
         console.print(f"store {out}: split updated, arrays unchanged")
         return out
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f"{out.name}.tmp-{os.getpid()}-", dir=out.parent))
+    tmp = staging_dir(out)
     try:
         with Progress(console=console, transient=True, disable=not console.is_terminal) as bar:
             recs = [
@@ -217,7 +165,7 @@ def prepare_store(
         for rec, labels in zip(recs, split, strict=True):
             rec.split = labels
         _write_manifest(tmp, _manifest(recs, held, val_fraction))
-        _swap_into_place(tmp, out)
+        swap_into_place(tmp, out)
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
@@ -334,41 +282,12 @@ def _same_sources(manifest: dict, prints: list[dict]) -> bool:
     return [r["fingerprint"] for r in manifest.get("recordings", [])] == prints
 
 
-def _swap_into_place(tmp: Path, out: Path) -> None:
-    """Rename the finished `tmp` onto `out`; a crash in between leaves `out` absent, not torn."""
-    old = None
-    if out.exists():
-        old = out.with_name(f"{out.name}.old-{os.getpid()}-{tmp.name.rsplit('-', 1)[-1]}")
-        os.rename(out, old)
-    os.rename(tmp, out)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
-
-
-def _clean_stale(out: Path) -> None:
-    """Tidy up after killed runs (``DIR.tmp-<pid>-*`` / ``DIR.old-<pid>-*`` whose pid is gone).
-
-    A half-written tmp folder is deleted; an old store whose replacement never got renamed
-    into place is put back as DIR.
-    """
-    if not out.parent.is_dir():
-        return
-    for p in out.parent.glob(f"{out.name}.*-*-*"):
-        kind, _, rest = p.name[len(out.name) + 1 :].partition("-")
-        pid = rest.split("-", 1)[0]
-        if kind not in ("tmp", "old") or not pid.isdigit() or _alive(int(pid)):
-            continue
-        if kind == "old" and not out.exists() and (p / MANIFEST).is_file():
-            os.rename(p, out)
-        else:
-            shutil.rmtree(p, ignore_errors=True)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
+__all__ = [
+    "MANIFEST",
+    "STORE_FORMAT",
+    "PreparedStore",
+    "ScanRef",
+    "StoredRecording",
+    "channel_valid",
+    "prepare_store",
+]

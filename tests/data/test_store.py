@@ -111,6 +111,18 @@ def test_killed_run_leaves_no_store_and_next_run_cleans_up(synthetic, tmp_path):
     assert PreparedStore(out).recordings[0].shape[0] == 3
 
 
+def test_store_moved_aside_by_a_killed_swap_is_restored(synthetic, tmp_path, capsys):
+    a = synthetic("a.bag", n=2)
+    out = prepare_store([a], tmp_path / "s")
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    os.rename(out, tmp_path / f"s.old-{dead.pid}-abcd")  # killed between the two renames
+    prepare_store([a], out)
+    assert "up to date" in capsys.readouterr().err
+    assert PreparedStore(out).recordings[0].shape == (2, 32, 512)
+    assert not list(tmp_path.glob("s.old-*"))
+
+
 def test_refuses_a_folder_that_is_not_a_store(synthetic, tmp_path):
     (tmp_path / "mine").mkdir()
     (tmp_path / "mine" / "notes.txt").write_text("keep me")
