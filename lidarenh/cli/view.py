@@ -2,10 +2,11 @@
 
 The channels (range, signal, near-IR, reflectivity) are stacked top to bottom, each under a
 label band naming it and the values its grey scale spans. Each channel is scaled on its own,
-robustly: the 1st..99th percentile of the pixels with a return maps to 0..255, pixels without
-a return are black. A channel the recording lacks is a grey panel labelled "absent". Rows are
-repeated so that every panel is at least 128 pixels tall (a 32-beam scan is otherwise a
-sliver).
+robustly: the 1st..99th percentile of the pixels with a return maps to 1..255, pixels without
+a return are black. Values are shown on a log scale (log1p, taken before the percentiles):
+range indoors and the photometric channels span orders of magnitude. A channel the
+recording lacks is a grey panel labelled "absent". Rows are repeated so that every panel is at
+least 128 pixels tall (a 32-beam scan is otherwise a sliver).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ LABEL_HEIGHT = 22
 MIN_PANEL_HEIGHT = 128
 ABSENT_GREY = 72
 UNITS = {"range": "m", "signal": "", "near_ir": "", "reflectivity": ""}
+LOG_SCALED = ("range", "signal", "near_ir", "reflectivity")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -62,10 +64,15 @@ def render_frame(frame: LidarFrame) -> np.ndarray:
             body = np.full((h * repeat, w), ABSENT_GREY, dtype=np.uint8)
             label, centre = f"{name}: absent", "absent"
         else:
-            scaled, lo, hi = scale_to_8bit(image, valid)
+            log = name in LOG_SCALED
+            shown = np.log1p(np.maximum(image, 0)) if log else image
+            scaled, lo, hi = scale_to_8bit(shown, valid)
+            if log:
+                lo, hi = float(np.expm1(lo)), float(np.expm1(hi))
             body = np.repeat(scaled, repeat, axis=0)
             unit = f" {UNITS[name]}" if UNITS[name] else ""
-            label, centre = f"{name}: {lo:.4g} .. {hi:.4g}{unit}", None
+            scale = ", log scale" if log else ""
+            label, centre = f"{name}: {lo:.4g} .. {hi:.4g}{unit}{scale}", None
         panels.append(_label_band(label, w))
         if centre is not None:
             _put_text(body, centre, (w // 2 - 40, body.shape[0] // 2 + 8), scale=0.9, value=255)
