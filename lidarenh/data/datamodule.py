@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import warnings
 from pathlib import Path
 
 import lightning as L
@@ -58,6 +59,9 @@ class LidarImageDataModule(L.LightningDataModule):
             ``store_dir/sim`` when absent and used as one more source.
         flip: random horizontal flips in training.
         crops_per_scan: random crops per training scan per epoch.
+        skip_missing_channel: leave out (with a warning) recordings that lack `channel`,
+            e.g. the signal-less city bag when training a signal model on several sources;
+            by default such a recording is an error naming the file and the channel.
     """
 
     def __init__(
@@ -75,6 +79,7 @@ class LidarImageDataModule(L.LightningDataModule):
         simulate: dict | None = None,
         flip: bool = True,
         crops_per_scan: int = 8,
+        skip_missing_channel: bool = False,
     ) -> None:
         super().__init__()
         self.save_hyperparameters()
@@ -96,6 +101,7 @@ class LidarImageDataModule(L.LightningDataModule):
         self.store_dir = Path(store_dir) if store_dir else default_store_dir(self.sources, simulate)
         self.flip = flip
         self.crops_per_scan = crops_per_scan
+        self.skip_missing_channel = skip_missing_channel
         self.stores: list[PreparedStore] = []
         self._splits: dict[str, list[tuple[int, ScanRef]]] = {}
 
@@ -173,8 +179,18 @@ class LidarImageDataModule(L.LightningDataModule):
         )
         self._splits = {"train": [], "val": []}
         for (s, rec), rec_labels in zip(recs, labels, strict=True):
+            lacking = [c for c in self.required_channels() if c not in rec.channels]
+            if lacking and self.skip_missing_channel:
+                warnings.warn(
+                    f"{rec.source}: left out, it lacks {', '.join(lacking)}", stacklevel=2
+                )
+                continue
             for i, label in enumerate(rec_labels):
                 self._splits[label].append((s, ScanRef(rec.id, i)))
+
+    def required_channels(self) -> list[str]:
+        """Channels every recording must have for :meth:`make_dataset`'s samples."""
+        return [self.channel]
 
     def scans(self, split: str) -> list[tuple[int, ScanRef]]:
         """(store number, scan) pairs of ``"train"`` or ``"val"`` (after :meth:`setup`)."""

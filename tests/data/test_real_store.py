@@ -75,3 +75,14 @@ def test_channel_the_city_bag_lacks(real_store):
     dm.setup("fit")
     with pytest.raises(LidarEnhError, match=r"os1-128-city-3scans\.bag: channel 'signal'"):
         dm.train_dataloader()
+
+
+def test_skip_recordings_without_the_channel(real_store):
+    dm = LidarImageDataModule(
+        [str(real_store)], channel="signal", num_workers=0, holdout=HOLDOUT,
+        skip_missing_channel=True,
+    )
+    with pytest.warns(UserWarning, match=r"os1-128-city-3scans\.bag: left out, it lacks signal"):
+        dm.setup("fit")
+    assert [ref.recording for _, ref in dm.scans("val")] == ["01-os0-128-lab-2scans"]
+    assert next(iter(dm.train_dataloader()))["hr"].shape[-2:] == (64, 256)
