@@ -166,14 +166,15 @@ def detect_format(path: str | Path) -> str:
     if path.is_dir():
         return "folder"
     for line in _data_lines(path):
-        if "," in line or any(c.isalpha() and c not in "eE" for c in line.replace("nan", "")):
-            return "tiers"
-        count = len(line.split())
+        if any(c.isalpha() and c not in "eE" for c in line.replace("nan", "")):
+            return "tiers"  # a csv header naming the columns
+        count = len(line.replace(",", " ").split())
         if count == 8:
             return "tum"
         if count in (12, 16):
             return "kitti"
-        raise fail(path, "8 (TUM) or 12 (KITTI) numbers per line", f"{count} values")
+        raise fail(path, "8 (TUM) or 12 (KITTI) numbers per line, or a csv with a header",
+                   f"{count} values")
     raise fail(path, "a trajectory with at least one pose", "an empty file")
 
 
@@ -236,7 +237,7 @@ def _read_tiers(path: Path) -> tuple[np.ndarray, np.ndarray]:
 def _read_kitti(path: Path) -> np.ndarray:
     """One pose per line (12 numbers), or a single 3x4 / 4x4 matrix over 3-4 lines."""
     lines = _data_lines(path)
-    counts = {len(s.split()) for s in lines}
+    counts = {len(s.replace(",", " ").split()) for s in lines}
     if counts == {4} and len(lines) in (3, 4):
         return _matrix(path, np.array([_numbers(path, s, i + 1, 4) for i, s in enumerate(lines)]))
     if counts == {16} and len(lines) == 1:

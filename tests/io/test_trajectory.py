@@ -28,6 +28,15 @@ def test_tum_round_trip_keeps_stamps_to_the_nanosecond(tmp_path):
     assert read_trajectory(tmp_path / "gt.txt", format="tum").stamps_ns[0] == traj.stamps_ns[0]
 
 
+def test_comma_separated_tum_without_header(tmp_path):
+    traj = random_trajectory(4)
+    text = write_tum(traj, tmp_path / "gt.txt").read_text().replace(" ", ",")
+    (tmp_path / "gt.csv").write_text(text)
+    back = read_trajectory(tmp_path / "gt.csv")
+    np.testing.assert_array_equal(back.stamps_ns, traj.stamps_ns)
+    np.testing.assert_allclose(back.poses, traj.poses, atol=1e-12)
+
+
 def test_kitti_round_trip_with_given_or_index_stamps(tmp_path):
     traj = random_trajectory(7)
     path = write_kitti(traj, tmp_path / "poses.txt")
