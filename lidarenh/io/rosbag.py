@@ -405,7 +405,7 @@ def _shift_summary(shift: np.ndarray) -> str:
         if len(values) % period == 0 and values == values[:period] * (len(values) // period):
             return ",".join(map(str, values[:period])) + (" repeating" if period < len(values)
                                                           else "")
-    return f"{min(values)}..{max(values)} by row"
+    return ",".join(map(str, values[:8])) + f",... by row ({min(values)}..{max(values)})"
 
 
 warnings.filterwarnings("ignore", message="AnyReader should be instantiated", module="rosbags")

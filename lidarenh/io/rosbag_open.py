@@ -73,6 +73,15 @@ def _reason(exc: BaseException) -> str:
     return text if len(text) <= 120 else text[:117] + "..."
 
 
+def _any_reader(any_reader, path: Path, typestore):
+    """AnyReader with `typestore` for ROS2 bags that embed no message definitions (older
+    rosbag2 recordings); rosbags releases without that keyword use their own types."""
+    try:
+        return any_reader([path], default_typestore=typestore)
+    except TypeError:
+        return any_reader([path])
+
+
 def bag_reader(path: Path):
     """An OPEN rosbags AnyReader on `path` (close it), or LidarEnhError naming the file."""
     from rosbags.highlevel import AnyReader
@@ -84,8 +93,7 @@ def bag_reader(path: Path):
         if problem:
             raise fail(path, EXPECTED, problem)
     try:
-        # Types for ROS2 bags that embed no message definitions (older rosbag2 recordings).
-        reader = AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
+        reader = _any_reader(AnyReader, path, get_typestore(Stores.ROS2_HUMBLE))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             reader.open()
