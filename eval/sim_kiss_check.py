@@ -55,10 +55,19 @@ def check(scene: str, scans: int, folder: Path, max_ranges: list[float]) -> list
         t0 = time.perf_counter()
         poses = run_kiss_icp(scans_of(rec), max_range=max_range)
         rmse = umeyama_rmse(poses[:, :3, 3], gt)
-        rows.append({"scene": scene, "scans": scans, "max_range": max_range,
-                     "voxel": max_range / 100, "travelled_m": travelled, "ape_rmse_m": rmse,
-                     "relative": rmse / travelled, "kiss_s": time.perf_counter() - t0,
-                     "sim_s": sim_s})
+        rows.append(
+            {
+                "scene": scene,
+                "scans": scans,
+                "max_range": max_range,
+                "voxel": max_range / 100,
+                "travelled_m": travelled,
+                "ape_rmse_m": rmse,
+                "relative": rmse / travelled,
+                "kiss_s": time.perf_counter() - t0,
+                "sim_s": sim_s,
+            }
+        )
     return rows
 
 
@@ -66,17 +75,27 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scans", type=int, default=100)
     parser.add_argument("--scenes", nargs="+", default=["hall", "corridor"])
-    parser.add_argument("--max-range", type=float, nargs="+", default=[100.0, 50.0],
-                        help="KISS-ICP max_range values (voxel = max_range / 100); 100 = shipped")
+    parser.add_argument(
+        "--max-range",
+        type=float,
+        nargs="+",
+        default=[100.0, 50.0],
+        help="KISS-ICP max_range values (voxel = max_range / 100); 100 = shipped",
+    )
     args = parser.parse_args(argv)
-    print(f"{'scene':10s} {'scans':>5s} {'max_r':>6s} {'voxel':>6s} {'travel m':>9s} "
-          f"{'APE rmse m':>10s} {'rel %':>6s} {'kiss s':>7s}")
+    print(
+        f"{'scene':10s} {'scans':>5s} {'max_r':>6s} {'voxel':>6s} {'travel m':>9s} "
+        f"{'APE rmse m':>10s} {'rel %':>6s} {'kiss s':>7s}"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         for scene in args.scenes:
             for r in check(scene, args.scans, Path(tmp), args.max_range):
-                print(f"{r['scene']:10s} {r['scans']:5d} {r['max_range']:6.0f} {r['voxel']:6.2f} "
-                      f"{r['travelled_m']:9.2f} {r['ape_rmse_m']:10.3f} "
-                      f"{100 * r['relative']:6.2f} {r['kiss_s']:7.1f}", flush=True)
+                print(
+                    f"{r['scene']:10s} {r['scans']:5d} {r['max_range']:6.0f} {r['voxel']:6.2f} "
+                    f"{r['travelled_m']:9.2f} {r['ape_rmse_m']:10.3f} "
+                    f"{100 * r['relative']:6.2f} {r['kiss_s']:7.1f}",
+                    flush=True,
+                )
     return 0
 
 

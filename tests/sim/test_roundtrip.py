@@ -107,3 +107,18 @@ def test_existing_output_exits_2(tmp_path, capsys):
     assert code == 2
     assert "--overwrite" in capsys.readouterr().err
     assert (tmp_path / "x.bag").read_bytes() == b"keep me"
+
+
+@pytest.mark.parametrize("sensor, columns, hz", [("os1-64", 512, 20.0), ("os2-32", 2048, 10.0)])
+def test_other_sensors_and_modes(tmp_path, sensor, columns, hz):
+    out = simulate_sequence(
+        "road", 2, sensor=sensor, columns=columns, frequency_hz=hz, out=tmp_path / "s"
+    )
+    rec = open_recording(out)
+    beams = int(sensor.split("-")[1])
+    assert (rec.geometry.H, rec.geometry.W, rec.geometry.frequency_hz) == (beams, columns, hz)
+    first, second = rec[0], rec[1]
+    assert second.stamp_ns - first.stamp_ns == round(1e9 / hz)
+    np.testing.assert_allclose(np.diff(first.timestamps), 1.0 / (columns * hz), atol=2e-9)
+    rated = {"os1": 120.0, "os2": 240.0}[sensor[:3]]
+    assert 50.0 < first.range.max() <= rated + 0.2  # beyond an OS0's range, within its own
