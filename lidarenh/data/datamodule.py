@@ -62,6 +62,8 @@ class LidarImageDataModule(L.LightningDataModule):
         skip_missing_channel: leave out (with a warning) recordings that lack `channel`,
             e.g. the signal-less city bag when training a signal model on several sources;
             by default such a recording is an error naming the file and the channel.
+        val_batch_size: full scans per validation batch (default `batch_size`); always 1
+            when validation recordings differ in size.
     """
 
     def __init__(
@@ -80,6 +82,7 @@ class LidarImageDataModule(L.LightningDataModule):
         flip: bool = True,
         crops_per_scan: int = 8,
         skip_missing_channel: bool = False,
+        val_batch_size: int | None = None,
     ) -> None:
         super().__init__()
         self.save_hyperparameters()
@@ -102,6 +105,7 @@ class LidarImageDataModule(L.LightningDataModule):
         self.flip = flip
         self.crops_per_scan = crops_per_scan
         self.skip_missing_channel = skip_missing_channel
+        self.val_batch_size = val_batch_size
         self.stores: list[PreparedStore] = []
         self._splits: dict[str, list[tuple[int, ScanRef]]] = {}
 
@@ -231,5 +235,5 @@ class LidarImageDataModule(L.LightningDataModule):
         dataset = self.make_dataset("val")
         # Full scans batch only when every validation recording has the same size.
         shapes = {self.stores[s].recording(ref.recording).shape[1:] for s, ref in self.scans("val")}
-        batch = self.batch_size if len(shapes) == 1 else 1
+        batch = (self.val_batch_size or self.batch_size) if len(shapes) == 1 else 1
         return self._loader(dataset, batch, shuffle=False)

@@ -38,6 +38,8 @@ def test_batches_with_two_workers(store):
     assert 0.02 < b["hr"][b["hr_mask"]].min() and b["hr"].max() < 0.13
     val = next(iter(dm.val_dataloader()))
     assert val["hr"].shape == (2, 1, 32, 512)  # full scans
+    dm.val_batch_size = 1
+    assert len(dm.val_dataloader()) == 2
     assert sorted(zip(val["source"], val["index"].tolist(), strict=True)) == [
         (str(store.parent / "a.bag"), 3),
         (str(store.parent / "b.bag"), 1),

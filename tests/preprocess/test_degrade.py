@@ -2,6 +2,8 @@
 
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from lidarenh.errors import ConfigError
 from lidarenh.preprocess.degrade import Degrade, crop_to_multiple, degrade, scale_factors
@@ -94,3 +96,26 @@ def test_crop_to_multiple():
     x = torch.zeros(1, 128, 1024)
     assert crop_to_multiple(x, (3, 3)).shape == (1, 126, 1023)
     assert crop_to_multiple(x, (3, 1)).shape == (1, 126, 1024)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    scale=st.sampled_from([2, 3, 4]),
+    blocks=st.tuples(st.integers(1, 4), st.integers(1, 4)),
+    fraction=st.sampled_from([0.0, 0.25, 0.5, 1.0]),
+    seed=st.integers(0, 2**16),
+)
+def test_area_matches_a_block_by_block_loop(scale, blocks, fraction, seed):
+    gen = torch.Generator().manual_seed(seed)
+    hr = torch.rand(blocks[0] * scale, blocks[1] * scale, generator=gen, dtype=torch.float64)
+    mask = torch.rand(hr.shape, generator=gen) < 0.6
+    lr, lr_mask = degrade(hr, mask, scale, "area", min_valid_fraction=fraction)
+    for i in range(blocks[0]):
+        for j in range(blocks[1]):
+            block = hr[i * scale : (i + 1) * scale, j * scale : (j + 1) * scale]
+            valid = mask[i * scale : (i + 1) * scale, j * scale : (j + 1) * scale]
+            n = int(valid.sum())
+            ok = n > 0 and n >= fraction * scale * scale
+            assert bool(lr_mask[i, j]) == ok
+            expected = block[valid].mean() if ok else torch.tensor(0.0, dtype=hr.dtype)
+            torch.testing.assert_close(lr[i, j], expected)
