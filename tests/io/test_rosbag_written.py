@@ -178,3 +178,27 @@ def test_tiers_variant_without_range_field_or_images(tiers_variant_bag):
             assert (truth["range"].reshape(-1)[frame.point_index[valid]] > 0).all()
             assert (frame.point_index[~valid] == -1).all()
             assert valid.sum() == (truth["range"] > 0).sum()
+
+
+def test_bz2_compressed_bag_reads_like_the_original(tmp_path):
+    """The city bag's first scan and pose rewritten with BZ2 chunks (the original is LZ4)."""
+    source = shared_path("bags/os1-128-city-3scans.bag")
+    path = tmp_path / "bz2.bag"
+    writer = Writer(path)
+    writer.set_compression(Writer.CompressionFormat.BZ2)
+    with AnyReader([source]) as reader, writer:
+        out = {}
+        for conn, t, raw in reader.messages():
+            if conn.topic in ("/os_cloud_node/points", "/vrpn_client_node/optitest/pose"):
+                if conn.topic not in out:
+                    out[conn.topic] = writer.add_connection(conn.topic, conn.msgtype,
+                                                            typestore=reader.typestore)
+                    writer.write(out[conn.topic], t, raw)
+    with open_bag(source) as original, open_bag(path) as rewritten:
+        a, b = original[0], rewritten[0]
+        assert rewritten.layout == "tiers" and len(rewritten) == 1
+        np.testing.assert_array_equal(a.range, b.range)
+        np.testing.assert_array_equal(a.point_index, b.point_index)
+        np.testing.assert_array_equal(a.geometry.pixel_shift_by_row,
+                                      b.geometry.pixel_shift_by_row)
+        assert len(rewritten.ground_truth) == 1
