@@ -32,7 +32,7 @@ import numpy as np
 from lidarenh.errors import LidarEnhError, fail
 from lidarenh.io.cloud_frame import RING_FIELDS, channel_fields, find_field, unorganized_frame
 from lidarenh.io.clouds import CLOUD_SUFFIXES, cloud_xyz, read_cloud
-from lidarenh.io.frame import LidarFrame
+from lidarenh.io.frame import CHANNELS, LidarFrame
 from lidarenh.io.paths import natural_sorted
 from lidarenh.io.trajectory import Trajectory, detect_format, read_trajectory
 from lidarenh.sensor.geometry import SensorGeometry
@@ -42,6 +42,8 @@ CLOUD_SUBFOLDERS = ("clouds", "velodyne", "velodyne_points/data", "pointclouds",
                     "lidar")
 POSE_NAMES = ("poses", "poses.txt", "poses_kitti.txt", "groundtruth.txt", "ground_truth.txt",
               "gt.txt", "trajectory.txt", "poses.tum", "groundtruth.csv", "ground_truth.csv")
+
+
 class CloudFolderRecording:
     """Scans of a folder of point cloud files, as lidar images with a shared geometry."""
 
@@ -99,8 +101,7 @@ class CloudFolderRecording:
                         f"{self.geometry.beam_altitude_deg.max():.2f} deg)",
             "fields": list(names),
             "channels_present": present,
-            "channels_absent": [c for c in ("range", "signal", "near_ir", "reflectivity")
-                                if c not in present],
+            "channels_absent": [c for c in CHANNELS if c not in present],
             "stagger": "none (spherical projection: zero shift per row)",
             "stamps": self.stamps_source,
             "ground_truth": None if gt is None else f"{self.poses_source} ({len(gt)} poses)",
@@ -151,10 +152,12 @@ def open_cloud_folder(
         pose_path = None
     else:
         pose_path = Path(poses) if poses is not None else find_poses(path, cloud_dir)
-    ground_truth, stamps = None, stamps
+    ground_truth = None
     if pose_path is not None:
-        ground_truth, stamps = _match_poses(pose_path, stamps, stamps_source, gt_tolerance_s,
-                                            frequency_hz)
+        ground_truth, matched = _match_poses(pose_path, stamps, stamps_source, gt_tolerance_s,
+                                             frequency_hz)
+        if matched is not stamps:
+            stamps, stamps_source = matched, f"from the stamps of {pose_path.name}"
     return CloudFolderRecording(path, files, geometry, stamps, stamps_source, ground_truth,
                                 str(pose_path or ""))
 

@@ -66,6 +66,9 @@ def test_a_side_file_replaces_the_folders_poses(tmp_path):
     rec = open_recording(shared_path("spinning/hilti"), ground_truth=side, gt_tolerance_s=0.01)
     np.testing.assert_allclose(rec.ground_truth.positions[:, 0], np.arange(30))
     assert rec.gt_tolerance_s == 0.01
+    # the scans had no stamps of their own: one stamped pose each dates them
+    assert rec[29].stamp_ns == 2_900_000_000
+    assert rec.describe()["stamps"] == "from the stamps of gt.txt"
 
 
 def test_a_side_file_gives_an_osf_its_poses():
