@@ -190,7 +190,8 @@ class LidarImageDataModule(L.LightningDataModule):
                 )
                 continue
             for i, label in enumerate(rec_labels):
-                self._splits[label].append((s, ScanRef(rec.id, i)))
+                if i not in rec.empty:
+                    self._splits[label].append((s, ScanRef(rec.id, i)))
 
     def required_channels(self) -> list[str]:
         """Channels every recording must have for :meth:`make_dataset`'s samples."""

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from lidarenh.sensor.geometry import SensorGeometry
 
@@ -30,6 +30,8 @@ class StoredRecording:
         channels: channels stored, canonical order; `absent` the ones the recording lacks.
         split: per-scan ``"train"`` / ``"val"``.
         stamps_ns: per-scan stamps.
+        empty: scans without a single return, kept as all-invalid so scan numbers stay those
+            of the recording, and left out of both splits (their split label is "empty").
         geometry: plain dict of the SensorGeometry (see :meth:`SensorGeometry.to_dict`).
     """
 
@@ -43,6 +45,7 @@ class StoredRecording:
     stamps_ns: list[int]
     geometry: dict
     fingerprint: dict
+    empty: list[int] = field(default_factory=list)
 
     @property
     def sensor(self) -> SensorGeometry:

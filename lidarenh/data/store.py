@@ -79,12 +79,12 @@ class PreparedStore:
         return self._by_id[rec_id]
 
     def scans(self, split: str | None = None) -> list[ScanRef]:
-        """Every scan, or those of one split (``"train"`` / ``"val"``), in store order."""
+        """Every non-empty scan, or those of one split (``"train"`` / ``"val"``), in order."""
         return [
             ScanRef(r.id, i)
             for r in self.recordings
             for i, s in enumerate(r.split)
-            if split is None or s == split
+            if s != "empty" and (split is None or s == split)
         ]
 
     def image(self, ref: ScanRef, channel: str) -> np.ndarray:
@@ -145,7 +145,7 @@ def prepare_store(
     prints = [e[2] for e in entries]
     if old is not None and not overwrite and _same_sources(old, prints):
         recs = [StoredRecording.from_dict(r) for r in old["recordings"]]
-        split = assign_split([(r.names, r.shape[0]) for r in recs], held, val_fraction)
+        split = _split(recs, held, val_fraction)
         if split == [r.split for r in recs]:
             console.print(f"store {out} is up to date ({sum(len(s) for s in split)} scans)")
             return out
@@ -161,8 +161,7 @@ def prepare_store(
                 _write_recording(tmp, i, src, path, fp, bar)
                 for i, (src, path, fp) in enumerate(entries)
             ]
-        split = assign_split([(r.names, r.shape[0]) for r in recs], held, val_fraction)
-        for rec, labels in zip(recs, split, strict=True):
+        for rec, labels in zip(recs, _split(recs, held, val_fraction), strict=True):
             rec.split = labels
         _write_manifest(tmp, _manifest(recs, held, val_fraction))
         swap_into_place(tmp, out)
@@ -171,6 +170,15 @@ def prepare_store(
             shutil.rmtree(tmp, ignore_errors=True)
     console.print(f"store {out}: {sum(r.shape[0] for r in recs)} scans written")
     return out
+
+
+def _split(recs: list[StoredRecording], held: Holdout, val_fraction: float) -> list[list[str]]:
+    """Per-scan labels: "train" / "val" by :func:`assign_split`, "empty" for empty scans."""
+    split = assign_split([(r.names, r.shape[0]) for r in recs], held, val_fraction)
+    for rec, labels in zip(recs, split, strict=True):
+        for k in rec.empty:
+            labels[k] = "empty"
+    return split
 
 
 def _source_entry(source: str | Path | Recording) -> tuple[object, Path, dict]:
@@ -206,9 +214,16 @@ def _write_recording(
     stamps: list[int] = []
     channels: list[str] = []
     task = bar.add_task(f"{path.name}", total=n)
+    empty: list[int] = []
     for k in range(n):
-        frame = rec[k].validate()
-        if k == 0:
+        frame = rec[k]
+        if not frame.valid.any():  # e.g. the sensor still starting: keep numbering, no data
+            empty.append(k)
+            stamps.append(int(frame.stamp_ns))
+            bar.advance(task)
+            continue
+        frame.validate()
+        if not arrays:
             channels = frame.channels_present()
             for c in channels:
                 arrays[c] = _open(folder / f"{c}.npy", np.float32, (n, *frame.shape))
@@ -224,6 +239,10 @@ def _write_recording(
             arrays[f"{c}_valid"][k] = channel_valid(frame, c)
         stamps.append(int(frame.stamp_ns))
         bar.advance(task)
+    if not arrays:
+        raise fail(path, "scans with returns", f"{n} empty scans")
+    if empty:
+        bar.console.print(f"{path.name}: {len(empty)} empty scans kept out of training: {empty}")
     for a in arrays.values():
         a.flush()
     del arrays
@@ -238,6 +257,7 @@ def _write_recording(
         stamps_ns=stamps,
         geometry=rec.geometry.to_dict(),
         fingerprint=fp,
+        empty=empty,
     )
 
 

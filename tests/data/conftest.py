@@ -17,7 +17,8 @@ class SyntheticRecording:
 
     Range varies smoothly with azimuth and beam (walls 3-12 m) with ~10 % of pixels missing;
     signal/near-IR/reflectivity are positive and heavy-tailed. `path` is a small real file, so
-    the store can fingerprint it. `fail_at` raises in scan `fail_at`; `delay_s` slows reading.
+    the store can fingerprint it. `fail_at` raises in scan `fail_at`; `delay_s` slows reading;
+    scans in `empty_at` have no return at all.
     """
 
     def __init__(
@@ -30,6 +31,7 @@ class SyntheticRecording:
         seed: int = 0,
         fail_at: int | None = None,
         delay_s: float = 0.0,
+        empty_at: tuple[int, ...] = (),
     ) -> None:
         self.path = Path(path)
         if not self.path.exists():
@@ -37,7 +39,7 @@ class SyntheticRecording:
         self.geometry = SensorGeometry.from_model(model, columns=columns)
         self.ground_truth = None
         self.n, self.channels, self.seed = n, channels, seed
-        self.fail_at, self.delay_s = fail_at, delay_s
+        self.fail_at, self.delay_s, self.empty_at = fail_at, delay_s, empty_at
 
     def __len__(self) -> int:
         return self.n
@@ -58,6 +60,8 @@ class SyntheticRecording:
         rows = np.arange(g.H)[:, None]
         rng_m = 7.0 + 4.0 * np.sin(3 * az + 0.1 * index) + 0.05 * rows
         rng_m = np.where(rng.random((g.H, g.W)) < 0.1, 0.0, rng_m).astype(np.float32)
+        if index in self.empty_at:
+            rng_m[:] = 0.0
         extra = {
             c: (rng.gamma(2.0, 200.0, (g.H, g.W)) + 1).astype(np.float32) for c in self.channels
         }

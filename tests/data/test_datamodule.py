@@ -92,6 +92,15 @@ def test_missing_channel_names_file_and_channel(store):
         dm.train_dataloader()
 
 
+def test_empty_scans_are_in_neither_split(synthetic, tmp_path):
+    rec = synthetic("a.bag", n=5, empty_at=(1,))
+    out = prepare_store([rec], tmp_path / "s", progress=False)
+    dm = LidarImageDataModule([str(out)], num_workers=0, holdout=["a.bag:4"], val_fraction=0)
+    dm.setup("fit")
+    assert [ref.index for _, ref in dm.scans("train")] == [0, 2, 3]
+    assert [ref.index for _, ref in dm.scans("val")] == [4]
+
+
 def test_bad_config():
     with pytest.raises(ConfigError):
         LidarImageDataModule(["x"], scale=5)

@@ -123,6 +123,19 @@ def test_store_moved_aside_by_a_killed_swap_is_restored(synthetic, tmp_path, cap
     assert not list(tmp_path.glob("s.old-*"))
 
 
+def test_empty_scans_keep_their_numbers_and_stay_out_of_training(synthetic, tmp_path):
+    rec = synthetic("a.bag", n=4, empty_at=(0, 2))
+    out = prepare_store([rec], tmp_path / "s", holdout="a.bag:3", progress=False)
+    store = PreparedStore(out)
+    entry = store.recordings[0]
+    assert entry.empty == [0, 2] and entry.split == ["empty", "train", "empty", "val"]
+    assert store.scans() == [ScanRef(entry.id, 1), ScanRef(entry.id, 3)]
+    assert not store.valid(ScanRef(entry.id, 0), "range").any()
+    assert np.array_equal(store.image(ScanRef(entry.id, 3), "range"), rec[3].range)
+    with pytest.raises(LidarEnhError, match="empty scans"):
+        prepare_store([synthetic("b.bag", n=2, empty_at=(0, 1))], tmp_path / "t", progress=False)
+
+
 def test_refuses_a_folder_that_is_not_a_store(synthetic, tmp_path):
     (tmp_path / "mine").mkdir()
     (tmp_path / "mine" / "notes.txt").write_text("keep me")
