@@ -21,6 +21,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "colorize": ("colorize", "colour PNGs of scans or SR outputs with a colorization checkpoint"),
     "simulate": ("simulate", "write a simulated Ouster sequence (ROS bag + TUM ground truth)"),
     "upsample": ("upsample", "super-resolve the scans of a recording with an SR checkpoint"),
+    "export": ("export", "export an SR / colorization checkpoint to ONNX or TorchScript + card"),
+    "sample": ("sample", "keypoint-sample a recording with exported models; write a bag or .npz"),
 }
 
 

@@ -167,3 +167,158 @@ class KeypointSampler:
             parts.append(pixel_point_indices(frame, rows, cols))
             counts[kind] = len(parts[-1])
         return Sample(np.unique(np.concatenate(parts)), counts)
+
+
+def resolve_combo(combo, combos=None) -> Combination:
+    """A Combination from a name (looked up in `combos`: YAML path or mapping; default the
+    paper's comb_0..comb_6 and the extra native / range-only ones), a list of image kinds, or
+    a Combination."""
+    from lidarenh.sampling.combos import combos_from_mapping, load_combos, paper_combos
+
+    if isinstance(combo, Combination):
+        return combo
+    if not isinstance(combo, str):
+        return Combination("custom", tuple(combo))
+    if combos is None:
+        table = paper_combos()
+    elif isinstance(combos, dict):
+        table = combos_from_mapping(combos)
+    else:
+        table = load_combos(combos)
+    found = [c for c in table if c.name == combo]
+    if not found:
+        from lidarenh.errors import ConfigError
+
+        raise ConfigError(
+            f"combination {combo!r}: expected one of {', '.join(c.name for c in table)}"
+        )
+    return found[0]
+
+
+class Sampler:
+    """Algorithm 1 for ONE combination over a stream of frames: ``sampler(frame) -> indices``.
+
+    Calling it on consecutive frames tracks keypoints from the previous call (the first call
+    keeps every detected keypoint, as in :class:`KeypointSampler`); :meth:`reset` starts a new
+    stream. The models come from checkpoints (:meth:`from_checkpoints`, in-process torch) or
+    from ``lidarenh export`` folders (:meth:`from_exported`, onnxruntime or TorchScript, no
+    Lightning or training code); both give the same indices up to the export parity tolerance.
+
+    Args:
+        enhancer: makes the image kinds (:class:`lidarenh.sampling.enhance.Enhancer`).
+        combo: the combination whose points are returned.
+        detector: dict-in/dict-out keypoint detector.
+        max_distance: optional descriptor distance bound for MNN matches.
+
+    Attributes:
+        last: the :class:`Sample` of the latest call (indices and per-kind counts).
+    """
+
+    def __init__(self, enhancer, combo: Combination, detector: Detector,
+                 max_distance: float | None = None):
+        self.enhancer, self.combo, self.detector = enhancer, combo, detector
+        self.max_distance = max_distance
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous frame (the next call starts a new stream)."""
+        self.keypoint_sampler = KeypointSampler(self.detector, [self.combo], (), self.max_distance)
+        self.last: Sample | None = None
+
+    def __call__(self, frame: LidarFrame) -> np.ndarray:
+        """(N,) int64 sorted unique indices into the frame's cloud (``frame.points`` when
+        it has one) of the points under this frame's tracked keypoints."""
+        images = self.enhancer(frame, self.keypoint_sampler.kinds())
+        samples = self.keypoint_sampler(images, frame)
+        if self.combo.name not in samples:
+            from lidarenh.errors import LidarEnhError
+
+            channels = {"range"} | ({"signal"} if "sig" in self.enhancer.available(frame)
+                                    else set())
+            why = self.combo.missing(channels, bool(self.enhancer.super_resolvers),
+                                     self.enhancer.colorizer is not None)
+            raise LidarEnhError(
+                f"{frame.source or 'frame'} scan {frame.index}: combination {self.combo.name} "
+                f"cannot be sampled ({why or 'an image kind is missing'})"
+            )
+        self.last = samples[self.combo.name]
+        return self.last.indices
+
+    def keypoints(self, frame: LidarFrame) -> dict[str, dict[str, np.ndarray]]:
+        """Image kind -> the latest call's tracked keypoints: ``xy`` (N, 2) float32 in native
+        pixels (super-resolved coordinates divided by the scale, pixel centres at integers)
+        and ``point`` (N,) int64, the cloud point under each (every tracked keypoint has one).
+        """
+        out = {}
+        for kind, feats in self.keypoint_sampler.features.items():
+            kp = feats["keypoints"][feats["tracked"]]
+            sy = feats["image_shape"][0] / frame.shape[0]
+            sx = feats["image_shape"][1] / frame.shape[1]
+            xy = np.stack([(kp[:, 0] + 0.5) / sx - 0.5, (kp[:, 1] + 0.5) / sy - 0.5], axis=1)
+            rows, cols = native_pixels(kp, feats["image_shape"], frame.shape)
+            out[kind] = {"xy": xy.astype(np.float32).reshape(-1, 2),
+                         "point": frame.point_index[rows, cols]}
+        return out
+
+    @classmethod
+    def from_exported(cls, *folders, combo="comb_3", detector="orb", **options) -> Sampler:
+        """A sampler whose models are ``lidarenh export`` folders (see :meth:`_build`)."""
+        from lidarenh.runtime import load_exported
+
+        return cls._build([load_exported(f) for f in folders], combo, detector, **options)
+
+    @classmethod
+    def from_checkpoints(cls, *checkpoints, combo="comb_3", detector="orb", **options) -> Sampler:
+        """A sampler whose models are training checkpoints, run in-process with torch."""
+        from lidarenh.checkpoint import read_checkpoint
+        from lidarenh.sampling.enhance import load_colorizer, load_super_resolver
+
+        models = []
+        for path in checkpoints:
+            kind = (read_checkpoint(path).get("lidarenh") or {}).get("kind")
+            models.append(load_colorizer(path) if kind == "colorize" else load_super_resolver(path))
+        return cls._build(models, combo, detector, **options)
+
+    @classmethod
+    def _build(cls, models, combo, detector, *, combos=None, max_keypoints: int = 500,
+               weights: str | None = None, max_distance: float | None = None,
+               signal_channel: str = "signal", preprocess: dict | None = None) -> Sampler:
+        """Sort `models` into SR (one per channel) and colorizer (at most one), check that
+        they can make `combo`'s image kinds, and build the detector.
+
+        Args:
+            combo: name (in `combos`, default the paper's), list of image kinds or Combination.
+            detector: a name from keypoints.DETECTORS (with `max_keypoints`, `weights`) or a
+                detector object.
+            signal_channel, preprocess: as in :class:`~lidarenh.sampling.enhance.Enhancer`.
+        """
+        from lidarenh.errors import ConfigError
+        from lidarenh.sampling.combos import IMAGE_KINDS
+        from lidarenh.sampling.enhance import Enhancer
+        from lidarenh.sampling.keypoints import make_detector
+
+        combo = resolve_combo(combo, combos)
+        resolvers, colorizer = {}, None
+        for model in models:
+            if model.info.get("kind") == "sr":
+                first = resolvers.get(model.channel)
+                if first is not None:
+                    raise ConfigError(f"{model.path}: a second super-resolution model for "
+                                      f"{model.channel} (the first is {first.path})")
+                resolvers[model.channel] = model
+            elif colorizer is not None:
+                raise ConfigError(f"{model.path}: a second colorization model "
+                                  f"(the first is {colorizer.path})")
+            else:
+                colorizer = model
+        # SR models are keyed by what they super-resolve: range, or the image used as signal
+        need_sr = {IMAGE_KINDS[k][0] for k in combo.images if IMAGE_KINDS[k][1]}
+        for channel in sorted(need_sr - set(resolvers)):
+            raise ConfigError(f"combination {combo.name} needs a super-resolution model for "
+                              f"{channel}, the models given have {sorted(resolvers) or 'none'}")
+        if combo.needs_colour and colorizer is None:
+            raise ConfigError(f"combination {combo.name} needs a colorization model, none given")
+        if isinstance(detector, str):
+            detector = make_detector(detector, max_keypoints=max_keypoints, weights=weights)
+        enhancer = Enhancer(resolvers, colorizer, signal_channel, dict(preprocess or {}))
+        return cls(enhancer, combo, detector, max_distance)
