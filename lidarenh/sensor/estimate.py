@@ -8,7 +8,8 @@ images need can still be read from one scan:
 2. the beam altitudes and azimuth offsets (:func:`lidarenh.sensor.stagger.fit_beam_angles`);
 3. the nominal model, chosen by beam count and the fitted vertical field of view (OS0 90,
    OS1 45, OS2 22.5 degrees), which gives the beam-origin offset and lidar-to-sensor transform
-   the angles are then refitted with;
+   the angles are then refitted with (the height of that transform fitted to the data: units
+   differ by a few mm, e.g. 38.2 mm on the lab bag's OS0 against the nominal 36.2 mm);
 4. the per-row shift: exactly from the driver's range image when there is one, else implied
    by the fitted azimuths (smallest shift 0, as firmware 2.x wrote it); for a destaggered cloud
    from its per-point times.
@@ -30,6 +31,8 @@ from lidarenh.sensor.models import FAMILIES, nominal_geometry
 # Columns of a cloud whose beams lie further than this from their fitted azimuth (robust
 # spread, in columns) are not Ouster measurement columns.
 MAX_RESIDUAL_COLUMNS = 2.0
+# A fitted lidar-to-sensor height further than this from the model's is not believed.
+MAX_HEIGHT_OFFSET_M = 0.02
 
 
 @dataclass
@@ -133,6 +136,7 @@ def estimate_geometry(
     every = slice(None, None, 8)  # an eighth of the columns is plenty for a model choice
     rough = stagger.fit_beam_angles(xyz[:, every], valid[:, every], mcol[:, every],
                                     lidar_to_sensor=ouster_frame, columns=w)
+    stagger.fill_unseen_beams(rough)
     fov = float(np.ptp(rough.beam_altitude_deg))
     model = choose_model(h, fov)
     if model is not None:
@@ -146,9 +150,15 @@ def estimate_geometry(
     else:
         beam_to_lidar, lidar_to_sensor, name = np.eye(4), np.eye(4), f"{h}-beam lidar"
         notes.append(f"{h} beams over {fov:.1f} deg match no Ouster model: no beam offsets")
+    if model is not None:
+        lidar_to_sensor = _fit_height(xyz, valid, mcol, beam_to_lidar, lidar_to_sensor, notes)
     fit = stagger.fit_beam_angles(
         xyz, valid, mcol, beam_to_lidar=beam_to_lidar, lidar_to_sensor=lidar_to_sensor
     )
+    unseen = stagger.fill_unseen_beams(fit)
+    if unseen:
+        notes.append(f"{len(unseen)} beams had no returns in the first scan: their angles "
+                     "are interpolated from the others")
     azimuth_shift = stagger.shift_from_azimuths(fit.beam_azimuth_deg, w)
     if staggered:
         shift = azimuth_shift
@@ -172,6 +182,22 @@ def estimate_geometry(
                f"{fov:.1f} deg field of view)",
     )
     return GeometryEstimate(geometry, staggered, method, azimuth_shift, fit.residual_columns, notes)
+
+
+def _fit_height(xyz, valid, mcol, beam_to_lidar, lidar_to_sensor, notes) -> np.ndarray:
+    """`lidar_to_sensor` with its height fitted to the data (units differ by a few mm)."""
+    offset = stagger.fit_height_offset(
+        xyz, valid, mcol, beam_to_lidar=beam_to_lidar, lidar_to_sensor=lidar_to_sensor
+    )
+    if not abs(offset) < MAX_HEIGHT_OFFSET_M:
+        notes.append(f"lidar-to-sensor height fit gave {offset * 1e3:.1f} mm: kept the nominal")
+        return lidar_to_sensor
+    fitted = np.array(lidar_to_sensor, dtype=np.float64)
+    fitted[2, 3] += offset
+    if abs(offset) >= 5e-4:
+        notes.append(f"lidar-to-sensor height fitted to {fitted[2, 3] * 1e3:.1f} mm "
+                     f"(nominal {lidar_to_sensor[2, 3] * 1e3:.1f} mm)")
+    return fitted
 
 
 def _frequency_from_times(t: np.ndarray | None, w: int) -> float | None:

@@ -29,12 +29,15 @@ class BeamFit:
             beam's fit, in columns; well below 1 when the columns really are measurement
             columns, tens to hundreds when they are not.
         points_used: number of points the fit used.
+        points_per_beam: (H,) int64 points each beam's fit used (0 for a beam that saw
+            nothing, e.g. the up-looking beams of an OS0 indoors).
     """
 
     beam_altitude_deg: np.ndarray
     beam_azimuth_deg: np.ndarray
     residual_columns: float
     points_used: int
+    points_per_beam: np.ndarray
 
 
 def encoder_angles(measurement_columns: np.ndarray, columns: int) -> np.ndarray:
@@ -115,7 +118,83 @@ def fit_beam_angles(
         beam_azimuth_deg=np.rad2deg(_wrap(azimuth)),
         residual_columns=1.4826 * mad * w / (2.0 * np.pi),
         points_used=int(use.sum()),
+        points_per_beam=use.sum(axis=1).astype(np.int64),
     )
+
+
+def fit_height_offset(
+    xyz: np.ndarray,
+    valid: np.ndarray,
+    measurement_columns: np.ndarray,
+    *,
+    beam_to_lidar: np.ndarray,
+    lidar_to_sensor: np.ndarray,
+    range_window_m: tuple[float, float] = (1.0, 60.0),
+) -> float:
+    """Metres to add to the lidar-to-sensor height so each beam's elevation fits all ranges.
+
+    With the right height, a beam's points satisfy ``v_z = tan(altitude) * v_h`` (v = point
+    minus beam origin, h = horizontal distance); a height error d adds d to every v_z, which
+    shows as a common intercept of the per-beam lines. One joint least-squares fit of the
+    per-beam slopes and the shared intercept gives d. Indoors (ranges of a few metres) a 2 mm
+    error in the nominal height tilts the fitted altitudes by ~0.06 deg, 25 cm at 200 m.
+    """
+    h, n = valid.shape
+    pts = np.asarray(xyz, dtype=np.float64).reshape(h, n, 3)
+    rot, t = lidar_to_sensor[:3, :3], lidar_to_sensor[:3, 3]
+    lidar = (pts - t) @ rot
+    theta_e = encoder_angles(measurement_columns, n)
+    bx, bz = beam_to_lidar[0, 3], beam_to_lidar[2, 3]
+    vx = lidar[..., 0] - bx * np.cos(theta_e)
+    vy = lidar[..., 1] - bx * np.sin(theta_e)
+    vz = lidar[..., 2] - bz
+    hd = np.hypot(vx, vy)
+    dist = np.hypot(hd, vz)
+    use = valid & (dist >= range_window_m[0]) & (dist <= range_window_m[1])
+    rows = np.broadcast_to(np.arange(h)[:, None], (h, n))[use]
+    hd, vz = hd[use], vz[use]
+    if hd.size < 100:
+        return 0.0
+    s_h = np.bincount(rows, hd, minlength=h)
+    s_hh = np.bincount(rows, hd * hd, minlength=h)
+    s_hz = np.bincount(rows, hd * vz, minlength=h)
+    ok = s_hh > 0
+    slope0 = np.where(ok, s_hz / np.where(ok, s_hh, 1.0), 0.0)[rows]  # per-beam slope at d=0
+    shrink = np.where(ok, s_h / np.where(ok, s_hh, 1.0), 0.0)[rows]
+    u = vz - hd * slope0  # residual without an intercept
+    w = 1.0 - hd * shrink  # how the residual moves with the intercept
+    denom = float(np.dot(w, w))
+    return float(np.dot(u, w) / denom) if denom > 0 else 0.0
+
+
+def fill_unseen_beams(fit: BeamFit, min_points: int = 1, period: int = 4) -> list[int]:
+    """Give beams with fewer than `min_points` points angles from the beams that saw enough.
+
+    Every return lies on its beam's ray, so even one point fits a beam better than any copy
+    from its neighbours (a copied azimuth is ~0.3 deg off on the OS0 of the lab bag): by
+    default only beams that saw nothing at all are filled.
+
+    Altitudes are interpolated linearly in the beam number (extrapolated from the nearest
+    eight fitted beams at either end); azimuths are copied from the nearest fitted beam with
+    the same number modulo `period` (Ouster's offsets repeat every 4 beams), else the nearest.
+    Changes `fit` in place and returns the filled beam numbers.
+    """
+    seen = np.flatnonzero(fit.points_per_beam >= min_points)
+    missing = np.flatnonzero(fit.points_per_beam < min_points)
+    if missing.size == 0 or seen.size < 2:
+        return []
+    alt = fit.beam_altitude_deg
+    filled = np.interp(missing, seen, alt[seen])
+    for end, near in ((missing < seen[0], seen[:8]), (missing > seen[-1], seen[-8:])):
+        if end.any():
+            slope, offset = np.polyfit(near, alt[near], 1)
+            filled[end] = slope * missing[end] + offset
+    alt[missing] = filled
+    for row in missing:
+        same = seen[seen % period == row % period]
+        pool = same if same.size else seen
+        fit.beam_azimuth_deg[row] = fit.beam_azimuth_deg[pool[np.argmin(np.abs(pool - row))]]
+    return missing.tolist()
 
 
 def shift_from_azimuths(beam_azimuth_deg: np.ndarray, columns: int) -> np.ndarray:

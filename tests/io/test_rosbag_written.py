@@ -202,3 +202,50 @@ def test_bz2_compressed_bag_reads_like_the_original(tmp_path):
         np.testing.assert_array_equal(a.geometry.pixel_shift_by_row,
                                       b.geometry.pixel_shift_by_row)
         assert len(rewritten.ground_truth) == 1
+
+
+def test_ouster_ros_clouds_without_metadata_topic(tmp_path):
+    """The lab scans (destaggered, NaN = no return) recorded without /ouster/metadata: the
+    shift comes from the per-point times and the geometry from the points."""
+    source = shared_path("bags/os0-128-lab-2scans")
+    path = tmp_path / "lab_points_only.bag"
+    with AnyReader([source]) as reader:
+        conns = [c for c in reader.connections if c.topic == "/ouster/points"]
+        msgs = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(conns)]
+    with Writer(path) as writer:
+        conn = writer.add_connection("/ouster/points", "sensor_msgs/msg/PointCloud2",
+                                     typestore=STORE)
+        for msg in msgs:
+            ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+            fields = [T["sensor_msgs/msg/PointField"](name=f.name, offset=f.offset,
+                                                      datatype=f.datatype, count=f.count)
+                      for f in msg.fields]
+            out = T["sensor_msgs/msg/PointCloud2"](
+                header=_header(ns, "os_sensor"), height=msg.height, width=msg.width,
+                fields=fields, is_bigendian=False, point_step=msg.point_step,
+                row_step=msg.row_step, data=msg.data, is_dense=False)
+            writer.write(conn, ns, STORE.serialize_ros1(out, out.__msgtype__))
+    with open_bag(source) as with_meta, open_bag(path) as rec:
+        assert rec.layout == "ouster-ros"
+        assert rec.geometry.model == "OS-0-128" and "point times" in rec.geometry.source
+        np.testing.assert_array_equal(rec.geometry.pixel_shift_by_row,
+                                      with_meta.geometry.pixel_shift_by_row)
+        # The top 16 beams see nothing indoors: theirs are extrapolated, the others fitted
+        # (to ~0.1 deg: the nominal 36.2 mm lidar-to-sensor height is 38.2 mm on this unit,
+        # which at a few metres tilts the fitted altitudes by a few hundredths of a degree).
+        seen = with_meta[0].valid.any(axis=1)
+        assert seen[16:].all() and not seen[:16].any()
+        alt, true_alt = rec.geometry.beam_altitude_deg, with_meta.geometry.beam_altitude_deg
+        np.testing.assert_allclose(alt[seen], true_alt[seen], atol=0.1)
+        np.testing.assert_allclose(alt[~seen], true_alt[~seen], atol=0.5)
+        assert any("interpolated" in note for note in rec.notes)
+        assert abs(rec.geometry.lidar_to_sensor[2, 3] - 0.038195) < 5e-4  # fitted height
+        for a, b in zip(with_meta, rec, strict=True):
+            np.testing.assert_array_equal(a.point_index, b.point_index)
+            np.testing.assert_array_equal(a.timestamps, b.timestamps)
+            # Estimated geometry vs the driver's xyz: within 1 cm up to 20 m, and within
+            # 0.03 deg beyond (the nominal beam-origin radius is 0.55 mm off on this unit).
+            err = np.linalg.norm(rec.geometry.xyz(b.range) - b.xyz, axis=-1)[b.valid]
+            rng = b.range[b.valid]
+            assert err[rng < 20].max() < 0.01
+            assert (err / rng).max() < np.deg2rad(0.03)
