@@ -113,6 +113,20 @@ def _timestamps_or_none(t: np.ndarray) -> np.ndarray | None:
     return None if len(t) == 0 or np.ptp(t) == 0 else t
 
 
+def has_point_times(frame: LidarFrame) -> bool:
+    """False when the frame's column times are nominal, not measured: a source cloud without a
+    time field (e.g. PCD folders). Deskewing with nominal times would smear keyframes taken
+    0.5 s apart (nuScenes) by the whole inter-frame motion, so such frames are not deskewed."""
+    from lidarenh.io.cloud_frame import TIME_FIELDS
+
+    names = frame.points.dtype.names if frame.points is not None else None
+    return names is None or any(n in names for n in TIME_FIELDS)
+
+
+def _times(frame: LidarFrame, t: np.ndarray) -> np.ndarray | None:
+    return _timestamps_or_none(t) if has_point_times(frame) else None
+
+
 def voxel_sample(xyz: np.ndarray, voxel: float) -> np.ndarray:
     """Indices of one point per occupied voxel (the first in input order), sorted."""
     keys = np.floor(xyz / voxel).astype(np.int64)
@@ -131,6 +145,7 @@ class MethodRun:
     points: list = field(default_factory=list)  # points per frame
     counts: dict = field(default_factory=lambda: defaultdict(int))  # image kind -> points
     seconds: float = 0.0  # sampling time (preprocess .. match) summed over frames
+    read_seconds: float = 0.0  # decoding the recording (baselines only; not reported)
 
 
 def _progress(iterable, total: int, desc: str, position: int):
@@ -188,7 +203,7 @@ def sample_recording(
                 group = "prior" if method in {p.name for p in prior_work} else "combo"
                 run = runs.setdefault((name, method), MethodRun(method, group, name))
                 xyz, t = points_of(frame, sample.indices)
-                run.clouds.append((xyz, _timestamps_or_none(t)))
+                run.clouds.append((xyz, _times(frame, t)))
                 run.points.append(len(sample.indices))
                 run.seconds += t2 - t0
                 for kind, n in sample.counts.items():
@@ -209,18 +224,14 @@ def sample_recording(
     return runs, rep, stamps, raw_points, dict(stages)
 
 
-def baseline_clouds(frames, odometry: OdometrySettings, which: list[str]):
-    """Yield per frame {baseline: (xyz, t)} for ``raw`` and ``voxel``."""
-    for frame in frames:
-        idx = np.unique(frame.point_index[frame.point_index >= 0])
-        xyz, t = points_of(frame, idx)
-        out = {}
-        if "raw" in which:
-            out["raw"] = (xyz, _timestamps_or_none(t))
-        if "voxel" in which:
-            keep = voxel_sample(xyz, odometry.voxel)
-            out["voxel"] = (xyz[keep], _timestamps_or_none(t[keep]))
-        yield out
+def baseline_cloud(frame: LidarFrame, odometry: OdometrySettings, which: str):
+    """(xyz, t) of baseline ``raw`` (every point with a pixel) or ``voxel`` for one frame."""
+    idx = np.unique(frame.point_index[frame.point_index >= 0])
+    xyz, t = points_of(frame, idx)
+    if which == "voxel":
+        keep = voxel_sample(xyz, odometry.voxel)
+        xyz, t = xyz[keep], t[keep]
+    return xyz, _times(frame, t)
 
 
 def register(clouds, odometry: OdometrySettings, downsample: bool) -> tuple[np.ndarray, float]:
@@ -322,6 +333,8 @@ def evaluate_recording(
         raise LidarEnhError(f"{spec.path}: expected at least 2 scans for odometry, found {n}")
     first = rec[0]
     notes: list[str] = []
+    if odometry.deskew and not has_point_times(first):
+        notes.append(f"{label}: the clouds carry no per-point time, so scans are not deskewed")
     gt_at = None
     if rec.ground_truth is None:
         notes.append(f"{label}: no ground truth, so odometry is reported without errors")
@@ -344,15 +357,21 @@ def evaluate_recording(
         run = MethodRun(which, "baseline", "baselines")
 
         def clouds(which=which, run=run):
-            t = time.perf_counter()
-            for cloud in baseline_clouds((rec[i] for i in range(n)), odometry, [which]):
-                run.points.append(len(cloud[which][0]))
-                run.seconds += time.perf_counter() - t  # reading + sampling, not registration
-                yield cloud[which]
+            read = 0.0  # decoding the recording is not the baseline's cost
+            for i in range(n):
                 t = time.perf_counter()
+                frame = rec[i]
+                t1 = time.perf_counter()
+                cloud = baseline_cloud(frame, odometry, which)
+                run.seconds += time.perf_counter() - t1
+                read += t1 - t
+                run.points.append(len(cloud[0]))
+                yield cloud
+            run.read_seconds = read
 
         poses, sec = register(clouds(), odometry, downsample=(which == "raw"))
-        results.append((run, poses, sec - run.seconds / max(len(poses), 1)))
+        overhead = (run.seconds + run.read_seconds) / max(len(poses), 1)
+        results.append((run, poses, sec - overhead))
     gt_rel = None
     if gt_at is not None:
         gt_poses = rec.ground_truth.at(stamps, tolerance_s=spec.gt_tolerance_s)

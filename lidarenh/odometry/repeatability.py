@@ -118,3 +118,46 @@ def repeatability(
         )
         repeated, visible = repeated + int(rep.sum()), visible + int(vis.sum())
     return Repeatability(repeated / visible if visible else float("nan"), repeated, visible)
+
+
+def sequence_repeatability(
+    frames,
+    poses: np.ndarray,
+    images_of,
+    detector,
+    threshold_px: float = 3.0,
+    keep_on_returns: bool = True,
+) -> dict[str, float]:
+    """Mean repeatability of `detector` on each image kind over consecutive frame pairs.
+
+    Args:
+        frames: LidarFrames in order.
+        poses: (N, 4, 4) ground-truth poses of those frames (world <- sensor).
+        images_of: frame -> {image kind: image} (e.g. an Enhancer with its kinds bound).
+        detector: dict-in/dict-out detector (lidarenh.sampling.keypoints).
+        keep_on_returns: drop keypoints whose native pixel has no return (as the sampler does).
+
+    Returns:
+        image kind -> mean score over pairs (pairs with nothing visible are skipped).
+    """
+    scores: dict[str, list[float]] = {}
+    before: tuple[LidarFrame, dict] | None = None
+    for i, frame in enumerate(frames):
+        native = {}
+        for kind, image in images_of(frame).items():
+            kp = to_native(detector({"image": image})["keypoints"], image.shape[:2], frame.shape)
+            if keep_on_returns and len(kp):
+                r = np.clip(np.rint(kp[:, 1]).astype(np.int64), 0, frame.shape[0] - 1)
+                c = np.rint(kp[:, 0]).astype(np.int64) % frame.shape[1]
+                kp = kp[frame.valid[r, c]]
+            native[kind] = kp
+        if before is not None:
+            frame_a, kps_a = before
+            a_to_b = np.linalg.inv(poses[i - 1]) @ poses[i]
+            for kind, kp in native.items():
+                if kind in kps_a:
+                    res = repeatability(kps_a[kind], kp, frame_a, frame, a_to_b, threshold_px)
+                    if res.visible:
+                        scores.setdefault(kind, []).append(res.score)
+        before = (frame, native)
+    return {kind: float(np.mean(v)) for kind, v in scores.items()}

@@ -99,10 +99,18 @@ class _PlaneDetector:
     descriptor_size = 128
     descriptor_dtype: type = np.float32
 
+    pad = 0  # border added before detection (see _padded)
+
     def __call__(self, data: dict) -> dict:
         results = []
         for plane in planes(data["image"]):
-            found = self.detect_plane(plane)
+            found = (
+                self.detect_plane(_padded(plane, self.pad))
+                if self.pad
+                else self.detect_plane(plane)
+            )
+            if found is not None and self.pad:
+                found = _unpad(found, self.pad, plane.shape)
             results.append(
                 found
                 if found is not None
@@ -112,6 +120,30 @@ class _PlaneDetector:
 
     def detect_plane(self, plane: np.ndarray) -> dict | None:
         raise NotImplementedError
+
+
+def _padded(plane: np.ndarray, pad: int) -> np.ndarray:
+    """Pad by `pad` px: columns wrap around (the image is a 360-degree panorama), rows mirror.
+
+    OpenCV's ORB/SIFT skip a border of ~15 px, which on a 32-row lidar image is almost all of
+    it; padding lets them detect up to the real edges (keypoints in the padding are dropped).
+    """
+    wrapped = np.concatenate([plane[:, -pad:], plane, plane[:, :pad]], axis=1)
+    return cv2.copyMakeBorder(wrapped, pad, pad, 0, 0, cv2.BORDER_REFLECT_101)
+
+
+def _unpad(found: dict, pad: int, shape: tuple[int, int]) -> dict:
+    """Shift keypoints back from the padded image; drop those that lie in the padding."""
+    kp = found["keypoints"] - np.float32(pad)
+    keep = (
+        (kp[:, 0] >= -0.5)
+        & (kp[:, 0] < shape[1] - 0.5)
+        & (kp[:, 1] >= -0.5)
+        & (kp[:, 1] < shape[0] - 0.5)
+    )
+    out = {k: v[keep] for k, v in found.items()}
+    out["keypoints"] = kp[keep]
+    return out if keep.any() else None
 
 
 def _from_cv(keypoints, descriptors, size: int, dtype: type) -> dict | None:
@@ -135,9 +167,10 @@ class OpenCVDetector(_PlaneDetector):
 
     def __post_init__(self) -> None:
         n = self.max_keypoints
+        self.pad = 16  # ORB/SIFT borders; see _padded
         self._describer = None
         if self.name == "orb":
-            # edgeThreshold/patchSize 15: lidar images are only 32-128 rows tall
+            # a smaller patch than the default 31: lidar images are only 32-128 rows tall
             self._detector = cv2.ORB_create(nfeatures=n, edgeThreshold=15, patchSize=15)
             self.descriptor_size, self.descriptor_dtype = 32, np.uint8
         elif self.name == "sift":

@@ -74,6 +74,7 @@ def write_samples(
         raise LidarEnhError(f"{recording.path}: expected at least one scan, found none")
     source = str(recording.path)
     info = sampler_info(sampler, source)
+    info["frequency_hz"] = float(recording.geometry.frequency_hz)  # scan period for times
     truth = recording.ground_truth
     kept, raw = [], []
     sampler.reset()
@@ -131,14 +132,13 @@ def _pose_at(truth, stamp_ns: int) -> np.ndarray | None:
         return None
 
 
-def read_sampled(path: str | Path) -> tuple[list[tuple[int, np.ndarray, np.ndarray | None]],
-                                             object]:
+def read_sampled(path: str | Path) -> tuple[list, object, dict]:
     """Read back what :func:`write_samples` wrote (a bag or a .npz folder).
 
     Returns:
-        (scans, ground_truth): per scan (stamp_ns, xyz (N, 3) float64 m, per-point time
-        (N,) float64 seconds from scan start or None), every point of the written cloud; and
-        the Trajectory written with them, or None.
+        (scans, ground_truth, info): per scan (stamp_ns, xyz (N, 3) float64 m, per-point time
+        (N,) float64 seconds from scan start or None), every point of the written cloud; the
+        Trajectory written with them, or None; the sampler description written with them.
     """
     from lidarenh.io.cloud_frame import TIME_FIELDS, find_field, times_s
 
@@ -150,20 +150,23 @@ def read_sampled(path: str | Path) -> tuple[list[tuple[int, np.ndarray, np.ndarr
         for file in sorted(path.glob("[0-9]*.npz")):
             with np.load(file) as z:
                 clouds.append((int(z["stamp_ns"]), z["points"]))
+        import json
+
         tum = path / "ground_truth.tum"
         truth = read_trajectory(tum) if tum.exists() else None
+        info = json.loads((path / "sampler.json").read_text())
     else:
-        clouds, truth = _read_sampled_bag(path)
+        clouds, truth, info = _read_sampled_bag(path)
     scans = []
     for stamp, cloud in clouds:
         xyz = np.stack([cloud["x"], cloud["y"], cloud["z"]], axis=1).astype(np.float64)
         name = find_field(cloud.dtype.names or (), TIME_FIELDS)
         scans.append((stamp, xyz, None if name is None else times_s(cloud[name])))
-    return scans, truth
+    return scans, truth, info
 
 
 def _read_sampled_bag(path: Path):
-    """(stamp_ns, structured cloud) of the sampled-cloud topic, and the ground truth."""
+    """(stamp_ns, structured cloud) of the sampled-cloud topic, the ground truth, the info."""
     import json
     from contextlib import closing
 
@@ -181,7 +184,7 @@ def _read_sampled_bag(path: Path):
                   and c.topic != KEYPOINT_TOPIC]
         poses = [c for c in bag.connections if c.msgtype in rosbag_truth.POSE_TYPES]
         _, _, raw = next(iter(bag.messages(connections=[conns[SAMPLER_TOPIC]])))
-        json.loads(bag.deserialize(raw, conns[SAMPLER_TOPIC].msgtype).data)  # a valid header
+        info = json.loads(bag.deserialize(raw, conns[SAMPLER_TOPIC].msgtype).data)
         out, entries = [], []
         for conn, bag_time, raw in bag.messages(connections=clouds + poses):
             msg = bag.deserialize(raw, conn.msgtype)
@@ -191,4 +194,4 @@ def _read_sampled_bag(path: Path):
                 out.append((rosbag_truth.stamp_ns(msg.header, bag_time),
                             cloud_to_array(msg).reshape(-1)))
     truth = rosbag_truth.trajectory_from_entries(entries, poses[0].topic) if entries else None
-    return out, truth
+    return out, truth, info

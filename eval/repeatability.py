@@ -1,0 +1,135 @@
+"""3 px keypoint repeatability of every detector on every image kind, per recording.
+
+    python eval/repeatability.py --recordings '[{path: /tmp/hall, max_scans: 30}]' \
+        --detectors '[orb, sift, gftt, fast, dog, harris, aliked]' \
+        --weights ../shared/weights/aliked-n16.pth --out results/repeatability
+
+Writes out/repeatability_detectors.md|csv (rows detector/image kind, columns recordings) and
+out/config.yaml. Options are the arguments of `evaluate_repeatability`.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+from lidarenh.odometry.pipeline import ModelSpec, RecordingSpec
+
+
+def evaluate_repeatability(
+    recordings: list[RecordingSpec],
+    out: str = "results/repeatability",
+    detectors: list[str] = ("orb", "sift", "gftt", "fast", "dog", "harris"),
+    models: list[ModelSpec] | None = None,
+    max_keypoints: int = 500,
+    weights: str | None = None,
+    threshold_px: float = 3.0,
+    signal_channel: str = "signal",
+) -> dict:
+    """Repeatability table for recordings (RecordingSpec) x detectors x image kinds.
+
+    Args:
+        recordings: recordings with ground truth.
+        detectors: names from lidarenh.sampling.keypoints.DETECTORS.
+        models: ModelSpec sets for the enhanced kinds (default none: rng and sig only).
+        weights: ALIKED weights file (needed for "aliked").
+    """
+    import numpy as np
+    import torch
+    import yaml
+
+    from lidarenh.errors import LidarEnhError
+    from lidarenh.io.sources import open_recording
+    from lidarenh.odometry.pipeline import SamplingSettings, build_enhancer
+    from lidarenh.odometry.repeatability import sequence_repeatability
+    from lidarenh.sampling.combos import IMAGE_KINDS
+    from lidarenh.sampling.keypoints import make_detector
+
+    torch.set_num_threads(1)
+    specs = list(recordings)
+    model_specs = list(models) if models else [ModelSpec()]
+    sampling = SamplingSettings(signal_channel=signal_channel)
+    enhancers = [(m.name, build_enhancer(m, sampling)) for m in model_specs]
+    out_dir = Path(out)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "config.yaml").write_text(
+        yaml.safe_dump(
+            {
+                "recordings": [asdict(s) for s in specs],
+                "detectors": list(detectors),
+                "models": [asdict(m) for m in model_specs],
+                "max_keypoints": max_keypoints,
+                "weights": weights,
+                "threshold_px": threshold_px,
+                "signal_channel": signal_channel,
+            }
+        )
+    )
+    table: dict[str, dict[str, float]] = {}
+    for spec in specs:
+        rec = open_recording(
+            spec.path,
+            ground_truth=spec.ground_truth,
+            gt_tolerance_s=spec.gt_tolerance_s,
+            **spec.options,
+        )
+        if rec.ground_truth is None:
+            raise LidarEnhError(f"{spec.path}: expected ground truth for repeatability, found none")
+        n = len(rec) if spec.max_scans is None else min(len(rec), spec.max_scans)
+        frames = [rec[i] for i in range(n)]
+        poses = rec.ground_truth.at([f.stamp_ns for f in frames], tolerance_s=spec.gt_tolerance_s)
+        for model, enhancer in enhancers:
+            kinds = sorted(enhancer.available(frames[0]), key=list(IMAGE_KINDS).index)
+            for name in detectors:
+                detector = make_detector(name, max_keypoints=max_keypoints, weights=weights)
+                scores = sequence_repeatability(
+                    frames, poses, lambda f, e=enhancer, k=kinds: e(f, k), detector, threshold_px
+                )
+                for kind, value in scores.items():
+                    table.setdefault(f"{name}/{model}/{kind}", {})[spec.label] = value
+                print(
+                    f"{spec.label} {model} {name}: "
+                    + ", ".join(f"{k} {v:.3f}" for k, v in scores.items()),
+                    flush=True,
+                )
+    labels = [s.label for s in specs]
+    lines = [
+        f"**{threshold_px:g} px repeatability (detector/model/image kind)**",
+        "",
+        "| detector/model/image | " + " | ".join(labels) + " |",
+        "|---|" + "---|" * len(labels),
+    ]
+    with open(out_dir / "repeatability_detectors.csv", "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(["detector/model/image", *labels])
+        for key, row in table.items():
+            vals = [row.get(label, float("nan")) for label in labels]
+            lines.append(
+                f"| {key} | " + " | ".join("-" if np.isnan(v) else f"{v:.3f}" for v in vals) + " |"
+            )
+            writer.writerow([key, *vals])
+    text = "\n".join(lines) + "\n"
+    (out_dir / "repeatability_detectors.md").write_text(text)
+    print(text)
+    return table
+
+
+def cli_main(args: list[str] | None = None) -> int:
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    from jsonargparse import CLI
+
+    from lidarenh.errors import LidarEnhError
+
+    try:
+        CLI(evaluate_repeatability, args=args, as_positional=False)
+    except LidarEnhError as exc:
+        print(f"eval/repeatability.py: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(cli_main())
