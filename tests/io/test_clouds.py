@@ -11,7 +11,12 @@ from hypothesis import strategies as st
 
 from lidarenh.errors import LidarEnhError
 from lidarenh.io.clouds import open_cloud_folder, read_cloud
-from lidarenh.io.lzf import lzf_compress, lzf_decompress
+from lidarenh.io.lzf import (
+    lzf_compress,
+    lzf_decompress,
+    lzf_decompress_reference,
+    lzf_decompress_vectorised,
+)
 from lidarenh.io.pcd import write_pcd
 from tests.conftest import shared_path
 
@@ -46,20 +51,31 @@ def assert_same(a, b):
 
 
 # --- LZF -------------------------------------------------------------------------------------
-def test_lzf_decodes_literals_and_overlapping_back_references():
+DECODERS = [lzf_decompress_reference, lzf_decompress_vectorised]
+
+
+@pytest.mark.parametrize("decode", DECODERS)
+def test_lzf_decodes_literals_and_overlapping_back_references(decode):
     # literal "abc", then 5 bytes from 3 back (overlapping): "abcab"
-    assert lzf_decompress(bytes([2]) + b"abc" + bytes([0x60, 2]), 8) == b"abcabcab"
+    assert decode(bytes([2]) + b"abc" + bytes([0x60, 2]), 8) == b"abcabcab"
     # long reference: length 7 + 13 + 2 = 22 bytes of the single byte 1 back
-    assert lzf_decompress(bytes([0]) + b"z" + bytes([0xE0, 13, 0]), 23) == b"z" * 23
+    assert decode(bytes([0]) + b"z" + bytes([0xE0, 13, 0]), 23) == b"z" * 23
+    # a reference 300 bytes back (13-bit offset: high bits in the control byte)
+    head = bytes(range(256)) + bytes(range(44))  # 300 literal bytes
+    stream = b"".join(bytes([len(head[i : i + 32]) - 1]) + head[i : i + 32]
+                      for i in range(0, 300, 32))
+    stream += bytes([(1 << 5) | (299 >> 8), 299 & 0xFF])  # 3 bytes from 300 back
+    assert decode(stream, 303) == head + head[:3]
 
 
-def test_lzf_rejects_corrupt_streams():
-    with pytest.raises(LidarEnhError, match="corrupt"):
-        lzf_decompress(bytes([0x60, 10]), 5)  # reference before the start
-    with pytest.raises(LidarEnhError, match="decompressing to 10 bytes, found 3"):
-        lzf_decompress(bytes([2]) + b"abc", 10)
-    with pytest.raises(LidarEnhError, match="corrupt"):
-        lzf_decompress(bytes([9]) + b"abc", 10)  # literal run past the end of the input
+@pytest.mark.parametrize("decode", DECODERS)
+def test_lzf_rejects_corrupt_streams(decode):
+    with pytest.raises(LidarEnhError, match="valid LZF stream"):
+        decode(bytes([0x60, 10]), 5)  # reference before the start
+    with pytest.raises(LidarEnhError, match="of 10 bytes, found 3"):
+        decode(bytes([2]) + b"abc", 10)
+    with pytest.raises(LidarEnhError, match="valid LZF stream"):
+        decode(bytes([9]) + b"abc", 10)  # literal run past the end of the input
 
 
 @settings(max_examples=60, deadline=None)
@@ -67,7 +83,17 @@ def test_lzf_rejects_corrupt_streams():
                 max_size=300), st.binary(max_size=200))
 def test_lzf_round_trip(chunks, noise):
     data = b"".join(chunks) + noise
-    assert lzf_decompress(lzf_compress(data), len(data)) == data
+    packed = lzf_compress(data)
+    assert lzf_decompress_reference(packed, len(data)) == data
+    assert lzf_decompress_vectorised(packed, len(data)) == data
+
+
+def test_lzf_decoders_agree_on_a_real_cloud():
+    pts = read_cloud(shared_path("spinning/kitti-raw-intensity/clouds/0000000000.pcd"))
+    raw = b"".join(np.ascontiguousarray(pts[n]).tobytes() for n in pts.dtype.names)
+    packed = lzf_compress(raw)
+    assert lzf_decompress(packed, len(raw)) == raw  # > 1 MB: the vectorised path
+    assert lzf_decompress_reference(packed, len(raw)) == raw
 
 
 # --- PCD -------------------------------------------------------------------------------------
