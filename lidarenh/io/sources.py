@@ -7,7 +7,7 @@ called) or by what a folder holds:
 ``#ROSBAG V2.0`` (any suffix)          ROS1 bag -> :func:`lidarenh.io.rosbag.open_bag`
 folder with ``metadata.yaml``,         ROS2 bag -> :func:`lidarenh.io.rosbag.open_bag`
 ``*.db3`` or ``*.mcap``; SQLite or
-MCAP file
+MCAP file; the metadata.yaml itself
 libpcap / pcapng magic; ``OSF``        Ouster pcap / osf -> :func:`lidarenh.io.ouster.open_ouster`
 folder of .pcd/.bin/.ply, or one       :func:`lidarenh.io.cloud_folder.open_cloud_folder`
 such file
@@ -128,7 +128,7 @@ def detect_kind(path: Path) -> str:
     except OSError as exc:
         raise fail(path, EXPECTED, exc.strerror or "an unreadable file") from None
     suffix = path.suffix.lower()
-    if head.startswith(b"#ROSBAG V2.0"):
+    if head.startswith(b"#ROSBAG V2.0") or path.name == "metadata.yaml":
         return "bag"
     if head.startswith(b"SQLite format 3\x00") or head.startswith(b"\x89MCAP"):
         return "bag"

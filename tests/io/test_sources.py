@@ -17,6 +17,7 @@ from tests.conftest import shared_path
 @pytest.mark.parametrize("relative, kind", [
     ("bags/os1-128-city-3scans.bag", "bag"),
     ("bags/os0-128-lab-2scans", "bag"),
+    ("bags/os0-128-lab-2scans/metadata.yaml", "bag"),
     ("ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap", "ouster"),
     ("ouster/OS-0-128_v3.0.1_1024x10_20241017_141645.osf", "ouster"),
     ("spinning/nuscenes", "clouds"),
