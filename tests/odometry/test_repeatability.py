@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from scipy.spatial.transform import Rotation
 
 from lidarenh.odometry.repeatability import repeatability, reproject, to_native
@@ -77,3 +78,24 @@ def test_super_resolved_keypoints_map_to_native_pixels():
     np.testing.assert_allclose(
         native, [[-0.25, -0.25], [0.25, 0.25], [0.75, 0.75], [1023.25, 127.25]]
     )
+
+
+@pytest.mark.slow
+def test_simulated_sequence_moved_keypoints_are_one_and_shifted_ones_fall(tmp_path):
+    from lidarenh.io.sources import open_recording
+    from lidarenh.sim import simulate_sequence
+
+    bag = simulate_sequence("lab-easy", 3, sensor="os0-64", columns=512, out=tmp_path / "lab")
+    rec = open_recording(bag)
+    a, b = rec[0], rec[2]
+    poses = rec.ground_truth.at([a.stamp_ns, b.stamp_ns])
+    a_to_b = np.linalg.inv(poses[0]) @ poses[1]
+    assert np.linalg.norm(a_to_b[:3, 3]) > 0.01  # the sensor moved
+    kp_a = _keypoints(a)
+    moved, visible = reproject(kp_a, a, b, a_to_b)
+    assert visible.mean() > 0.7
+    kp_a, kp_b = kp_a[visible], moved[visible]
+    assert repeatability(kp_a, kp_b, a, b, a_to_b, symmetric=False).score == 1.0
+    assert repeatability(kp_a, kp_b, a, b, a_to_b).score > 0.95
+    shifted = kp_b + np.array([0.0, 4.0])  # 4 px down
+    assert repeatability(kp_a, shifted, a, b, a_to_b, symmetric=False).score < 0.1
