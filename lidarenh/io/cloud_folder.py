@@ -13,8 +13,10 @@ histogram), so all frames share rows and columns.
 
 Scan stamps, in order of preference: a KITTI ``timestamps.txt`` (dates) or ``times.txt``
 (seconds) beside the clouds or one folder up; file names that are stamps (seconds with a
-decimal point, or integer ms / us / ns since the epoch); else ``index / frequency_hz`` (10 Hz
-unless told), i.e. nominal. Column timestamps come from a per-point time field (t, time,
+decimal point, or integer ms / us / ns since the epoch); the earliest per-point time when the
+clouds carry absolute ones (a ``timestamp`` field in seconds since the epoch, or integer ns;
+every cloud is then read once at opening); else ``index / frequency_hz`` (10 Hz unless told),
+i.e. nominal. Column timestamps come from a per-point time field (t, time,
 timestamp, ...) when the clouds have one, else nominal: column m at m / (W * f).
 Poses without stamps (KITTI, per-scan files) must number exactly one per scan; a stamped file
 (TUM, TIERS) is matched by stamp, or one-to-one when the scans have only nominal stamps and the
@@ -30,7 +32,13 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.errors import LidarEnhError, fail
-from lidarenh.io.cloud_frame import RING_FIELDS, channel_fields, find_field, unorganized_frame
+from lidarenh.io.cloud_frame import (
+    RING_FIELDS,
+    TIME_FIELDS,
+    channel_fields,
+    find_field,
+    unorganized_frame,
+)
 from lidarenh.io.clouds import CLOUD_SUFFIXES, cloud_xyz, read_cloud
 from lidarenh.io.frame import CHANNELS, LidarFrame
 from lidarenh.io.paths import natural_sorted
@@ -209,8 +217,32 @@ def _scan_stamps(cloud_dir: Path, files: list[Path], frequency_hz: float):
         stamps = np.array(from_names, dtype=np.int64)
         if len(stamps) == 1 or np.all(np.diff(stamps) > 0):
             return stamps, "from the file names"
+    first = _absolute_point_time_ns(read_cloud(files[0]))
+    if first is not None:
+        stamps = np.array([first] + [_absolute_point_time_ns(read_cloud(f)) or 0
+                                     for f in files[1:]], dtype=np.int64)
+        if len(stamps) == 1 or np.all(np.diff(stamps) > 0):
+            return stamps, "from the earliest per-point time of each cloud"
     nominal = np.round(np.arange(len(files)) * (1e9 / frequency_hz)).astype(np.int64)
     return nominal, f"nominal (index / {frequency_hz:g} Hz; the files carry no stamps)"
+
+
+def _absolute_point_time_ns(points: np.ndarray) -> int | None:
+    """Earliest per-point time (ns since the epoch) when the cloud's time field is absolute
+    (integer ns or float seconds after 1973, as Hesai and Livox exports write); else None."""
+    for name in (n for n in TIME_FIELDS if n in (points.dtype.names or ())):
+        values = points[name]
+        if values.dtype.shape != () or len(values) == 0:
+            continue
+        if values.dtype.kind in "iu":
+            earliest = int(values.min())
+            if earliest > 10**17:
+                return earliest
+            continue
+        finite = values[np.isfinite(values)].astype(np.float64)
+        if finite.size and finite.min() > 1e8:
+            return int(round(float(finite.min()) * 1e9))
+    return None
 
 
 def _read_stamp_file(path: Path) -> np.ndarray:

@@ -242,6 +242,24 @@ def test_folder_stamps_from_kitti_timestamps_and_file_names(tmp_path):
     assert open_cloud_folder(named).stamps_ns[1] == 1565340817_011679000
 
 
+def test_folder_stamps_from_absolute_point_times(tmp_path):
+    folder = tmp_path / "hesai"
+    folder.mkdir()
+    expected = []
+    for i in range(3):
+        pts = realistic_cloud(800, seed=i)
+        stamped = np.empty(len(pts), pts.dtype.descr + [("timestamp", "<f8")])
+        for name in pts.dtype.names:
+            stamped[name] = pts[name]
+        stamped["timestamp"] = 1690000000.25 + 0.1 * i + pts["t"] * 1e-9
+        write_pcd(folder / f"{i}.pcd", stamped)
+        expected.append(100_000_000 * i + int(pts["t"].min()))
+    rec = open_cloud_folder(folder)
+    assert rec.stamps_source.startswith("from the earliest per-point time")
+    # float64 seconds since the epoch hold about 0.2 us
+    np.testing.assert_allclose(rec.stamps_ns - 1690000000_250000000, expected, atol=1000)
+
+
 def test_folder_with_a_tum_side_file_is_matched_by_stamp(tmp_path):
     folder = scan_folder(tmp_path, count=3, poses=False)
     lines = [f"{0.1 * i + 0.02:.3f} {i} 0 0 0 0 0 1" for i in range(-1, 5)]
