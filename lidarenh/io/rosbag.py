@@ -24,31 +24,19 @@ from pathlib import Path
 
 import numpy as np
 
-from lidarenh.errors import ConfigError, fail
+from lidarenh.errors import fail
 from lidarenh.io import rosbag_truth
-from lidarenh.io.cloud_frame import (
-    TIME_FIELDS,
-    channel_fields,
-    cloud_xyz,
-    find_field,
-    organized_frame,
-    range_field_m,
-    returns_mask,
-    times_s,
-    unorganized_frame,
-)
+from lidarenh.io.cloud_frame import channel_fields, organized_frame, unorganized_frame
+from lidarenh.io.cloud_layout import choose_layout
 from lidarenh.io.frame import CHANNELS, LidarFrame
 from lidarenh.io.pointcloud2 import cloud_to_array
 from lidarenh.io.rosbag_open import bag_reader, message_stamps, read_errors
 from lidarenh.io.trajectory import Trajectory
-from lidarenh.sensor.estimate import estimate_geometry, looks_staggered
 from lidarenh.sensor.geometry import SensorGeometry
 
 CLOUD_TYPE = "sensor_msgs/msg/PointCloud2"
 IMAGE_TYPE = "sensor_msgs/msg/Image"
 STRING_TYPE = "std_msgs/msg/String"
-LAYOUTS = {"ouster-ros": "ouster-ros", "ouster_ros": "ouster-ros", "tiers": "tiers",
-           "ouster_example": "tiers", "ouster-example": "tiers", "unorganized": "unorganized"}
 # Preferred cloud topics, best first; any other PointCloud2 topic comes after these.
 CLOUD_TOPICS = ("/ouster/points", "/os_cloud_node/points", "/os_cloud_nodee/points",
                 "/os0_cloud_node/points", "/os1_cloud_node/points", "/os2_cloud_node/points")
@@ -119,8 +107,14 @@ class BagRecording:
         first_bag_time, first = self._first_cloud()
         self.fields = first.dtype.names or ()
         self._first_stamp = first_bag_time
-        self.geometry_source = ""
-        self.layout, self.geometry = self._layout_and_geometry(first, layout, metadata)
+        self._channel_fields = channel_fields(self.fields)
+        geometry, source = self._metadata_geometry(metadata)
+        choice = choose_layout(first, where=path, layout=layout, geometry=geometry,
+                               geometry_source=source, columns=self._columns,
+                               range_image=self._range_image)
+        self.layout, self.geometry = choice.name, choice.geometry
+        self.geometry_source, self._stagger_method = choice.geometry_source, choice.stagger_method
+        self.notes.extend(choice.notes)
 
     # --- Recording protocol ------------------------------------------------------------------
     def __len__(self) -> int:
@@ -253,83 +247,23 @@ class BagRecording:
             msg = self._reader.deserialize(raw, conn.msgtype)
         return bag_time, cloud_to_array(msg)
 
-    def _layout_and_geometry(self, cloud, layout, metadata) -> tuple[str, SensorGeometry]:
-        names = cloud.dtype.names or ()
-        self._channel_fields = channel_fields(names)
-        self._stagger_method = "none"
-        if layout is not None and layout not in LAYOUTS:
-            raise ConfigError(f"layout {layout!r}: expected one of ouster-ros, tiers, unorganized")
-        layout = LAYOUTS.get(layout) if layout else None
-        geometry = self._metadata_geometry(metadata)
-        h, w = cloud.shape
-        if h == 1 and layout in ("tiers", "ouster-ros"):
-            raise fail(self.path, f"an organized cloud for layout {layout}", f"1 x {w} points")
-        if layout == "unorganized" or h == 1:
-            return "unorganized", self._projection_geometry(cloud, geometry)
-        xyz = cloud_xyz(cloud, str(self.path))
-        valid = returns_mask(xyz, range_field_m(cloud))
-        time_name = find_field(names, TIME_FIELDS)
-        t = None if time_name is None else times_s(cloud[time_name])
-        staggered = {"tiers": True, "ouster-ros": False}.get(layout)
-        if staggered is None:
-            staggered = looks_staggered(xyz, valid, t)
-        if staggered is not None and geometry is None:
-            geometry = self._estimate(cloud, xyz, valid, t, staggered)
-        elif staggered is not None:
-            self._stagger_method = "from metadata"
-        if staggered is None or geometry is None:
-            if layout is not None:
-                raise fail(self.path, f"an Ouster cloud for layout {layout}",
-                           "columns that are not Ouster measurement columns")
-            self.notes.append("organized cloud without Ouster columns: projected spherically")
-            return "unorganized", self._projection_geometry(cloud, geometry)
-        if (geometry.H, geometry.W) != (h, w):
-            raise fail(self.path, f"clouds of {geometry.H} x {geometry.W} points as its "
-                       "metadata says", f"{h} x {w}")
-        return ("tiers" if staggered else "ouster-ros"), geometry
-
-    def _estimate(self, cloud, xyz, valid, t, staggered) -> SensorGeometry | None:
-        image, image_topic = (None, "")
-        if staggered and "range" in (cloud.dtype.names or ()):
-            image, image_topic = self._range_image(cloud.shape)
-        est = estimate_geometry(
-            xyz, valid, staggered=staggered, t=t,
-            range_field=cloud["range"] if image is not None else None,
-            range_image=image, image_name=image_topic,
-        )
-        if not est.ouster_like:
-            return None
-        self.notes.extend(est.notes)
-        self._stagger_method = f"estimated from {est.shift_method}"
-        self.geometry_source = est.geometry.source
-        return est.geometry
-
-    def _projection_geometry(self, cloud, geometry: SensorGeometry | None) -> SensorGeometry:
-        frame = unorganized_frame(cloud.reshape(-1), geometry=geometry, columns=self._columns,
-                                  stamp_ns=0, source=str(self.path))
-        self._stagger_method = "unorganized cloud, no stagger"
-        self.geometry_source = frame.geometry.source
-        return frame.geometry
-
-    def _metadata_geometry(self, metadata) -> SensorGeometry | None:
+    def _metadata_geometry(self, metadata) -> tuple[SensorGeometry | None, str]:
+        """Geometry from the `metadata` argument or the bag's metadata topic, and its source."""
         if isinstance(metadata, SensorGeometry):
-            self.geometry_source = metadata.source or "given geometry"
-            return metadata
+            return metadata, metadata.source or "given geometry"
         if metadata is not None:
             geometry = SensorGeometry.from_metadata(metadata)
-            self.geometry_source = f"metadata {geometry.source}"
-            return geometry
+            return geometry, f"metadata {geometry.source}"
         meta = [c for c in self._connections
                 if c.msgtype == STRING_TYPE and c.topic.endswith("metadata")]
         if not meta:
-            return None
+            return None, ""
         with read_errors(self.path, f"the metadata message on {meta[0].topic}"):
             conn, _, raw = next(iter(self._reader.messages(connections=meta[:1])))
             text = self._reader.deserialize(raw, conn.msgtype).data
         geometry = SensorGeometry.from_metadata(text)
         geometry.source = f"{self.path} topic {conn.topic}"
-        self.geometry_source = geometry.source
-        return geometry
+        return geometry, geometry.source
 
     def _range_image(self, shape) -> tuple[np.ndarray | None, str]:
         """The driver's range image of the first scan, (H, W) float, when the bag has one."""

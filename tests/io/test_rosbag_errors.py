@@ -130,3 +130,20 @@ def test_ground_truth_topic_that_does_not_exist(tmp_path):
         rec.ground_truth  # noqa: B018 - read on first use
     assert "/vrpn_client_node/optitest/pose" in _sentence(excinfo, path)
     rec.close()
+
+
+def test_unknown_layout(tmp_path):
+    path = shared_path(CITY)
+    with pytest.raises(LidarEnhError) as excinfo:
+        open_bag(path, layout="velodyne")
+    assert "'velodyne'" in _sentence(excinfo, path)
+
+
+def test_forced_layout_is_obeyed(tmp_path):
+    """The staggered city cloud read as destaggered: its columns are taken as pixels."""
+    path = shared_path(CITY)
+    with open_bag(path, layout="ouster-ros") as rec:
+        frame = rec[0]
+        valid = frame.valid
+        rows, cols = np.nonzero(valid)
+        np.testing.assert_array_equal(frame.point_index[valid], rows * 1024 + cols)

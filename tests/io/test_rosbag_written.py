@@ -9,6 +9,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.rosbag1 import Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
+from lidarenh.errors import LidarEnhError
 from lidarenh.io.pointcloud2 import cloud_to_array
 from lidarenh.io.rosbag import open_bag
 from tests.conftest import shared_path
@@ -119,6 +120,13 @@ def test_unorganized_cloud_projects_with_exact_point_index(velodyne_like_bag):
             gap = (frame.timestamps[cols] - t_points + 0.05) % 0.1 - 0.05
             assert np.abs(gap).max() < 2e-3
             assert frame.timestamps.min() >= 0 and frame.timestamps.max() <= t_points.max()
+
+
+def test_organized_layout_on_an_unorganized_cloud_is_refused(velodyne_like_bag):
+    with pytest.raises(LidarEnhError) as excinfo:
+        open_bag(velodyne_like_bag, layout="tiers")
+    message = str(excinfo.value)
+    assert str(velodyne_like_bag) in message and "organized cloud" in message
 
 
 def test_odometry_is_the_default_ground_truth(velodyne_like_bag):
