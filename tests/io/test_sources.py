@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pickle
 import shutil
 
 import numpy as np
@@ -80,3 +81,7 @@ def test_a_side_file_gives_an_osf_its_poses():
     assert len(truth) == 3 and truth.frame == str(poses)
     np.testing.assert_array_equal(truth.stamps_ns, [f.stamp_ns for f in rec])
     assert "side file" in rec.describe()["ground_truth"]
+    # DataLoader workers get recordings by pickle
+    again = pickle.loads(pickle.dumps(rec))
+    np.testing.assert_array_equal(again[2].range, rec[2].range)
+    np.testing.assert_array_equal(again.ground_truth.poses, truth.poses)
