@@ -124,14 +124,14 @@ class Enhancer:
                 out.add(kind)
         return out
 
-    def _prep(self, channel: str, image: np.ndarray) -> np.ndarray:
+    def _prep(self, channel: str, image: np.ndarray, valid: np.ndarray) -> np.ndarray:
+        """The paper's preprocessing; `valid` (pixels with a return) stay the only lit ones."""
         opts = dict(self.preprocess)
         if channel == "range":
-            opts.pop("p_thresh", None)
-            opts.pop("clip_limit", None)
-            opts.pop("tile_px", None)
+            for key in ("p_thresh", "clip_limit", "tile_px"):
+                opts.pop(key, None)
             return preprocess_range(image, **opts)
-        return preprocess_signal(image, **opts)
+        return preprocess_signal(image, valid, **opts)
 
     def __call__(self, frame: LidarFrame, kinds: list[str] | set[str]) -> dict[str, np.ndarray]:
         """image kind -> image (uint8 (H, W) or (H, W, 3)) for each requested kind it can make."""
@@ -143,10 +143,12 @@ class Enhancer:
             channel, sr, colour = IMAGE_KINDS[kind]
             base = f"{'rng' if channel == 'range' else 'sig'}{'_2r' if sr else ''}"
             if base not in out:
-                image = raw[channel]
+                image, valid = raw[channel], frame.valid
                 if sr:
-                    image = self.super_resolvers[channel](image, frame.valid)
-                out[base] = self._prep(channel, image)
+                    model = self.super_resolvers[channel]
+                    image = model(image, valid)
+                    valid = np.repeat(np.repeat(valid, model.scale, 0), model.scale, 1)
+                out[base] = self._prep(channel, image, valid)
             if colour:
                 out[kind] = self.colorizer(out[base])
         return {k: out[k] for k in wanted}

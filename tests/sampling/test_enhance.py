@@ -1,0 +1,93 @@
+"""Enhancer: all six image kinds from a frame with SR and colorization models; checkpoints load."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from lidarenh.checkpoint import inference_spec
+from lidarenh.errors import LidarEnhError
+from lidarenh.io.frame import LidarFrame
+from lidarenh.models.carn import CARN
+from lidarenh.models.colorizer import Colorizer
+from lidarenh.sampling.enhance import (
+    ColorizerModel,
+    Enhancer,
+    SuperResolver,
+    load_colorizer,
+    load_super_resolver,
+)
+from lidarenh.sensor.geometry import SensorGeometry
+
+
+def _frame(signal=True):
+    geometry = SensorGeometry.from_model("os0-32", columns=512)
+    rng = np.random.default_rng(0)
+    r = (2.0 + 20.0 * rng.random((32, 512))).astype(np.float32)
+    r[:4, 100:200] = 0.0  # no returns
+    idx = np.where(r > 0, np.arange(r.size).reshape(r.shape), -1)
+    return LidarFrame(
+        range=r,
+        xyz=geometry.xyz(r),
+        point_index=idx,
+        timestamps=np.arange(512) / 5120.0,
+        stamp_ns=0,
+        geometry=geometry,
+        signal=(500 * rng.random((32, 512))).astype(np.float32) if signal else None,
+    )
+
+
+def _sr(channel):
+    torch.manual_seed(0)
+    net = CARN(in_channels=1, features=8, scale=2, skip="bicubic").eval()
+    norm = {"range": ("linear", 100.0), "signal": ("log1p", 8192.0)}[channel]
+    info = {
+        "channel": channel,
+        "scale": 2,
+        "normalization": {"channel": channel, "transform": norm[0], "scale": norm[1]},
+    }
+    return net, info
+
+
+@pytest.mark.slow
+def test_all_six_image_kinds():
+    resolvers = {c: SuperResolver(*_sr(c)) for c in ("range", "signal")}
+    colour = ColorizerModel(
+        Colorizer(widths=(8, 16, 32, 32), blocks=(1, 1, 1, 1), stem=8).eval(), {}
+    )
+    enhancer = Enhancer(resolvers, colour)
+    frame = _frame()
+    kinds = ["rng", "sig", "rng_2r", "sig_2r", "sig_c", "sig_2r_c"]
+    assert enhancer.available(frame) == set(kinds)
+    images = enhancer(frame, kinds)
+    assert images["rng"].shape == images["sig"].shape == (32, 512)
+    assert images["rng_2r"].shape == images["sig_2r"].shape == (64, 1024)
+    assert images["sig_c"].shape == (32, 512, 3) and images["sig_2r_c"].shape == (64, 1024, 3)
+    assert all(im.dtype == np.uint8 for im in images.values())
+    assert (images["rng_2r"][:8, 200:400] == 0).all()  # no return stays empty after SR
+    assert (images["sig_c"][:4, 100:200] == 0).all()
+    assert images["sig_c"].std(axis=-1).mean() > 0  # colour, not grey
+
+
+def test_without_signal_only_range_kinds():
+    enhancer = Enhancer({"range": SuperResolver(*_sr("range"))})
+    assert enhancer.available(_frame(signal=False)) == {"rng", "rng_2r"}
+
+
+def test_checkpoints_load_by_kind(tmp_path):
+    net, info = _sr("range")
+    ckpt = tmp_path / "sr.ckpt"
+    torch.save(
+        {
+            "lidarenh": inference_spec("sr", net, "net.", **info),
+            "state_dict": {f"net.{k}": v for k, v in net.state_dict().items()},
+        },
+        ckpt,
+    )
+    sr = load_super_resolver(ckpt)
+    assert sr.channel == "range" and sr.scale == 2
+    out = sr(_frame().range, _frame().valid)
+    assert out.shape == (64, 1024) and out.dtype == np.float32
+    with pytest.raises(LidarEnhError, match="sr.ckpt.*'colorize'.*'sr'"):
+        load_colorizer(ckpt)
