@@ -232,7 +232,14 @@ class BagWriter:
         cloud["ring"] = np.arange(g.H)[:, None]
         cloud["ambient"] = scan["near_ir"]
         cloud["range"] = scan["range_mm"]
-        return g.stagger(cloud) if self.ros1 else cloud
+        if not self.ros1:
+            return cloud
+        # Stagger into calloc'ed memory (np.zeros; zeros_like fills field by field): structured
+        # copies skip the padding bytes, and uninitialised padding would change the bag's bytes
+        # from run to run.
+        staggered = np.zeros(cloud.shape, dtype=cloud.dtype)
+        staggered[np.arange(g.H)[:, None], g.measurement_columns()] = cloud
+        return staggered
 
     def _pose(self, stamp_ns: int, pose: np.ndarray):
         t = self.store.types

@@ -144,10 +144,11 @@ def _ambient(hits, directions: np.ndarray, hit: np.ndarray, light: Lighting) -> 
         sky = light.sky * (2.2 - 1.2 * np.clip(elevation, 0.0, 1.0)) + light.sun * 0.8 * glow
         return light.dark + np.where(hit, surface, sky)
     total = np.zeros(hit.shape)
-    p = hits.point
-    for lamp in np.asarray(light.lamps).reshape(-1, 3):
-        v = lamp - p
-        d2 = np.maximum(np.einsum("hwk,hwk->hw", v, v), 0.25)
-        cos_l = np.clip(np.einsum("hwk,hwk->hw", n, v) / np.sqrt(d2), 0.0, None)
+    px, py, pz = hits.point[..., 0], hits.point[..., 1], hits.point[..., 2]
+    nx, ny, nz = n[..., 0], n[..., 1], n[..., 2]
+    for lx, ly, lz in np.asarray(light.lamps).reshape(-1, 3):
+        vx, vy, vz = lx - px, ly - py, lz - pz
+        d2 = np.maximum(vx * vx + vy * vy + vz * vz, 0.25)
+        cos_l = np.maximum(nx * vx + ny * vy + nz * vz, 0.0) / np.sqrt(d2)
         total += light.lamp_power * cos_l / d2
     return light.dark + np.where(hit, a * total, 0.0)

@@ -56,6 +56,12 @@ class ScanSimulator:
         self.origins = geometry.ray_origins()  # (H, W, 3) sensor frame
         self.directions = geometry.ray_directions()
         self.mcol = geometry.measurement_columns()
+        # staggered (measurement column, xyz, row) copies: one batched matmul per sweep
+        self._origins_st = np.ascontiguousarray(geometry.stagger(self.origins).transpose(1, 2, 0))
+        self._directions_st = np.ascontiguousarray(
+            geometry.stagger(self.directions).transpose(1, 2, 0)
+        )
+        self._rows = np.arange(geometry.H)[:, None]
         self.max_range = max_range_for(geometry.model)
         mid = geometry.H // 2
         self.column_azimuth = np.arctan2(self.directions[mid, :, 1], self.directions[mid, :, 0])
@@ -73,10 +79,10 @@ class ScanSimulator:
             origins (H, W, 3), directions (H, W, 3) world, and the column poses (W, 4, 4).
         """
         poses = self.scene.poses(start_s + self.column_time_ns * 1e-9)  # (W, 4, 4)
-        rot, trans = poses[:, :3, :3][self.mcol], poses[:, :3, 3][self.mcol]  # (H, W, 3, 3)
-        origins = np.einsum("hwij,hwj->hwi", rot, self.origins) + trans
-        directions = np.einsum("hwij,hwj->hwi", rot, self.directions)
-        return origins, directions, poses
+        rot, trans = poses[:, :3, :3], poses[:, :3, 3:]  # (W, 3, 3), (W, 3, 1)
+        origins = (rot @ self._origins_st + trans).transpose(2, 0, 1)  # (H, W, 3) staggered
+        directions = (rot @ self._directions_st).transpose(2, 0, 1)
+        return origins[self._rows, self.mcol], directions[self._rows, self.mcol], poses
 
     def hits(self, start_s: float) -> tuple[Hits, np.ndarray, np.ndarray]:
         """Noise-free ray hits of the sweep: (hits, world directions, column poses)."""

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import shutil
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -12,11 +12,9 @@ from lidarenh.errors import ConfigError
 from lidarenh.io.rosbag_write import GT_NAME, LAYOUTS, BagWriter, ouster_metadata
 from lidarenh.io.trajectory import Trajectory, write_tum
 from lidarenh.sensor.geometry import SensorGeometry
-from lidarenh.sim.scan import ScanSimulator, SimScan
-from lidarenh.sim.scenes import SCENES, build_scene
+from lidarenh.sim.scenes import SCENES
+from lidarenh.sim.stream import simulate_scans
 
-# Fixed bag start time (2020-09-13 12:26:40 UTC): stamps never depend on the wall clock.
-START_NS = 1_600_000_000 * 10**9
 GT_TOPIC = f"/vrpn_client_node/{GT_NAME}/pose"
 
 
@@ -67,29 +65,6 @@ def check_arguments(scene: str, scans: int, layout: str, out: Path, overwrite: b
                 )
 
 
-def simulate_scans(
-    scene: str,
-    scans: int,
-    *,
-    sensor: str = "os0-128",
-    seed: int = 0,
-    columns: int = 1024,
-    frequency_hz: float = 10.0,
-) -> Iterator[tuple[int, SimScan, SensorGeometry]]:
-    """The scans :func:`simulate_sequence` writes, without writing them.
-
-    Yields:
-        (stamp_ns, scan, geometry) per scan; stamps start at :data:`START_NS`.
-    """
-    geometry = sim_geometry(sensor, columns, frequency_hz)
-    period_ns = int(round(1e9 / geometry.frequency_hz))
-    world = build_scene(scene, seed=seed, duration_s=scans * period_ns * 1e-9 + 1.0)
-    simulator = ScanSimulator(world, geometry)
-    rng = np.random.default_rng(np.random.SeedSequence([seed, 1]))  # noise, apart from layout
-    for i in range(scans):
-        yield START_NS + i * period_ns, simulator.scan(i * period_ns * 1e-9, rng), geometry
-
-
 def simulate_sequence(
     scene: str,
     scans: int,
@@ -102,6 +77,7 @@ def simulate_sequence(
     frequency_hz: float = 10.0,
     overwrite: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    workers: int | None = None,
 ) -> Path:
     """Simulate `scans` sweeps of `sensor` moving through `scene` and write them as a bag.
 
@@ -114,6 +90,8 @@ def simulate_sequence(
         columns, frequency_hz: lidar mode (512/1024/2048 x 10/20).
         overwrite: replace an existing `out` (and its TUM file).
         progress: called as ``progress(done, total)`` after each scan.
+        workers: processes simulating scans while this one writes the bag (None: two where
+            there are two cores; the bytes do not depend on it).
 
     Returns:
         `out`. Ground truth (sensor pose at each scan's first column) is in the bag on
@@ -125,7 +103,13 @@ def simulate_sequence(
     check_arguments(scene, scans, layout, out, overwrite)
     geometry = sim_geometry(sensor, columns, frequency_hz)
     stream = simulate_scans(
-        scene, scans, sensor=sensor, seed=seed, columns=columns, frequency_hz=frequency_hz
+        scene,
+        scans,
+        sensor=sensor,
+        seed=seed,
+        columns=columns,
+        frequency_hz=frequency_hz,
+        workers=workers,
     )
     staging = out.parent / f".{out.name}.partial"
     if staging.exists():

@@ -39,7 +39,7 @@ def hash01(seed: int, *keys: np.ndarray) -> np.ndarray:
     return np.asarray(h, dtype=np.float64) * (1.0 / 4294967296.0)
 
 
-_TABLE_BITS = 18
+_TABLE_BITS = 16
 _P1, _P2, _P3 = 73856093, 19349663, 83492791  # large odd multipliers spread the lattice
 
 
@@ -48,8 +48,8 @@ _P4 = 2654435761
 
 @lru_cache(maxsize=1)
 def _lattice() -> np.ndarray:
-    """(2**18,) float64 random lattice values shared by all seeds (fixed, not seeded)."""
-    return np.random.default_rng(0x5EED).random(1 << _TABLE_BITS)
+    """(2**16,) float32 random lattice values shared by all seeds (fixed; fits in L2 cache)."""
+    return np.random.default_rng(0x5EED).random(1 << _TABLE_BITS).astype(np.float32)
 
 
 def value_noise(points: np.ndarray, scale: float | np.ndarray, seed: int) -> np.ndarray:
@@ -147,6 +147,12 @@ def _tiles(m: Material, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
     return np.where(line, m.albedo * 0.35, out)
 
 
+def _where(mask: np.ndarray, fn, points: np.ndarray, normals: np.ndarray, out: np.ndarray) -> None:
+    """out[mask] = fn(points[mask], normals[mask]): costly textures only where they show."""
+    if mask.any():
+        out[mask] = fn(points[mask], normals[mask])
+
+
 def _road(m: Material, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
     """Asphalt lanes, dashed centre line, solid edges, sidewalk tiles and grass beyond."""
     p = m.params
@@ -154,14 +160,18 @@ def _road(m: Material, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
     yc = p["y0"] + p["amplitude"] * np.sin(2.0 * np.pi * (x - p["x0"]) / p["wavelength"])
     d = y - yc
     ad = np.abs(d)
-    asphalt = _noisy(m, points, 0.09)
-    dashed = (np.abs(d) < 0.07) & (np.mod(x, 9.0) < 3.0)
+    lanes = ad < p["half_width"] + p["parking"]
+    side = ~lanes & (ad < p["sidewalk"])
+    out = np.empty(len(points))
+    _where(lanes, lambda q, n: _noisy(m, q, 0.09), points, normals, out)
+    tiles = Material("tiles", 0.3, 0.25, 0.3, m.seed + 7, {"tile": 0.4})
+    _where(side, lambda q, n: _tiles(tiles, q, n), points, normals, out)
+    grass = Material("noise", 0.35, 0.5, 0.7, m.seed + 9)
+    _where(~lanes & ~side, lambda q, n: _noisy(grass, q), points, normals, out)
+    dashed = (ad < 0.07) & (np.mod(x, 9.0) < 3.0)
     edge = np.abs(ad - p["half_width"] + 0.25) < 0.08
-    paint = np.where(dashed | edge, 0.75, asphalt)
-    side = (ad > p["half_width"] + p["parking"]) & (ad < p["sidewalk"])
-    tiles = _tiles(Material("tiles", 0.3, 0.25, 0.3, m.seed + 7, {"tile": 0.4}), points, normals)
-    grass = _noisy(Material("noise", 0.35, 0.5, 0.7, m.seed + 9), points)
-    return np.where(ad < p["half_width"] + p["parking"], paint, np.where(side, tiles, grass))
+    out[dashed | edge] = 0.75
+    return out
 
 
 def _facade(m: Material, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
@@ -172,8 +182,9 @@ def _facade(m: Material, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
     cw, ch = p.get("cell_w", 3.0), p.get("cell_h", 3.2)
     fs, fz = np.mod(s, cw), np.mod(z - 0.9, ch)
     window = (fs > 0.8) & (fs < cw - 0.8) & (fz > 0.0) & (fz < 1.7) & (z > 2.5)
-    wall = _noisy(m, points)
-    return np.where(window, 0.015, wall)
+    out = np.full(len(points), 0.015)
+    _where(~window, lambda q, n: _noisy(m, q), points, normals, out)
+    return out
 
 
 def _posters(m: Material, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
@@ -191,43 +202,44 @@ def _posters(m: Material, points: np.ndarray, normals: np.ndarray) -> np.ndarray
     cell = np.floor(s / spacing)
     u = s - cell * spacing
     r = [hash01(m.seed, cell, face, k) for k in range(5)]
-    out = _noisy(m, points)
     kind = r[0]
     poster_cut, door_cut, sign_cut = p.get("mix", (0.45, 0.65, 0.8))
     # posters: a white border around a binary (high-contrast) pattern unique to the cell
     w, h, o = 0.6 + 0.6 * r[1], 0.7 + 0.5 * r[2], 0.1 + 0.5 * r[3] * (spacing - 1.4)
-    inside = (kind < poster_cut) & (u > o) & (u < o + w) & (z > 1.0) & (z < 1.0 + h)
+    poster = (kind < poster_cut) & (u > o) & (u < o + w) & (z > 1.0) & (z < 1.0 + h)
     border = np.minimum.reduce([u - o, o + w - u, z - 1.0, 1.0 + h - z]) < 0.04
-    local = np.column_stack([u, z, cell])
-    freq = 0.08 + 0.12 * r[4]
-    art = np.where(value_noise(local, freq, m.seed + 3) > 0.5, 0.85, 0.12)
-    out = np.where(inside, np.where(border, 0.9, art), out)
     # doors: dark frame, wood panel
     o_d = 0.1 + r[3] * (spacing - 1.2)
     door = (kind >= poster_cut) & (kind < door_cut) & (u > o_d) & (u < o_d + 1.0) & (z < 2.15)
     frame = door & (np.minimum.reduce([u - o_d, o_d + 1.0 - u, 2.15 - z]) < 0.08)
-    wood = _noisy(Material("noise", 0.32, 0.4, 0.25, m.seed + 5), points * [1.0, 1.0, 0.2])
-    out = np.where(frame, 0.05, np.where(door, wood, out))
     # signs: retroreflective plates (albedo > 1) with dark lettering
     o_s = 0.2 + r[2] * (spacing - 0.8)
-    sign = (
-        (kind >= door_cut)
-        & (kind < sign_cut)
-        & (u > o_s)
-        & (u < o_s + 0.45)
-        & (z > 2.0)
-        & (z < 2.28)
-    )
-    letters = np.sin(2 * np.pi * (u - o_s) / (0.05 + 0.04 * r[1])) > 0.3
-    out = np.where(sign, np.where(letters, 0.1, 1.8), out)
+    sign = (kind >= door_cut) & (kind < sign_cut) & (u > o_s) & (u < o_s + 0.6)
+    sign &= (z > 1.9) & (z < 2.25)
+    letters = np.sin(2 * np.pi * (u - o_s) / (0.06 + 0.05 * r[1])) > 0.6
+
+    out = np.empty(len(points))
+    _where(~(poster | door | sign), lambda q, n: _noisy(m, q), points, normals, out)
+    art = poster & ~border
+    if art.any():
+        local = np.column_stack([u[art], z[art], cell[art]])
+        freq = 0.08 + 0.12 * r[4][art]
+        out[art] = np.where(value_noise(local, freq, m.seed + 3) > 0.5, 0.85, 0.12)
+    out[poster & border] = 0.9
+    wood = Material("noise", 0.32, 0.4, 0.25, m.seed + 5)
+    panel = door & ~frame
+    _where(panel, lambda q, n: _noisy(wood, q * [1.0, 1.0, 0.2]), points, normals, out)
+    out[frame] = 0.05
+    out[sign] = np.where(letters[sign], 0.1, 1.8)
     return out
 
 
 def _car(m: Material, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
-    body = _noisy(m, points)
     z = points[:, 2] - m.params.get("ground_z", 0.0)
     glass = (z > 1.0) & (z < 1.4) & (np.abs(normals[:, 2]) < 0.5)
-    return np.where(glass, 0.02, body)
+    out = np.full(len(points), 0.02)
+    _where(~glass, lambda q, n: _noisy(m, q), points, normals, out)
+    return out
 
 
 _PATTERNS = {

@@ -13,7 +13,8 @@ from lidarenh.errors import LidarEnhError
 from lidarenh.io.sources import open_recording
 from lidarenh.io.trajectory import read_trajectory
 from lidarenh.sim import simulate_sequence
-from lidarenh.sim.sequence import simulate_scans, tum_path
+from lidarenh.sim.sequence import tum_path
+from lidarenh.sim.stream import simulate_scans
 
 SCANS = 2
 
@@ -122,3 +123,10 @@ def test_other_sensors_and_modes(tmp_path, sensor, columns, hz):
     np.testing.assert_allclose(np.diff(first.timestamps), 1.0 / (columns * hz), atol=2e-9)
     rated = {"os1": 120.0, "os2": 240.0}[sensor[:3]]
     assert 50.0 < first.range.max() <= rated + 0.2  # beyond an OS0's range, within its own
+
+
+def test_worker_processes_give_the_same_bytes(tmp_path):
+    kwargs = dict(columns=512, seed=2, layout="tiers")
+    one = simulate_sequence("lab-easy", 8, out=tmp_path / "a" / "s.bag", workers=1, **kwargs)
+    two = simulate_sequence("lab-easy", 8, out=tmp_path / "b" / "s.bag", workers=2, **kwargs)
+    assert _digest(one) == _digest(two)
