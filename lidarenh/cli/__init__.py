@@ -32,7 +32,11 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     Every command is listed (with its help line) so ``lidarenh --help`` shows them all, but a
     command's module, and what it imports, is loaded only when that command runs.
     """
-    parser = argparse.ArgumentParser(prog="lidarenh", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="lidarenh",
+        description="Lidar-image super-resolution and colorization, trained on lidar data and "
+        "scored by keypoint odometry.",
+    )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (module, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)

@@ -1,4 +1,4 @@
-"""`LidarFrame`: one destaggered scan, its four channels, its points and where each pixel came from."""
+"""`LidarFrame`: one destaggered scan, its channels, its points and where each pixel came from."""
 
 from __future__ import annotations
 
@@ -22,7 +22,9 @@ class LidarFrame:
         point_index: (H, W) int64, index into the source cloud of the point each pixel came
             from; -1 where none. Consumers map pixels to points through this, never by
             recomputing a stagger.
-        timestamps: (W,) float64, seconds from scan start, per destaggered column.
+        timestamps: (W,) float64, seconds from scan start, per MEASUREMENT column m (the
+            firing order of the sensor); destaggered pixel (r, c) was measured at column
+            ``m = (c - shift[r]) % W``, see :meth:`pixel_times`.
         stamp_ns: scan time, integer nanoseconds (the message/header or packet time).
         geometry: the sensor that made the scan.
         signal, near_ir, reflectivity: (H, W) float32 in sensor units, or None when the
@@ -55,6 +57,10 @@ class LidarFrame:
     def valid(self) -> np.ndarray:
         """(H, W) bool, True where the pixel has a return."""
         return self.range > 0
+
+    def pixel_times(self) -> np.ndarray:
+        """(H, W) float64 seconds from scan start at which each destaggered pixel was measured."""
+        return self.timestamps[self.geometry.measurement_columns()]
 
     def channel(self, name: str) -> np.ndarray:
         """The (H, W) float32 image of channel `name`; raises if the recording lacks it."""
