@@ -1,4 +1,4 @@
-"""lidarenh: lidar-image super-resolution and colorization trained on lidar data, scored by odometry."""
+"""lidarenh: lidar-image enhancement trained on lidar data, scored by odometry."""
 
 from lidarenh.errors import LidarEnhError
 from lidarenh.io.frame import LidarFrame
