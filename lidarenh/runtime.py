@@ -116,6 +116,23 @@ class ExportedModel:
         self.kind: str = self.card["kind"]
         self.multiple = int(self.card.get("pad_multiple") or 1)
         self.graph = Backend(self.card["backend"], model_path)
+        self._check_shapes(model_path)
+
+    def _check_shapes(self, model_path: Path) -> None:
+        """Run the graph once on a small input: its output must have the shape the card says
+        (a card beside another model's weights, re-hashed, is caught here)."""
+        h = max(16, self.multiple)
+        scale = int(self.card.get("scale") or 1)
+        channels = 3 if self.kind == "colorize" else 1
+        expected = (1, channels, h * scale, 2 * h * scale)
+        try:
+            found = tuple(self.graph(np.zeros((1, 1, h, 2 * h), np.float32)).shape)
+        except Exception as exc:  # the graph itself does not accept a (1, 1, H, W) input
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:120]
+            found = f"a model that fails on it ({first})"
+        if found != expected:
+            raise fail(model_path, f"a {self.kind} model giving {expected} for a (1, 1, {h}, "
+                       f"{2 * h}) input as model.json says", str(found))
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """(B, C, H, W) float32 -> the graph's output, padded to its multiple and cropped."""
