@@ -130,3 +130,13 @@ def test_worker_processes_give_the_same_bytes(tmp_path):
     one = simulate_sequence("lab-easy", 8, out=tmp_path / "a" / "s.bag", workers=1, **kwargs)
     two = simulate_sequence("lab-easy", 8, out=tmp_path / "b" / "s.bag", workers=2, **kwargs)
     assert _digest(one) == _digest(two)
+
+
+def test_cli_writes_a_readable_sequence(tmp_path, capsys):
+    out = tmp_path / "lab.bag"
+    argv = ["simulate", "--scene", "lab-easy", "--scans", "2", "--layout", "tiers"]
+    assert main([*argv, "--out", str(out), "--seed", "4", "--columns", "512"]) == 0
+    assert "wrote" in capsys.readouterr().out
+    rec = open_recording(out)
+    assert len(rec) == 2 and rec.geometry.W == 512 and len(rec.ground_truth) == 2
+    assert tum_path(out).is_file()
