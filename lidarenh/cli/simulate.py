@@ -1,7 +1,8 @@
 """`lidarenh simulate --scene NAME --scans N --out PATH`: write a simulated Ouster sequence.
 
-Writes a ROS2 bag folder (``--layout ouster-ros``, the default) or a ROS1 .bag
-(``--layout tiers``) plus a TUM ground-truth file beside it; see :mod:`lidarenh.sim`.
+Writes a ROS2 bag folder (``--layout ouster-ros``) or a ROS1 .bag (``--layout tiers``; the
+default for an --out ending in .bag) plus a TUM ground-truth file beside it; see
+:mod:`lidarenh.sim`.
 """
 
 from __future__ import annotations
@@ -16,8 +17,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scans", type=int, required=True, help="number of scans (> 0)")
     parser.add_argument("--sensor", default="os0-128", help="Ouster model (default os0-128)")
     parser.add_argument("--out", required=True, help="output .bag (tiers) or bag folder")
-    parser.add_argument("--layout", default="ouster-ros", choices=("ouster-ros", "tiers"),
-                        help="ouster-ros: ROS2 folder (default); tiers: ROS1 .bag")
+    parser.add_argument(
+        "--layout",
+        default=None,
+        choices=("ouster-ros", "tiers"),
+        help="ouster-ros: ROS2 folder; tiers: ROS1 .bag (default: from --out, .bag -> tiers)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="scene and noise seed (default 0)")
     parser.add_argument("--columns", type=int, default=1024, help="512, 1024 or 2048")
     parser.add_argument("--frequency", type=float, default=10.0, help="10 or 20 Hz")
@@ -27,7 +32,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
 
-    from lidarenh.sim.sequence import check_arguments, sim_geometry, simulate_sequence, tum_path
+    from lidarenh.sim.sequence import (
+        check_arguments,
+        layout_for,
+        sim_geometry,
+        simulate_sequence,
+        tum_path,
+    )
 
     # bad arguments fail before the progress bar is drawn
     check_arguments(args.scene, args.scans, args.layout, args.out, args.overwrite)
@@ -52,5 +63,5 @@ def run(args: argparse.Namespace) -> int:
             overwrite=args.overwrite,
             progress=lambda done, total: bar.update(task, completed=done),
         )
-    print(f"wrote {out} ({args.scans} scans, {args.layout}) and {tum_path(out)}")
+    print(f"wrote {out} ({args.scans} scans, {layout_for(out, args.layout)}) and {tum_path(out)}")
     return 0

@@ -38,9 +38,18 @@ def tum_path(out: Path) -> Path:
     return out.with_suffix(".tum") if out.suffix == ".bag" else out.parent / f"{out.name}.tum"
 
 
-def check_arguments(scene: str, scans: int, layout: str, out: Path, overwrite: bool) -> None:
+def layout_for(out: Path | str, layout: str | None) -> str:
+    """`layout`, or when None the one the name asks for: a .bag file is ROS1 (tiers), else a
+    ROS2 folder (ouster-ros)."""
+    if layout is not None:
+        return layout
+    return "tiers" if Path(out).suffix == ".bag" else "ouster-ros"
+
+
+def check_arguments(scene: str, scans: int, layout: str | None, out: Path, overwrite: bool) -> None:
     """Raise ConfigError (one sentence) for a bad scene, scan count, layout or output path."""
     out = Path(out)
+    layout = layout_for(out, layout)
     if scene not in SCENES:
         raise ConfigError(f"unknown scene {scene!r}: expected one of {', '.join(SCENES)}")
     if not isinstance(scans, (int, np.integer)) or scans <= 0:
@@ -71,7 +80,7 @@ def simulate_sequence(
     *,
     sensor: str = "os0-128",
     out: Path | str,
-    layout: str = "ouster-ros",
+    layout: str | None = "ouster-ros",
     seed: int = 0,
     columns: int = 1024,
     frequency_hz: float = 10.0,
@@ -86,6 +95,7 @@ def simulate_sequence(
         scans: number of scans (> 0).
         sensor: Ouster model, e.g. ``"os0-128"``, ``"os1-64"``.
         out: the .bag file (layout ``"tiers"``, ROS1) or bag folder (``"ouster-ros"``, ROS2).
+        layout: ``"ouster-ros"``, ``"tiers"``, or None to pick it from `out` (.bag -> tiers).
         seed: the scene layout and all sensor noise follow from it: same seed, same bytes.
         columns, frequency_hz: lidar mode (512/1024/2048 x 10/20).
         overwrite: replace an existing `out` (and its TUM file).
@@ -100,6 +110,7 @@ def simulate_sequence(
         leaves nothing half-written at `out`.
     """
     out = Path(out)
+    layout = layout_for(out, layout)
     check_arguments(scene, scans, layout, out, overwrite)
     geometry = sim_geometry(sensor, columns, frequency_hz)
     stream = simulate_scans(

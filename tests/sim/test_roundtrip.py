@@ -90,6 +90,7 @@ def test_overwrite_replaces_and_refuses_without_flag(tmp_path):
         (["--scene", "hall", "--scans", "-3"], "positive number of scans"),
         (["--scene", "hall", "--scans", "2", "--sensor", "os7-99"], "unknown sensor model"),
         (["--scene", "hall", "--scans", "2", "--layout", "tiers"], "expected a .bag file"),
+        (["--scene", "hall", "--scans", "2", "--columns", "999"], "columns in"),
     ],
 )
 def test_bad_arguments_exit_2_with_one_sentence(tmp_path, capsys, argv, message):
@@ -133,10 +134,11 @@ def test_worker_processes_give_the_same_bytes(tmp_path):
 
 
 def test_cli_writes_a_readable_sequence(tmp_path, capsys):
-    out = tmp_path / "lab.bag"
-    argv = ["simulate", "--scene", "lab-easy", "--scans", "2", "--layout", "tiers"]
+    out = tmp_path / "lab.bag"  # a .bag name picks the ROS1 tiers layout
+    argv = ["simulate", "--scene", "lab-easy", "--scans", "2"]
     assert main([*argv, "--out", str(out), "--seed", "4", "--columns", "512"]) == 0
     assert "wrote" in capsys.readouterr().out
     rec = open_recording(out)
     assert len(rec) == 2 and rec.geometry.W == 512 and len(rec.ground_truth) == 2
+    assert rec.describe()["layout"] == "tiers"
     assert tum_path(out).is_file()
