@@ -27,6 +27,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--columns", type=int, default=1024, help="512, 1024 or 2048")
     parser.add_argument("--frequency", type=float, default=10.0, help="10 or 20 Hz")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing output")
+    parser.add_argument(
+        "--workers", type=int, default=None, help="simulation processes (default: 2 if 2 cores)"
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,6 +64,7 @@ def run(args: argparse.Namespace) -> int:
             columns=args.columns,
             frequency_hz=args.frequency,
             overwrite=args.overwrite,
+            workers=args.workers,
             progress=lambda done, total: bar.update(task, completed=done),
         )
     print(f"wrote {out} ({args.scans} scans, {layout_for(out, args.layout)}) and {tum_path(out)}")

@@ -144,5 +144,6 @@ def simulate_sequence(
                 dst.unlink()
             src.rename(dst)
     finally:
+        stream.close()  # stops the worker processes if writing failed or was interrupted
         shutil.rmtree(staging, ignore_errors=True)
     return out

@@ -142,3 +142,14 @@ def test_cli_writes_a_readable_sequence(tmp_path, capsys):
     assert len(rec) == 2 and rec.geometry.W == 512 and len(rec.ground_truth) == 2
     assert rec.describe()["layout"] == "tiers"
     assert tum_path(out).is_file()
+
+
+def test_interrupted_run_leaves_nothing(tmp_path):
+    def stop(done, total):
+        if done == 2:
+            raise KeyboardInterrupt
+
+    out = tmp_path / "seq"
+    with pytest.raises(KeyboardInterrupt):
+        simulate_sequence("lab-easy", 8, out=out, columns=512, workers=2, progress=stop)
+    assert list(tmp_path.iterdir()) == []
