@@ -62,22 +62,24 @@ def value_noise(points: np.ndarray, scale: float | np.ndarray, seed: int) -> np.
         points: (N, 3) float64 world coordinates, metres.
         scale: feature size, a scalar or one per point (N,).
     """
-    q = points / (np.asarray(scale)[:, None] if np.ndim(scale) else scale)
+    s = np.asarray(scale, dtype=np.float64)
+    q = points.T / s if s.ndim else points.T * (1.0 / float(s))  # (3, N): contiguous rows
     i = np.floor(q)
-    f = q - i
-    u = f * f * (3.0 - 2.0 * f)  # smoothstep: continuous gradient across lattice cells
+    f = (q - i).astype(np.float32)  # weights in float32: half the memory traffic
+    u = f * f * (np.float32(3.0) - np.float32(2.0) * f)  # smoothstep: smooth across cells
+    v = np.float32(1.0) - u
     i = i.astype(np.int64)
-    base = i[:, 0] * _P1 + i[:, 1] * _P2 + i[:, 2] * _P3 + seed * _P4
+    base = i[0] * _P1 + i[1] * _P2 + i[2] * _P3 + seed * _P4
     table, mask = _lattice(), (1 << _TABLE_BITS) - 1
-    out = np.zeros(len(points))
+    out = np.zeros(points.shape[0], dtype=np.float32)
     for dx in (0, 1):
-        wx = u[:, 0] if dx else 1.0 - u[:, 0]
+        wx = u[0] if dx else v[0]
         for dy in (0, 1):
-            wxy = wx * (u[:, 1] if dy else 1.0 - u[:, 1])
+            wxy = wx * (u[1] if dy else v[1])
             for dz in (0, 1):
-                w = wxy * (u[:, 2] if dz else 1.0 - u[:, 2])
+                w = wxy * (u[2] if dz else v[2])
                 out += w * table[(base + (dx * _P1 + dy * _P2 + dz * _P3)) & mask]
-    return out
+    return out.astype(np.float64)
 
 
 def fbm(points: np.ndarray, scale: float, seed: int, octaves: int = 2) -> np.ndarray:
