@@ -1,4 +1,4 @@
-"""Checkpoints and their exports, made once per test module (each export takes seconds)."""
+"""Checkpoints and their exports, made once per test session (each export takes seconds)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ LAB_BAG = DATA / "bags" / "os0-128-lab-2scans"
 CITY_BAG = DATA / "bags" / "os1-128-city-3scans.bag"
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def checkpoints(tmp_path_factory):
     """{"sr": CARN x2 for signal (features 8), "colorize": tiny Colorizer} checkpoint paths."""
     root = tmp_path_factory.mktemp("ckpt")
@@ -19,7 +19,7 @@ def checkpoints(tmp_path_factory):
             "colorize": colorize_checkpoint(root / "colorize.ckpt", seed=2)}
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def exported(checkpoints, tmp_path_factory):
     """(kind, format) -> ExportResult of every checkpoint in both formats, the parity check
     run on the real lab bag's scan 0 (a simulated scan when ../shared is absent)."""
