@@ -165,6 +165,7 @@ def sample_recording(
     gt_at=None,
     desc: str = "",
     position: int = 0,
+    total: int | None = None,
 ):
     """Run the samplers of every model set over `frames` (an iterable of LidarFrame).
 
@@ -187,7 +188,7 @@ def sample_recording(
     stamps, raw_points = [], []
     prev: dict[str, tuple[LidarFrame, dict]] = {}
     pose_before = None
-    for frame in _progress(frames, None, desc, position):
+    for frame in _progress(frames, total, desc, position):
         stamps.append(frame.stamp_ns)
         pose = gt_at(frame.stamp_ns) if gt_at is not None else None
         raw_points.append(int(frame.valid.sum()))
@@ -205,7 +206,8 @@ def sample_recording(
                 xyz, t = points_of(frame, sample.indices)
                 run.clouds.append((xyz, _times(frame, t)))
                 run.points.append(len(sample.indices))
-                run.seconds += t2 - t0
+                # this frame's images (shared by all methods) + detect/match of its own kinds
+                run.seconds += (t1 - t0) + sum(sampler.seconds.get(k, 0.0) for k in sample.counts)
                 for kind, n in sample.counts.items():
                     run.counts[kind] += n
             if pose is not None and name in prev:
@@ -346,7 +348,7 @@ def evaluate_recording(
         notes += _skip_notes(label, name, enh, first, combos, prior_work, i == 0)
     frames = (rec[i] for i in range(n))
     runs, rep, stamps, raw_points, stages = sample_recording(
-        frames, enhancers, combos, prior_work, sampling, gt_at, f"{label} sample", position
+        frames, enhancers, combos, prior_work, sampling, gt_at, f"{label} sample", position, n
     )
     results: list[tuple[MethodRun, np.ndarray, float]] = []
     for run in runs.values():
@@ -358,7 +360,7 @@ def evaluate_recording(
 
         def clouds(which=which, run=run):
             read = 0.0  # decoding the recording is not the baseline's cost
-            for i in range(n):
+            for i in _progress(range(n), n, f"{label} {which}", position):
                 t = time.perf_counter()
                 frame = rec[i]
                 t1 = time.perf_counter()

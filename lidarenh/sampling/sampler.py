@@ -13,6 +13,7 @@ starts with a map.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -98,6 +99,7 @@ class KeypointSampler:
         self.max_distance = max_distance
         self.previous: dict[str, dict] = {}
         self.features: dict[str, dict] = {}  # kind -> this frame's features (+ "tracked" mask)
+        self.seconds: dict[str, float] = {}  # kind -> this frame's detect + match time
 
     def kinds(self) -> list[str]:
         """Image kinds the combos and prior-work baselines need, in first-use order."""
@@ -134,12 +136,14 @@ class KeypointSampler:
         Returns: method name -> Sample, for every combo whose kinds are all in `images` and
         every prior-work baseline when rng and sig are.
         """
-        self.features = {}
+        self.features, self.seconds = {}, {}
         per_kind: dict[str, np.ndarray] = {}
         for kind in self.kinds():
             if kind not in images:
                 continue
+            start = time.perf_counter()
             feats = self.track(kind, images[kind], frame)
+            self.seconds[kind] = time.perf_counter() - start
             self.features[kind] = feats
             kp = feats["keypoints"][feats["tracked"]]
             rows, cols = native_pixels(kp, feats["image_shape"], frame.shape)
@@ -214,8 +218,9 @@ class Sampler:
         last: the :class:`Sample` of the latest call (indices and per-kind counts).
     """
 
-    def __init__(self, enhancer, combo: Combination, detector: Detector,
-                 max_distance: float | None = None):
+    def __init__(
+        self, enhancer, combo: Combination, detector: Detector, max_distance: float | None = None
+    ):
         self.enhancer, self.combo, self.detector = enhancer, combo, detector
         self.max_distance = max_distance
         self.reset()
@@ -233,10 +238,12 @@ class Sampler:
         if self.combo.name not in samples:
             from lidarenh.errors import LidarEnhError
 
-            channels = {"range"} | ({"signal"} if "sig" in self.enhancer.available(frame)
-                                    else set())
-            why = self.combo.missing(channels, bool(self.enhancer.super_resolvers),
-                                     self.enhancer.colorizer is not None)
+            channels = {"range"} | (
+                {"signal"} if "sig" in self.enhancer.available(frame) else set()
+            )
+            why = self.combo.missing(
+                channels, bool(self.enhancer.super_resolvers), self.enhancer.colorizer is not None
+            )
             raise LidarEnhError(
                 f"{frame.source or 'frame'} scan {frame.index}: combination {self.combo.name} "
                 f"cannot be sampled ({why or 'an image kind is missing'})"
@@ -256,8 +263,10 @@ class Sampler:
             sx = feats["image_shape"][1] / frame.shape[1]
             xy = np.stack([(kp[:, 0] + 0.5) / sx - 0.5, (kp[:, 1] + 0.5) / sy - 0.5], axis=1)
             rows, cols = native_pixels(kp, feats["image_shape"], frame.shape)
-            out[kind] = {"xy": xy.astype(np.float32).reshape(-1, 2),
-                         "point": frame.point_index[rows, cols]}
+            out[kind] = {
+                "xy": xy.astype(np.float32).reshape(-1, 2),
+                "point": frame.point_index[rows, cols],
+            }
         return out
 
     @classmethod
@@ -280,9 +289,19 @@ class Sampler:
         return cls._build(models, combo, detector, **options)
 
     @classmethod
-    def _build(cls, models, combo, detector, *, combos=None, max_keypoints: int = 500,
-               weights: str | None = None, max_distance: float | None = None,
-               signal_channel: str = "signal", preprocess: dict | None = None) -> Sampler:
+    def _build(
+        cls,
+        models,
+        combo,
+        detector,
+        *,
+        combos=None,
+        max_keypoints: int = 500,
+        weights: str | None = None,
+        max_distance: float | None = None,
+        signal_channel: str = "signal",
+        preprocess: dict | None = None,
+    ) -> Sampler:
         """Sort `models` into SR (one per channel) and colorizer (at most one), check that
         they can make `combo`'s image kinds, and build the detector.
 
@@ -303,19 +322,24 @@ class Sampler:
             if model.info.get("kind") == "sr":
                 first = resolvers.get(model.channel)
                 if first is not None:
-                    raise ConfigError(f"{model.path}: a second super-resolution model for "
-                                      f"{model.channel} (the first is {first.path})")
+                    raise ConfigError(
+                        f"{model.path}: a second super-resolution model for "
+                        f"{model.channel} (the first is {first.path})"
+                    )
                 resolvers[model.channel] = model
             elif colorizer is not None:
-                raise ConfigError(f"{model.path}: a second colorization model "
-                                  f"(the first is {colorizer.path})")
+                raise ConfigError(
+                    f"{model.path}: a second colorization model (the first is {colorizer.path})"
+                )
             else:
                 colorizer = model
         # SR models are keyed by what they super-resolve: range, or the image used as signal
         need_sr = {IMAGE_KINDS[k][0] for k in combo.images if IMAGE_KINDS[k][1]}
         for channel in sorted(need_sr - set(resolvers)):
-            raise ConfigError(f"combination {combo.name} needs a super-resolution model for "
-                              f"{channel}, the models given have {sorted(resolvers) or 'none'}")
+            raise ConfigError(
+                f"combination {combo.name} needs a super-resolution model for "
+                f"{channel}, the models given have {sorted(resolvers) or 'none'}"
+            )
         if combo.needs_colour and colorizer is None:
             raise ConfigError(f"combination {combo.name} needs a colorization model, none given")
         if isinstance(detector, str):
