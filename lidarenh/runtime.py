@@ -61,9 +61,13 @@ def read_card(folder: str | Path) -> dict:
 
 
 class Backend:
-    """One exported graph: ``(B, C, H, W) float32 -> float32`` numpy in, numpy out."""
+    """One exported graph: ``(B, C, H, W) float32 -> float32`` numpy in, numpy out.
 
-    def __init__(self, backend: str, path: Path):
+    `threads`: onnxruntime intra-op threads (None: its default, all cores); TorchScript uses
+    torch's global setting (``torch.set_num_threads``).
+    """
+
+    def __init__(self, backend: str, path: Path, threads: int | None = None):
         self.backend, self.path = backend, Path(path)
         try:
             if backend == "onnx":
@@ -71,6 +75,8 @@ class Backend:
 
                 options = ort.SessionOptions()
                 options.log_severity_level = 3
+                if threads:
+                    options.intra_op_num_threads = int(threads)
                 self._session = ort.InferenceSession(
                     str(path), options, providers=["CPUExecutionProvider"]
                 )
@@ -103,7 +109,7 @@ def run_backend(backend: str, path: Path, x: np.ndarray) -> np.ndarray:
 class ExportedModel:
     """An exported model folder: its card and its graph, checked against each other."""
 
-    def __init__(self, folder: str | Path):
+    def __init__(self, folder: str | Path, threads: int | None = None):
         self.folder = Path(folder)
         self.card = read_card(self.folder)
         model_path = self.folder / self.card["file"]
@@ -115,7 +121,7 @@ class ExportedModel:
                        f"{self.card['sha256'][:12]}...)", "a file with another checksum")
         self.kind: str = self.card["kind"]
         self.multiple = int(self.card.get("pad_multiple") or 1)
-        self.graph = Backend(self.card["backend"], model_path)
+        self.graph = Backend(self.card["backend"], model_path, threads)
         self._check_shapes(model_path)
 
     def _check_shapes(self, model_path: Path) -> None:
