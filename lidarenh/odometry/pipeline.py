@@ -419,6 +419,7 @@ def evaluate_recording(
             errors, aligned, per_frame = trajectory_errors(poses, gt_rel, plot["stamps_s"])
             row.update(errors.to_dict())
             plot["methods"][key] = aligned[:, :3, 3].tolist()
+            plot["alignment"] = sorted(set(plot.get("alignment", [])) | {errors.alignment})
             plot["errors"][key] = per_frame.tolist()
         else:
             plot["methods"][key] = poses[:, :3, 3].tolist()

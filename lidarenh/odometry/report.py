@@ -83,6 +83,17 @@ def write_table(rows: list[dict], name: str, out: Path) -> str:
         lines.append(
             f"| {key} | " + " | ".join(cells.get((key, r), "-") for r in recordings) + " |"
         )
+    if name in ("errors", "rpe"):
+        how = {r["recording"]: r["alignment"] for r in rows if "alignment" in r}
+        if how:
+            lines += [
+                "",
+                "Alignment to ground truth (evo): "
+                + ", ".join(
+                    f"{rec} {'SE(3)' if a == 'se3' else 'first pose (path too straight/short)'}"
+                    for rec, a in how.items()
+                ),
+            ]
     text = "\n".join(lines) + "\n"
     (out / f"{name}.md").write_text(text)
     with open(out / f"{name}.csv", "w", newline="") as fh:
@@ -174,7 +185,9 @@ def plot_recording(result: dict, out: Path) -> list[Path]:
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title(f"{label}: trajectories" + (" (SE(3)-aligned)" if plot["gt"] is not None else ""))
+    names = {"se3": "SE(3)-aligned", "origin": "first poses aligned"}
+    how = ", ".join(names[a] for a in plot.get("alignment", []))
+    ax.set_title(f"{label}: trajectories" + (f" ({how})" if how else ""))
     ax.legend(fontsize=6, ncol=2)
     paths.append(out / f"{_safe(label)}_trajectory.png")
     fig.savefig(paths[-1], dpi=120, bbox_inches="tight")
