@@ -164,37 +164,17 @@ def test_tiled_equals_untiled_and_wraps_in_azimuth(cls):
 
 
 def upsample_cli(*argv: str) -> int:
-    import argparse
+    from lidarenh.cli import main
 
-    from lidarenh.cli import upsample
-
-    parser = argparse.ArgumentParser()
-    upsample.add_arguments(parser)
-    from lidarenh.cli import main as lidarenh_main
-
-    try:
-        return lidarenh_main(["upsample", *argv])
-    except ImportError:  # another helper's subcommand module is not there yet
-        from lidarenh.errors import LidarEnhError
-
-        try:
-            return upsample.run(parser.parse_args(list(argv)))
-        except LidarEnhError:
-            return 2
+    return main(["upsample", *argv])
 
 
 @pytest.fixture(scope="module")
 def trained_ckpt(city_store, tmp_path_factory):
+    """last.ckpt of a one-step range run on the city store."""
     run = tmp_path_factory.mktemp("run")
-    load_train_sr().cli_main(["fit", *train_args(city_store, run, "--trainer.fast_dev_run=true")])
-    from lightning.pytorch.callbacks import ModelCheckpoint  # noqa: F401
-
-    ckpts = list(run.rglob("*.ckpt"))
-    if ckpts:
-        return ckpts[0]
-    # fast_dev_run writes no checkpoint: save one from a short real run instead
     load_train_sr().cli_main(["fit", *train_args(city_store, run, "--trainer.max_steps=1")])
-    return next(run.rglob("last.ckpt"))
+    return run / "sr" / "quickstart" / "checkpoints" / "last.ckpt"
 
 
 @pytest.mark.slow
