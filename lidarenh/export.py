@@ -170,6 +170,13 @@ def _checkpoint_metrics(ckpt: dict) -> dict:
     return out
 
 
+def _downstream(metrics: dict) -> dict | None:
+    """The downstream score (lidarenh.callbacks.DownstreamScore keys) among the metrics."""
+    found = {k.split("downstream/", 1)[1]: v for k, v in metrics.items() if "downstream/" in k
+             and k.startswith("best/")}
+    return found or None
+
+
 def _parity_frame(check_on: str | Path | None, scan: int) -> tuple[LidarFrame, str]:
     """The scan the parity check runs on: `check_on`'s scan `scan`, or a simulated scan."""
     if check_on is not None:
@@ -285,6 +292,7 @@ def _card(checkpoint, ckpt, info, kind, fmt, model_path, multiple, x, y) -> dict
             "output": {"name": "output", "shape": [1, 3, "H", "W"], "dtype": "float32",
                        "units": "sRGB in [0, 1]"},
         }
+    metrics = _checkpoint_metrics(ckpt)
     versions = {"lidarenh": lidarenh.__version__, "torch": torch.__version__,
                 "python": platform.python_version()}
     for name in ("onnx", "onnxruntime"):
@@ -308,8 +316,8 @@ def _card(checkpoint, ckpt, info, kind, fmt, model_path, multiple, x, y) -> dict
         "training": {"data": info.get("data"), "degradation": info.get("degradation"),
                      "phases": info.get("phases"), "epoch": ckpt.get("epoch"),
                      "global_step": ckpt.get("global_step")},
-        "metrics": _checkpoint_metrics(ckpt),
-        "downstream": info.get("downstream"),
+        "metrics": metrics,
+        "downstream": info.get("downstream") or _downstream(metrics),
         "versions": versions,
         "source_checkpoint": str(Path(checkpoint).resolve()),
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),

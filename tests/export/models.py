@@ -21,7 +21,13 @@ SIGNAL_NORM = {"channel": "signal", "transform": "log1p", "scale": 8192.0}
 def save_checkpoint(net: torch.nn.Module, info: dict, path: Path) -> Path:
     """Write {"state_dict": {"net." + k: v}, "lidarenh": info} (what SRModule saves)."""
     state = {f"net.{k}": v for k, v in net.state_dict().items()}
-    torch.save({"state_dict": state, "lidarenh": info, "epoch": 3, "global_step": 120}, path)
+    # what Lightning's ModelCheckpoint remembers when it monitors the downstream score
+    monitor = "downstream/ape_trans_rmse"
+    callbacks = {f"ModelCheckpoint{{'monitor': '{monitor}', 'mode': 'min'}}": {
+        "monitor": monitor, "best_model_score": torch.tensor(0.125),
+        "current_score": torch.tensor(0.25)}}
+    torch.save({"state_dict": state, "lidarenh": info, "epoch": 3, "global_step": 120,
+                "callbacks": callbacks}, path)
     return path
 
 

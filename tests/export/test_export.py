@@ -40,6 +40,9 @@ def test_export_writes_the_model_and_a_card_that_describes_it(exported, kind, fm
     assert card["parity"]["max_abs_diff"] <= PARITY_TOLERANCE
     assert {"lidarenh", "torch", "onnxruntime"} <= set(card["versions"])
     assert card["training"]["epoch"] == 3 and card["training"]["global_step"] == 120
+    assert card["metrics"] == {"best/downstream/ape_trans_rmse": 0.125,
+                               "last/downstream/ape_trans_rmse": 0.25}
+    assert card["downstream"] == {"ape_trans_rmse": 0.125}
     if kind == "sr":
         assert card["scale"] == 2 and card["channel"] == "signal"
         assert card["normalization"] == {"channel": "signal", "transform": "log1p",
