@@ -119,6 +119,8 @@ class ColourDataModule(LidarImageDataModule):
         spec: colour spec, ``"lab"`` or ``"rgb"`` (or a ColourSpec).
         crop: (h, w) training crops (full scans for validation).
         multiple: full validation scans are trimmed to this (row, column) multiple.
+        min_crop_valid: valid fraction a training crop should reach (redrawn up to 10 times);
+            the OS0 lab scans are ~75 % empty, so mostly-empty crops would dominate them.
         Others: see :class:`LidarImageDataModule` (channel, scale, degradation are unused).
     """
 
@@ -136,6 +138,7 @@ class ColourDataModule(LidarImageDataModule):
         flip: bool = True,
         crops_per_scan: int = 8,
         multiple: tuple[int, int] = (1, 1),
+        min_crop_valid: float = 0.3,
     ) -> None:
         super().__init__(
             sources=sources, channel="range", scale=2, degradation="area", crop=crop,
@@ -145,6 +148,7 @@ class ColourDataModule(LidarImageDataModule):
         )
         self.spec = spec
         self.multiple = (int(multiple[0]), int(multiple[1]))
+        self.min_crop_valid = min_crop_valid
         self._mean_chroma: torch.Tensor | None = None
 
     def make_dataset(self, split: str) -> ColourPairs:
@@ -157,6 +161,7 @@ class ColourDataModule(LidarImageDataModule):
             flip=self.flip and train,
             repeats=self.crops_per_scan if train else 1,
             multiple=self.multiple,
+            min_crop_valid=self.min_crop_valid,
         )
 
     @property

@@ -70,6 +70,7 @@ class ColorizeModule(L.LightningModule):
         adversarial_weight: weight of the adversarial term in the gan phase's generator loss
             (the pixel loss keeps weight ``pixel_weight``).
         pixel_weight: weight of the pixel loss in the gan phase.
+        cosine: decay both learning rates along a cosine over the whole schedule (to 1 %).
         init_from: weights-only initialisation of `net` from a checkpoint (fine-tuning);
             distinct from resuming with ``--ckpt_path``.
         image_panels: images in the TensorBoard input / prediction / target panel.
@@ -86,6 +87,7 @@ class ColorizeModule(L.LightningModule):
         ssim_weight: float = 0.5,
         adversarial_weight: float = 0.05,
         pixel_weight: float = 1.0,
+        cosine: bool = False,
         init_from: str | None = None,
         image_panels: int = 2,
     ) -> None:
@@ -207,10 +209,21 @@ class ColorizeModule(L.LightningModule):
             return torch.optim.AdamW(params, lr=lr, betas=(0.5, 0.99),
                                      weight_decay=self.hparams.weight_decay)
 
-        opt_g = adamw(self.net.parameters(), self.hparams.lr)
-        if self.critic is None:
-            return opt_g
-        return [opt_g, adamw(self.critic.parameters(), self.hparams.critic_lr)]
+        opts = [adamw(self.net.parameters(), self.hparams.lr)]
+        if self.critic is not None:
+            opts.append(adamw(self.critic.parameters(), self.hparams.critic_lr))
+        if not self.hparams.cosine:
+            return opts
+        total = max(1, sum(p.epochs for p in self.phases))
+        cosine = torch.optim.lr_scheduler.CosineAnnealingLR
+        scheds = [cosine(o, T_max=total, eta_min=o.defaults["lr"] * 0.01) for o in opts]
+        return opts, scheds
+
+    def on_train_epoch_end(self) -> None:
+        # Manual optimisation: Lightning does not step the schedulers itself.
+        scheds = self.lr_schedulers()
+        for sched in scheds if isinstance(scheds, list) else [scheds] if scheds else []:
+            sched.step()
 
     # -- evaluation --------------------------------------------------------------------------
     def validation_step(self, batch: dict, batch_idx: int) -> None:

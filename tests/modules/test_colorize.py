@@ -93,7 +93,7 @@ def test_each_phase_runs_in_fast_dev_run(store, tmp_path, phase):
 def test_resume_continues_schedule_and_steps(store, tmp_path):
     main = _cli_main()
     phases = "[{name: generator, epochs: 1}, {name: critic, epochs: 1}, {name: gan, epochs: 1}]"
-    first = main(_args(store, tmp_path, phases, "--trainer.max_epochs=1",
+    first = main(_args(store, tmp_path, phases, "--trainer.max_epochs=1", "--model.cosine=true",
                        "--trainer.limit_train_batches=2", "--trainer.limit_val_batches=1"))
     step = first.trainer.global_step
     last = Path(first.trainer.checkpoint_callback.last_model_path or
@@ -104,13 +104,15 @@ def test_resume_continues_schedule_and_steps(store, tmp_path):
     assert ckpt["lidarenh"]["spec"]["kind"] == "lab"
     assert torch.allclose(ckpt["state_dict"]["mean_chroma"], first.datamodule.mean_chroma)
 
-    second = main(_args(store, tmp_path, phases, "--trainer.max_epochs=3",
+    second = main(_args(store, tmp_path, phases, "--trainer.max_epochs=3", "--model.cosine=true",
                         "--trainer.limit_train_batches=2", "--trainer.limit_val_batches=1",
                         f"--ckpt_path={last}"))
     assert second.trainer.current_epoch == 3
     assert second.trainer.global_step > step
     assert second.model.phase_at(1) == "critic" and second.model.phase_at(2) == "gan"
     assert "train/adversarial" in second.trainer.callback_metrics  # it reached the gan phase
+    # The cosine schedule resumed too: after all 3 of 3 epochs the rate is at its floor.
+    assert second.trainer.optimizers[0].param_groups[0]["lr"] == pytest.approx(1e-5)
 
 
 @pytest.mark.slow
