@@ -179,7 +179,13 @@ def sample_recording(
         sampling.detector, max_keypoints=sampling.max_keypoints, weights=sampling.weights
     )
     samplers = [
-        KeypointSampler(detector, combos, prior_work if i == 0 else [], sampling.max_distance)
+        KeypointSampler(
+            detector,
+            # later model sets only add combos that use their models; native ones run once
+            combos if i == 0 else [c for c in combos if c.needs_sr or c.needs_colour],
+            prior_work if i == 0 else [],
+            sampling.max_distance,
+        )
         for i in range(len(models))
     ]
     runs: dict[tuple[str, str], MethodRun] = {}
