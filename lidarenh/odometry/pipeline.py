@@ -24,88 +24,18 @@ from lidarenh.io.frame import LidarFrame
 from lidarenh.odometry.kiss import run_kiss_icp
 from lidarenh.odometry.metrics import trajectory_errors
 from lidarenh.odometry.repeatability import repeatability, to_native
+from lidarenh.odometry.settings import (  # noqa: F401 - re-exported for callers
+    ModelSpec,
+    OdometrySettings,
+    RecordingSpec,
+    SamplingSettings,
+    build_enhancer,
+)
 from lidarenh.sampling.combos import Combination
-from lidarenh.sampling.enhance import Enhancer, load_colorizer, load_super_resolver
+from lidarenh.sampling.enhance import Enhancer
 from lidarenh.sampling.keypoints import make_detector
 from lidarenh.sampling.neighbourhood import PriorWork
 from lidarenh.sampling.sampler import KeypointSampler, points_of
-
-
-@dataclass
-class RecordingSpec:
-    """One recording to evaluate.
-
-    Attributes:
-        path: bag file / ROS2 folder / pcap / osf / cloud folder (anything open_recording reads).
-        name: column name in the tables (default: the file name).
-        ground_truth: side file with poses (TUM, KITTI, ...) overriding the recording's own.
-        max_scans: evaluate only the first scans (None = all).
-        gt_tolerance_s: largest gap between a scan stamp and the ground truth.
-        options: extra keyword arguments for open_recording (topic, layout, metadata...).
-    """
-
-    path: str
-    name: str | None = None
-    ground_truth: str | None = None
-    max_scans: int | None = None
-    gt_tolerance_s: float = 0.05
-    options: dict = field(default_factory=dict)
-
-    @property
-    def label(self) -> str:
-        return self.name or Path(self.path).name
-
-
-@dataclass
-class ModelSpec:
-    """A set of enhancement checkpoints scored together.
-
-    Attributes:
-        name: row-group name in the tables and the leaderboard.
-        sr: SR checkpoints; each one super-resolves the channel it was trained on.
-        colorizer: colorization checkpoint, or None.
-    """
-
-    name: str = "native"
-    sr: list[str] = field(default_factory=list)
-    colorizer: str | None = None
-
-
-@dataclass
-class SamplingSettings:
-    """Keypoints: detector name (keypoints.DETECTORS), per-plane cap, ALIKED weights file,
-    optional MNN descriptor-distance bound, the frame channel used as the paper's signal."""
-
-    detector: str = "orb"
-    max_keypoints: int = 500
-    weights: str | None = None
-    max_distance: float | None = None
-    signal_channel: str = "signal"
-    preprocess: dict = field(default_factory=dict)
-
-
-@dataclass
-class OdometrySettings:
-    """KISS-ICP settings shared by every method (None voxel size = max_range / 100, as KISS)."""
-
-    max_range: float = 100.0
-    min_range: float = 0.0
-    voxel_size: float | None = None
-    deskew: bool = True
-
-    @property
-    def voxel(self) -> float:
-        return self.voxel_size if self.voxel_size else self.max_range / 100.0
-
-
-def build_enhancer(model: ModelSpec, sampling: SamplingSettings) -> Enhancer:
-    """Load a model set's checkpoints (wrong kind / unreadable -> LidarEnhError)."""
-    resolvers = {}
-    for path in model.sr:
-        sr = load_super_resolver(path)
-        resolvers[sr.channel] = sr
-    colorizer = load_colorizer(model.colorizer) if model.colorizer else None
-    return Enhancer(resolvers, colorizer, sampling.signal_channel, dict(sampling.preprocess))
 
 
 def _timestamps_or_none(t: np.ndarray) -> np.ndarray | None:
