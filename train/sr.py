@@ -4,7 +4,8 @@
 A thin LightningCLI over :class:`lidarenh.modules.sr.SRModule` (network injected by
 ``model.net.class_path``) and :class:`lidarenh.data.datamodule.LidarImageDataModule`. Values
 that must agree are linked, so they are set once under ``data``: the upsampling factor
-(``data.scale`` -> ``model.scale`` and ``model.net.init_args.scale``), the channel, the
+(``data.scale`` -> ``model.scale`` and ``model.net.init_args.scale``; the column factor from
+the degradation, 1 for ``beams``), the channel, the
 degradation, and the normalisation constants the datamodule uses (read from the instantiated
 datamodule). The resolved config is written as ``config.yaml`` beside the run's checkpoints.
 
@@ -22,6 +23,12 @@ from lightning.pytorch.cli import LightningCLI
 from lidarenh.data.datamodule import LidarImageDataModule
 from lidarenh.errors import LidarEnhError
 from lidarenh.modules.sr import SRModule
+from lidarenh.preprocess.degrade import scale_factors
+
+
+def column_scale(scale: int, degradation: str) -> int:
+    """The network's column factor for a degradation (rows are always `scale`)."""
+    return scale_factors(degradation, scale)[1]
 
 
 class SRCLI(LightningCLI):
@@ -30,6 +37,12 @@ class SRCLI(LightningCLI):
     def add_arguments_to_parser(self, parser) -> None:
         parser.link_arguments("data.scale", "model.scale")
         parser.link_arguments("data.scale", "model.net.init_args.scale")
+        # `beams` keeps every column: the network then upsamples rows only
+        parser.link_arguments(
+            ("data.scale", "data.degradation"),
+            "model.net.init_args.column_scale",
+            compute_fn=column_scale,
+        )
         parser.link_arguments("data.channel", "model.channel")
         parser.link_arguments("data.degradation", "model.degradation")
         parser.link_arguments("data.normalization", "model.normalization", apply_on="instantiate")

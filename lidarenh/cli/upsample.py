@@ -5,7 +5,8 @@ upsampled over the full 360 degrees (wrap-around in azimuth, column tiles with c
 context, seam-free), de-normalised and written as
 
 - ``<stem>_<scan>_<channel>_x<s>.npy``: float32 (sH, sW) in sensor units (metres for range),
-  0 where the native pixel under it had no return;
+  0 where the native pixel under it had no return (``x<s>x1`` and (sH, W) for a model trained
+  on dropped beams);
 - ``<stem>_<scan>_<channel>_x<s>.png``: 16-bit PNG; range in 4 mm units (as the Ouster driver's
   range image; 0 = no return), other channels in sensor units clipped to 0..65535;
 
@@ -63,6 +64,9 @@ def run(args: argparse.Namespace) -> int:
     stem = Path(args.input).name.split(".")[0]
     margin = DEFAULT_MARGIN if args.margin is None else args.margin
     multi = len(getattr(net, "scales", (scale,))) > 1  # a multi-scale net is told the factor
+    # (row, column) factors: (s, s), or (s, 1) for a model trained on dropped beams
+    sy, sx = (scale, scale) if multi else tuple(getattr(net, "factors", (scale, scale)))
+    tag = f"x{sy}" if sy == sx else f"x{sy}x{sx}"
 
     def apply(x: torch.Tensor) -> torch.Tensor:
         return net(x, scale) if multi else net(x)
@@ -74,11 +78,11 @@ def run(args: argparse.Namespace) -> int:
         valid = torch.from_numpy(channel_valid(frame, channel))
         x = norm(image, valid)[None, None]  # (1, 1, H, W) normalised, 0 where invalid
         with torch.inference_mode():
-            y = upsample_wrapped(apply, x, scale, tile_columns=args.tile_columns or None,
+            y = upsample_wrapped(apply, x, (sy, sx), tile_columns=args.tile_columns or None,
                                  margin=margin)
-        keep = valid.repeat_interleave(scale, 0).repeat_interleave(scale, 1)  # (sH, sW)
+        keep = valid.repeat_interleave(sy, 0).repeat_interleave(sx, 1)  # (sy H, sx W)
         sr = (norm.inverse(y[0, 0]).clamp_min(0) * keep).numpy().astype(np.float32)
-        name = f"{stem}_{frame.index:05d}_{channel}_x{scale}"
+        name = f"{stem}_{frame.index:05d}_{channel}_{tag}"
         np.save(out / f"{name}.npy", sr)
         write_png16(out / f"{name}.png", sr, channel)
         written.append(name)
@@ -87,12 +91,13 @@ def run(args: argparse.Namespace) -> int:
         "input": str(Path(args.input).resolve()),
         "channel": channel,
         "scale": scale,
+        "factors": [sy, sx],
         "normalization": info["normalization"],
         "npy_units": "metres" if channel == "range" else "sensor units",
         "png_units": f"{RANGE_PNG_UNIT_M} m" if channel == "range" else "sensor units",
         "scans": written,
     }, indent=2))
-    print(f"wrote {len(written)} x{scale} {channel} image(s) to {out}")
+    print(f"wrote {len(written)} {tag} {channel} image(s) to {out}")
     return 0
 
 

@@ -118,6 +118,25 @@ class PixelShuffleUpsampler(nn.Module):
         return self.body(x)
 
 
+class AnisotropicUpsampler(nn.Module):
+    """(B, C, h, w) -> (B, C, h * sy, w * sx): one conv + ReLU, then a (sy, sx) pixel shuffle.
+
+    For degradations that drop beams but keep every column (``beams``: factors (k, 1)).
+    """
+
+    def __init__(self, features: int, factors: tuple[int, int], groups: int = 1):
+        super().__init__()
+        self.factors = factors
+        self.expand = conv_relu(features, features * factors[0] * factors[1], 3, groups)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        sy, sx = self.factors
+        y = self.expand(x)  # (B, F * sy * sx, h, w)
+        b, _, h, w = y.shape
+        y = y.view(b, -1, sy, sx, h, w).permute(0, 1, 4, 2, 5, 3)  # (B, F, h, sy, w, sx)
+        return y.reshape(b, -1, h * sy, w * sx)
+
+
 class CARN(nn.Module):
     """Cascading Residual Network (Ahn et al. 2018).
 
@@ -131,9 +150,11 @@ class CARN(nn.Module):
             trained), e.g. REFERENCE_RGB_MEAN; None for none.
         skip: "none" (the reference) or an interpolation ("nearest", "bilinear", "bicubic") of
             the input added to the output, so the network learns only the residual detail.
+        column_scale: upsampling factor along columns (azimuth) when it differs from `scale`
+            (rows), e.g. 1 for the ``beams`` degradation; None = `scale`.
 
-    Input (B, in_channels, h, w) float32; output (B, in_channels, h * s, w * s) in the same
-    units as the input.
+    Input (B, in_channels, h, w) float32; output (B, in_channels, h * s, w * s) (with
+    `column_scale`: w * column_scale) in the same units as the input.
     """
 
     efficient = False  # CARN-M sets True: residual-E units with shared weights
@@ -146,8 +167,11 @@ class CARN(nn.Module):
         groups: int = 1,
         mean_shift: Sequence[float] | None = None,
         skip: str = "none",
+        column_scale: int | None = None,
     ):
         super().__init__()
+        if column_scale is not None and (scale == MULTI_SCALE or not 1 <= column_scale <= 4):
+            raise ValueError(f"column_scale must be 1..4 with a single scale, got {column_scale}")
         if scale != MULTI_SCALE and scale not in SCALES:
             raise ValueError(f"scale must be one of {SCALES} or 0 (multi-scale), got {scale}")
         if features % groups:
@@ -164,9 +188,12 @@ class CARN(nn.Module):
             groups=groups,
             mean_shift=None if mean_shift is None else [float(m) for m in mean_shift],
             skip=skip,
+            column_scale=column_scale,
         )
         self.scale = scale
         self.scales = SCALES if scale == MULTI_SCALE else (scale,)
+        # (row, column) factors of the single-scale network
+        self.factors = (scale, scale if column_scale is None else column_scale)
         self.skip = skip
         mean = torch.tensor(mean_shift or [0.0] * in_channels, dtype=torch.float32)
         self.register_buffer("mean", mean.view(1, -1, 1, 1), persistent=False)
@@ -174,9 +201,14 @@ class CARN(nn.Module):
         self.entry = nn.Conv2d(in_channels, features, 3, padding=1)
         blocks = [self._block(features, groups) for _ in range(3)]
         self.body = Cascade(blocks, features)
-        self.upsample = nn.ModuleDict(
-            {f"x{s}": PixelShuffleUpsampler(features, s, groups) for s in self.scales}
-        )
+        if self.factors[0] != self.factors[1]:
+            self.upsample = nn.ModuleDict(
+                {f"x{scale}": AnisotropicUpsampler(features, self.factors, groups)}
+            )
+        else:
+            self.upsample = nn.ModuleDict(
+                {f"x{s}": PixelShuffleUpsampler(features, s, groups) for s in self.scales}
+            )
         self.exit = nn.Conv2d(features, in_channels, 3, padding=1)
 
     def _block(self, features: int, groups: int) -> Cascade:
@@ -190,7 +222,8 @@ class CARN(nn.Module):
         out = self.upsample[f"x{scale}"](out)  # (B, F, h * s, w * s)
         out = self.exit(out) + self.mean  # (B, C, h * s, w * s)
         if self.skip != "none":
-            out = out + upsample_image(x, scale, self.skip)
+            factors = self.factors if len(self.scales) == 1 else scale
+            out = out + upsample_image(x, factors, self.skip)
         return out
 
     def _check_scale(self, scale: int | None) -> int:
@@ -219,21 +252,25 @@ class CARNM(CARN):
         groups: int = 4,
         mean_shift: Sequence[float] | None = None,
         skip: str = "none",
+        column_scale: int | None = None,
     ):
-        super().__init__(in_channels, features, scale, groups, mean_shift, skip)
+        super().__init__(in_channels, features, scale, groups, mean_shift, skip, column_scale)
 
     def _block(self, features: int, groups: int) -> Cascade:
         """One cascading block whose three steps reuse a single residual-E unit."""
         return Cascade([EfficientResidualUnit(features, groups)], features)
 
 
-def upsample_image(x: torch.Tensor, scale: int, mode: str = "bicubic") -> torch.Tensor:
-    """Interpolate (B, C, h, w) to (B, C, h * scale, w * scale) with `mode`.
+def upsample_image(
+    x: torch.Tensor, scale: int | tuple[int, int], mode: str = "bicubic"
+) -> torch.Tensor:
+    """Interpolate (B, C, h, w) to (B, C, h * sy, w * sx) with `mode`; scale = s or (sy, sx).
 
     The baseline every super-resolution result is compared against (and CARN's optional skip).
     """
     align = False if mode in ("bilinear", "bicubic") else None
-    return F.interpolate(x, scale_factor=scale, mode=mode, align_corners=align)
+    factors = (scale, scale) if isinstance(scale, int) else tuple(scale)
+    return F.interpolate(x, scale_factor=factors, mode=mode, align_corners=align)
 
 
 def count_parameters(net: nn.Module, trainable: bool = True) -> int:

@@ -24,7 +24,7 @@ DEFAULT_MARGIN = 24
 def upsample_wrapped(
     net: Callable[[torch.Tensor], torch.Tensor],
     image: torch.Tensor,
-    scale: int,
+    scale: int | tuple[int, int],
     *,
     tile_columns: int | None = None,
     margin: int = DEFAULT_MARGIN,
@@ -32,27 +32,28 @@ def upsample_wrapped(
     """Run `net` over a full-azimuth image in column tiles with circular context.
 
     Args:
-        net: (B, C, h, w) -> (B, C, h*scale, w*scale).
+        net: (B, C, h, w) -> (B, C, h*sy, w*sx).
         image: (B, C, H, W) float tensor; column W-1 is adjacent to column 0.
-        scale: the network's upsampling factor.
+        scale: the network's upsampling factor s, or (row, column) factors (sy, sx).
         tile_columns: columns per tile (LR pixels); None = the whole width in one piece.
         margin: circular context columns on each side of every tile (LR pixels).
 
     Returns:
-        (B, C, H*scale, W*scale) tensor, same dtype and device as `image`.
+        (B, C, H*sy, W*sx) tensor, same dtype and device as `image`.
     """
     if image.ndim != 4:
         raise ValueError(f"image must be (B, C, H, W), got shape {tuple(image.shape)}")
     if margin < 0 or (tile_columns is not None and tile_columns < 1):
         raise ValueError(f"need margin >= 0 and tile_columns >= 1, got {margin}, {tile_columns}")
+    sy, sx = (scale, scale) if isinstance(scale, int) else scale
     b, c, h, w = image.shape
     tile = w if tile_columns is None else min(tile_columns, w)
-    out = image.new_empty(b, c, h * scale, w * scale)
+    out = image.new_empty(b, c, h * sy, w * sx)
     for start in range(0, w, tile):
         stop = min(start + tile, w)
         # column indices modulo W: margins wrap around, even when margin > W
         cols = torch.arange(start - margin, stop + margin, device=image.device) % w
-        piece = net(image[..., cols])  # (B, C, sH, s * (stop - start + 2 * margin))
-        keep = piece[..., margin * scale : (margin + stop - start) * scale]
-        out[..., start * scale : stop * scale] = keep
+        piece = net(image[..., cols])  # (B, C, sy * H, sx * (stop - start + 2 * margin))
+        keep = piece[..., margin * sx : (margin + stop - start) * sx]
+        out[..., start * sx : stop * sx] = keep
     return out

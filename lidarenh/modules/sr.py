@@ -32,6 +32,7 @@ from lidarenh.modules.metrics import (
     masked_psnr,
     masked_ssim,
 )
+from lidarenh.preprocess.degrade import scale_factors
 from lidarenh.preprocess.normalize import ChannelNorm
 
 BASELINES = ("bicubic", "nearest")  # interpolations measured beside the network
@@ -79,6 +80,14 @@ class SRModule(L.LightningModule):
         net_scales = getattr(net, "scales", (scale,))
         if scale not in net_scales:
             raise ConfigError(f"the network upsamples by {tuple(net_scales)}, the data by {scale}")
+        # (row, column) factors: (k, k), or (k, 1) when whole beams were dropped
+        self.factors = scale_factors(degradation, scale)
+        net_factors = tuple(getattr(net, "factors", self.factors))
+        if len(net_scales) == 1 and net_factors != self.factors:
+            raise ConfigError(
+                f"the network upsamples rows x columns by {net_factors}, the {degradation!r} "
+                f"data by {self.factors}"
+            )
         if normalization:
             norm = ChannelNorm.from_dict(normalization)
         else:
@@ -116,11 +125,11 @@ class SRModule(L.LightningModule):
 
     def _check_batch(self, batch: dict) -> None:
         lr, hr = batch["lr"], batch["hr"]
-        s = self.hparams.scale
-        if hr.shape[-2:] != (lr.shape[-2] * s, lr.shape[-1] * s):
+        sy, sx = self.factors
+        if hr.shape[-2:] != (lr.shape[-2] * sy, lr.shape[-1] * sx):
             raise ConfigError(
-                f"batch lr {tuple(lr.shape[-2:])} and hr {tuple(hr.shape[-2:])} are not x{s} "
-                f"in both axes; this network upsamples rows and columns alike"
+                f"batch lr {tuple(lr.shape[-2:])} and hr {tuple(hr.shape[-2:])} differ by other "
+                f"factors than the model's rows x columns {self.factors}"
             )
 
     # -- training --------------------------------------------------------------------------
@@ -161,8 +170,7 @@ class SRModule(L.LightningModule):
     def _evaluate(self, batch: dict, batch_idx: int, stage: str) -> None:
         self._check_batch(batch)
         lr, hr, mask = batch["lr"], batch["hr"], batch["hr_mask"]
-        s = self.hparams.scale
-        preds = {"": self(lr)} | {f"_{b}": upsample_image(lr, s, b) for b in BASELINES}
+        preds = {"": self(lr)} | {f"_{b}": upsample_image(lr, self.factors, b) for b in BASELINES}
         metrics = self.metrics[stage]
         hr_native = self.norm.inverse(hr)
         valid = mask.expand_as(hr)
@@ -233,6 +241,7 @@ class SRModule(L.LightningModule):
             channel=self.hparams.channel,
             scale=self.hparams.scale,
             scales=[self.hparams.scale],
+            factors=list(self.factors),
             normalization=dict(self.hparams.normalization),
             degradation=self.hparams.degradation,
             data=_plain(dict(getattr(dm, "hparams", {}) or {})),

@@ -84,3 +84,25 @@ def test_rebuild_from_config_round_trip():
     copy.load_state_dict(net.state_dict())
     x = torch.rand(1, 1, 5, 7)
     assert torch.equal(net(x), copy(x))
+
+
+@pytest.mark.parametrize("cls", [CARN, CARNM])
+def test_beams_upsampling_rows_only(cls):
+    # a model for the `beams` degradation: 2x the rows (beams), every column kept
+    net = cls(features=8, groups=2, scale=2, column_scale=1, skip="bicubic")
+    assert net.factors == (2, 1)
+    assert net(torch.rand(2, 1, 8, 32)).shape == (2, 1, 16, 32)
+    with pytest.raises(ValueError, match="column_scale"):
+        cls(scale=0, column_scale=1)
+
+
+def test_anisotropic_shuffle_places_subpixels():
+    # the (2, 1) shuffle puts channel group i of LR pixel (r, c) at HR pixel (2r + i, c)
+    from lidarenh.models.carn import AnisotropicUpsampler
+
+    up = AnisotropicUpsampler(features=1, factors=(2, 1))
+    x = torch.arange(2 * 3 * 4, dtype=torch.float32).view(1, 2, 3, 4)  # as if after expand
+    up.expand = torch.nn.Identity()
+    y = up(x)
+    assert y.shape == (1, 1, 6, 4)
+    assert torch.equal(y[0, 0, 0::2], x[0, 0]) and torch.equal(y[0, 0, 1::2], x[0, 1])

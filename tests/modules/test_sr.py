@@ -138,3 +138,17 @@ def test_load_checkpoint_bad_files(tmp_path):
 def test_network_scale_must_match_data_scale():
     with pytest.raises(LidarEnhError, match="upsamples by"):
         SRModule(CARNM(features=8, groups=2, scale=3), scale=2)
+
+
+def test_beams_degradation_trains_rows_only(tmp_path):
+    # `beams` keeps every column: the model upsamples rows x2, columns x1
+    net = CARN(features=8, column_scale=1, skip="bicubic")
+    model = SRModule(net, degradation="beams")
+    hr, mask = lidar_like_range(3)
+    lr, lr_mask = degrade(hr[None], mask[None], 2, "beams")
+    batch = {"lr": lr[None], "hr": hr[None, None], "lr_mask": lr_mask[None],
+             "hr_mask": mask[None, None]}
+    assert model(batch["lr"]).shape == batch["hr"].shape
+    assert model.training_step(batch, 0) > 0
+    with pytest.raises(LidarEnhError, match="rows x columns"):
+        SRModule(CARN(features=8), degradation="beams")
