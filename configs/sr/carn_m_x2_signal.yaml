@@ -18,7 +18,7 @@ model:
     init_args:
       features: 64          # the paper's width: 1/4 of CARN's parameters, ~2x faster inference
       groups: 4
-      skip: nearest
+      skip: bicubic         # learn the residual over bicubic
   optimizer:
     class_path: torch.optim.AdamW
     init_args:

@@ -17,7 +17,7 @@ model:
     class_path: lidarenh.models.carn.CARN
     init_args:
       features: 32            # half the paper's width: a CPU hour of training reaches it
-      skip: nearest           # residual over nearest: range edges stay sharp from step 0
+      skip: bicubic           # residual over bicubic (beat residual over nearest on held-out scans)
   optimizer:
     class_path: torch.optim.AdamW
     init_args:

@@ -17,7 +17,7 @@ model:
     class_path: lidarenh.models.carn.CARN
     init_args:
       features: 32
-      skip: nearest
+      skip: bicubic         # learn the residual over bicubic
   optimizer:
     class_path: torch.optim.AdamW
     init_args:

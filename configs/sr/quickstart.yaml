@@ -2,7 +2,7 @@
 # on its range images for a few CPU minutes. Stack after the trainer defaults:
 #   python train/sr.py fit --config configs/trainer/default.yaml --config configs/sr/quickstart.yaml
 trainer:
-  max_epochs: 4
+  max_epochs: 5
   log_every_n_steps: 5
   logger:
     class_path: lightning.pytorch.loggers.TensorBoardLogger
@@ -24,7 +24,7 @@ model:
   scheduler:
     class_path: torch.optim.lr_scheduler.CosineAnnealingLR
     init_args:
-      T_max: 4              # = trainer.max_epochs
+      T_max: 5              # = trainer.max_epochs
   edge_loss_weight: 0.0
 data:
   simulate:
@@ -33,8 +33,8 @@ data:
   channel: range
   scale: 2
   degradation: area
-  crop: [64, 256]
+  crop: [32, 256]
   batch_size: 8
   num_workers: 1
   val_fraction: 0.2
-  crops_per_scan: 8
+  crops_per_scan: 16

@@ -1,0 +1,101 @@
+"""Per-scan quality of an SR checkpoint against bicubic and nearest upsampling.
+
+    python eval/sr_quality.py CKPT RECORDING:SCAN [RECORDING:SCAN ...]
+    python eval/sr_quality.py checkpoints/sr/carn_x2_range/checkpoints/last.ckpt \\
+        ../shared/data/bags/os1-128-city-3scans.bag:2 ../shared/data/bags/os0-128-lab-2scans:1
+
+Self-supervised like training: HR = the real full scan of the checkpoint's channel, LR =
+degrade(HR) with the checkpoint's degradation, then the network (full 360 degrees, wrap-around
+in azimuth) and the interpolations are scored on the valid HR pixels: PSNR and SSIM in
+normalised units, MAE in sensor units (metres for range). The last row pools all scans
+(pixel-weighted MAE, mean PSNR/SSIM, as val/* in training).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+import torch
+
+from lidarenh.checkpoint import load_checkpoint
+from lidarenh.data.store import channel_valid
+from lidarenh.errors import LidarEnhError
+from lidarenh.io.sources import open_recording
+from lidarenh.models.carn import upsample_image
+from lidarenh.models.tiled import upsample_wrapped
+from lidarenh.modules.metrics import masked_mae, masked_psnr, masked_ssim
+from lidarenh.preprocess.degrade import crop_to_multiple, degrade
+from lidarenh.preprocess.normalize import ChannelNorm
+
+METHODS = ("sr", "bicubic", "nearest")
+
+
+def score_scan(net, info: dict, frame) -> dict[str, tuple[float, float, float, int]]:
+    """method -> (PSNR dB, SSIM, MAE sensor units, valid pixels) on one scan."""
+    channel, scale = info["channel"], int(info["scale"])
+    factors = tuple(info.get("factors", (scale, scale)))
+    norm = ChannelNorm.from_dict(info["normalization"])
+    image = torch.from_numpy(np.ascontiguousarray(frame.channel(channel), np.float32))
+    valid = torch.from_numpy(channel_valid(frame, channel))
+    image, valid = crop_to_multiple(image, factors), crop_to_multiple(valid, factors)
+    hr_mask = valid[None, None]
+    lr, _ = degrade(image[None, None] * hr_mask, hr_mask, scale, info.get("degradation", "area"))
+    hr, lr = norm(image, valid)[None, None], norm(lr)
+    with torch.inference_mode():
+        preds = {"sr": upsample_wrapped(net, lr, factors)}
+    preds |= {m: upsample_image(lr, factors, m) for m in METHODS[1:]}
+    count = int(valid.sum())
+    return {
+        m: (float(masked_psnr(p, hr, hr_mask)), float(masked_ssim(p, hr, hr_mask)),
+            float(masked_mae(norm.inverse(p), norm.inverse(hr), hr_mask)), count)
+        for m, p in preds.items()
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("checkpoint")
+    parser.add_argument("scans", nargs="+", help="RECORDING:SCAN (0-based scan number)")
+    args = parser.parse_args(argv)
+    torch.set_num_threads(min(2, torch.get_num_threads()))
+    try:
+        net, info, _ = load_checkpoint(args.checkpoint, expected_kind="sr")
+        rows = []
+        for item in args.scans:
+            path, _, index = item.rpartition(":")
+            frame = open_recording(path)[int(index)]
+            rows.append((item.split("/")[-1], score_scan(net, info, frame)))
+    except LidarEnhError as exc:
+        print(f"sr_quality: error: {exc}", file=sys.stderr)
+        return 2
+    unit = "m" if info["channel"] == "range" else "units"
+    print(f"{info['channel']} x{info['scale']} ({info.get('degradation', 'area')}), "
+          f"checkpoint {args.checkpoint}")
+    print(f"{'scan':34} {'method':8} {'PSNR dB':>8} {'SSIM':>7} {'MAE ' + unit:>10} "
+          f"{'dPSNR':>7} {'dMAE %':>7}")
+    pooled = {m: [] for m in METHODS}
+    for name, scores in rows:
+        for m in METHODS:
+            pooled[m].append(scores[m])
+        _print_rows(name, scores)
+    totals = {}
+    for m, values in pooled.items():
+        v = np.array(values)
+        totals[m] = (v[:, 0].mean(), v[:, 1].mean(), np.average(v[:, 2], weights=v[:, 3]), 0)
+    _print_rows("all (mean; MAE pixel-weighted)", totals)
+    return 0
+
+
+def _print_rows(name: str, scores: dict) -> None:
+    base_psnr, _, base_mae, _ = scores["bicubic"]
+    for m in METHODS:
+        psnr, ssim, mae, _ = scores[m]
+        gain = f"{psnr - base_psnr:+7.2f}" if m != "bicubic" else f"{'':7}"
+        less = f"{100 * (1 - mae / base_mae):+7.1f}" if m != "bicubic" else f"{'':7}"
+        print(f"{name[:34]:34} {m:8} {psnr:8.2f} {ssim:7.4f} {mae:10.4f} {gain} {less}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
