@@ -122,7 +122,7 @@ def test_ddp_two_cpu_processes_shard_the_data(city_store, tmp_path):
     assert proc.returncode == 0, out[-3000:]
     ckpt = read_checkpoint(tmp_path / "sr" / "quickstart" / "checkpoints" / "last.ckpt")
     assert ckpt["global_step"] == 2, out[-2000:]
-    assert "GLOBAL_RANK: 1" in out or "rank: 1" in out.lower() or "Rank 1" in out
+    assert "distributed_backend=gloo" in out and "Starting with 2 processes" in out
 
 
 @pytest.mark.slow
