@@ -49,9 +49,13 @@ def net_spec(net: nn.Module) -> dict:
 
 
 def inference_spec(kind: str, net: nn.Module, state_prefix: str, **facts: Any) -> dict:
-    """The ``"lidarenh"`` dict a module stores in its checkpoint (see the module docstring)."""
-    return {"kind": kind, "format": FORMAT, "net": net_spec(net), "state_prefix": state_prefix,
-            **facts}
+    """The ``"lidarenh"`` dict a module stores in its checkpoint (see the module docstring).
+
+    A network without a ``config`` dict still trains and checkpoints (``"net": None``), but
+    :func:`load_checkpoint` cannot rebuild it and says so.
+    """
+    spec = net_spec(net) if isinstance(getattr(net, "config", None), dict) else None
+    return {"kind": kind, "format": FORMAT, "net": spec, "state_prefix": state_prefix, **facts}
 
 
 def read_checkpoint(path: str | Path) -> dict:
