@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     unit = "m" if info["channel"] == "range" else "units"
     print(f"{info['channel']} x{info['scale']} ({info.get('degradation', 'area')}), "
           f"checkpoint {args.checkpoint}")
-    print(f"{'scan':34} {'method':8} {'PSNR dB':>8} {'SSIM':>7} {'MAE ' + unit:>10} "
+    print(f"{'scan':44} {'method':8} {'PSNR dB':>8} {'SSIM':>7} {'MAE ' + unit:>10} "
           f"{'dPSNR':>7} {'dMAE %':>7}")
     pooled = {m: [] for m in METHODS}
     for name, scores in rows:
@@ -94,7 +94,7 @@ def _print_rows(name: str, scores: dict) -> None:
         psnr, ssim, mae, _ = scores[m]
         gain = f"{psnr - base_psnr:+7.2f}" if m != "bicubic" else f"{'':7}"
         less = f"{100 * (1 - mae / base_mae):+7.1f}" if m != "bicubic" else f"{'':7}"
-        print(f"{name[:34]:34} {m:8} {psnr:8.2f} {ssim:7.4f} {mae:10.4f} {gain} {less}")
+        print(f"{name[:44]:44} {m:8} {psnr:8.2f} {ssim:7.4f} {mae:10.4f} {gain} {less}")
 
 
 if __name__ == "__main__":

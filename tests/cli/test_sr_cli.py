@@ -211,3 +211,15 @@ def test_upsample_bad_input_exit_2(trained_ckpt, tmp_path, data_path, capsys):
     assert upsample_cli(str(signal_ckpt), pcap, "--out", out, "--scan", "0") == 2
     err = capsys.readouterr().err
     assert "signal" in err and "absent" in err
+
+
+@pytest.mark.slow
+def test_sr_quality_reports_sr_bicubic_nearest(trained_ckpt, data_path, capsys):
+    spec = importlib.util.spec_from_file_location("sr_quality", ROOT / "eval" / "sr_quality.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.main([str(trained_ckpt), f"{data_path(CITY_PCAP)}:2"]) == 0
+    rows = [line.split() for line in capsys.readouterr().out.splitlines() if "bicubic" in line]
+    # bicubic on the held-out city scan: the number the README's quality claim is against
+    psnr = float(next(r for r in rows if r[0].endswith(":2"))[2])
+    assert 27.5 < psnr < 28.5
