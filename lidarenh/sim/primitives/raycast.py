@@ -98,21 +98,30 @@ def cast_rays(
         view: culling information for this sweep.
     """
     h, w, _ = origins.shape
-    best = np.full((h, w), np.inf)
-    which = np.full((h, w), -1, dtype=np.int32)
+    best = np.full(h * w, np.inf)
+    which = np.full(h * w, -1, dtype=np.int32)
+    flat_o, flat_d = origins.reshape(-1, 3), directions.reshape(-1, 3)
+    pixel = np.arange(h * w).reshape(h, w)
     for k, prim in enumerate(primitives):
         b = prim.bounds()
         win = (slice(None), slice(None)) if b is None else view.window(b[0], b[1])
         if win is None:
             continue
-        rs, cs = win
-        o, d = origins[rs, cs], directions[rs, cs]
-        t = prim.intersect(o.reshape(-1, 3), d.reshape(-1, 3)).reshape(o.shape[:2])
-        cur = best[rs, cs]
-        closer = t < cur
-        if closer.any():
-            best[rs, cs] = np.where(closer, t, cur)
-            which[rs, cs] = np.where(closer, k, which[rs, cs])
+        if win == (slice(None), slice(None)):
+            t = prim.intersect(flat_o, flat_d)
+            closer = np.nonzero(t < best)[0]
+        else:
+            idx = pixel[win].ravel()  # the window's pixels, flat
+            t = prim.intersect(flat_o[idx], flat_d[idx])
+            sel = np.nonzero(t < best[idx])[0]
+            closer, t = idx[sel], t[sel]
+            if len(closer):
+                best[closer] = t
+                which[closer] = k
+            continue
+        best[closer] = t[closer]
+        which[closer] = k
+    best, which = best.reshape(h, w), which.reshape(h, w)
     return _shade(primitives, origins, directions, best, which)
 
 

@@ -234,13 +234,18 @@ class HeightField:
             return t_out
         od, dd = o[down], d[down]
         t = (self.base - od[:, 2]) / dd[:, 2]
+        active = np.arange(len(down))  # rays still moving: converged ones drop out
         for _ in range(self.iterations):
-            x, y = od[:, 0] + t * dd[:, 0], od[:, 1] + t * dd[:, 1]
+            oa, da, ta = od[active], dd[active], t[active]
+            x, y = oa[:, 0] + ta * da[:, 0], oa[:, 1] + ta * da[:, 1]
             arg = np.multiply.outer(x, self.kx) + np.multiply.outer(y, self.ky) + self.phase
-            f = od[:, 2] + t * dd[:, 2] - self.base - np.sin(arg) @ self.amp
+            f = oa[:, 2] + ta * da[:, 2] - self.base - np.sin(arg) @ self.amp
             c = np.cos(arg) * self.amp
-            fp = dd[:, 2] - (c @ self.kx) * dd[:, 0] - (c @ self.ky) * dd[:, 1]
-            t = t - f / np.where(np.abs(fp) < 1e-6, -1e-6, fp)
+            fp = da[:, 2] - (c @ self.kx) * da[:, 0] - (c @ self.ky) * da[:, 1]
+            t[active] = ta - f / np.where(np.abs(fp) < 1e-6, -1e-6, fp)
+            active = active[np.abs(f) > 1e-6]
+            if len(active) == 0:
+                break
         x, y = od[:, 0] + t * dd[:, 0], od[:, 1] + t * dd[:, 1]
         f = od[:, 2] + t * dd[:, 2] - self.height(x, y)
         ok = (np.abs(f) < 0.005) & (t > EPS)
