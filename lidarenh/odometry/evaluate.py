@@ -82,22 +82,29 @@ def evaluate_odometry(
     _write_config(
         out_dir, recordings, models, combo_list, baselines, prior_work, sampling, odometry, workers
     )
-    args = [
-        (spec, enhancers, combo_list, list(baselines), priors, sampling, odometry, out_dir, i)
-        for i, spec in enumerate(recordings)
-    ]
+    rest = (combo_list, list(baselines), priors, sampling, odometry, out_dir)
     if workers > 1 and len(recordings) > 1:
+        # networks with parametrizations (spectral norm) do not pickle: workers load the
+        # checkpoints themselves from the model specs
+        args = [(spec, models, *rest, i) for i, spec in enumerate(recordings)]
         with ProcessPoolExecutor(
             min(workers, len(recordings)), mp_context=get_context("spawn")
         ) as pool:
             results = list(pool.map(_evaluate_one, args))
     else:
-        results = [_evaluate_one(a) for a in args]
+        results = [
+            evaluate_recording(spec, enhancers, *rest, i) for i, spec in enumerate(recordings)
+        ]
     return write_results(results, out_dir)
 
 
 def _evaluate_one(args: tuple) -> dict:
-    return evaluate_recording(*args)
+    """Worker: load the model sets, then score one recording."""
+    spec, models, combos, baselines, priors, sampling, odometry, out_dir, position = args
+    enhancers = [(model.name, build_enhancer(model, sampling)) for model in models]
+    return evaluate_recording(
+        spec, enhancers, combos, baselines, priors, sampling, odometry, out_dir, position
+    )
 
 
 def write_results(results: list[dict], out_dir: Path) -> dict:
