@@ -5,7 +5,7 @@
 # The city recording has no signal channel: its luminance is reflectivity (data.spec's
 # fallback), so its b chroma follows from the input; val/chroma_l1_a is the honest number there.
 trainer:
-  max_epochs: 12            # = the sum of model.phases epochs
+  max_epochs: 12            # = the sum of model.phases epochs (~25 min on 1 busy CPU thread)
   log_every_n_steps: 10
   logger:
     class_path: lightning.pytorch.loggers.TensorBoardLogger
@@ -42,12 +42,13 @@ model:
       n_down: 3
       dropout: 0.15
   phases:
-    - {name: generator, epochs: 8}
-    - {name: critic, epochs: 2}
-    - {name: gan, epochs: 2}
+    - {name: generator, epochs: 10}
+    - {name: critic, epochs: 1}
+    - {name: gan, epochs: 1}
   lr: 0.001
   critic_lr: 0.0002
-  ssim_weight: 0.5
+  cosine: true
+  ssim_weight: 0.0          # pure L1 (the conditional median) scored best on held-out chroma
   adversarial_weight: 0.05
 data:
   sources:
@@ -55,11 +56,12 @@ data:
     - ../shared/data/bags/os0-128-lab-2scans
   holdout: ["os1-128-city-3scans.bag:2", "os0-128-lab-2scans:1"]
   val_fraction: 0.0
-  simulate:
-    scene: road
-    scans: 24
+  simulate:                 # few scans: the simulator's L -> chroma relation differs from
+    scene: road             # the real sensors' and would dominate the 3 real training scans
+    scans: 4
   spec: lab
   crop: [64, 256]
   batch_size: 8
   num_workers: 1
-  crops_per_scan: 8
+  crops_per_scan: 64        # 7 scans x 64 crops = 56 steps per epoch
+  min_crop_valid: 0.3
