@@ -30,7 +30,7 @@ from lidarenh.io.cloud_frame import channel_fields, organized_frame, unorganized
 from lidarenh.io.cloud_layout import choose_layout
 from lidarenh.io.frame import CHANNELS, LidarFrame
 from lidarenh.io.pointcloud2 import cloud_to_array
-from lidarenh.io.rosbag_open import bag_reader, message_stamps, read_errors
+from lidarenh.io.rosbag_open import bag_reader, message_stamps, read_errors, reader_is_open
 from lidarenh.io.trajectory import Trajectory
 from lidarenh.sensor.geometry import SensorGeometry
 
@@ -181,7 +181,7 @@ class BagRecording:
     # --- resources ---------------------------------------------------------------------------
     def close(self) -> None:
         """Close the bag file."""
-        if self._reader is not None and self._reader.isopen:
+        if self._reader is not None and reader_is_open(self._reader):
             self._reader.close()
 
     def __enter__(self) -> BagRecording:

@@ -102,6 +102,14 @@ def bag_reader(path: Path):
     return reader
 
 
+def reader_is_open(reader) -> bool:
+    """Whether a rosbags AnyReader is open: 0.9 and 0.10 say so in `isopen`; 0.11.9 has no
+    `isopen` and keeps an ExitStack in `stack` only while open."""
+    if hasattr(reader, "isopen"):
+        return bool(reader.isopen)
+    return getattr(reader, "stack", None) is not None
+
+
 @contextmanager
 def read_errors(path: Path, what: str) -> Iterator[None]:
     """Turn any failure while reading `what` from the bag into one LidarEnhError sentence."""
