@@ -13,12 +13,23 @@ trainer:
       version: quickstart
       default_hp_metric: false
   callbacks:                # the trainer defaults' list, monitoring the chroma error instead
+    # Lightning 2.6 writes last.ckpt only when a checkpoint is saved in the same step, and a
+    # monitored one saves only on improvement: this unmonitored one saves every epoch, so
+    # last.ckpt is really the last epoch (what --ckpt_path last resumes). Every key is set:
+    # jsonargparse merges this item into the trainer defaults' first callback.
+    - class_path: lightning.pytorch.callbacks.ModelCheckpoint
+      init_args:
+        monitor: null
+        mode: min
+        save_top_k: 1
+        save_last: true
+        filename: "epoch{epoch:03d}"
+        auto_insert_metric_name: false
     - class_path: lightning.pytorch.callbacks.ModelCheckpoint
       init_args:
         monitor: val/chroma_l1
         mode: min
         save_top_k: 1
-        save_last: true
         filename: "best-epoch{epoch:03d}-l1{val/chroma_l1:.2f}"
         auto_insert_metric_name: false
     - class_path: lidarenh.modules.interrupt.CheckpointOnInterrupt
