@@ -2,7 +2,7 @@
 # on its range images for a few CPU minutes. Stack after the trainer defaults:
 #   python train/sr.py fit --config configs/trainer/default.yaml --config configs/sr/quickstart.yaml
 trainer:
-  max_epochs: 5
+  max_epochs: 16
   log_every_n_steps: 5
   logger:
     class_path: lightning.pytorch.loggers.TensorBoardLogger
@@ -24,7 +24,7 @@ model:
   scheduler:
     class_path: torch.optim.lr_scheduler.CosineAnnealingLR
     init_args:
-      T_max: 5              # = trainer.max_epochs
+      T_max: 16             # = trainer.max_epochs
   edge_loss_weight: 0.0
 data:
   simulate:
