@@ -99,8 +99,72 @@ def _open_ros2_writer(path: Path):
     return Writer(path)
 
 
-class BagWriter:
-    """Context manager writing one scan at a time.
+class RosBagWriter:
+    """Context manager around a rosbags writer: the typestore, connections and messages that
+    every bag this package writes shares (ROS1 LZ4-chunked or ROS2 sqlite3 format 8).
+
+    Subclasses fill ``self.topics`` (key -> (topic, msgtype)) before ``__enter__``, write with
+    :meth:`_write` and count written scans in ``self.seq`` (the ROS1 header ``seq``).
+
+    Args:
+        path: the .bag file (ROS1) or the bag folder (ROS2); must not exist.
+        ros1: write ROS1 (True) or ROS2 (False).
+    """
+
+    def __init__(self, path: Path | str, ros1: bool) -> None:
+        from rosbags.typesys import Stores, get_typestore
+
+        self.path, self.ros1 = Path(path), ros1
+        self.store = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+        if ros1:
+            from rosbags.rosbag1 import Writer
+
+            self.writer = Writer(self.path)
+            self.writer.set_compression(Writer.CompressionFormat.LZ4)
+        else:
+            self.writer = _open_ros2_writer(self.path)
+        self.topics: dict[str, tuple[str, str]] = {}
+        self.conn: dict[str, object] = {}
+        self.seq = 0
+
+    def __enter__(self):
+        self.writer.open()
+        for key, (topic, msgtype) in self.topics.items():
+            self.conn[key] = self.writer.add_connection(topic, msgtype, typestore=self.store)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.writer.close()
+
+    def _header(self, stamp_ns: int, frame_id: str):
+        t = self.store.types
+        stamp = t["builtin_interfaces/msg/Time"](sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9)
+        if self.ros1:
+            return t["std_msgs/msg/Header"](seq=self.seq, stamp=stamp, frame_id=frame_id)
+        return t["std_msgs/msg/Header"](stamp=stamp, frame_id=frame_id)
+
+    def _write(self, key: str, stamp_ns: int, msg) -> None:
+        serialize = self.store.serialize_ros1 if self.ros1 else self.store.serialize_cdr
+        self.writer.write(self.conn[key], stamp_ns, serialize(msg, msg.__msgtype__))
+
+    def _pose(self, stamp_ns: int, pose: np.ndarray):
+        """``geometry_msgs/PoseStamped`` (frame ``world``) of a (4, 4) world <- sensor pose."""
+        t = self.store.types
+        q = Rotation.from_matrix(pose[:3, :3]).as_quat()  # x, y, z, w
+        p = pose[:3, 3]
+        return t["geometry_msgs/msg/PoseStamped"](
+            header=self._header(stamp_ns, "world"),
+            pose=t["geometry_msgs/msg/Pose"](
+                position=t["geometry_msgs/msg/Point"](x=float(p[0]), y=float(p[1]), z=float(p[2])),
+                orientation=t["geometry_msgs/msg/Quaternion"](
+                    x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])
+                ),
+            ),
+        )
+
+
+class BagWriter(RosBagWriter):
+    """Context manager writing one simulated scan at a time.
 
     Args:
         path: the .bag file (tiers) or the bag folder (ouster-ros); must not exist.
@@ -113,52 +177,18 @@ class BagWriter:
             raise ConfigError(
                 f"unknown bag layout {layout!r}: expected one of {', '.join(LAYOUTS)}"
             )
-        from rosbags.typesys import Stores, get_typestore
-
-        self.path, self.layout, self.geometry = Path(path), layout, geometry
-        self.ros1 = layout == "tiers"
-        self.store = get_typestore(Stores.ROS1_NOETIC if self.ros1 else Stores.ROS2_HUMBLE)
-        if self.ros1:
-            from rosbags.rosbag1 import Writer
-
-            self.writer = Writer(self.path)
-            self.writer.set_compression(Writer.CompressionFormat.LZ4)
-        else:
-            self.writer = _open_ros2_writer(self.path)
+        super().__init__(path, ros1=layout == "tiers")
+        self.layout, self.geometry = layout, geometry
         self.dtype = point_dtype(layout)
-        self.index = 0
-        self.conn: dict[str, object] = {}
-
-    # --- context ---------------------------------------------------------------------------
-    def __enter__(self) -> BagWriter:
-        self.writer.open()
         ns = "/os_cloud_node" if self.ros1 else "/ouster"
         img = "/img_node" if self.ros1 else "/ouster"
-        topics = {"points": (f"{ns}/points", "sensor_msgs/msg/PointCloud2")}
+        self.topics["points"] = (f"{ns}/points", "sensor_msgs/msg/PointCloud2")
         if not self.ros1:
-            topics["metadata"] = ("/ouster/metadata", "std_msgs/msg/String")
+            self.topics["metadata"] = ("/ouster/metadata", "std_msgs/msg/String")
         for name in ("range", "signal", "reflec", "nearir"):
-            topics[name] = (f"{img}/{name}_image", "sensor_msgs/msg/Image")
-        topics["pose"] = (f"/vrpn_client_node/{GT_NAME}/pose", "geometry_msgs/msg/PoseStamped")
-        for key, (topic, msgtype) in topics.items():
-            self.conn[key] = self.writer.add_connection(topic, msgtype, typestore=self.store)
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.writer.close()
-
-    # --- messages --------------------------------------------------------------------------
-    def _header(self, stamp_ns: int, frame_id: str):
-        t = self.store.types
-        stamp = t["builtin_interfaces/msg/Time"](sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9)
-        if self.ros1:
-            return t["std_msgs/msg/Header"](seq=self.index, stamp=stamp, frame_id=frame_id)
-        return t["std_msgs/msg/Header"](stamp=stamp, frame_id=frame_id)
-
-    def _write(self, key: str, stamp_ns: int, msg) -> None:
-        msgtype = msg.__msgtype__
-        raw = (self.store.serialize_ros1 if self.ros1 else self.store.serialize_cdr)(msg, msgtype)
-        self.writer.write(self.conn[key], stamp_ns, raw)
+            self.topics[name] = (f"{img}/{name}_image", "sensor_msgs/msg/Image")
+        pose_topic = f"/vrpn_client_node/{GT_NAME}/pose"
+        self.topics["pose"] = (pose_topic, "geometry_msgs/msg/PoseStamped")
 
     def write_scan(self, stamp_ns: int, scan: dict, pose: np.ndarray) -> None:
         """Write one scan and its ground-truth pose.
@@ -171,7 +201,7 @@ class BagWriter:
             pose: (4, 4) world <- sensor at `stamp_ns`.
         """
         t = self.store.types
-        if self.index == 0 and not self.ros1:
+        if self.seq == 0 and not self.ros1:
             text = json.dumps(ouster_metadata(self.geometry), sort_keys=True)
             self._write("metadata", stamp_ns, t["std_msgs/msg/String"](data=text))
         cloud = self._cloud(scan)
@@ -216,7 +246,7 @@ class BagWriter:
             )
             self._write(key, stamp_ns, img)
         self._write("pose", stamp_ns, self._pose(stamp_ns, pose))
-        self.index += 1
+        self.seq += 1
 
     def _cloud(self, scan: dict) -> np.ndarray:
         """(H, W) structured cloud in this layout's column order and no-return convention."""
@@ -240,20 +270,6 @@ class BagWriter:
         staggered = np.zeros(cloud.shape, dtype=cloud.dtype)
         staggered[np.arange(g.H)[:, None], g.measurement_columns()] = cloud
         return staggered
-
-    def _pose(self, stamp_ns: int, pose: np.ndarray):
-        t = self.store.types
-        q = Rotation.from_matrix(pose[:3, :3]).as_quat()  # x, y, z, w
-        p = pose[:3, 3]
-        return t["geometry_msgs/msg/PoseStamped"](
-            header=self._header(stamp_ns, "world"),
-            pose=t["geometry_msgs/msg/Pose"](
-                position=t["geometry_msgs/msg/Point"](x=float(p[0]), y=float(p[1]), z=float(p[2])),
-                orientation=t["geometry_msgs/msg/Quaternion"](
-                    x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])
-                ),
-            ),
-        )
 
 
 def _datatype(dtype: np.dtype) -> int:

@@ -46,6 +46,7 @@ import numpy as np
 
 from lidarenh.errors import ConfigError
 from lidarenh.io.frame import LidarFrame
+from lidarenh.io.rosbag_write import RosBagWriter
 
 KEYPOINT_TOPIC = "/lidarenh/keypoints"
 SAMPLER_TOPIC = "/lidarenh/sampler"
@@ -148,7 +149,7 @@ class Staged:
             shutil.rmtree(self.tmp, ignore_errors=True)
 
 
-class SampledBagWriter:
+class SampledBagWriter(RosBagWriter):
     """Write sampled scans as a ROS1 (``.bag``) or ROS2 (folder) bag; see the module docstring.
 
     Args:
@@ -159,46 +160,13 @@ class SampledBagWriter:
     """
 
     def __init__(self, path: Path, *, cloud_topic: str, gt_topic: str | None, info: dict):
-        from rosbags.typesys import Stores, get_typestore
-
-        self.path = Path(path)
-        self.ros1 = self.path.suffix == ".bag"
-        self.store = get_typestore(Stores.ROS1_NOETIC if self.ros1 else Stores.ROS2_HUMBLE)
-        if self.ros1:
-            from rosbags.rosbag1 import Writer
-
-            self.writer = Writer(self.path)
-            self.writer.set_compression(Writer.CompressionFormat.LZ4)
-        else:
-            from lidarenh.io.rosbag_write import _open_ros2_writer
-
-            self.writer = _open_ros2_writer(self.path)
-        self.topics = {"cloud": (cloud_topic, "sensor_msgs/msg/PointCloud2"),
-                       "keypoints": (KEYPOINT_TOPIC, "sensor_msgs/msg/PointCloud2"),
-                       "sampler": (SAMPLER_TOPIC, "std_msgs/msg/String")}
+        super().__init__(path, ros1=Path(path).suffix == ".bag")
+        self.topics.update({"cloud": (cloud_topic, "sensor_msgs/msg/PointCloud2"),
+                            "keypoints": (KEYPOINT_TOPIC, "sensor_msgs/msg/PointCloud2"),
+                            "sampler": (SAMPLER_TOPIC, "std_msgs/msg/String")})
         if gt_topic:
             self.topics["pose"] = (gt_topic, "geometry_msgs/msg/PoseStamped")
-        self.info, self.seq, self.conn = info, 0, {}
-
-    def __enter__(self) -> SampledBagWriter:
-        self.writer.open()
-        for key, (topic, msgtype) in self.topics.items():
-            self.conn[key] = self.writer.add_connection(topic, msgtype, typestore=self.store)
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.writer.close()
-
-    def _header(self, stamp_ns: int, frame_id: str):
-        t = self.store.types
-        stamp = t["builtin_interfaces/msg/Time"](sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9)
-        if self.ros1:
-            return t["std_msgs/msg/Header"](seq=self.seq, stamp=stamp, frame_id=frame_id)
-        return t["std_msgs/msg/Header"](stamp=stamp, frame_id=frame_id)
-
-    def _write(self, key: str, stamp_ns: int, msg) -> None:
-        serialize = self.store.serialize_ros1 if self.ros1 else self.store.serialize_cdr
-        self.writer.write(self.conn[key], stamp_ns, serialize(msg, msg.__msgtype__))
+        self.info = info
 
     def _cloud_msg(self, stamp_ns: int, cloud: np.ndarray):
         t = self.store.types
@@ -230,22 +198,8 @@ class SampledBagWriter:
 
     def write_truth(self, stamps_ns: np.ndarray, poses: np.ndarray) -> None:
         """Ground-truth poses (N, 4, 4) world <- sensor at their stamps (ns)."""
-        from scipy.spatial.transform import Rotation
-
-        t = self.store.types
         for stamp, pose in zip(np.asarray(stamps_ns, np.int64).tolist(), poses, strict=True):
-            q = Rotation.from_matrix(pose[:3, :3]).as_quat()  # x, y, z, w
-            p = pose[:3, 3]
-            msg = t["geometry_msgs/msg/PoseStamped"](
-                header=self._header(stamp, "world"),
-                pose=t["geometry_msgs/msg/Pose"](
-                    position=t["geometry_msgs/msg/Point"](x=float(p[0]), y=float(p[1]),
-                                                          z=float(p[2])),
-                    orientation=t["geometry_msgs/msg/Quaternion"](
-                        x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])),
-                ),
-            )
-            self._write("pose", stamp, msg)
+            self._write("pose", stamp, self._pose(stamp, pose))
 
 
 def truth_topic(recording) -> str | None:
