@@ -17,9 +17,8 @@ from collections.abc import Sequence
 import numpy as np
 import torch
 
-from lidarenh.data.crop import crop_wrapped, random_crop_origin
 from lidarenh.data.datamodule import LidarImageDataModule
-from lidarenh.data.datasets import CROP_TRIES, ScanCrops
+from lidarenh.data.datasets import ScanCrops
 from lidarenh.data.store import PreparedStore, ScanRef
 from lidarenh.errors import LidarEnhError
 from lidarenh.preprocess.colour import CHANNEL_NAMES, ColourSpec, PseudoColour, pseudo_colour
@@ -89,19 +88,7 @@ class ColourPairs(ScanCrops):
             "chroma": pc.chroma.numpy().transpose(1, 2, 0),  # (H, W, 2)
             "mask": pc.valid.numpy()[..., None],  # (H, W, 1)
         }
-        if self.crop is None:
-            my, mx = self.multiple
-            h, w = images["mask"].shape[:2]
-            images = {k: v[: h - h % my, : w - w % mx] for k, v in images.items()}
-        else:
-            mask = images["mask"][..., 0]
-            for _ in range(CROP_TRIES):
-                row0, col0 = random_crop_origin(mask.shape, self.crop)
-                if crop_wrapped(mask, row0, col0, self.crop).mean() >= self.min_crop_valid:
-                    break
-            images = {k: crop_wrapped(v, row0, col0, self.crop) for k, v in images.items()}
-        if self.flip and bool(torch.rand(()) < 0.5):
-            images = {k: v[:, ::-1] for k, v in images.items()}
+        images = self.place(images, images["mask"][..., 0])
         out = {k: torch.from_numpy(np.ascontiguousarray(v.transpose(2, 0, 1)))
                for k, v in images.items()}
         rec = self.stores[s].recording(ref.recording)
@@ -152,14 +139,11 @@ class ColourDataModule(LidarImageDataModule):
         self._mean_chroma: torch.Tensor | None = None
 
     def make_dataset(self, split: str) -> ColourPairs:
-        train = split == "train"
         return ColourPairs(
             self.stores,
             self.scans(split),
             self.spec,
-            crop=self.crop if train else None,
-            flip=self.flip and train,
-            repeats=self.crops_per_scan if train else 1,
+            **self.crop_options(split),
             multiple=self.multiple,
             min_crop_valid=self.min_crop_valid,
         )

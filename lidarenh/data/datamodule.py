@@ -204,17 +204,24 @@ class LidarImageDataModule(L.LightningDataModule):
     # --- datasets and loaders ---------------------------------------------------------------
     def make_dataset(self, split: str) -> Dataset:
         """The dataset of one split; COLOR's module overrides this for colour pairs."""
-        train = split == "train"
         return SRPairs(
             self.stores,
             self.scans(split),
             self.channel,
             self.scale,
             self.degradation,
-            crop=self.crop if train else None,
-            flip=self.flip and train,
-            repeats=self.crops_per_scan if train else 1,
+            **self.crop_options(split),
         )
+
+    def crop_options(self, split: str) -> dict:
+        """``crop``, ``flip`` and ``repeats`` of a split's ScanCrops: random (flipped) crops,
+        `crops_per_scan` per scan, in training; every full scan once, unflipped, otherwise."""
+        train = split == "train"
+        return {
+            "crop": self.crop if train else None,
+            "flip": self.flip and train,
+            "repeats": self.crops_per_scan if train else 1,
+        }
 
     def _loader(self, dataset: Dataset, batch_size: int, shuffle: bool) -> DataLoader:
         return DataLoader(

@@ -11,7 +11,7 @@ from torch.utils.data import Dataset
 from lidarenh.data.crop import crop_wrapped, random_crop_origin
 from lidarenh.data.store import PreparedStore, ScanRef
 from lidarenh.errors import ConfigError, LidarEnhError
-from lidarenh.preprocess.degrade import crop_to_multiple, degrade, scale_factors
+from lidarenh.preprocess.degrade import degrade, scale_factors
 from lidarenh.preprocess.normalize import ChannelNorm
 
 # A random crop is drawn again (up to this many times) while it has fewer valid pixels than
@@ -97,10 +97,22 @@ class ScanCrops(Dataset):
         store = self.stores[s]
         images = {c: store.image(ref, c) for c in channels}
         images.update({f"{c}_valid": store.valid(ref, c) for c in channels})
+        out = self.place(images, images[f"{valid_of}_valid"])
+        out = {k: np.array(v) for k, v in out.items()}  # own, writable copies, not map views
+        return {**out, "ref": ref, "store": s}
+
+    def place(self, images: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, np.ndarray]:
+        """Trim, or randomly crop, and maybe flip (H, W, ...) `images` of one scan alike.
+
+        Full scans (no `crop`) are trimmed to the (row, column) `multiple`; a crop is drawn
+        again (up to CROP_TRIES times) while its share of True in (H, W) `mask` is below
+        `min_crop_valid`. Returns views or copies, not necessarily contiguous.
+        """
         if self.crop is None:
-            out = {k: crop_to_multiple(v, self.multiple) for k, v in images.items()}
+            my, mx = self.multiple
+            h, w = mask.shape[:2]
+            out = {k: v[: h - h % my, : w - w % mx] for k, v in images.items()}
         else:
-            mask = images[f"{valid_of}_valid"]
             for _ in range(CROP_TRIES):
                 row0, col0 = random_crop_origin(mask.shape, self.crop)
                 if crop_wrapped(mask, row0, col0, self.crop).mean() >= self.min_crop_valid:
@@ -108,8 +120,7 @@ class ScanCrops(Dataset):
             out = {k: crop_wrapped(v, row0, col0, self.crop) for k, v in images.items()}
         if self.flip and bool(torch.rand(()) < 0.5):
             out = {k: v[:, ::-1] for k, v in out.items()}
-        out = {k: np.array(v) for k, v in out.items()}  # own, writable copies, not map views
-        return {**out, "ref": ref, "store": s}
+        return out
 
 
 class SRPairs(ScanCrops):
