@@ -15,6 +15,7 @@ import numpy as np
 
 from lidarenh.errors import LidarEnhError
 from lidarenh.sensor.geometry import SensorGeometry
+from lidarenh.sensor.metadata import shifts_from_azimuth
 
 # family -> (vertical field of view in degrees, lidar origin to beam origin in mm)
 FAMILIES = {"os0": (90.0, 27.67), "os1": (45.0, 15.806), "os2": (22.5, 13.762)}
@@ -50,7 +51,7 @@ def nominal_geometry(name: str, columns: int = 1024, frequency_hz: float = 10.0)
     fov, origin_mm = FAMILIES[family]
     altitude = np.linspace(fov / 2, -fov / 2, beams)
     azimuth = np.resize(np.asarray(AZIMUTH_PATTERN[beams]), beams)
-    shift = np.round((azimuth - azimuth.min()) * columns / 360.0).astype(np.int64)
+    shift = shifts_from_azimuth(azimuth, columns)
     beam_to_lidar = np.eye(4)
     beam_to_lidar[0, 3] = origin_mm * 1e-3
     lidar_to_sensor = np.diag([-1.0, -1.0, 1.0, 1.0])
