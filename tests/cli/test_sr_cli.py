@@ -59,6 +59,7 @@ def train_args(store: Path, run_dir: Path, *extra: str) -> list[str]:
         "--data.num_workers=0",
         "--model.net.init_args.features=8",
         f"--trainer.logger.init_args.save_dir={run_dir}",
+        f"--trainer.default_root_dir={run_dir}",
         "--trainer.enable_model_summary=false",
         *extra,
     ]
