@@ -19,15 +19,10 @@ def cli_main(args: list[str] | None = None) -> int:
     os.environ.setdefault("MPLBACKEND", "Agg")
     from jsonargparse import CLI
 
-    from lidarenh.errors import LidarEnhError
+    from lidarenh.errors import exit_status
     from lidarenh.odometry.evaluate import evaluate_odometry
 
-    try:
-        CLI(evaluate_odometry, args=args, as_positional=False)
-    except LidarEnhError as exc:
-        print(f"eval/odometry.py: error: {exc}", file=sys.stderr)
-        return 2
-    return 0
+    return exit_status("eval/odometry.py", CLI, evaluate_odometry, args=args, as_positional=False)
 
 
 if __name__ == "__main__":

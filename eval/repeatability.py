@@ -121,14 +121,11 @@ def cli_main(args: list[str] | None = None) -> int:
     os.environ.setdefault("MPLBACKEND", "Agg")
     from jsonargparse import CLI
 
-    from lidarenh.errors import LidarEnhError
+    from lidarenh.errors import exit_status
 
-    try:
-        CLI(evaluate_repeatability, args=args, as_positional=False)
-    except LidarEnhError as exc:
-        print(f"eval/repeatability.py: error: {exc}", file=sys.stderr)
-        return 2
-    return 0
+    return exit_status(
+        "eval/repeatability.py", CLI, evaluate_repeatability, args=args, as_positional=False
+    )
 
 
 if __name__ == "__main__":

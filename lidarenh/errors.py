@@ -27,3 +27,19 @@ class ConfigError(LidarEnhError):
 def fail(path: object, expected: str, found: str) -> InputFileError:
     """Build the standard one-sentence error ``"<path>: expected <expected>, found <found>"``."""
     return InputFileError(f"{path}: expected {expected}, found {found}")
+
+
+def exit_status(prog: str, run, *args, **kwargs) -> int:
+    """Call ``run(*args, **kwargs)`` for an entry point; bad input -> one sentence, status 2.
+
+    Shared by ``train/*.py`` and ``eval/*.py``: a LidarEnhError is printed as
+    ``"<prog>: error: <sentence>"`` on stderr (no traceback) and gives 2; success gives 0.
+    """
+    import sys
+
+    try:
+        run(*args, **kwargs)
+    except LidarEnhError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    return 0

@@ -18,7 +18,7 @@ import sys
 from lightning.pytorch.cli import LightningCLI
 
 from lidarenh.data.colour_pairs import ColourDataModule
-from lidarenh.errors import LidarEnhError
+from lidarenh.errors import exit_status
 from lidarenh.modules.colorize import ColorizeModule
 
 
@@ -35,12 +35,7 @@ def cli_main(args: list[str] | None = None, run: bool = True) -> LightningCLI:
 
 def main() -> int:
     """Console entry: bad input (LidarEnhError) is one sentence on stderr and exit status 2."""
-    try:
-        cli_main()
-    except LidarEnhError as exc:
-        print(f"train/colorize.py: error: {exc}", file=sys.stderr)
-        return 2
-    return 0
+    return exit_status("train/colorize.py", cli_main)
 
 
 if __name__ == "__main__":

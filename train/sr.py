@@ -21,7 +21,7 @@ import sys
 from lightning.pytorch.cli import LightningCLI
 
 from lidarenh.data.datamodule import LidarImageDataModule
-from lidarenh.errors import LidarEnhError
+from lidarenh.errors import exit_status
 from lidarenh.modules.sr import SRModule
 from lidarenh.preprocess.degrade import scale_factors
 
@@ -61,12 +61,7 @@ def cli_main(args: list[str] | None = None, run: bool = True) -> SRCLI:
 
 def main() -> int:
     """Console entry: bad input (LidarEnhError) is one sentence on stderr and exit status 2."""
-    try:
-        cli_main()
-    except LidarEnhError as exc:
-        print(f"train/sr.py: error: {exc}", file=sys.stderr)
-        return 2
-    return 0
+    return exit_status("train/sr.py", cli_main)
 
 
 if __name__ == "__main__":
