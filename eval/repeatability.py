@@ -10,7 +10,6 @@ out/config.yaml. Options are the arguments of `evaluate_repeatability`.
 
 from __future__ import annotations
 
-import csv
 import os
 import sys
 from dataclasses import asdict
@@ -45,6 +44,7 @@ def evaluate_repeatability(
     from lidarenh.io.sources import open_recording
     from lidarenh.odometry.pipeline import SamplingSettings, build_enhancer
     from lidarenh.odometry.repeatability import sequence_repeatability
+    from lidarenh.odometry.report import write_grid
     from lidarenh.sampling.combos import IMAGE_KINDS
     from lidarenh.sampling.keypoints import make_detector
 
@@ -96,23 +96,14 @@ def evaluate_repeatability(
                     flush=True,
                 )
     labels = [s.label for s in specs]
-    lines = [
-        f"**{threshold_px:g} px repeatability (detector/model/image kind)**",
-        "",
-        "| detector/model/image | " + " | ".join(labels) + " |",
-        "|---|" + "---|" * len(labels),
-    ]
-    with open(out_dir / "repeatability_detectors.csv", "w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(["detector/model/image", *labels])
-        for key, row in table.items():
-            vals = [row.get(label, float("nan")) for label in labels]
-            lines.append(
-                f"| {key} | " + " | ".join("-" if np.isnan(v) else f"{v:.3f}" for v in vals) + " |"
-            )
-            writer.writerow([key, *vals])
-    text = "\n".join(lines) + "\n"
-    (out_dir / "repeatability_detectors.md").write_text(text)
+    grid = [(key, [row.get(label, float("nan")) for label in labels]) for key, row in table.items()]
+    text = write_grid(
+        out_dir, "repeatability_detectors",
+        f"{threshold_px:g} px repeatability (detector/model/image kind)",
+        "detector/model/image", labels, grid,
+        md_cell=lambda v: "-" if np.isnan(v) else f"{v:.3f}",
+        csv_cell=lambda v: v,
+    )
     print(text)
     return table
 

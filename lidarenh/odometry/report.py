@@ -69,24 +69,56 @@ TABLES = {
 }
 
 
+def write_grid(
+    out: Path,
+    name: str,
+    title: str,
+    corner: str,
+    columns: list[str],
+    rows: list[tuple[str, list]],
+    md_cell,
+    csv_cell,
+    footer: list[str] | None = None,
+    csv_corner: str | None = None,
+) -> str:
+    """Write a key x column grid as out/<name>.md (bold title, pipe table, footer) and .csv.
+
+    Args:
+        rows: (row key, one value per column); `md_cell` / `csv_cell` turn a value into the
+            Markdown / CSV cell.
+        csv_corner: header of the CSV key column when it differs from the Markdown `corner`.
+
+    Returns:
+        The Markdown text.
+    """
+    lines = [
+        f"**{title}**",
+        "",
+        f"| {corner} | " + " | ".join(columns) + " |",
+        "|---|" + "---|" * len(columns),
+    ]
+    lines += [f"| {key} | " + " | ".join(md_cell(v) for v in values) + " |" for key, values in rows]
+    lines += footer or []
+    text = "\n".join(lines) + "\n"
+    (out / f"{name}.md").write_text(text)
+    with open(out / f"{name}.csv", "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow([csv_corner or corner, *columns])
+        for key, values in rows:
+            writer.writerow([key, *(csv_cell(v) for v in values)])
+    return text
+
+
 def write_table(rows: list[dict], name: str, out: Path) -> str:
     """Write table `name` (see TABLES) as out/<name>.md and .csv; returns the Markdown."""
     title, cell = TABLES[name]
     keys, recordings, cells = pivot(rows, cell)
-    lines = [
-        f"**{title}**",
-        "",
-        "| Combination | " + " | ".join(recordings) + " |",
-        "|---|" + "---|" * len(recordings),
-    ]
-    for key in keys:
-        lines.append(
-            f"| {key} | " + " | ".join(cells.get((key, r), "-") for r in recordings) + " |"
-        )
+    grid = [(key, [cells.get((key, r)) for r in recordings]) for key in keys]
+    footer = []
     if name in ("errors", "rpe"):
         how = {r["recording"]: r["alignment"] for r in rows if "alignment" in r}
         if how:
-            lines += [
+            footer = [
                 "",
                 "Alignment to ground truth (evo): "
                 + ", ".join(
@@ -94,36 +126,27 @@ def write_table(rows: list[dict], name: str, out: Path) -> str:
                     for rec, a in how.items()
                 ),
             ]
-    text = "\n".join(lines) + "\n"
-    (out / f"{name}.md").write_text(text)
-    with open(out / f"{name}.csv", "w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(["method", *recordings])
-        for key in keys:
-            writer.writerow([key, *(cells.get((key, r), "") for r in recordings)])
-    return text
+    return write_grid(
+        out, name, title, "Combination", recordings, grid,
+        md_cell=lambda v: "-" if v is None else v,
+        csv_cell=lambda v: "" if v is None else v,
+        footer=footer,
+        csv_corner="method",
+    )
 
 
 def write_repeatability(results: list[dict], out: Path) -> str:
     """Repeatability (3 px) per model/image kind x recording, Markdown + CSV."""
     recordings = [r["recording"] for r in results]
     keys = list(dict.fromkeys(k for r in results for k in r["repeatability"]))
-    lines = [
-        "**3 px repeatability (detector on each image kind, consecutive frames)**",
-        "",
-        "| model/image | " + " | ".join(recordings) + " |",
-        "|---|" + "---|" * len(recordings),
-    ]
-    with open(out / "repeatability.csv", "w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(["model/image", *recordings])
-        for key in keys:
-            values = [r["repeatability"].get(key) for r in results]
-            lines.append(f"| {key} | " + " | ".join(_fmt(v) for v in values) + " |")
-            writer.writerow([key, *("" if v is None else f"{v:.4f}" for v in values)])
-    text = "\n".join(lines) + "\n"
-    (out / "repeatability.md").write_text(text)
-    return text
+    grid = [(key, [r["repeatability"].get(key) for r in results]) for key in keys]
+    return write_grid(
+        out, "repeatability",
+        "3 px repeatability (detector on each image kind, consecutive frames)",
+        "model/image", recordings, grid,
+        md_cell=_fmt,
+        csv_cell=lambda v: "" if v is None else f"{v:.4f}",
+    )
 
 
 def leaderboard(results: list[dict], out: Path) -> str:
