@@ -37,3 +37,14 @@ def _isolated_home(tmp_path_factory):
     yield
     if old is not None:
         os.environ["HOME"] = old
+
+
+def load_script(relative: str):
+    """Import an entry-point script (e.g. ``"train/sr.py"``) as a module, to call its cli_main."""
+    import importlib.util
+
+    path = ROOT / relative
+    spec = importlib.util.spec_from_file_location(f"{path.parent.name}_{path.stem}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

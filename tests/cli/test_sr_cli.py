@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import signal
 import subprocess
@@ -18,16 +17,14 @@ from lightning.pytorch.callbacks import Callback
 from lidarenh.checkpoint import read_checkpoint
 from lidarenh.models.carn import CARN, CARNM
 from lidarenh.models.tiled import upsample_wrapped
+from tests.conftest import load_script
 
 ROOT = Path(__file__).resolve().parents[2]
 CITY_PCAP = "ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap"
 
 
 def load_train_sr():
-    spec = importlib.util.spec_from_file_location("train_sr", ROOT / "train" / "sr.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("train/sr.py")
 
 
 @pytest.fixture(scope="module")
@@ -216,9 +213,7 @@ def test_upsample_bad_input_exit_2(trained_ckpt, tmp_path, data_path, capsys):
 
 @pytest.mark.slow
 def test_sr_quality_reports_sr_bicubic_nearest(trained_ckpt, data_path, capsys):
-    spec = importlib.util.spec_from_file_location("sr_quality", ROOT / "eval" / "sr_quality.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_script("eval/sr_quality.py")
     assert module.main([str(trained_ckpt), f"{data_path(CITY_PCAP)}:2"]) == 0
     rows = [line.split() for line in capsys.readouterr().out.splitlines() if "bicubic" in line]
     # bicubic on the held-out city scan: the number the README's quality claim is against

@@ -7,14 +7,13 @@ frozen encoder, colour pairs and the `lidarenh colorize` command.
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import pytest
 import torch
 
 from lidarenh.errors import LidarEnhError
-from tests.conftest import ROOT, shared_path
+from tests.conftest import load_script, shared_path
 
 LAB = "ouster/OS-0-128_v3.0.1_1024x10_20241017_141645.osf"
 CITY = "ouster/OS-1-128_v2.3.0_1024x10_lb_n3.osf"
@@ -22,10 +21,7 @@ HOLDOUT = "[OS-1-128_v2.3.0_1024x10_lb_n3:2, OS-0-128_v3.0.1_1024x10_20241017_14
 
 
 def _cli_main():
-    spec = importlib.util.spec_from_file_location("train_colorize", ROOT / "train" / "colorize.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.cli_main
+    return load_script("train/colorize.py").cli_main
 
 
 @pytest.fixture(scope="module")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -10,17 +9,14 @@ import numpy as np
 import pytest
 import torch
 
-from tests.conftest import shared_path
+from tests.conftest import load_script, shared_path
 
 ROOT = Path(__file__).resolve().parents[2]
 PCAP = "ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap"
 
 
 def _cli():
-    spec = importlib.util.spec_from_file_location("eval_odometry", ROOT / "eval" / "odometry.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.cli_main
+    return load_script("eval/odometry.py").cli_main
 
 
 @pytest.mark.slow
