@@ -108,6 +108,8 @@ class ColourDataModule(LidarImageDataModule):
         multiple: full validation scans are trimmed to this (row, column) multiple.
         min_crop_valid: valid fraction a training crop should reach (redrawn up to 10 times);
             the OS0 lab scans are ~75 % empty, so mostly-empty crops would dominate them.
+        source_weights: training draws per scan of a named recording (see
+            :class:`LidarImageDataModule`).
         Others: see :class:`LidarImageDataModule` (channel, scale, degradation are unused).
     """
 
@@ -126,12 +128,13 @@ class ColourDataModule(LidarImageDataModule):
         crops_per_scan: int = 8,
         multiple: tuple[int, int] = (1, 1),
         min_crop_valid: float = 0.3,
+        source_weights: dict[str, int] | None = None,
     ) -> None:
         super().__init__(
             sources=sources, channel="range", scale=2, degradation="area", crop=crop,
             batch_size=batch_size, num_workers=num_workers, holdout=holdout,
             val_fraction=val_fraction, store_dir=store_dir, simulate=simulate, flip=flip,
-            crops_per_scan=crops_per_scan,
+            crops_per_scan=crops_per_scan, source_weights=source_weights,
         )
         self.spec = spec
         self.multiple = (int(multiple[0]), int(multiple[1]))
@@ -150,9 +153,13 @@ class ColourDataModule(LidarImageDataModule):
 
     @property
     def mean_chroma(self) -> torch.Tensor:
-        """(2,) float32 mean chroma over the valid pixels of every training scan (after setup)."""
+        """(2,) float32 mean chroma over the valid pixels of every training scan (after setup).
+
+        Each scan counts once: `source_weights` changes how often a scan is drawn, not the
+        baseline.
+        """
         if self._mean_chroma is None:
-            data = ColourPairs(self.stores, self.scans("train"), self.spec)
+            data = ColourPairs(self.stores, list(dict.fromkeys(self.scans("train"))), self.spec)
             total, count = torch.zeros(2, dtype=torch.float64), 0
             for s, ref in data.scans:
                 pc = data.target(s, ref)

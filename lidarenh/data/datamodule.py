@@ -12,7 +12,7 @@ import lightning as L
 from torch.utils.data import DataLoader, Dataset
 
 from lidarenh.data.datasets import SRPairs
-from lidarenh.data.split import assign_split, parse_holdout
+from lidarenh.data.split import assign_split, check_names, parse_holdout
 from lidarenh.data.store import MANIFEST, PreparedStore, ScanRef, prepare_store
 from lidarenh.errors import ConfigError
 from lidarenh.io.frame import CHANNELS
@@ -64,6 +64,10 @@ class LidarImageDataModule(L.LightningDataModule):
             by default such a recording is an error naming the file and the channel.
         val_batch_size: full scans per validation batch (default `batch_size`); always 1
             when validation recordings differ in size.
+        source_weights: recording name (as in `holdout`) -> how many times each of its
+            training scans is drawn per epoch relative to the others (default 1), e.g.
+            ``{"os0-128-lab-2scans": 4}`` so that one real scan is not outweighed by many
+            simulated ones. Validation scans are never repeated.
     """
 
     def __init__(
@@ -83,6 +87,7 @@ class LidarImageDataModule(L.LightningDataModule):
         crops_per_scan: int = 8,
         skip_missing_channel: bool = False,
         val_batch_size: int | None = None,
+        source_weights: dict[str, int] | None = None,
     ) -> None:
         super().__init__()
         self.save_hyperparameters()
@@ -106,6 +111,12 @@ class LidarImageDataModule(L.LightningDataModule):
         self.crops_per_scan = crops_per_scan
         self.skip_missing_channel = skip_missing_channel
         self.val_batch_size = val_batch_size
+        self.source_weights = {str(k): int(v) for k, v in (source_weights or {}).items()}
+        for name, weight in self.source_weights.items():
+            if weight < 1:
+                raise ConfigError(
+                    f"source_weights {name!r}: expected a whole number >= 1, found {weight}"
+                )
         self.stores: list[PreparedStore] = []
         self._splits: dict[str, list[tuple[int, ScanRef]]] = {}
 
@@ -181,6 +192,7 @@ class LidarImageDataModule(L.LightningDataModule):
         labels = assign_split(
             [(r.names, r.shape[0]) for _, r in recs], self.holdout, self.val_fraction
         )
+        check_names(self.source_weights, [r.names for _, r in recs], "source_weights")
         self._splits = {"train": [], "val": []}
         for (s, rec), rec_labels in zip(recs, labels, strict=True):
             lacking = [c for c in self.required_channels() if c not in rec.channels]
@@ -189,9 +201,12 @@ class LidarImageDataModule(L.LightningDataModule):
                     f"{rec.source}: left out, it lacks {', '.join(lacking)}", stacklevel=2
                 )
                 continue
+            weight = max([self.source_weights[n] for n in rec.names if n in self.source_weights],
+                         default=1)
             for i, label in enumerate(rec_labels):
                 if i not in rec.empty:
-                    self._splits[label].append((s, ScanRef(rec.id, i)))
+                    copies = weight if label == "train" else 1
+                    self._splits[label].extend([(s, ScanRef(rec.id, i))] * copies)
 
     def required_channels(self) -> list[str]:
         """Channels every recording must have for :meth:`make_dataset`'s samples."""

@@ -65,13 +65,16 @@ def _index(name: object, value: object) -> int:
         raise ConfigError(f"hold-out {name}: scan index {value!r} is not an integer") from None
 
 
-def check_names(holdout: Holdout, recordings: Sequence[Iterable[str]]) -> None:
-    """Raise ConfigError when a hold-out names none of the `recordings` (each a set of names)."""
+def check_names(
+    holdout: Holdout | dict, recordings: Sequence[Iterable[str]], what: str = "hold-out"
+) -> None:
+    """Raise ConfigError when a key of `holdout` (or of another mapping keyed by recording
+    name, `what` in the message) names none of the `recordings` (each a set of names)."""
     named = [set(names) for names in recordings]
     known = sorted({name for names in named for name in names})
     for name in holdout:
         if not any(name in names for names in named):
-            raise ConfigError(f"hold-out {name!r} names no recording; known: {', '.join(known)}")
+            raise ConfigError(f"{what} {name!r} names no recording; known: {', '.join(known)}")
 
 
 def assign_split(

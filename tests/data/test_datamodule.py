@@ -166,3 +166,25 @@ def test_simulated_sequence_on_a_fresh_machine(tmp_path, monkeypatch):
     again.prepare_data()
     assert again.store_dir == dm.store_dir
     assert (dm.store_dir / "store" / "manifest.json").stat().st_mtime_ns == stamp
+
+
+def test_source_weights_repeat_training_scans_only(store):
+    dm = LidarImageDataModule(
+        [str(store)], crop=(16, 128), batch_size=4, num_workers=0, holdout=["a.bag:3"],
+        val_fraction=0.0, crops_per_scan=1, source_weights={"b.bag": 3},
+    )
+    dm.setup("fit")
+    train = dm.scans("train")
+    counts = {ref: train.count((s, ref)) for s, ref in set(train)}
+    assert counts == {ScanRef("00-a", 0): 1, ScanRef("00-a", 1): 1, ScanRef("00-a", 2): 1,
+                      ScanRef("01-b", 0): 3, ScanRef("01-b", 1): 3}
+    assert dm.scans("val") == [(0, ScanRef("00-a", 3))]  # held-out scans are not repeated
+    assert len(dm.train_dataloader().dataset) == 9
+
+
+def test_source_weights_name_a_recording(store):
+    dm = LidarImageDataModule([str(store)], source_weights={"c.bag": 2})
+    with pytest.raises(ConfigError, match="source_weights 'c.bag' names no recording"):
+        dm.setup("fit")
+    with pytest.raises(ConfigError, match="expected a whole number >= 1"):
+        LidarImageDataModule([str(store)], source_weights={"b.bag": 0})
