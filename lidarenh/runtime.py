@@ -173,8 +173,8 @@ def _denormalize(y: np.ndarray, norm: dict) -> np.ndarray:
 class ExportedSuperResolver:
     """An exported SR model with the call signature of enhance.SuperResolver."""
 
-    def __init__(self, folder: str | Path):
-        self.model = ExportedModel(folder)
+    def __init__(self, folder: str | Path, threads: int | None = None):
+        self.model = ExportedModel(folder, threads)
         if self.model.kind != "sr":
             raise fail(folder, "an exported 'sr' model", f"a {self.model.kind!r} model")
         self.info = self.model.card
@@ -195,8 +195,8 @@ class ExportedSuperResolver:
 class ExportedColorizer:
     """An exported colorization model with the call signature of enhance.ColorizerModel."""
 
-    def __init__(self, folder: str | Path):
-        self.model = ExportedModel(folder)
+    def __init__(self, folder: str | Path, threads: int | None = None):
+        self.model = ExportedModel(folder, threads)
         if self.model.kind != "colorize":
             raise fail(folder, "an exported 'colorize' model", f"a {self.model.kind!r} model")
         self.info = self.model.card
@@ -210,11 +210,14 @@ class ExportedColorizer:
         return out
 
 
-def load_exported(folder: str | Path) -> ExportedSuperResolver | ExportedColorizer:
-    """The runtime model of an exported folder, by the kind its card states."""
+def load_exported(
+    folder: str | Path, threads: int | None = None
+) -> ExportedSuperResolver | ExportedColorizer:
+    """The runtime model of an exported folder, by the kind its card states (`threads`: see
+    :class:`Backend`)."""
     kind = read_card(folder)["kind"]
     if kind == "sr":
-        return ExportedSuperResolver(folder)
+        return ExportedSuperResolver(folder, threads)
     if kind == "colorize":
-        return ExportedColorizer(folder)
+        return ExportedColorizer(folder, threads)
     raise fail(folder, "an exported 'sr' or 'colorize' model", f"a {kind!r} model")

@@ -76,7 +76,7 @@ def evaluate_odometry(
         combo_list = load_combos(combos or DEFAULT_COMBOS)
     priors = [PriorWork.parse(p) for p in prior_work]
     # loaded here, so a checkpoint of the wrong kind stops the run (exit 2) before any work
-    enhancers = [(model.name, build_enhancer(model, sampling)) for model in models]
+    enhancers = [(model.name, build_enhancer(model, sampling, threads=1)) for model in models]
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
     _write_config(
@@ -101,7 +101,7 @@ def evaluate_odometry(
 def _evaluate_one(args: tuple) -> dict:
     """Worker: load the model sets, then score one recording."""
     spec, models, combos, baselines, priors, sampling, odometry, out_dir, position = args
-    enhancers = [(model.name, build_enhancer(model, sampling)) for model in models]
+    enhancers = [(model.name, build_enhancer(model, sampling, threads=1)) for model in models]
     return evaluate_recording(
         spec, enhancers, combos, baselines, priors, sampling, odometry, out_dir, position
     )

@@ -39,12 +39,16 @@ class RecordingSpec:
 
 @dataclass
 class ModelSpec:
-    """A set of enhancement checkpoints scored together.
+    """A set of enhancement models scored together.
+
+    Each model is a training checkpoint (a ``.ckpt`` file, run with torch) or a folder written
+    by ``lidarenh export`` (ONNX / TorchScript with its model.json, run without training code).
 
     Attributes:
         name: row-group name in the tables and the leaderboard.
-        sr: SR checkpoints; each one super-resolves the channel it was trained on.
-        colorizer: colorization checkpoint, or None.
+        sr: SR checkpoints or exported folders; each super-resolves the channel it was
+            trained on.
+        colorizer: colorization checkpoint or exported folder, or None.
     """
 
     name: str = "native"
@@ -79,11 +83,27 @@ class OdometrySettings:
         return self.voxel_size if self.voxel_size else self.max_range / 100.0
 
 
-def build_enhancer(model: ModelSpec, sampling: SamplingSettings) -> Enhancer:
-    """Load a model set's checkpoints (wrong kind / unreadable -> LidarEnhError)."""
+def _load(path: str, kind: str, threads: int | None):
+    """A checkpoint file or an exported folder of `kind` ("sr" / "colorize") as a model."""
+    if Path(path).is_dir():
+        from lidarenh.errors import fail
+        from lidarenh.runtime import load_exported, read_card
+
+        found = read_card(path)["kind"]
+        if found != kind:
+            raise fail(path, f"an exported {kind!r} model", f"a {found!r} model")
+        return load_exported(path, threads)
+    return load_super_resolver(path) if kind == "sr" else load_colorizer(path)
+
+
+def build_enhancer(
+    model: ModelSpec, sampling: SamplingSettings, threads: int | None = None
+) -> Enhancer:
+    """Load a model set's checkpoints or exported folders (wrong kind / unreadable ->
+    LidarEnhError). `threads`: onnxruntime threads of exported ONNX models (None = all)."""
     resolvers = {}
     for path in model.sr:
-        sr = load_super_resolver(path)
+        sr = _load(path, "sr", threads)
         resolvers[sr.channel] = sr
-    colorizer = load_colorizer(model.colorizer) if model.colorizer else None
+    colorizer = _load(model.colorizer, "colorize", threads) if model.colorizer else None
     return Enhancer(resolvers, colorizer, sampling.signal_channel, dict(sampling.preprocess))
