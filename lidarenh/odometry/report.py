@@ -150,38 +150,59 @@ def write_repeatability(results: list[dict], out: Path) -> str:
 
 
 def leaderboard(results: list[dict], out: Path) -> str:
-    """Rank model sets by the mean over recordings of their best combination's APE rmse."""
+    """Rank model sets by their best combination's APE rmse relative to the voxel baseline.
+
+    Recordings differ in scale (a 3-scan mocap room against kilometres of road), so a plain
+    mean of rmse in metres is decided by the largest recording. Each recording's best-combo
+    rmse is divided by the voxel baseline's rmse on the same recording (raw's when voxel was
+    not run); the geometric mean of these ratios over recordings ranks the model sets
+    (< 1: keypoint sampling beats the voxel baseline). Metres are shown beside it.
+    """
     by_model: dict[str, list[float]] = {}
+    ratios: dict[str, list[float]] = {}
     mean_combo: dict[str, list[float]] = {}
     for res in results:
         best: dict[str, float] = {}
+        reference = {}
         for row in res["rows"]:
-            if row["group"] != "combo" or "ape_trans_rmse" not in row:
+            if "ape_trans_rmse" not in row:
                 continue
-            best[row["model"]] = min(best.get(row["model"], math.inf), row["ape_trans_rmse"])
-            mean_combo.setdefault(row["model"], []).append(row["ape_trans_rmse"])
+            if row["group"] == "baseline":
+                reference[row["method"]] = row["ape_trans_rmse"]
+            elif row["group"] == "combo":
+                best[row["model"]] = min(best.get(row["model"], math.inf), row["ape_trans_rmse"])
+                mean_combo.setdefault(row["model"], []).append(row["ape_trans_rmse"])
+        ref = reference.get("voxel", reference.get("raw"))
         for model, value in best.items():
             by_model.setdefault(model, []).append(value)
+            if ref:
+                ratios.setdefault(model, []).append(value / ref)
+
+    def score(model: str) -> float:
+        r = ratios.get(model)
+        return float(np.exp(np.mean(np.log(np.maximum(r, 1e-12))))) if r else math.inf
+
     rep: dict[str, list[float]] = {}
     for res in results:
         for key, value in res["repeatability"].items():
             rep.setdefault(key.split("/")[0], []).append(value)
-    ranked = sorted(by_model, key=lambda m: np.mean(by_model[m]))
+    ranked = sorted(by_model, key=lambda m: (score(m), np.mean(by_model[m])))
     lines = [
         "**Leaderboard of model sets** (lower is better)",
         "",
-        "| rank | model set | best-combo APE rmse (m, mean over recordings) | "
-        "all-combo APE rmse (m) | repeatability |",
-        "|---|---|---|---|---|",
+        "| rank | model set | best-combo rmse / baseline rmse (geometric mean over "
+        "recordings) | best-combo APE rmse (m, mean) | all-combo APE rmse (m, mean) | "
+        "repeatability |",
+        "|---|---|---|---|---|---|",
     ]
     for i, model in enumerate(ranked, 1):
         lines.append(
-            f"| {i} | {model} | {np.mean(by_model[model]):.3f} | "
-            f"{np.mean(mean_combo[model]):.3f} | "
+            f"| {i} | {model} | {_fmt(score(model) if model in ratios else None)} | "
+            f"{np.mean(by_model[model]):.3f} | {np.mean(mean_combo[model]):.3f} | "
             f"{_fmt(float(np.nanmean(rep[model])) if model in rep else None)} |"
         )
     if not ranked:
-        lines.append("| - | no recording with ground truth | - | - | - |")
+        lines.append("| - | no recording with ground truth | - | - | - | - |")
     text = "\n".join(lines) + "\n"
     (out / "leaderboard.md").write_text(text)
     return text
