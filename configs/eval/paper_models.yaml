@@ -1,15 +1,21 @@
-# The big run with SR + colorization checkpoints (every combination the channels allow):
+# The big run with SR + colorization models (every combination the channels allow):
 #   python eval/odometry.py --config configs/eval/paper.yaml --config configs/eval/paper_models.yaml
-# CPU inference of SR (2x) + colorization costs ~12 s per 128 x 1024 frame on one core, so the
-# simulated sequences are cut to 30 scans here; paper.yaml alone runs all 120 without models.
+# The models are `lidarenh export` folders (ONNX, one thread per worker: ~2.5x faster than the
+# eager checkpoints on CPU); checkpoint paths (.ckpt) work the same. They come from
+#   python train/sr.py fit --config configs/trainer/default.yaml --config configs/sr/carn_x2_range.yaml
+#   python train/sr.py fit --config configs/trainer/default.yaml --config configs/sr/carn_x2_signal.yaml
+#   python train/colorize.py fit --config configs/trainer/default.yaml --config configs/colorize/deoldify_small.yaml
+#   lidarenh export CKPT --format onnx --out checkpoints/exported/NAME
+# SR (2x) + colorization of one 128 x 1024 frame costs ~8 s on one CPU core, so the two
+# simulated sequences of 120 scans take ~40 min with workers: 2.
 recordings:
-  - {path: outputs/sim/hall, name: hall, max_scans: 30}
-  - {path: outputs/sim/corridor, name: corridor, max_scans: 30}
+  - {path: outputs/sim/hall, name: hall}
+  - {path: outputs/sim/corridor, name: corridor}
   - {path: ../shared/data/bags/os1-128-city-3scans.bag, name: city}
   - {path: ../shared/data/spinning/hilti, name: hilti}
   - {path: ../shared/data/spinning/nuscenes, name: nuscenes}
 out: results/odometry/paper_models
 models:
   - name: carn+deoldify
-    sr: [checkpoints/downstream/sr_range.ckpt, checkpoints/downstream/sr_signal.ckpt]
-    colorizer: checkpoints/downstream/colorize.ckpt
+    sr: [checkpoints/exported/sr_range, checkpoints/exported/sr_signal]
+    colorizer: checkpoints/exported/colorize_deoldify_small
