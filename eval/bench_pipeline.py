@@ -2,12 +2,13 @@
 
     python eval/bench_pipeline.py ../shared/data/ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap
     python eval/bench_pipeline.py /tmp/corridor --scans 30 --combo rng,sig --detector orb \
-        [--sr ckpt ...] [--colorizer ckpt]
+        [--sr ckpt_or_exported_folder ...] [--colorizer ckpt_or_exported_folder]
 
-Stages (ms per frame, one thread): preprocess (gamma / CLAHE), enhance (SR, colorization; only
-with checkpoints), detect, match (MNN), register (KISS-ICP on the sampled points, its
-voxelization off). Baselines measured in the same run on the same frames: KISS-ICP as shipped
-on all points (raw) and on the voxel sample (voxel). Printed as ms and as ratios to each.
+Stages (ms per frame, one thread, for torch and onnxruntime alike): preprocess (gamma /
+CLAHE), enhance (SR, colorization; only with models), detect, match (MNN), register (KISS-ICP
+on the sampled points, its voxelization off). Baselines measured in the same run on the same
+frames: KISS-ICP as shipped on all points (raw) and on the voxel sample (voxel). Printed as ms
+and as ratios to each.
 """
 
 from __future__ import annotations
@@ -55,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
         sampling = SamplingSettings(
             args.detector, args.max_keypoints, args.weights, signal_channel=args.signal_channel
         )
-        enhancer = build_enhancer(ModelSpec("bench", args.sr, args.colorizer), sampling)
+        enhancer = build_enhancer(ModelSpec("bench", args.sr, args.colorizer), sampling, threads=1)
         detector = make_detector(
             args.detector, max_keypoints=args.max_keypoints, weights=args.weights
         )
