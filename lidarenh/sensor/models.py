@@ -15,10 +15,14 @@ import numpy as np
 
 from lidarenh.errors import LidarEnhError
 from lidarenh.sensor.geometry import SensorGeometry
-from lidarenh.sensor.metadata import shifts_from_azimuth
+from lidarenh.sensor.metadata import DEFAULT_BEAM_ORIGIN_MM, shifts_from_azimuth
 
-# family -> (vertical field of view in degrees, lidar origin to beam origin in mm)
-FAMILIES = {"os0": (90.0, 27.67), "os1": (45.0, 15.806), "os2": (22.5, 13.762)}
+# family -> (vertical field of view in degrees, lidar origin to beam origin in mm); the beam
+# origins are the product-line defaults that metadata parsing also falls back to
+FAMILIES = {
+    f"os{n}": (fov, DEFAULT_BEAM_ORIGIN_MM[f"OS-{n}"])
+    for n, fov in ((0, 90.0), (1, 45.0), (2, 22.5))
+}
 BEAMS = (32, 64, 128)
 COLUMNS = (512, 1024, 2048)
 # Beam azimuth offsets (deg) repeating every 4 rows; larger spacing on fewer beams.
