@@ -65,3 +65,19 @@ def test_range_is_gamma_of_scaled_range(lab_frame):
     assert (out[~lab_frame.valid] == 0).all()
     assert np.array_equal(out, gamma_correct(to_uint8(lab_frame.range), 2.0))
     assert np.array_equal(paper_preprocess(lab_frame.range, "range", gamma=2.0), out)
+
+
+def test_paper_preprocessing_imports_neither_torch_nor_kornia():
+    import subprocess
+    import sys
+
+    from tests.conftest import ROOT
+
+    code = ("import sys, lidarenh.preprocess.paper; "
+            "print(sorted(m for m in ('torch', 'kornia') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == "[]"
+    from lidarenh.preprocess import ChannelNorm, pseudo_colour  # the package names still work
+
+    assert callable(pseudo_colour) and ChannelNorm.for_channel("range").scale == 100.0
