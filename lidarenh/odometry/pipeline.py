@@ -142,8 +142,10 @@ def sample_recording(
                 xyz, t = points_of(frame, sample.indices)
                 run.clouds.append((xyz, _times(frame, t)))
                 run.points.append(len(sample.indices))
-                # this frame's images (shared by all methods) + detect/match of its own kinds
-                run.seconds += (t1 - t0) + sum(sampler.seconds.get(k, 0.0) for k in sample.counts)
+                # making this method's images (not the other methods') + detect/match of them
+                run.seconds += enhancer.cost(sample.counts) + sum(
+                    sampler.seconds.get(k, 0.0) for k in sample.counts
+                )
                 for kind, n in sample.counts.items():
                     run.counts[kind] += n
             if pose is not None and name in prev:

@@ -63,7 +63,7 @@ TABLES = {
         ),
     ),
     "time": (
-        "ms per frame (images + detect/match of its kinds + registration)",
+        "ms per frame (making its images + detecting and matching on them + registration)",
         lambda r: f"{r['ms_per_frame_sampling'] + r['ms_per_frame_register']:.1f}",
     ),
 }

@@ -17,6 +17,7 @@ validity), so no keypoint is placed on empty sky by the enhancement.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -108,6 +109,9 @@ class Enhancer:
     colorizer: ColorizerModel | None = None
     signal_channel: str = "signal"
     preprocess: dict = field(default_factory=dict)
+    # image -> seconds the latest call spent making it (a base image: SR + preprocessing; a
+    # colour image: the colorizer on its base); see cost()
+    seconds: dict[str, float] = field(default_factory=dict, repr=False, compare=False)
 
     def available(self, frame: LidarFrame) -> set[str]:
         """Image kinds this enhancer can make for `frame`."""
@@ -139,16 +143,33 @@ class Enhancer:
         wanted = [k for k in kinds if k in can]
         raw = {"range": frame.range, "signal": getattr(frame, self.signal_channel)}
         out: dict[str, np.ndarray] = {}
+        self.seconds = {}
         for kind in sorted(wanted, key=lambda k: IMAGE_KINDS[k][1:]):  # base images first
             channel, sr, colour = IMAGE_KINDS[kind]
-            base = f"{'rng' if channel == 'range' else 'sig'}{'_2r' if sr else ''}"
+            base = _base(kind)
             if base not in out:
+                t0 = time.perf_counter()
                 image, valid = raw[channel], frame.valid
                 if sr:
                     model = self.super_resolvers[channel]
                     image = model(image, valid)
                     valid = np.repeat(np.repeat(valid, model.scale, 0), model.scale, 1)
                 out[base] = self._prep(channel, image, valid)
+                self.seconds[base] = time.perf_counter() - t0
             if colour:
+                t0 = time.perf_counter()
                 out[kind] = self.colorizer(out[base])
+                self.seconds[kind] = time.perf_counter() - t0
         return {k: out[k] for k in wanted}
+
+    def cost(self, kinds) -> float:
+        """Seconds the latest call spent on `kinds` and the base images they are made from
+        (a method that uses rng only is not charged for the SR and colour images of others)."""
+        need = {k for kind in kinds for k in (kind, _base(kind))}
+        return sum(self.seconds.get(k, 0.0) for k in need)
+
+
+def _base(kind: str) -> str:
+    """The grey image a kind is made from (itself for grey kinds): sig_2r_c -> sig_2r."""
+    channel, sr, _ = IMAGE_KINDS[kind]
+    return f"{'rng' if channel == 'range' else 'sig'}{'_2r' if sr else ''}"
