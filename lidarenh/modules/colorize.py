@@ -28,6 +28,7 @@ lidarenh.modules.colour_metrics).
 
 from __future__ import annotations
 
+import warnings
 from collections import defaultdict
 from dataclasses import asdict, dataclass
 
@@ -220,10 +221,16 @@ class ColorizeModule(L.LightningModule):
         return opts, scheds
 
     def on_train_epoch_end(self) -> None:
-        # Manual optimisation: Lightning does not step the schedulers itself.
+        # Manual optimisation: Lightning does not step the schedulers itself. Every schedule
+        # spans all phases, so the critic's decays while the generator pretrains and torch's
+        # "scheduler.step() before optimizer.step()" warning (the critic's has not stepped
+        # yet) is expected there.
         scheds = self.lr_schedulers()
-        for sched in scheds if isinstance(scheds, list) else [scheds] if scheds else []:
-            sched.step()
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="Detected call of `lr_scheduler.step",
+                                    category=UserWarning)
+            for sched in scheds if isinstance(scheds, list) else [scheds] if scheds else []:
+                sched.step()
 
     # -- evaluation --------------------------------------------------------------------------
     def validation_step(self, batch: dict, batch_idx: int) -> None:
