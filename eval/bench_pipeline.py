@@ -110,7 +110,8 @@ def main(argv: list[str] | None = None) -> int:
 
     def kiss_ms(clouds, downsample):
         t = time.perf_counter()
-        run_kiss_icp(clouds, max_range=odo.max_range, voxel_size=odo.voxel, downsample=downsample)
+        run_kiss_icp(clouds, max_range=odo.max_range, voxel_size=odo.voxel, downsample=downsample,
+                     threads=odo.threads)
         return 1e3 * (time.perf_counter() - t) / len(clouds)
 
     register = kiss_ms(sampled, False)

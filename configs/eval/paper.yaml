@@ -24,4 +24,5 @@ odometry:
   min_range: 0.0
   voxel_size: null       # max_range / 100, as KISS-ICP
   deskew: true
+  threads: 1             # KISS-ICP threads per recording: 1 = bit-reproducible tables
 workers: 2

@@ -19,11 +19,18 @@ import numpy as np
 from lidarenh.errors import LidarEnhError
 
 
-def make_config(max_range: float, min_range: float, voxel_size: float | None, deskew: bool):
+def make_config(
+    max_range: float,
+    min_range: float,
+    voxel_size: float | None,
+    deskew: bool,
+    threads: int = 0,
+):
     """A KISSConfig from plain values; voxel size defaults to max_range / 100 as KISS-ICP's
-    ``load_config`` does (a bare KISSConfig would leave it None)."""
+    ``load_config`` does (a bare KISSConfig would leave it None). `threads`: registration
+    threads (0 = every core, as shipped)."""
     from kiss_icp.config import KISSConfig
-    from kiss_icp.config.config import DataConfig, MappingConfig
+    from kiss_icp.config.config import DataConfig, MappingConfig, RegistrationConfig
 
     if max_range <= min_range:
         raise LidarEnhError(
@@ -33,6 +40,7 @@ def make_config(max_range: float, min_range: float, voxel_size: float | None, de
     return KISSConfig(
         data=DataConfig(max_range=float(max_range), min_range=float(min_range), deskew=deskew),
         mapping=MappingConfig(voxel_size=voxel),
+        registration=RegistrationConfig(max_num_threads=int(threads)),
     )
 
 
@@ -44,6 +52,7 @@ def run_kiss_icp(
     voxel_size: float | None = None,
     downsample: bool = True,
     deskew: bool = True,
+    threads: int = 0,
 ) -> np.ndarray:
     """Register scans one after another and return the estimated sensor poses.
 
@@ -55,6 +64,11 @@ def run_kiss_icp(
         voxel_size: map voxel size in metres (None: max_range / 100).
         downsample: False disables KISS-ICP's voxelization of the input scan.
         deskew: motion-compensate scans that carry usable timestamps.
+        threads: registration threads, 0 = every core (KISS-ICP's default). With several
+            threads the order of its parallel sums varies, so poses differ between runs by
+            ~1e-15 m, which a diverging trajectory grows to metres. 1 is bit-reproducible in
+            a process whose KISS-ICP runs all use 1 (after a run on every core, TBB's pool
+            keeps varying the order), as in eval/odometry.py's worker processes.
 
     Returns:
         (M, 4, 4) float64 poses, world = first scan's frame, one per input scan.
@@ -62,9 +76,9 @@ def run_kiss_icp(
     from kiss_icp.kiss_icp import KissICP
     from kiss_icp.preprocess import get_preprocessor
 
-    config = make_config(max_range, min_range, voxel_size, deskew)
+    config = make_config(max_range, min_range, voxel_size, deskew, threads)
     odometry = KissICP(config)
-    plain = get_preprocessor(make_config(max_range, min_range, voxel_size, False))
+    plain = get_preprocessor(make_config(max_range, min_range, voxel_size, False, threads))
     skewed = odometry.preprocessor
     if not downsample:
         odometry.voxelize = lambda frame: (frame, frame)  # register and map every input point

@@ -184,6 +184,7 @@ def register(clouds, odometry: OdometrySettings, downsample: bool) -> tuple[np.n
         voxel_size=odometry.voxel,
         downsample=downsample,
         deskew=odometry.deskew,
+        threads=odometry.threads,
     )
     n = max(len(poses), 1)
     return np.asarray(poses), (time.perf_counter() - t0) / n

@@ -71,12 +71,17 @@ class SamplingSettings:
 
 @dataclass
 class OdometrySettings:
-    """KISS-ICP settings shared by every method (None voxel size = max_range / 100, as KISS)."""
+    """KISS-ICP settings shared by every method (None voxel size = max_range / 100, as KISS).
+
+    `threads`: KISS-ICP registration threads per recording; 1 (default) makes every table
+    bit-reproducible (recordings already run in parallel processes), 0 = every core.
+    """
 
     max_range: float = 100.0
     min_range: float = 0.0
     voxel_size: float | None = None
     deskew: bool = True
+    threads: int = 1
 
     @property
     def voxel(self) -> float:

@@ -67,3 +67,31 @@ def test_bad_inputs_are_one_sentence(lab):
         run_kiss_icp([(p, t[:-1])])
     with pytest.raises(LidarEnhError, match="max_range > min_range"):
         run_kiss_icp([(p, t)], max_range=1.0, min_range=2.0)
+
+
+def test_one_registration_thread_is_bit_reproducible():
+    """What eval/odometry.py's worker processes do: every registration at one thread gives
+    the same poses to the bit. (In a process whose TBB pool already ran KISS-ICP on every
+    core, later one-thread runs still differ by ~1e-16, so this runs in a fresh process.)"""
+    import subprocess
+    import sys
+
+    from lidarenh.odometry.kiss import make_config
+    from tests.conftest import ROOT
+
+    assert make_config(50.0, 0.0, None, True, threads=1).registration.max_num_threads == 1
+    code = """
+import numpy as np
+from lidarenh.odometry.kiss import run_kiss_icp
+from lidarenh.sim.stream import simulate_scans
+clouds = []
+for _, scan, _ in simulate_scans("lab-easy", 8, columns=512, workers=1):
+    valid = scan.range_mm > 0
+    t = scan.t_ns.astype(np.float64) * 1e-9
+    clouds.append((scan.xyz[valid][::60].astype(np.float64), t[valid][::60]))
+runs = [run_kiss_icp(clouds, max_range=50.0, downsample=False, threads=1) for _ in range(3)]
+print(all(np.array_equal(r, runs[0]) for r in runs), np.isfinite(runs[0]).all())
+"""
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.split() == ["True", "True"]
