@@ -149,8 +149,22 @@ def write_repeatability(results: list[dict], out: Path) -> str:
     )
 
 
+NATIVE = "native images (no model)"
+
+
+def _enhanced(kinds) -> bool:
+    """Whether any of these image kinds comes from an SR or colorization model."""
+    from lidarenh.sampling.combos import IMAGE_KINDS
+
+    return any(IMAGE_KINDS[k][1] or IMAGE_KINDS[k][2] for k in kinds if k in IMAGE_KINDS)
+
+
 def leaderboard(results: list[dict], out: Path) -> str:
     """Rank model sets by their best combination's APE rmse relative to the voxel baseline.
+
+    A model set is scored on the combinations that use its models; combinations of native
+    images only (run once, whatever the model sets) form their own row, ``native images (no
+    model)``, so that a model set is not credited with, or blamed for, images it did not make.
 
     Recordings differ in scale (a 3-scan mocap room against kilometres of road), so a plain
     mean of rmse in metres is decided by the largest recording. Each recording's best-combo
@@ -170,8 +184,9 @@ def leaderboard(results: list[dict], out: Path) -> str:
             if row["group"] == "baseline":
                 reference[row["method"]] = row["ape_trans_rmse"]
             elif row["group"] == "combo":
-                best[row["model"]] = min(best.get(row["model"], math.inf), row["ape_trans_rmse"])
-                mean_combo.setdefault(row["model"], []).append(row["ape_trans_rmse"])
+                model = row["model"] if _enhanced(row.get("points_per_kind", {})) else NATIVE
+                best[model] = min(best.get(model, math.inf), row["ape_trans_rmse"])
+                mean_combo.setdefault(model, []).append(row["ape_trans_rmse"])
         ref = reference.get("voxel", reference.get("raw"))
         for model, value in best.items():
             by_model.setdefault(model, []).append(value)
@@ -185,14 +200,16 @@ def leaderboard(results: list[dict], out: Path) -> str:
     rep: dict[str, list[float]] = {}
     for res in results:
         for key, value in res["repeatability"].items():
-            rep.setdefault(key.split("/")[0], []).append(value)
+            model, _, kind = key.partition("/")
+            rep.setdefault(model if _enhanced([kind]) else NATIVE, []).append(value)
     ranked = sorted(by_model, key=lambda m: (score(m), np.mean(by_model[m])))
     lines = [
-        "**Leaderboard of model sets** (lower is better)",
+        "**Leaderboard of model sets** (lower is better; each is scored on the combinations "
+        "that use its models)",
         "",
         "| rank | model set | best-combo rmse / baseline rmse (geometric mean over "
         "recordings) | best-combo APE rmse (m, mean) | all-combo APE rmse (m, mean) | "
-        "repeatability |",
+        "repeatability of its images |",
         "|---|---|---|---|---|---|",
     ]
     for i, model in enumerate(ranked, 1):
