@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lidarenh.sampling.combos import IMAGE_KINDS
+
 GROUP_ORDER = {"combo": 0, "baseline": 1, "prior": 2}
 
 
@@ -154,8 +156,6 @@ NATIVE = "native images (no model)"
 
 def _enhanced(kinds) -> bool:
     """Whether any of these image kinds comes from an SR or colorization model."""
-    from lidarenh.sampling.combos import IMAGE_KINDS
-
     return any(IMAGE_KINDS[k][1] or IMAGE_KINDS[k][2] for k in kinds if k in IMAGE_KINDS)
 
 

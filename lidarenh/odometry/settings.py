@@ -90,14 +90,10 @@ class OdometrySettings:
 
 def _load(path: str, kind: str, threads: int | None):
     """A checkpoint file or an exported folder of `kind` ("sr" / "colorize") as a model."""
-    if Path(path).is_dir():
-        from lidarenh.errors import fail
-        from lidarenh.runtime import load_exported, read_card
+    if Path(path).is_dir():  # these check the kind on the card themselves
+        from lidarenh.runtime import ExportedColorizer, ExportedSuperResolver
 
-        found = read_card(path)["kind"]
-        if found != kind:
-            raise fail(path, f"an exported {kind!r} model", f"a {found!r} model")
-        return load_exported(path, threads)
+        return (ExportedSuperResolver if kind == "sr" else ExportedColorizer)(path, threads)
     return load_super_resolver(path) if kind == "sr" else load_colorizer(path)
 
 
