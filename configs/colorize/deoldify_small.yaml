@@ -9,7 +9,7 @@
 #   python eval/colorize_holdout.py checkpoints/colorize/deoldify_small/checkpoints/last.ckpt \
 #       ../shared/data/bags/os1-128-city-3scans.bag:2 ../shared/data/bags/os0-128-lab-2scans:1
 trainer:
-  max_epochs: 16            # = the sum of model.phases epochs (~24 min on 2 CPU cores)
+  max_epochs: 16            # = the sum of model.phases epochs (~12 min on 2 CPU cores)
   log_every_n_steps: 10
   logger:
     class_path: lightning.pytorch.loggers.TensorBoardLogger
