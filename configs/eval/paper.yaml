@@ -7,7 +7,8 @@
 recordings:
   - {path: outputs/sim/hall, name: hall}
   - {path: outputs/sim/corridor, name: corridor}
-  - {path: ../shared/data/bags/os1-128-city-3scans.bag, name: city}   # 3 scans, its mocap poses
+  # 3 scans, its mocap poses; the low-bandwidth profile has no signal: reflectivity stands in
+  - {path: ../shared/data/bags/os1-128-city-3scans.bag, name: city, signal_channel: reflectivity}
   - {path: ../shared/data/spinning/hilti, name: hilti}                 # range only
   - {path: ../shared/data/spinning/nuscenes, name: nuscenes}           # range only, 2 Hz
 out: results/odometry/paper

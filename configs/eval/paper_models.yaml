@@ -12,7 +12,9 @@
 recordings:
   - {path: outputs/sim/hall, name: hall}
   - {path: outputs/sim/corridor, name: corridor}
-  - {path: ../shared/data/bags/os1-128-city-3scans.bag, name: city}
+  # reflectivity as the signal image: the colorizer saw city scans 0 and 1 (its L there is
+  # reflectivity too); the signal SR model was trained on signal, never on reflectivity
+  - {path: ../shared/data/bags/os1-128-city-3scans.bag, name: city, signal_channel: reflectivity}
   - {path: ../shared/data/spinning/hilti, name: hilti}
   - {path: ../shared/data/spinning/nuscenes, name: nuscenes}
 out: results/odometry/paper_models

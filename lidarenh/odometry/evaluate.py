@@ -67,6 +67,12 @@ def evaluate_odometry(
     odometry = odometry or OdometrySettings()
     if not recordings:
         raise ConfigError("evaluate_odometry: expected at least one recording, found none")
+    for spec in recordings:
+        if spec.signal_channel not in (None, "signal", "near_ir", "reflectivity"):
+            raise ConfigError(
+                f"{spec.path}: signal_channel: expected signal, near_ir or reflectivity, "
+                f"found {spec.signal_channel!r}"
+            )
     unknown = [b for b in baselines if b not in ("raw", "voxel")]
     if unknown:
         raise ConfigError(f"baselines: expected raw and/or voxel, found {unknown}")

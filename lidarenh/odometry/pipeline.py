@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import time
 from collections import defaultdict
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -283,6 +283,10 @@ def evaluate_recording(
         ground_truth_poses(rec, spec, [first.stamp_ns, rec[n - 1].stamp_ns])  # overlap check
         gt = rec.ground_truth
         gt_at = lambda stamp: gt.at([stamp], tolerance_s=spec.gt_tolerance_s)[0]  # noqa: E731
+    if spec.signal_channel and spec.signal_channel != enhancers[0][1].signal_channel:
+        enhancers = [(name, replace(enh, signal_channel=spec.signal_channel))
+                     for name, enh in enhancers]
+        notes.append(f"{label}: {spec.signal_channel} is the signal image (sig and its kinds)")
     for i, (name, enh) in enumerate(enhancers):
         notes += _skip_notes(label, name, enh, first, combos, prior_work, i == 0)
     frames = (rec[i] for i in range(n))

@@ -22,6 +22,9 @@ class RecordingSpec:
         ground_truth: side file with poses (TUM, KITTI, ...) overriding the recording's own.
         max_scans: evaluate only the first scans (None = all).
         gt_tolerance_s: largest gap between a scan stamp and the ground truth.
+        signal_channel: frame channel used as the paper's signal image for this recording
+            (None: ``sampling.signal_channel``), e.g. ``reflectivity`` for Ouster's
+            low-bandwidth profile, which records no signal.
         options: extra keyword arguments for open_recording (topic, layout, metadata...).
     """
 
@@ -30,6 +33,7 @@ class RecordingSpec:
     ground_truth: str | None = None
     max_scans: int | None = None
     gt_tolerance_s: float = 0.05
+    signal_channel: str | None = None
     options: dict = field(default_factory=dict)
 
     @property

@@ -112,3 +112,24 @@ def test_recording_without_ground_truth_runs_and_says_so(tmp_path, capsys):
     assert "no gt" in (out / "errors.md").read_text()
     assert (out / "lab" / "native" / "rng_sig.kitti").is_file()
     assert "no ground truth" in capsys.readouterr().out
+
+
+def test_per_recording_signal_channel(tmp_path, capsys):
+    """The city bag records no signal: `signal_channel: reflectivity` on that recording alone
+    makes its rng_sig run, while the global sampling setting stays signal."""
+    bag = shared_path("bags/os1-128-city-3scans.bag")
+    out = tmp_path / "res"
+    rc = _cli()([f"--recordings=[{{path: {bag}, name: city, signal_channel: reflectivity}}]",
+                 f"--out={out}", "--prior_work=[]", "--baselines=[voxel]"])
+    assert rc == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    rows = {r["method"]: r for r in metrics["rows"]}
+    assert {"rng_sig", "rng_only", "voxel"} <= set(rows)
+    assert rows["rng_sig"]["points_per_kind"]["sig"] > 0
+    assert any("reflectivity is the signal image" in n for n in metrics["notes"])
+    capsys.readouterr()
+    rc = _cli()([f"--recordings=[{{path: {bag}, signal_channel: intensity}}]",
+                 f"--out={tmp_path / 'bad'}"])
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "signal_channel" in err[0] and "'intensity'" in err[0], err
