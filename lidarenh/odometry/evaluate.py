@@ -19,6 +19,7 @@ from multiprocessing import get_context
 from pathlib import Path
 
 from lidarenh.errors import ConfigError
+from lidarenh.io.frame import CHANNELS
 from lidarenh.odometry.pipeline import (
     ModelSpec,
     OdometrySettings,
@@ -67,11 +68,13 @@ def evaluate_odometry(
     odometry = odometry or OdometrySettings()
     if not recordings:
         raise ConfigError("evaluate_odometry: expected at least one recording, found none")
-    for spec in recordings:
-        if spec.signal_channel not in (None, "signal", "near_ir", "reflectivity"):
+    intensity = [c for c in CHANNELS if c != "range"]
+    for where, channel in [("sampling", sampling.signal_channel)] + [
+        (spec.path, spec.signal_channel) for spec in recordings if spec.signal_channel
+    ]:
+        if channel not in intensity:
             raise ConfigError(
-                f"{spec.path}: signal_channel: expected signal, near_ir or reflectivity, "
-                f"found {spec.signal_channel!r}"
+                f"{where}: signal_channel: expected {', '.join(intensity)}, found {channel!r}"
             )
     unknown = [b for b in baselines if b not in ("raw", "voxel")]
     if unknown:

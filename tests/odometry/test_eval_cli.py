@@ -133,3 +133,9 @@ def test_per_recording_signal_channel(tmp_path, capsys):
     assert rc == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "signal_channel" in err[0] and "'intensity'" in err[0], err
+    rc = _cli()([f"--recordings=[{{path: {bag}}}]", "--sampling.signal_channel=ambient",
+                 f"--out={tmp_path / 'bad2'}"])
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].count("sampling: signal_channel") == 1, err
+    assert "'ambient'" in err[0] and not (tmp_path / "bad2" / "metrics.json").exists()
