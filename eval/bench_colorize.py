@@ -33,7 +33,7 @@ def _case(preset: str, hw: tuple[int, int], reps: int, device: str, threads: int
     import numpy as np
     import torch
 
-    from lidarenh.models.colorizer import Colorizer, remove_spectral_norm
+    from lidarenh.nets.colorizer import Colorizer, remove_spectral_norm
     from lidarenh.preprocess.paper import preprocess_signal
 
     torch.set_num_threads(threads)

@@ -29,8 +29,8 @@ def make_checkpoints(folder: Path) -> dict[str, Path]:
     import torch
 
     from lidarenh.checkpoint import inference_spec
-    from lidarenh.models.carn import CARN
-    from lidarenh.models.colorizer import Colorizer
+    from lidarenh.nets.carn import CARN
+    from lidarenh.nets.colorizer import Colorizer
     from lidarenh.preprocess.colour import resolve_spec
 
     torch.manual_seed(0)

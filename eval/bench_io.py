@@ -32,7 +32,7 @@ def plain_rosbags(path: Path, topic: str) -> int:
 
 def lidarenh_frames(path: Path) -> int:
     """Open the bag and build every LidarFrame; returns how many."""
-    from lidarenh.io.rosbag import open_bag
+    from lidarenh.io.bags.read import open_bag
 
     with open_bag(path) as rec:
         return sum(1 for _ in rec)
@@ -54,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=5, help="runs per side; the best counts")
     args = parser.parse_args(argv)
 
-    from lidarenh.io.rosbag import open_bag
+    from lidarenh.io.bags.read import open_bag
 
     with open_bag(args.bag) as rec:  # also warms imports and the page cache
         topic, scans, shape = rec.topic, len(rec), (rec.geometry.H, rec.geometry.W)

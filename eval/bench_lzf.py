@@ -1,4 +1,4 @@
-"""Benchmark: vectorised LZF decoding (lidarenh.io.lzf) against the sequential decoder.
+"""Benchmark: vectorised LZF decoding (lidarenh.io.clouds.lzf) against the sequential decoder.
 
 Decodes the point data of real PCD scans (compressed here with lzf_compress, as PCL's
 binary_compressed stores them: field by field) with both decoders in the same run and prints
@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from lidarenh.io.clouds import read_cloud
-from lidarenh.io.lzf import lzf_compress, lzf_decompress_reference
-from lidarenh.io.lzf import lzf_decompress_vectorised as vectorised
+from lidarenh.io.clouds.files import read_cloud
+from lidarenh.io.clouds.lzf import lzf_compress, lzf_decompress_reference
+from lidarenh.io.clouds.lzf import lzf_decompress_vectorised as vectorised
 
 DEFAULT = [
     Path(__file__).resolve().parents[1] / "../shared/data/spinning" / name

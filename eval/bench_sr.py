@@ -28,7 +28,7 @@ NETS = ("carn", "carn_m")
 
 
 def build(name: str):
-    from lidarenh.models.carn import CARN, CARNM
+    from lidarenh.nets.carn import CARN, CARNM
 
     return CARN(features=64) if name == "carn" else CARNM(features=64, groups=4)
 
@@ -54,9 +54,9 @@ def measure(kind: str, name: str, variant: str, args: dict, queue) -> None:
     """Run one measurement (in its own process) and put (seconds per item, peak MiB) on queue."""
     import torch
 
-    from lidarenh.models.carn import upsample_image
-    from lidarenh.models.tiled import upsample_wrapped
-    from lidarenh.modules.metrics import masked_l1
+    from lidarenh.nets.carn import upsample_image
+    from lidarenh.nets.tiled import upsample_wrapped
+    from lidarenh.training.metrics import masked_l1
 
     torch.set_num_threads(args["threads"])
     torch.manual_seed(0)

@@ -7,7 +7,7 @@ For every RECORDING:SCAN it prints, in Lab units over the scan's valid pixels: c
 the network, of grey (zero chroma) and of the checkpoint's mean training chroma, their ratio,
 the a-channel (near-IR) error alone, colourfulness of prediction and target, and the spatial
 coherence = chroma roughness / roughness of the same colours shuffled over the scan (1 = noise;
-see lidarenh.modules.colour_metrics). ``--panels`` writes input | prediction | target PNGs.
+see lidarenh.training.colour_metrics). ``--panels`` writes input | prediction | target PNGs.
 """
 
 from __future__ import annotations
@@ -31,9 +31,9 @@ def main(argv: list[str] | None = None) -> int:
     from lidarenh.checkpoint import load_checkpoint
     from lidarenh.errors import LidarEnhError
     from lidarenh.io.sources import open_recording
-    from lidarenh.modules.colorize import colour_panel
-    from lidarenh.modules.colour_metrics import chroma_l1, chroma_roughness, noise_roughness
     from lidarenh.preprocess.colour import ColourSpec, colourfulness, compose_rgb, pseudo_colour
+    from lidarenh.training.colorize import colour_panel
+    from lidarenh.training.colour_metrics import chroma_l1, chroma_roughness, noise_roughness
 
     try:
         net, info, _ = load_checkpoint(args.checkpoint, expected_kind="colorize")

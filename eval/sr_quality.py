@@ -23,11 +23,11 @@ from lidarenh.checkpoint import load_checkpoint
 from lidarenh.data.store import channel_valid
 from lidarenh.errors import LidarEnhError
 from lidarenh.io.sources import open_recording
-from lidarenh.models.carn import upsample_image
-from lidarenh.models.tiled import upsample_wrapped
-from lidarenh.modules.metrics import masked_mae, masked_psnr, masked_ssim
+from lidarenh.nets.carn import upsample_image
+from lidarenh.nets.tiled import upsample_wrapped
 from lidarenh.preprocess.degrade import crop_to_multiple, degrade
 from lidarenh.preprocess.normalize import ChannelNorm
+from lidarenh.training.metrics import masked_mae, masked_psnr, masked_ssim
 
 METHODS = ("sr", "bicubic", "nearest")
 

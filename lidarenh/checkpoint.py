@@ -7,7 +7,7 @@ use it without the training code::
     {
         "kind": "sr",                        # "sr", "colorize", ...
         "format": 1,
-        "net": {"class_path": "lidarenh.models.carn.CARN", "init_args": {...}},
+        "net": {"class_path": "lidarenh.nets.carn.CARN", "init_args": {...}},
         "state_prefix": "net.",              # where the network's weights sit in state_dict
         "channel": "range", "scale": 2, "scales": [2],
         "normalization": {"channel": "range", "transform": "linear", "scale": 100.0},
@@ -116,7 +116,7 @@ def build_net(spec: dict | None, path: str | Path) -> nn.Module:
     """Instantiate ``spec = {"class_path", "init_args"}``, a network class of this package."""
     if not isinstance(spec, dict) or "class_path" not in spec:
         raise fail(path, "a network description in the checkpoint", "none")
-    class_path = spec["class_path"]
+    class_path = _current_path(spec["class_path"])
     if not class_path.startswith(TRUSTED_PACKAGE):
         raise fail(path, f"a network class under {TRUSTED_PACKAGE}*", repr(class_path))
     module_name, _, name = class_path.rpartition(".")
@@ -128,6 +128,14 @@ def build_net(spec: dict | None, path: str | Path) -> nn.Module:
         return cls(**spec.get("init_args", {}))
     except (TypeError, ValueError) as exc:
         raise fail(path, f"arguments {class_path} accepts", f"{exc}") from None
+
+
+def _current_path(class_path: str) -> str:
+    """Old checkpoints name ``lidarenh.models`` (the networks now live in ``lidarenh.nets``)."""
+    old = "lidarenh.models."
+    if isinstance(class_path, str) and class_path.startswith(old):
+        return "lidarenh.nets." + class_path[len(old):]
+    return class_path
 
 
 def load_state(net: nn.Module, state: dict, prefix: str, path: str | Path) -> None:

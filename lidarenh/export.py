@@ -80,7 +80,7 @@ def exportable(net: nn.Module, kind: str) -> tuple[nn.Module, int]:
     if kind == "sr":
         return net, 1
     if kind == "colorize":
-        from lidarenh.models.colorizer import remove_spectral_norm
+        from lidarenh.nets.colorizer import remove_spectral_norm
 
         remove_spectral_norm(net)
         return ColorizeToRGB(net).eval(), int(getattr(net, "multiple", 1))
@@ -171,7 +171,7 @@ def _checkpoint_metrics(ckpt: dict) -> dict:
 
 
 def _downstream(metrics: dict) -> dict | None:
-    """The downstream score (lidarenh.callbacks.DownstreamScore keys) among the metrics."""
+    """The downstream score (DownstreamScore keys) among the metrics."""
     found = {k.split("downstream/", 1)[1]: v for k, v in metrics.items() if "downstream/" in k
              and k.startswith("best/")}
     return found or None

@@ -1,14 +1,14 @@
 """Colorization training: ``python train/colorize.py fit --config configs/trainer/default.yaml
 --config configs/colorize/quickstart.yaml``.
 
-A thin LightningCLI over :class:`lidarenh.modules.colorize.ColorizeModule` (generator and
+A thin LightningCLI over :class:`lidarenh.training.colorize.ColorizeModule` (generator and
 critic injected by ``model.net`` / ``model.critic`` class paths, NoGAN phases in
 ``model.phases``) and :class:`lidarenh.data.colour_pairs.ColourDataModule` (the pseudo-colour
 spec is ``data.spec``). The resolved config is written as ``config.yaml`` beside the run.
 
 Resume with ``--ckpt_path last`` (same config: the phase follows from the epoch); fine-tune
 with ``--model.init_from PATH`` (generator weights only) and freeze the encoder by adding the
-callback ``lidarenh.modules.colorize.FreezeEncoder`` to ``trainer.callbacks``.
+callback ``lidarenh.training.colorize.FreezeEncoder`` to ``trainer.callbacks``.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from lightning.pytorch.cli import LightningCLI
 
 from lidarenh.data.colour_pairs import ColourDataModule
 from lidarenh.errors import exit_status
-from lidarenh.modules.colorize import ColorizeModule
+from lidarenh.training.colorize import ColorizeModule
 
 
 def cli_main(args: list[str] | None = None, run: bool = True) -> LightningCLI:

@@ -1,7 +1,7 @@
 """Super-resolution training: ``python train/sr.py fit --config configs/trainer/default.yaml
 --config configs/sr/quickstart.yaml``.
 
-A thin LightningCLI over :class:`lidarenh.modules.sr.SRModule` (network injected by
+A thin LightningCLI over :class:`lidarenh.training.sr.SRModule` (network injected by
 ``model.net.class_path``) and :class:`lidarenh.data.datamodule.LidarImageDataModule`. Values
 that must agree are linked, so they are set once under ``data``: the upsampling factor
 (``data.scale`` -> ``model.scale`` and ``model.net.init_args.scale``; the column factor from
@@ -22,8 +22,8 @@ from lightning.pytorch.cli import LightningCLI
 
 from lidarenh.data.datamodule import LidarImageDataModule
 from lidarenh.errors import exit_status
-from lidarenh.modules.sr import SRModule
 from lidarenh.preprocess.degrade import scale_factors
+from lidarenh.training.sr import SRModule
 
 
 def column_scale(scale: int, degradation: str) -> int:

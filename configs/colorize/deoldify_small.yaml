@@ -38,20 +38,20 @@ trainer:
         save_top_k: 1
         filename: "best-epoch{epoch:03d}-l1{val/chroma_l1:.2f}"
         auto_insert_metric_name: false
-    - class_path: lidarenh.modules.interrupt.CheckpointOnInterrupt
+    - class_path: lidarenh.training.interrupt.CheckpointOnInterrupt
     - class_path: lightning.pytorch.callbacks.LearningRateMonitor
       init_args:
         logging_interval: epoch
     - class_path: lightning.pytorch.callbacks.RichProgressBar
 model:
   net:
-    class_path: lidarenh.models.colorizer.Colorizer
+    class_path: lidarenh.nets.colorizer.Colorizer
     init_args:              # the "small" preset
       widths: [16, 32, 64, 128]
       blocks: [1, 1, 2, 1]
       stem: 16
   critic:
-    class_path: lidarenh.models.critic.PatchCritic
+    class_path: lidarenh.nets.critic.PatchCritic
     init_args:
       width: 32
       n_down: 3

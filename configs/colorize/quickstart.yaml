@@ -32,17 +32,17 @@ trainer:
         save_top_k: 1
         filename: "best-epoch{epoch:03d}-l1{val/chroma_l1:.2f}"
         auto_insert_metric_name: false
-    - class_path: lidarenh.modules.interrupt.CheckpointOnInterrupt
+    - class_path: lidarenh.training.interrupt.CheckpointOnInterrupt
     - class_path: lightning.pytorch.callbacks.RichProgressBar
 model:
   net:
-    class_path: lidarenh.models.colorizer.Colorizer
+    class_path: lidarenh.nets.colorizer.Colorizer
     init_args:              # the "tiny" preset: 0.13 M parameters
       widths: [8, 16, 32, 32]
       blocks: [1, 1, 1, 1]
       stem: 8
   critic:
-    class_path: lidarenh.models.critic.PatchCritic
+    class_path: lidarenh.nets.critic.PatchCritic
     init_args:
       width: 16
       n_down: 3

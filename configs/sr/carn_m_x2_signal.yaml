@@ -14,7 +14,7 @@ trainer:
       version: carn_m_x2_signal
 model:
   net:
-    class_path: lidarenh.models.carn.CARNM
+    class_path: lidarenh.nets.carn.CARNM
     init_args:
       features: 64          # the paper's width: 1/4 of CARN's parameters, ~2x faster inference
       groups: 4

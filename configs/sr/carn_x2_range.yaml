@@ -14,7 +14,7 @@ trainer:
       version: carn_x2_range
 model:
   net:
-    class_path: lidarenh.models.carn.CARN
+    class_path: lidarenh.nets.carn.CARN
     init_args:
       features: 32            # half the paper's width: a CPU hour of training reaches it
       skip: bicubic           # residual over bicubic (beat residual over nearest on held-out scans)

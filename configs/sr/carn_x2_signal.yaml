@@ -14,7 +14,7 @@ trainer:
       version: carn_x2_signal
 model:
   net:
-    class_path: lidarenh.models.carn.CARN
+    class_path: lidarenh.nets.carn.CARN
     init_args:
       features: 32
       skip: bicubic         # learn the residual over bicubic

@@ -12,7 +12,7 @@ trainer:
       version: quickstart
 model:
   net:
-    class_path: lidarenh.models.carn.CARN
+    class_path: lidarenh.nets.carn.CARN
     init_args:
       features: 32          # a quarter of the paper's compute, enough for a first model
       skip: bicubic         # learn the residual over bicubic: converges in few CPU steps

@@ -38,7 +38,7 @@ trainer:
         save_top_k: 1
         filename: "best-epoch{epoch:03d}-psnr{val/psnr:.2f}"
         auto_insert_metric_name: false
-    - class_path: lidarenh.modules.interrupt.CheckpointOnInterrupt   # SIGTERM / Ctrl-C -> last.ckpt
+    - class_path: lidarenh.training.interrupt.CheckpointOnInterrupt   # SIGTERM / Ctrl-C -> last.ckpt
     - class_path: lightning.pytorch.callbacks.LearningRateMonitor
       init_args:
         logging_interval: step

@@ -67,9 +67,9 @@ def run(args: argparse.Namespace) -> int:
     import torch
 
     from lidarenh.checkpoint import load_checkpoint
-    from lidarenh.modules.colorize import colour_panel
     from lidarenh.preprocess.colour import ColourSpec, compose_rgb, pseudo_colour
     from lidarenh.preprocess.paper import preprocess_signal
+    from lidarenh.training.colorize import colour_panel
 
     net, info, _ = load_checkpoint(args.checkpoint, expected_kind="colorize")
     spec = ColourSpec(**info.get("spec", {}))

@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
 
     from lidarenh.io.sources import open_recording
-    from lidarenh.sampling.output import write_samples
+    from lidarenh.sampling.runner import write_samples
     from lidarenh.sampling.sampler import Sampler
 
     sampler = Sampler.from_exported(

@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
     from lidarenh.checkpoint import load_checkpoint
     from lidarenh.data.store import channel_valid
     from lidarenh.io.sources import open_recording
-    from lidarenh.models.tiled import DEFAULT_MARGIN, upsample_wrapped
+    from lidarenh.nets.tiled import DEFAULT_MARGIN, upsample_wrapped
     from lidarenh.preprocess.normalize import ChannelNorm
 
     net, info, _ = load_checkpoint(args.checkpoint, expected_kind="sr", scale=args.scale)

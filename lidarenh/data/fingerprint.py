@@ -13,7 +13,7 @@ CONTENT_HASH_BYTES = 1 << 20
 def side_files(path: Path) -> list[Path]:
     """Files a reader takes from beside `path`: the metadata JSON of a .pcap."""
     if path.suffix.lower() == ".pcap":
-        from lidarenh.io.ouster import find_metadata
+        from lidarenh.io.ouster.pcap_osf import find_metadata
 
         meta = find_metadata(path)
         return [meta] if meta is not None else []

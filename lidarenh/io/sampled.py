@@ -45,8 +45,8 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.errors import ConfigError
+from lidarenh.io.bags.write import RosBagWriter
 from lidarenh.io.frame import LidarFrame
-from lidarenh.io.rosbag_write import RosBagWriter
 
 KEYPOINT_TOPIC = "/lidarenh/keypoints"
 SAMPLER_TOPIC = "/lidarenh/sampler"

@@ -4,12 +4,12 @@ What is read, by the first bytes of a file (the suffix only decides what a misma
 called) or by what a folder holds:
 
 =====================================  =====================================================
-``#ROSBAG V2.0`` (any suffix)          ROS1 bag -> :func:`lidarenh.io.rosbag.open_bag`
-folder with ``metadata.yaml``,         ROS2 bag -> :func:`lidarenh.io.rosbag.open_bag`
+``#ROSBAG V2.0`` (any suffix)          ROS1 bag -> :func:`lidarenh.io.bags.read.open_bag`
+folder with ``metadata.yaml``,         ROS2 bag -> :func:`lidarenh.io.bags.read.open_bag`
 ``*.db3`` or ``*.mcap``; SQLite or
 MCAP file; the metadata.yaml itself
-libpcap / pcapng magic; ``OSF``        Ouster pcap / osf -> :func:`lidarenh.io.ouster.open_ouster`
-folder of .pcd/.bin/.ply, or one       :func:`lidarenh.io.cloud_folder.open_cloud_folder`
+libpcap / pcapng magic; ``OSF``        :func:`lidarenh.io.ouster.pcap_osf.open_ouster`
+folder of .pcd/.bin/.ply, or one       :func:`lidarenh.io.clouds.folder.open_cloud_folder`
 such file
 =====================================  =====================================================
 
@@ -24,7 +24,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from lidarenh.errors import ConfigError, LidarEnhError, fail
-from lidarenh.io.clouds import CLOUD_SUFFIXES
+from lidarenh.io.clouds.files import CLOUD_SUFFIXES
 from lidarenh.io.frame import LidarFrame
 from lidarenh.io.trajectory import Trajectory, detect_format, read_trajectory
 
@@ -54,7 +54,7 @@ def open_recording(
     Args:
         path: a ROS1 bag, a ROS2 bag folder (or its .db3/.mcap), an Ouster .pcap/.osf, a
             folder of point cloud files, or one cloud file.
-        topic, layout: for bags (see :func:`lidarenh.io.rosbag.open_bag`).
+        topic, layout: for bags (see :func:`lidarenh.io.bags.read.open_bag`).
         metadata: Ouster metadata JSON for bags and pcaps.
         ground_truth: side file or folder of poses replacing the recording's own.
         gt_tolerance_s: largest gap between a scan stamp and the poses that consumers
@@ -77,15 +77,15 @@ def open_recording(
             f"(it takes {', '.join(READER_OPTIONS[kind])})"
         )
     if kind == "bag":
-        from lidarenh.io.rosbag import open_bag
+        from lidarenh.io.bags.read import open_bag
 
         rec = open_bag(path, **given)
     elif kind == "ouster":
-        from lidarenh.io.ouster import open_ouster
+        from lidarenh.io.ouster.pcap_osf import open_ouster
 
         rec = open_ouster(path, **given)
     else:
-        from lidarenh.io.cloud_folder import open_cloud_folder
+        from lidarenh.io.clouds.folder import open_cloud_folder
 
         if ground_truth is not None and "poses" in given:
             raise ConfigError(f"{path}: give ground_truth or poses, not both")
@@ -114,7 +114,7 @@ def detect_kind(path: Path) -> str:
         names = {p.name for p in entries}
         if "metadata.yaml" in names or any(p.suffix in (".db3", ".mcap") for p in entries):
             return "bag"
-        from lidarenh.io.cloud_folder import find_cloud_files
+        from lidarenh.io.clouds.folder import find_cloud_files
 
         try:
             find_cloud_files(path)

@@ -47,7 +47,7 @@ def has_point_times(frame: LidarFrame) -> bool:
     """False when the frame's column times are nominal, not measured: a source cloud without a
     time field (e.g. PCD folders). Deskewing with nominal times would smear keyframes taken
     0.5 s apart (nuScenes) by the whole inter-frame motion, so such frames are not deskewed."""
-    from lidarenh.io.cloud_frame import TIME_FIELDS
+    from lidarenh.io.clouds.to_frame import TIME_FIELDS
 
     names = frame.points.dtype.names if frame.points is not None else None
     return names is None or any(n in names for n in TIME_FIELDS)

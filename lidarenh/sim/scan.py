@@ -37,7 +37,7 @@ class SimScan:
     pose: np.ndarray
 
     def as_fields(self) -> dict:
-        """The arrays :meth:`lidarenh.io.rosbag_write.BagWriter.write_scan` takes."""
+        """The arrays :meth:`lidarenh.io.bags.write.BagWriter.write_scan` takes."""
         return {
             "range_mm": self.range_mm,
             "xyz": self.xyz,

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.errors import ConfigError
-from lidarenh.io.rosbag_write import GT_NAME, LAYOUTS, BagWriter, ouster_metadata
+from lidarenh.io.bags.write import GT_NAME, LAYOUTS, BagWriter, ouster_metadata
 from lidarenh.io.trajectory import Trajectory, write_tum
 from lidarenh.sensor.geometry import SensorGeometry
 from lidarenh.sim.scenes import SCENES

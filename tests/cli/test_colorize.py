@@ -18,7 +18,7 @@ def checkpoint(tmp_path_factory):
     """A colorization checkpoint from one real training step on the lab and city scans."""
     pytest.importorskip("ouster.sdk")
     from lidarenh.data.store import prepare_store
-    from lidarenh.io.ouster import open_ouster
+    from lidarenh.io.ouster.pcap_osf import open_ouster
 
     root = tmp_path_factory.mktemp("colorize_cli")
     store = prepare_store([open_ouster(shared_path(LAB)), open_ouster(shared_path(CITY))],
@@ -29,7 +29,7 @@ def checkpoint(tmp_path_factory):
         "--trainer.enable_progress_bar=false", "--trainer.enable_model_summary=false",
         f"--trainer.default_root_dir={root}", "--trainer.max_epochs=1",
         "--trainer.limit_train_batches=1", "--trainer.limit_val_batches=0",
-        "--model.net=lidarenh.models.colorizer.Colorizer", "--model.net.widths=[8,16,32,32]",
+        "--model.net=lidarenh.nets.colorizer.Colorizer", "--model.net.widths=[8,16,32,32]",
         "--model.net.blocks=[1,1,1,1]", "--model.net.stem=8",
         f"--data.sources=[{store}]", "--data.val_fraction=0", "--data.crop=[32,128]",
         "--data.batch_size=2", "--data.num_workers=0", "--data.crops_per_scan=1",
@@ -54,7 +54,7 @@ def test_city_scan_without_signal_and_sr_npy(checkpoint, tmp_path):
     city = cv2.imread(str(tmp_path / "city" / "OS-1-128_v2_00000_colour.png"))
     assert city.shape == (128, 1024, 3)
     # An SR output: a (2H, 2W) float32 signal image in sensor units, as `lidarenh upsample` writes.
-    from lidarenh.io.ouster import open_ouster
+    from lidarenh.io.ouster.pcap_osf import open_ouster
 
     signal = open_ouster(shared_path(LAB))[1].signal
     big = np.repeat(np.repeat(signal, 2, 0), 2, 1).astype(np.float32)

@@ -35,7 +35,7 @@ def exported_sr(tmp_path_factory):
 
 
 def _messages(path, topic):
-    from lidarenh.io.rosbag_open import bag_reader
+    from lidarenh.io.bags.anyreader import bag_reader
 
     with closing(bag_reader(path)) as bag:
         conns = [c for c in bag.connections if c.topic == topic]
@@ -68,7 +68,7 @@ def test_export_bad_input_is_one_sentence_and_exit_2(exported_sr, tmp_path, caps
 def test_sample_writes_unorganized_clouds_with_the_input_fields(exported_sr, tmp_path):
     """comb_0 (rng, sig, sig_2r) on the real lab bag: the written clouds are exactly the
     sampled source points with every original field, plus keypoints on /lidarenh/keypoints."""
-    from lidarenh.io.pointcloud2 import cloud_to_array
+    from lidarenh.io.bags.pointcloud2 import cloud_to_array
     from lidarenh.io.sources import open_recording
     from lidarenh.sampling.sampler import Sampler
 
@@ -110,7 +110,7 @@ def test_sample_writes_unorganized_clouds_with_the_input_fields(exported_sr, tmp
 def test_sample_npz_and_pcap_input_with_ground_truth(tmp_path):
     """The city pcap has no source cloud: the xyz of the sampled pixels are written with the
     channels as fields; its KITTI side poses go out as the ground truth."""
-    from lidarenh.sampling.output import read_sampled
+    from lidarenh.sampling.runner import read_sampled
 
     pcap = shared_path("ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap")
     pytest.importorskip("ouster.sdk")

@@ -15,8 +15,8 @@ import torch
 from lightning.pytorch.callbacks import Callback
 
 from lidarenh.checkpoint import read_checkpoint
-from lidarenh.models.carn import CARN, CARNM
-from lidarenh.models.tiled import upsample_wrapped
+from lidarenh.nets.carn import CARN, CARNM
+from lidarenh.nets.tiled import upsample_wrapped
 from tests.conftest import load_script
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -36,7 +36,7 @@ def city_store(tmp_path_factory):
     if not path.exists():
         pytest.skip(f"real data {CITY_PCAP} not found under {DATA}")
     from lidarenh.data.store import prepare_store
-    from lidarenh.io.ouster import open_ouster
+    from lidarenh.io.ouster.pcap_osf import open_ouster
 
     out = tmp_path_factory.mktemp("store") / "city"
     return prepare_store([open_ouster(path)], out, progress=False)

@@ -34,7 +34,7 @@ def save_checkpoint(net: torch.nn.Module, info: dict, path: Path) -> Path:
 def sr_checkpoint(path: Path, *, channel: str = "range", features: int = 8, seed: int = 0,
                   skip: str = "bicubic") -> Path:
     """A CARN x2 checkpoint for `channel` (random weights, seeded)."""
-    from lidarenh.models.carn import CARN
+    from lidarenh.nets.carn import CARN
 
     torch.manual_seed(seed)
     net = CARN(in_channels=1, features=features, scale=2, skip=skip)
@@ -47,7 +47,7 @@ def sr_checkpoint(path: Path, *, channel: str = "range", features: int = 8, seed
 
 def colorize_checkpoint(path: Path, *, seed: int = 0) -> Path:
     """A tiny-preset Colorizer checkpoint (spectral norm on, random weights, seeded)."""
-    from lidarenh.models.colorizer import Colorizer
+    from lidarenh.nets.colorizer import Colorizer
     from lidarenh.preprocess.colour import resolve_spec
 
     torch.manual_seed(seed)

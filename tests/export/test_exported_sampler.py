@@ -26,8 +26,8 @@ def test_sampler_from_exported_models_imports_no_lightning_or_training_code(expo
         counts = [len(sampler(frame)) for frame in rec]
         assert min(counts) > 0, counts
         training = [m for m in sys.modules if m.split(".")[0] in ("lightning", "torchmetrics")
-                    or m.startswith(("lidarenh.modules", "lidarenh.checkpoint", "lidarenh.export",
-                                     "lidarenh.models", "lidarenh.data"))]
+                    or m.startswith(("lidarenh.training", "lidarenh.checkpoint", "lidarenh.export",
+                                     "lidarenh.nets", "lidarenh.data"))]
         assert not training, training
         print("ok", counts)
     """)

@@ -17,7 +17,7 @@ def test_sampled_bag_reproduces_the_downstream_score(exported, tmp_path):
         SamplingSettings,
         evaluate_recording,
     )
-    from lidarenh.odometry.sampled import score_sampled
+    from lidarenh.odometry.score_sampled import score_sampled
     from lidarenh.sampling.sampler import Sampler
     from lidarenh.sim import simulate_sequence
 

@@ -10,14 +10,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from lidarenh.errors import LidarEnhError
-from lidarenh.io.clouds import open_cloud_folder, read_cloud
-from lidarenh.io.lzf import (
+from lidarenh.io.clouds.files import open_cloud_folder, read_cloud
+from lidarenh.io.clouds.lzf import (
     lzf_compress,
     lzf_decompress,
     lzf_decompress_reference,
     lzf_decompress_vectorised,
 )
-from lidarenh.io.pcd import write_pcd
+from lidarenh.io.clouds.pcd import write_pcd
 from tests.conftest import shared_path
 
 CLOUD_DTYPE = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("intensity", "<f4"),

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from lidarenh.errors import LidarEnhError
-from lidarenh.io.ouster import find_metadata, open_ouster
+from lidarenh.io.ouster.pcap_osf import find_metadata, open_ouster
 from lidarenh.io.recording import Recording
 from tests.conftest import shared_path
 
@@ -214,7 +214,7 @@ def test_missing_ouster_sdk_says_how_to_install(tmp_path, monkeypatch):
 
 def test_importing_lidarenh_does_not_import_ouster_sdk():
     code = (
-        "import sys, lidarenh, lidarenh.io.ouster, lidarenh.sensor.metadata;"
+        "import sys, lidarenh, lidarenh.io.ouster.pcap_osf, lidarenh.sensor.metadata;"
         "print(any(m == 'ouster' or m.startswith('ouster.') for m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -13,8 +13,8 @@ from functools import cache
 import numpy as np
 import pytest
 
-from lidarenh.io.ouster import open_ouster
-from lidarenh.io.rosbag import open_bag
+from lidarenh.io.bags.read import open_bag
+from lidarenh.io.ouster.pcap_osf import open_ouster
 from tests.conftest import shared_path
 
 pytest.importorskip("ouster.sdk")

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from lidarenh.errors import LidarEnhError
-from lidarenh.io.pointcloud2 import cloud_to_array, fields_dtype
+from lidarenh.io.bags.pointcloud2 import cloud_to_array, fields_dtype
 
 # datatype code -> struct format character, size in bytes
 STRUCT = {1: "b", 2: "B", 3: "h", 4: "H", 5: "i", 6: "I", 7: "f", 8: "d"}

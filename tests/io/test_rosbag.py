@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 
-from lidarenh.io.pointcloud2 import cloud_to_array
-from lidarenh.io.rosbag import decode_mono, open_bag
+from lidarenh.io.bags.pointcloud2 import cloud_to_array
+from lidarenh.io.bags.read import decode_mono, open_bag
 from lidarenh.sensor import stagger
 from lidarenh.sensor.geometry import SensorGeometry
 from tests.conftest import shared_path

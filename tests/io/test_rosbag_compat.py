@@ -12,9 +12,9 @@ import warnings
 import numpy as np
 from ruamel.yaml import YAML
 
-from lidarenh.io.rosbag import open_bag
-from lidarenh.io.rosbag_open import reader_is_open
-from lidarenh.io.rosbag_write import BagWriter
+from lidarenh.io.bags.anyreader import reader_is_open
+from lidarenh.io.bags.read import open_bag
+from lidarenh.io.bags.write import BagWriter
 from lidarenh.io.sampled import KEYPOINT_DTYPE, SampledBagWriter
 from lidarenh.sensor.geometry import SensorGeometry
 

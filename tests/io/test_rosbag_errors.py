@@ -10,7 +10,7 @@ from rosbags.rosbag1 import Writer
 from rosbags.typesys import Stores, get_typestore
 
 from lidarenh.errors import LidarEnhError
-from lidarenh.io.rosbag import open_bag
+from lidarenh.io.bags.read import open_bag
 from tests.conftest import shared_path
 
 CITY = "bags/os1-128-city-3scans.bag"

@@ -10,8 +10,8 @@ from rosbags.rosbag1 import Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from lidarenh.errors import LidarEnhError
-from lidarenh.io.pointcloud2 import cloud_to_array
-from lidarenh.io.rosbag import open_bag
+from lidarenh.io.bags.pointcloud2 import cloud_to_array
+from lidarenh.io.bags.read import open_bag
 from tests.conftest import shared_path
 
 STORE = get_typestore(Stores.ROS1_NOETIC)

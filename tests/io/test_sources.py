@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from lidarenh.errors import ConfigError, LidarEnhError
-from lidarenh.io.cloud_folder import CloudFolderRecording
-from lidarenh.io.pcd import write_pcd
+from lidarenh.io.clouds.folder import CloudFolderRecording
+from lidarenh.io.clouds.pcd import write_pcd
 from lidarenh.io.sources import detect_kind, open_recording
 from tests.conftest import shared_path
 

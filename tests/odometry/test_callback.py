@@ -8,8 +8,8 @@ from types import SimpleNamespace
 import pytest
 import torch
 
-from lidarenh.callbacks import DownstreamScore
-from lidarenh.models.carn import CARN
+from lidarenh.nets.carn import CARN
+from lidarenh.training.downstream import DownstreamScore
 from tests.conftest import shared_path
 
 

@@ -68,7 +68,7 @@ def test_ground_truth_that_does_not_overlap_the_scans_exits_2(tmp_path, capsys):
 
 def test_checkpoint_of_the_wrong_kind_exits_2(tmp_path, capsys):
     from lidarenh.checkpoint import inference_spec
-    from lidarenh.models.colorizer import Colorizer
+    from lidarenh.nets.colorizer import Colorizer
 
     pcap = shared_path(PCAP)
     net = Colorizer()

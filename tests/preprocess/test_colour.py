@@ -24,7 +24,7 @@ from tests.conftest import shared_path
 
 def _open(relative):
     pytest.importorskip("ouster.sdk")
-    from lidarenh.io.ouster import open_ouster
+    from lidarenh.io.ouster.pcap_osf import open_ouster
 
     return open_ouster(shared_path(relative))
 

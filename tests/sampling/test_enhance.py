@@ -9,8 +9,8 @@ import torch
 from lidarenh.checkpoint import inference_spec
 from lidarenh.errors import LidarEnhError
 from lidarenh.io.frame import LidarFrame
-from lidarenh.models.carn import CARN
-from lidarenh.models.colorizer import Colorizer
+from lidarenh.nets.carn import CARN
+from lidarenh.nets.colorizer import Colorizer
 from lidarenh.sampling.enhance import (
     ColorizerModel,
     Enhancer,

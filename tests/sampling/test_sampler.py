@@ -21,7 +21,7 @@ from tests.conftest import shared_path
     ],  # destaggered cloud
 )
 def test_keypoint_pixel_maps_to_the_point_with_that_pixels_range(bag, kinds):
-    from lidarenh.io.rosbag import open_bag
+    from lidarenh.io.bags.read import open_bag
 
     rec = open_bag(shared_path(bag))
     combo = Combination("c", kinds)

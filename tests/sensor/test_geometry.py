@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from lidarenh.errors import LidarEnhError
-from lidarenh.io.ouster import open_ouster
+from lidarenh.io.ouster.pcap_osf import open_ouster
 from lidarenh.sensor.geometry import SensorGeometry
 from lidarenh.sensor.metadata import parse_metadata
 from lidarenh.sensor.models import BEAMS, COLUMNS, FAMILIES

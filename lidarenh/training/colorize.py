@@ -23,7 +23,7 @@ chroma) and the mean training chroma. Keys (Lab units): ``val/chroma_l1``,
 numbers ``val/roughness`` / ``_target`` / ``_noise`` / ``_target_noise``,
 ``val/roughness_vs_target`` and ``val/coherence_vs_noise`` = roughness / roughness of the same
 colours shuffled over the scan (1 = as rough as noise, well below 1 = coherent regions; see
-lidarenh.modules.colour_metrics).
+lidarenh.training.colour_metrics).
 """
 
 from __future__ import annotations
@@ -42,8 +42,8 @@ from torch import nn
 
 from lidarenh.checkpoint import inference_spec, load_weights
 from lidarenh.errors import ConfigError
-from lidarenh.modules.colour_metrics import chroma_l1, chroma_roughness, noise_roughness
 from lidarenh.preprocess.colour import colourfulness, compose_rgb, resolve_spec
+from lidarenh.training.colour_metrics import chroma_l1, chroma_roughness, noise_roughness
 
 PHASES = ("generator", "critic", "gan")
 
@@ -60,8 +60,8 @@ class ColorizeModule(L.LightningModule):
     """NoGAN training of a colorizer (luminance -> chroma) with a patch critic.
 
     Args:
-        net: the generator, e.g. :class:`lidarenh.models.colorizer.Colorizer`.
-        critic: e.g. :class:`lidarenh.models.critic.PatchCritic` on (L, a, b); required when
+        net: the generator, e.g. :class:`lidarenh.nets.colorizer.Colorizer`.
+        critic: e.g. :class:`lidarenh.nets.critic.PatchCritic` on (L, a, b); required when
             a phase is "critic" or "gan".
         phases: the schedule (see the module docstring); default one generator phase.
         lr: generator learning rate (AdamW, betas (0.5, 0.99) as DeOldify's GAN phase uses).

@@ -28,7 +28,7 @@ def _cli_main():
 def store(tmp_path_factory):
     pytest.importorskip("ouster.sdk")
     from lidarenh.data.store import prepare_store
-    from lidarenh.io.ouster import open_ouster
+    from lidarenh.io.ouster.pcap_osf import open_ouster
 
     recordings = [open_ouster(shared_path(LAB)), open_ouster(shared_path(CITY))]
     return prepare_store(recordings, tmp_path_factory.mktemp("colour") / "store", progress=False)
@@ -39,9 +39,9 @@ def _args(store, root, phases, *extra, fit=True):
         *(["fit"] if fit else []), "--trainer.accelerator=cpu", "--trainer.logger=false",
         "--trainer.enable_progress_bar=false", "--trainer.enable_model_summary=false",
         f"--trainer.default_root_dir={root}",
-        "--model.net=lidarenh.models.colorizer.Colorizer", "--model.net.widths=[8,16,32,32]",
+        "--model.net=lidarenh.nets.colorizer.Colorizer", "--model.net.widths=[8,16,32,32]",
         "--model.net.blocks=[1,1,1,1]", "--model.net.stem=8",
-        "--model.critic=lidarenh.models.critic.PatchCritic", "--model.critic.width=8",
+        "--model.critic=lidarenh.nets.critic.PatchCritic", "--model.critic.width=8",
         f"--model.phases={phases}",
         f"--data.sources=[{store}]", f"--data.holdout={HOLDOUT}", "--data.val_fraction=0",
         "--data.crop=[32,128]", "--data.batch_size=2", "--data.num_workers=0",
@@ -121,7 +121,7 @@ def test_init_from_with_frozen_encoder(store, tmp_path):
     source = torch.load(ckpt, map_location="cpu", weights_only=True)["state_dict"]
     cli = main(_args(store, tmp_path / "b", "[{name: generator, epochs: 1}]",
                      f"--model.init_from={ckpt}", "--trainer.fast_dev_run=1",
-                     "--trainer.callbacks+=lidarenh.modules.colorize.FreezeEncoder", fit=False),
+                     "--trainer.callbacks+=lidarenh.training.colorize.FreezeEncoder", fit=False),
                 run=False)
     net = cli.model.net
     for k, v in net.state_dict().items():  # weights-only init copied every tensor

@@ -31,7 +31,7 @@ import numpy as np
 
 from lidarenh.errors import fail
 from lidarenh.io.frame import LidarFrame
-from lidarenh.io.ouster_sdk import (
+from lidarenh.io.ouster.sdk import (
     column_seconds,
     embedded_osf_metadata,
     import_sdk,

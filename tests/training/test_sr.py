@@ -11,10 +11,10 @@ from torch.utils.data import DataLoader, Dataset
 
 from lidarenh.checkpoint import load_checkpoint
 from lidarenh.errors import LidarEnhError
-from lidarenh.models.carn import CARN, CARNM
-from lidarenh.modules.metrics import masked_gradient_l1, masked_l1, masked_psnr, masked_ssim
-from lidarenh.modules.sr import SRModule
+from lidarenh.nets.carn import CARN, CARNM
 from lidarenh.preprocess.degrade import degrade
+from lidarenh.training.metrics import masked_gradient_l1, masked_l1, masked_psnr, masked_ssim
+from lidarenh.training.sr import SRModule
 
 
 def lidar_like_range(seed: int, h: int = 16, w: int = 64) -> tuple[torch.Tensor, torch.Tensor]:

@@ -12,7 +12,7 @@ Three layouts are understood (see DESIGN.md, "Bag layouts"), chosen from the dat
 * ``"unorganized"``: a 1 x N cloud of any spinning lidar, projected spherically.
 
 Channels come from the cloud's fields, never from the image topics. Ground truth comes from a
-pose, odometry or TF topic (:mod:`lidarenh.io.rosbag_truth`).
+pose, odometry or TF topic (:mod:`lidarenh.io.bags.truth`).
 """
 
 from __future__ import annotations
@@ -25,12 +25,12 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.errors import fail
-from lidarenh.io import rosbag_truth
-from lidarenh.io.cloud_frame import channel_fields, organized_frame, unorganized_frame
-from lidarenh.io.cloud_layout import choose_layout
+from lidarenh.io.bags import truth as rosbag_truth
+from lidarenh.io.bags.anyreader import bag_reader, message_stamps, read_errors, reader_is_open
+from lidarenh.io.bags.pointcloud2 import cloud_to_array
+from lidarenh.io.clouds.layout import choose_layout
+from lidarenh.io.clouds.to_frame import channel_fields, organized_frame, unorganized_frame
 from lidarenh.io.frame import CHANNELS, LidarFrame
-from lidarenh.io.pointcloud2 import cloud_to_array
-from lidarenh.io.rosbag_open import bag_reader, message_stamps, read_errors, reader_is_open
 from lidarenh.io.trajectory import Trajectory
 from lidarenh.sensor.geometry import SensorGeometry
 

@@ -7,14 +7,14 @@ from dataclasses import asdict
 import pytest
 import torch
 
-from lidarenh.models.colorizer import (
+from lidarenh.nets.colorizer import (
     Colorizer,
     ColorizerConfig,
     SelfAttention,
     has_spectral_norm,
     remove_spectral_norm,
 )
-from lidarenh.models.critic import PatchCritic
+from lidarenh.nets.critic import PatchCritic
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ YAML (LightningCLI)::
 
     trainer:
       callbacks:
-        - class_path: lidarenh.callbacks.DownstreamScore
+        - class_path: lidarenh.training.downstream.DownstreamScore
           init_args: {recording: ../shared/data/bags/os1-128-city-3scans.bag, every_n_epochs: 5}
 """
 

@@ -32,14 +32,14 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.errors import LidarEnhError, fail
-from lidarenh.io.cloud_frame import (
+from lidarenh.io.clouds.files import CLOUD_SUFFIXES, cloud_xyz, read_cloud
+from lidarenh.io.clouds.to_frame import (
     RING_FIELDS,
     TIME_FIELDS,
     channel_fields,
     find_field,
     unorganized_frame,
 )
-from lidarenh.io.clouds import CLOUD_SUFFIXES, cloud_xyz, read_cloud
 from lidarenh.io.frame import CHANNELS, LidarFrame
 from lidarenh.io.paths import natural_sorted
 from lidarenh.io.trajectory import Trajectory, detect_format, read_trajectory

@@ -1,4 +1,4 @@
-"""The thin layer over ouster-sdk (>= 1.0) that :mod:`lidarenh.io.ouster` uses.
+"""The thin layer over ouster-sdk (>= 1.0) that :mod:`lidarenh.io.ouster.pcap_osf` uses.
 
 Everything that touches ouster-sdk's API lives here, imported only when a pcap/osf is opened,
 so lidarenh imports without the ``ouster`` extra.

@@ -24,16 +24,16 @@ from torchmetrics import MeanMetric
 
 from lidarenh.checkpoint import inference_spec, load_weights
 from lidarenh.errors import ConfigError
-from lidarenh.models.carn import upsample_image
-from lidarenh.modules.metrics import (
+from lidarenh.nets.carn import upsample_image
+from lidarenh.preprocess.degrade import scale_factors
+from lidarenh.preprocess.normalize import ChannelNorm
+from lidarenh.training.metrics import (
     masked_gradient_l1,
     masked_l1,
     masked_mae,
     masked_psnr,
     masked_ssim,
 )
-from lidarenh.preprocess.degrade import scale_factors
-from lidarenh.preprocess.normalize import ChannelNorm
 
 BASELINES = ("bicubic", "nearest")  # interpolations measured beside the network
 STAGES = ("val", "test")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 import torch
 
-from lidarenh.models.carn import (
+from lidarenh.nets.carn import (
     CARN,
     CARNM,
     REFERENCE_RGB_MEAN,
@@ -98,7 +98,7 @@ def test_beams_upsampling_rows_only(cls):
 
 def test_anisotropic_shuffle_places_subpixels():
     # the (2, 1) shuffle puts channel group i of LR pixel (r, c) at HR pixel (2r + i, c)
-    from lidarenh.models.carn import AnisotropicUpsampler
+    from lidarenh.nets.carn import AnisotropicUpsampler
 
     up = AnisotropicUpsampler(features=1, factors=(2, 1))
     x = torch.arange(2 * 3 * 4, dtype=torch.float32).view(1, 2, 3, 4)  # as if after expand

@@ -3,7 +3,7 @@
 :func:`read_cloud` returns the file's points as a (N,) numpy structured array with the file's
 own field names (``x``, ``y``, ``z`` and whatever else it has, e.g. ``intensity``, ``ring``,
 ``rgb``). :func:`open_cloud_folder` turns a folder of such files into a recording of lidar
-images (see :mod:`lidarenh.io.cloud_folder`).
+images (see :mod:`lidarenh.io.clouds.folder`).
 """
 
 from __future__ import annotations
@@ -39,11 +39,11 @@ def read_cloud(path: str | Path) -> np.ndarray:
         raise fail(path, "a point cloud file", "no such file")
     try:
         if suffix == ".pcd":
-            from lidarenh.io.pcd import read_pcd
+            from lidarenh.io.clouds.pcd import read_pcd
 
             return read_pcd(path)
         if suffix == ".ply":
-            from lidarenh.io.ply import read_ply
+            from lidarenh.io.clouds.ply import read_ply
 
             return read_ply(path)
         return read_kitti_bin(path)
@@ -82,7 +82,7 @@ def open_cloud_folder(
     **options,
 ):
     """Open a folder of point cloud files as a recording; see
-    :func:`lidarenh.io.cloud_folder.open_cloud_folder` for the options."""
-    from lidarenh.io.cloud_folder import open_cloud_folder as _open
+    :func:`lidarenh.io.clouds.folder.open_cloud_folder` for the options."""
+    from lidarenh.io.clouds.folder import open_cloud_folder as _open
 
     return _open(path, poses=poses, rows=rows, columns=columns, **options)

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.errors import fail
-from lidarenh.io.lzf import lzf_compress, lzf_decompress
+from lidarenh.io.clouds.lzf import lzf_compress, lzf_decompress
 
 _TYPES = {"F": "f", "U": "u", "I": "i"}
 _HEADER_KEYS = ("VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT", "VIEWPOINT",

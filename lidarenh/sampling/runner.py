@@ -140,7 +140,7 @@ def read_sampled(path: str | Path) -> tuple[list, object, dict]:
         (N,) float64 seconds from scan start or None), every point of the written cloud; the
         Trajectory written with them, or None; the sampler description written with them.
     """
-    from lidarenh.io.cloud_frame import TIME_FIELDS, find_field, times_s
+    from lidarenh.io.clouds.to_frame import TIME_FIELDS, find_field, times_s
 
     path = Path(path)
     if path.is_dir() and (path / "sampler.json").exists():
@@ -170,9 +170,9 @@ def _read_sampled_bag(path: Path):
     import json
     from contextlib import closing
 
-    from lidarenh.io import rosbag_truth
-    from lidarenh.io.pointcloud2 import cloud_to_array
-    from lidarenh.io.rosbag_open import bag_reader, read_errors
+    from lidarenh.io.bags import truth as rosbag_truth
+    from lidarenh.io.bags.anyreader import bag_reader, read_errors
+    from lidarenh.io.bags.pointcloud2 import cloud_to_array
     from lidarenh.io.sampled import KEYPOINT_TOPIC, SAMPLER_TOPIC
 
     with closing(bag_reader(path)) as bag, read_errors(path, "the sampled clouds"):

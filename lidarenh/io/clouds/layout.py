@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lidarenh.errors import ConfigError, fail
-from lidarenh.io.cloud_frame import (
+from lidarenh.io.clouds.to_frame import (
     TIME_FIELDS,
     cloud_xyz,
     find_field,
