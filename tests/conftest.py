@@ -8,16 +8,33 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED = (ROOT / ".." / "shared").resolve()
+# LIDARENH_SHARED moves the real-data root (e.g. to check the CI=true failure without ../shared)
+SHARED = Path(os.environ.get("LIDARENH_SHARED", ROOT / ".." / "shared")).resolve()
 DATA = SHARED / "data"
 WEIGHTS = SHARED / "weights"
 
 
-def shared_path(relative: str) -> Path:
-    """Path under ../shared/data, skipping the calling test when it is absent."""
-    path = DATA / relative
+def in_ci() -> bool:
+    """True under CI=true (as CI services set it): missing real data is then an error."""
+    return os.environ.get("CI", "").lower() in ("true", "1")
+
+
+def pytest_sessionstart(session):
+    """Under CI a missing ../shared fails the whole run with one sentence instead of skipping
+    a third of the suite."""
+    if in_ci() and not DATA.is_dir():
+        raise pytest.UsageError(f"CI=true but the real recordings are missing: expected a "
+                                f"folder {DATA} (provide ../shared or set LIDARENH_SHARED).")
+
+
+def shared_path(relative: str, root: Path = DATA) -> Path:
+    """Path under ../shared/data (or `root`, e.g. WEIGHTS), skipping the calling test when it
+    is absent; the one skip helper for real data (under CI a missing root already failed)."""
+    path = root / relative
     if not path.exists():
-        pytest.skip(f"real data {relative} not found under {DATA} (../shared is absent)")
+        if in_ci():
+            pytest.fail(f"real data {relative} not found under {root} although CI=true")
+        pytest.skip(f"real data {relative} not found under {root} (../shared is absent)")
     return path
 
 

@@ -17,7 +17,7 @@ from lightning.pytorch.callbacks import Callback
 from lidarenh.checkpoint import read_checkpoint
 from lidarenh.nets.carn import CARN, CARNM
 from lidarenh.nets.tiled import upsample_wrapped
-from tests.conftest import load_script
+from tests.conftest import load_script, shared_path
 
 ROOT = Path(__file__).resolve().parents[2]
 CITY_PCAP = "ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap"
@@ -30,11 +30,7 @@ def load_train_sr():
 @pytest.fixture(scope="module")
 def city_store(tmp_path_factory):
     """A prepared store of the 3 real OS1-128 city scans (scan 2 is validation)."""
-    from tests.conftest import DATA
-
-    path = DATA / CITY_PCAP
-    if not path.exists():
-        pytest.skip(f"real data {CITY_PCAP} not found under {DATA}")
+    path = shared_path(CITY_PCAP)
     from lidarenh.data.store import prepare_store
     from lidarenh.io.ouster.pcap_osf import open_ouster
 

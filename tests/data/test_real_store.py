@@ -9,20 +9,15 @@ import torch
 from lidarenh.data.datamodule import LidarImageDataModule
 from lidarenh.data.store import PreparedStore, ScanRef, prepare_store
 from lidarenh.errors import LidarEnhError
+from tests.conftest import shared_path
 
 pytestmark = pytest.mark.realdata
 HOLDOUT = ["os1-128-city-3scans.bag:2", "os0-128-lab-2scans:1"]
-DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"  # as tests/conftest.py
 
 
 @pytest.fixture(scope="module")
 def bags():
-    paths = [DATA / "bags/os1-128-city-3scans.bag", DATA / "bags/os0-128-lab-2scans"]
-    for p in paths:
-        if not p.exists():
-            pytest.skip(f"real data {p} not found (../shared is absent)")
-    pytest.importorskip("lidarenh.io.sources", reason="open_recording not written yet")
-    return paths
+    return [shared_path("bags/os1-128-city-3scans.bag"), shared_path("bags/os0-128-lab-2scans")]
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ import pytest
 
 from lidarenh.errors import LidarEnhError
 from lidarenh.sampling.keypoints import DETECTORS, make_detector, to_uint8
-from tests.conftest import WEIGHTS
+from tests.conftest import WEIGHTS, shared_path
 
 
 def _image(h=64, w=256, seed=0):
@@ -19,10 +19,8 @@ def _image(h=64, w=256, seed=0):
 
 
 def _detector(name):
-    weights = WEIGHTS / "aliked-t16.pth"
-    if name == "aliked" and not weights.is_file():
-        pytest.skip("ALIKED weights not found under ../shared/weights")
-    return make_detector(name, max_keypoints=100, weights=str(weights))
+    weights = shared_path("aliked-t16.pth", root=WEIGHTS) if name == "aliked" else None
+    return make_detector(name, max_keypoints=100, weights=weights and str(weights))
 
 
 # the kornia / ALIKED nets take seconds on a loaded 2-core CPU: slow-marked
