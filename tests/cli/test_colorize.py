@@ -16,7 +16,6 @@ CITY = "ouster/OS-1-128_v2.3.0_1024x10_lb_n3.osf"
 @pytest.fixture(scope="module")
 def checkpoint(tmp_path_factory):
     """A colorization checkpoint from one real training step on the lab and city scans."""
-    pytest.importorskip("ouster.sdk")
     from lidarenh.data.store import prepare_store
     from lidarenh.io.ouster.pcap_osf import open_ouster
 

@@ -113,7 +113,6 @@ def test_sample_npz_and_pcap_input_with_ground_truth(tmp_path):
     from lidarenh.sampling.runner import read_sampled
 
     pcap = shared_path("ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap")
-    pytest.importorskip("ouster.sdk")
     bag, npz = tmp_path / "city.bag", tmp_path / "city-npz"
     assert main(["sample", str(pcap), "--combo", "rng_only", "--out", str(bag)]) == 0
     assert main(["sample", str(pcap), "--combo", "rng_only", "--out", str(npz),

@@ -120,7 +120,6 @@ def test_crop_too_big_or_not_multiple(store):
 
 def test_source_that_is_no_recording(synthetic, tmp_path):
     a = synthetic("a.bag", n=2)  # a small text file named .bag
-    pytest.importorskip("lidarenh.io.sources")
     dm = LidarImageDataModule([str(a.path)], store_dir=str(tmp_path / "work"), num_workers=0)
     with pytest.raises(LidarEnhError, match="a.bag"):
         dm.prepare_data()
@@ -147,7 +146,6 @@ def test_lightning_cli_config_schema(store):
 
 
 def test_simulated_sequence_on_a_fresh_machine(tmp_path, monkeypatch):
-    pytest.importorskip("lidarenh.sim")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     sim = {"scene": "corridor", "scans": 2, "sensor": "os1-32", "columns": 512}
     dm = LidarImageDataModule(simulate=sim, crop=(16, 64), batch_size=2, num_workers=0)

@@ -145,10 +145,6 @@ def test_refuses_a_folder_that_is_not_a_store(synthetic, tmp_path):
 
 
 def test_cli_bad_input_is_one_sentence(tmp_path, capsys):
-    from lidarenh.cli import COMMANDS
-
-    for module, _ in COMMANDS.values():  # the CLI parser imports every command module
-        pytest.importorskip(f"lidarenh.cli.{module}", reason="another command is being written")
     assert cli_main(["prepare", str(tmp_path / "missing.bag"), "--out", str(tmp_path / "s")]) == 2
     err = capsys.readouterr().err.strip()
     assert "missing.bag" in err and "no such file" in err and "\n" not in err

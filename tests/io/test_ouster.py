@@ -9,6 +9,8 @@ import sys
 
 import numpy as np
 import pytest
+from ouster import sdk
+from ouster.sdk import core
 
 from lidarenh.errors import LidarEnhError
 from lidarenh.io.ouster.pcap_osf import find_metadata, open_ouster
@@ -20,10 +22,6 @@ OS1_JSON = "ouster/OS-1-128_v2.3.0_1024x10.json"
 OS1_OSF = "ouster/OS-1-128_v2.3.0_1024x10_lb_n3.osf"
 OS0_OSF = "ouster/OS-0-128_v3.0.1_1024x10_20241017_141645.osf"
 OS0_32_PCAP = "ouster/OS-0-32-U1_v2.2.0_1024x10.pcap"
-
-sdk = pytest.importorskip("ouster.sdk")
-core = pytest.importorskip("ouster.sdk.core")
-
 
 def _sdk_scans(path, **options):
     """ouster-sdk's own view: (frame_id, staggered scan, sensor info) of every complete scan."""

@@ -17,8 +17,6 @@ from lidarenh.io.bags.read import open_bag
 from lidarenh.io.ouster.pcap_osf import open_ouster
 from tests.conftest import shared_path
 
-pytest.importorskip("ouster.sdk")
-
 PAIRS = {
     "city": ("bags/os1-128-city-3scans.bag", "ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap", 3),
     "lab": ("bags/os0-128-lab-2scans", "ouster/OS-0-128_v3.0.1_1024x10_20241017_141645.osf", 2),

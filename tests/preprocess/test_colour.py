@@ -23,7 +23,6 @@ from tests.conftest import shared_path
 
 
 def _open(relative):
-    pytest.importorskip("ouster.sdk")
     from lidarenh.io.ouster.pcap_osf import open_ouster
 
     return open_ouster(shared_path(relative))

@@ -19,7 +19,6 @@ from tests.conftest import shared_path
 
 @pytest.fixture(scope="module")
 def lab_frame():
-    pytest.importorskip("ouster.sdk")
     from lidarenh.io.ouster.pcap_osf import open_ouster
 
     return open_ouster(shared_path("ouster/OS-0-128_v3.0.1_1024x10_20241017_141645.osf"))[1]

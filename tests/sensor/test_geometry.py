@@ -6,6 +6,9 @@ import json
 
 import numpy as np
 import pytest
+from ouster import sdk
+from ouster.sdk import core
+from rosbags.highlevel import AnyReader
 
 from lidarenh.errors import LidarEnhError
 from lidarenh.io.ouster.pcap_osf import open_ouster
@@ -35,8 +38,6 @@ def _sdk_xyz(core, info, range_mm: np.ndarray, shift: np.ndarray) -> np.ndarray:
 
 @pytest.mark.parametrize("name", RECORDINGS)
 def test_xyz_matches_ouster_sdk_xyzlut(name):
-    core = pytest.importorskip("ouster.sdk.core")
-    sdk = pytest.importorskip("ouster.sdk")
     rec = open_ouster(shared_path(name))
     options = {"meta": [str(rec.metadata_path)]} if rec.metadata_path else {}
     info = sdk.open_source(str(rec.path), collate=False, sensor_idx=0, **options).sensor_info[0]
@@ -108,7 +109,6 @@ def test_legacy_metadata_file():
 @pytest.mark.parametrize("name", [OS1_JSON, OS0_32_JSON])
 def test_legacy_and_nested_forms_of_one_sensor_agree(name):
     """ouster-sdk rewrites a legacy file in the nested format; both give one geometry."""
-    core = pytest.importorskip("ouster.sdk.core")
     legacy_text = shared_path(name).read_text()
     nested_text = core.SensorInfo(legacy_text).to_json_string()
     assert "beam_intrinsics" in json.loads(nested_text) and "beam_intrinsics" not in legacy_text
@@ -118,8 +118,7 @@ def test_legacy_and_nested_forms_of_one_sensor_agree(name):
 
 def test_lab_bag_metadata_topic_is_the_osf_sensor():
     """The ROS2 lab bag's /ouster/metadata and the OS0-128 osf describe one sensor."""
-    rosbags = pytest.importorskip("rosbags.highlevel")
-    with rosbags.AnyReader([shared_path(LAB_BAG)]) as reader:
+    with AnyReader([shared_path(LAB_BAG)]) as reader:
         conns = [c for c in reader.connections if c.topic == "/ouster/metadata"]
         (_, _, raw), *_ = reader.messages(connections=conns)
         text = reader.deserialize(raw, conns[0].msgtype).data
@@ -133,7 +132,6 @@ def test_lab_bag_metadata_topic_is_the_osf_sensor():
 
 
 def test_missing_fields_get_ouster_sdk_defaults():
-    core = pytest.importorskip("ouster.sdk.core")
     full = json.loads(shared_path(OS0_32_JSON).read_text())
     stripped = {
         k: v

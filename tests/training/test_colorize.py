@@ -26,7 +26,6 @@ def _cli_main():
 
 @pytest.fixture(scope="module")
 def store(tmp_path_factory):
-    pytest.importorskip("ouster.sdk")
     from lidarenh.data.store import prepare_store
     from lidarenh.io.ouster.pcap_osf import open_ouster
 
