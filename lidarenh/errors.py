@@ -29,17 +29,46 @@ def fail(path: object, expected: str, found: str) -> InputFileError:
     return InputFileError(f"{path}: expected {expected}, found {found}")
 
 
+# torch's DataLoader re-raises a worker's exception with this line and the worker's traceback
+WORKER_TRACEBACK = "Original Traceback (most recent call last):"
+DEBUG_ENV = "LIDARENH_DEBUG"
+
+
+def debug_requested() -> bool:
+    """Whether ``LIDARENH_DEBUG`` is set (to anything but empty or 0): show tracebacks."""
+    import os
+
+    return os.environ.get(DEBUG_ENV, "") not in ("", "0")
+
+
+def user_sentence(exc: LidarEnhError) -> str:
+    """The one sentence of `exc`, also when torch's DataLoader re-raised it from a worker.
+
+    torch rebuilds a worker's exception as ``type(exc)("Caught X in DataLoader worker process
+    0.\nOriginal Traceback ...\n<module>.X: <sentence>")``; the sentence is that last line.
+    """
+    text = str(exc)
+    if WORKER_TRACEBACK not in text:
+        return text
+    last = [line for line in text.splitlines() if line.strip()][-1]
+    name, sep, sentence = last.partition(": ")
+    return sentence if sep and name.endswith(type(exc).__name__) else last
+
+
 def exit_status(prog: str, run, *args, **kwargs) -> int:
     """Call ``run(*args, **kwargs)`` for an entry point; bad input -> one sentence, status 2.
 
     Shared by ``train/*.py`` and ``eval/*.py``: a LidarEnhError is printed as
     ``"<prog>: error: <sentence>"`` on stderr (no traceback) and gives 2; success gives 0.
+    With ``LIDARENH_DEBUG=1`` the error is re-raised instead, traceback and all.
     """
     import sys
 
     try:
         run(*args, **kwargs)
     except LidarEnhError as exc:
-        print(f"{prog}: error: {exc}", file=sys.stderr)
+        if debug_requested():
+            raise
+        print(f"{prog}: error: {user_sentence(exc)}", file=sys.stderr)
         return 2
     return 0

@@ -11,7 +11,7 @@ import argparse
 import importlib
 import sys
 
-from lidarenh.errors import LidarEnhError
+from lidarenh.errors import LidarEnhError, debug_requested, user_sentence
 
 # name -> (module under lidarenh.cli, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -56,7 +56,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args._run(args) or 0)
     except LidarEnhError as exc:
-        print(f"lidarenh {args.command}: error: {exc}", file=sys.stderr)
+        if debug_requested():  # LIDARENH_DEBUG=1: the traceback, for a bug report
+            raise
+        print(f"lidarenh {args.command}: error: {user_sentence(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"lidarenh {args.command}: interrupted", file=sys.stderr)

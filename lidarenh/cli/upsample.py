@@ -49,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
     from lidarenh.nets.tiled import DEFAULT_MARGIN, upsample_wrapped
     from lidarenh.preprocess.normalize import ChannelNorm
 
+    check_tiling(args)  # before anything is read or written
     net, info, _ = load_checkpoint(args.checkpoint, expected_kind="sr", scale=args.scale)
     scale = args.scale or int(info["scale"])
     channel = info["channel"]
@@ -99,6 +100,15 @@ def run(args: argparse.Namespace) -> int:
     }, indent=2))
     print(f"wrote {len(written)} {tag} {channel} image(s) to {out}")
     return 0
+
+
+def check_tiling(args: argparse.Namespace) -> None:
+    """--tile-columns >= 0 (0 = whole scan) and --margin >= 0, or a ConfigError naming them."""
+    if args.tile_columns is not None and args.tile_columns < 0:
+        raise ConfigError(f"--tile-columns: expected 0 (whole scan) or a positive number of "
+                          f"columns, found {args.tile_columns}")
+    if args.margin is not None and args.margin < 0:
+        raise ConfigError(f"--margin: expected 0 or more context columns, found {args.margin}")
 
 
 def write_png16(path: Path, image, channel: str) -> None:
