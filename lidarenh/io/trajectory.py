@@ -36,6 +36,31 @@ class Trajectory:
         if len(self.stamps_ns) > 1 and np.any(np.diff(self.stamps_ns) < 0):
             order = np.argsort(self.stamps_ns, kind="stable")
             self.stamps_ns, self.poses = self.stamps_ns[order], self.poses[order]
+        self._drop_repeated_stamps()
+
+    def _drop_repeated_stamps(self) -> None:
+        """Keep one pose per stamp (interpolation needs strictly increasing stamps).
+
+        A stamp written twice with the same pose (a republished message) is kept once; the
+        same stamp with two different poses is ambiguous and refused in one sentence.
+        """
+        if len(self.stamps_ns) < 2:
+            return
+        repeat = np.flatnonzero(np.diff(self.stamps_ns) == 0) + 1  # the later of each pair
+        if len(repeat) == 0:
+            return
+        differ = [i for i in repeat if not np.allclose(self.poses[i], self.poses[i - 1],
+                                                       rtol=0.0, atol=1e-9)]
+        if differ:
+            i = differ[0]
+            raise LidarEnhError(
+                f"{self.frame or 'trajectory'}: expected one pose per stamp, found "
+                f"{len(differ)} stamp(s) with two different poses, the first at "
+                f"{_ns_to_seconds_text(int(self.stamps_ns[i]))} s"
+            )
+        keep = np.ones(len(self.stamps_ns), bool)
+        keep[repeat] = False
+        self.stamps_ns, self.poses = self.stamps_ns[keep], self.poses[keep]
 
     def __len__(self) -> int:
         return len(self.stamps_ns)
