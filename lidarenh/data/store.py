@@ -57,8 +57,8 @@ class PreparedStore:
         manifest = self.path / MANIFEST
         if not manifest.is_file():
             raise fail(self.path, "a prepared store (a folder with manifest.json)", "no manifest")
+        self.manifest = _read_manifest(manifest)
         try:
-            self.manifest = json.loads(manifest.read_text())
             self.recordings = [StoredRecording.from_dict(r) for r in self.manifest["recordings"]]
         except (ValueError, KeyError, TypeError) as exc:
             raise fail(manifest, "a lidarenh store manifest", f"unreadable JSON ({exc})") from None
@@ -291,11 +291,24 @@ def _existing_manifest(out: Path) -> dict | None:
             out.rmdir()
             return None
         raise fail(out, "an empty folder or a prepared store to (re)write", "other content")
-    try:
-        manifest = json.loads((out / MANIFEST).read_text())
-    except ValueError:
-        return {}
+    manifest = _read_manifest(out / MANIFEST)
+    # a store of another format is rebuilt ({} matches no sources); anything else is refused
     return manifest if manifest.get("format") == STORE_FORMAT else {}
+
+
+def _read_manifest(path: Path) -> dict:
+    """The JSON object of a store's manifest; a corrupt or foreign one is an error, because
+    the folder it sits in would otherwise be replaced (it may be a user's own folder)."""
+    expected = "a lidarenh store manifest (or an empty folder) to rewrite"
+    try:
+        manifest = json.loads(path.read_bytes())
+    except (ValueError, OSError) as exc:  # UnicodeDecodeError and JSONDecodeError included
+        raise fail(path, expected, f"unreadable JSON ({' '.join(str(exc).split())[:80]})") from None
+    if not isinstance(manifest, dict):
+        raise fail(path, expected, f"a JSON {type(manifest).__name__}, not an object")
+    if "format" not in manifest or not isinstance(manifest.get("recordings"), list):
+        raise fail(path, expected, "a JSON object without 'format' and 'recordings'")
+    return manifest
 
 
 def _same_sources(manifest: dict, prints: list[dict]) -> bool:
