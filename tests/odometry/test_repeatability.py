@@ -1,4 +1,5 @@
-"""Repeatability by reprojection: 1.0 on identical and exactly moved keypoints, falls past 3 px."""
+"""Repeatability by reprojection against oracles that do not reproject: a rotation by whole
+columns (hand-computed scores) and a 3D nearest-neighbour search."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from lidarenh.odometry.repeatability import repeatability, reproject, to_native
+from lidarenh.odometry.repeatability import repeatability, to_native
 
 
 def _pose(x=0.0, y=0.0, yaw_deg=0.0):
@@ -29,6 +30,26 @@ def _keypoints(frame, n=300, seed=0):
     return np.stack([cols[pick], rows[pick]], axis=1).astype(np.float64)
 
 
+def _yawed(columns: int, width: int) -> np.ndarray:
+    """A pure rotation about the sensor's z axis by exactly `columns` column steps: the room
+    seen from it is the first view rolled by `columns` columns (checked in the test)."""
+    return _pose(yaw_deg=columns * 360.0 / width)
+
+
+def _nearest_pixels(kp_a, a, b, pose_a, pose_b):
+    """Oracle independent of `reproject`: for each keypoint of A, the x/y of B's pixel whose
+    world point is nearest to A's world point, and whether it is within 5 % of the range (seen by
+    B, not occluded: returns are ~0.01 x range apart). A brute-force 3D search, no projection."""
+    from scipy.spatial import cKDTree
+
+    rows, cols = kp_a[:, 1].astype(int), kp_a[:, 0].astype(int)
+    world_a = a.xyz[rows, cols] @ pose_a[:3, :3].T + pose_a[:3, 3]
+    b_valid = np.argwhere(b.valid)  # (M, 2) row/col of B's returns
+    world_b = b.xyz[b.valid] @ pose_b[:3, :3].T + pose_b[:3, 3]
+    dist, nearest = cKDTree(world_b).query(world_a)
+    return b_valid[nearest][:, ::-1].astype(np.float64), dist < 0.05 * a.range[rows, cols]
+
+
 def test_frame_against_itself_is_one(room):
     frame = room(_pose())
     kp = _keypoints(frame)
@@ -37,31 +58,44 @@ def test_frame_against_itself_is_one(room):
     assert result.visible == 2 * len(kp)
 
 
-def test_keypoints_moved_with_ground_truth_are_one(room):
+def test_rotation_by_whole_columns_has_hand_computed_score(room):
+    """Yaw by 7 column steps: every pixel moves 7 columns, so B's keypoints are A's shifted by 7
+    (mod W). Moving 50 of the 200 by 4 rows (grid rows are 8 apart) unmatches exactly those 50
+    in both directions: score = 150 / 200."""
+    a = room(_pose(), 0)
+    w = a.shape[1]
+    b = room(_yawed(7, w), 1)
+    assert np.array_equal(b.range, np.roll(a.range, 7, axis=1))  # the oracle's premise
+    kp_a = _keypoints(a, n=200)
+    kp_b = kp_a + np.array([7.0, 0.0])
+    kp_b[:, 0] %= w
+    a_to_b = _yawed(7, w)  # pose of B in A's frame (A is at the origin)
+    exact = repeatability(kp_a, kp_b, a, b, a_to_b)
+    assert (exact.score, exact.repeated, exact.visible) == (1.0, 400, 400)
+    kp_b[:50, 1] += 4.0
+    one_way = repeatability(kp_a, kp_b, a, b, a_to_b, symmetric=False)
+    assert (one_way.repeated, one_way.visible) == (150, 200)
+    both = repeatability(kp_a, kp_b, a, b, a_to_b)
+    assert (both.repeated, both.visible, both.score) == (300, 400, 0.75)
+    # the wrong sense of rotation puts every keypoint 14 columns from its match
+    assert repeatability(kp_a, kp_b, a, b, np.linalg.inv(a_to_b)).score < 0.05
+
+
+def test_translated_sensor_against_a_3d_nearest_neighbour_oracle(room):
     pose_a, pose_b = _pose(0.0, 0.0, 0.0), _pose(0.6, 0.3, 8.0)
     a, b = room(pose_a, 0), room(pose_b, 1)
     a_to_b = np.linalg.inv(pose_a) @ pose_b
     kp_a = _keypoints(a)
-    moved, visible = reproject(kp_a, a, b, a_to_b)
-    assert visible.mean() > 0.8  # most of the room stays in view; pillars occlude some
-    kp_a, kp_b = kp_a[visible], moved[visible]
-    one_way = repeatability(kp_a, kp_b, a, b, a_to_b, symmetric=False)
-    assert one_way.score == 1.0
-    both = repeatability(kp_a, kp_b, a, b, a_to_b)
-    assert both.score > 0.99
-
-
-def test_moving_keypoints_past_three_pixels_lowers_the_score(room):
-    pose_a, pose_b = _pose(), _pose(0.5, -0.2, -5.0)
-    a, b = room(pose_a, 0), room(pose_b, 1)
-    a_to_b = np.linalg.inv(pose_a) @ pose_b
-    kp_a = _keypoints(a, n=200)
-    moved, visible = reproject(kp_a, a, b, a_to_b)
-    kp_a, kp_b = kp_a[visible], moved[visible]
-    shifted = kp_b + np.array([4.0, 0.0])  # 4 px in azimuth
+    kp_b, seen = _nearest_pixels(kp_a, a, b, pose_a, pose_b)
+    assert seen.mean() > 0.9  # most of the room stays in view; pillars occlude some
+    kp_a, kp_b = kp_a[seen], kp_b[seen]
+    assert repeatability(kp_a, kp_b, a, b, a_to_b, symmetric=False).score > 0.98
+    # 4 px in azimuth is past the 3 px radius (grid columns are 10 apart)
+    shifted = kp_b + np.array([4.0, 0.0])
     assert repeatability(kp_a, shifted, a, b, a_to_b, symmetric=False).score < 0.05
-    near = kp_b + np.array([2.0, 0.0])  # within the 3 px radius
-    assert repeatability(kp_a, near, a, b, a_to_b, symmetric=False).score == 1.0
+    # a wrong ground truth (B thought to be 1 m further along x) breaks the matches
+    wrong = a_to_b @ _pose(1.0, 0.0, 0.0)
+    assert repeatability(kp_a, kp_b, a, b, wrong, symmetric=False).score < 0.5
 
 
 def test_azimuth_wraps_around(room):
@@ -92,10 +126,10 @@ def test_simulated_sequence_moved_keypoints_are_one_and_shifted_ones_fall(tmp_pa
     a_to_b = np.linalg.inv(poses[0]) @ poses[1]
     assert np.linalg.norm(a_to_b[:3, 3]) > 0.01  # the sensor moved
     kp_a = _keypoints(a)
-    moved, visible = reproject(kp_a, a, b, a_to_b)
-    assert visible.mean() > 0.7
-    kp_a, kp_b = kp_a[visible], moved[visible]
-    assert repeatability(kp_a, kp_b, a, b, a_to_b, symmetric=False).score == 1.0
-    assert repeatability(kp_a, kp_b, a, b, a_to_b).score > 0.95
+    kp_b, seen = _nearest_pixels(kp_a, a, b, poses[0], poses[1])
+    assert seen.mean() > 0.7
+    kp_a, kp_b = kp_a[seen], kp_b[seen]
+    assert repeatability(kp_a, kp_b, a, b, a_to_b, symmetric=False).score > 0.95
+    assert repeatability(kp_a, kp_b, a, b, a_to_b).score > 0.9
     shifted = kp_b + np.array([0.0, 4.0])  # 4 px down
     assert repeatability(kp_a, shifted, a, b, a_to_b, symmetric=False).score < 0.1
