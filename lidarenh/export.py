@@ -17,7 +17,8 @@ and crops back, exactly as the eager network does internally.
 Before anything is written, the exported model is run on a real scan (or, when none is given,
 a simulated one) and compared with the eager network: if the largest absolute difference
 exceeds ``PARITY_TOLERANCE`` (normalised units) nothing is written and LidarEnhError is raised.
-The output folder appears atomically: it is built beside its final name and renamed at the end.
+The output folder appears atomically (:class:`lidarenh.data.atomic.AtomicOutput`): it is built
+beside its final name and renamed onto it when complete; an older export stays until then.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ from torch import nn
 
 import lidarenh
 from lidarenh.checkpoint import load_checkpoint, read_checkpoint
+from lidarenh.data.atomic import AtomicOutput
 from lidarenh.errors import ConfigError, LidarEnhError
 from lidarenh.io.frame import LidarFrame
 from lidarenh.runtime import CARD_FORMAT, MODEL_FILES, run_backend, sha256_file
@@ -229,8 +231,7 @@ def export_checkpoint(
     if fmt not in FORMATS:
         raise ConfigError(f"unknown export format {fmt!r}: expected one of {', '.join(FORMATS)}")
     out = Path(out)
-    if out.exists() and not overwrite:
-        raise ConfigError(f"{out}: output folder exists; pass --overwrite to replace it")
+    output = AtomicOutput(out, overwrite, "output folder")  # refuses an existing `out` now
     net, info, kind = load_checkpoint(checkpoint)
     ckpt = read_checkpoint(checkpoint)
     module, multiple = exportable(net, kind)
@@ -239,38 +240,37 @@ def export_checkpoint(
     with torch.no_grad():
         eager = module(x).numpy()
 
-    out.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
-    try:
+    with output as staging:
+        staging.mkdir()
         model_path = staging / MODEL_FILES[fmt]
         # Trace on a small crop (fast); the graph keeps height and width dynamic.
         hh = min(x.shape[-2], max(multiple, 32 // multiple * multiple))
         ww = min(x.shape[-1], max(multiple, 128 // multiple * multiple))
         _write_model(module, x[..., :hh, :ww].contiguous(), fmt, model_path)
-
-        exported = run_backend(fmt, model_path, x.numpy())
-        if exported.shape != eager.shape:
-            raise LidarEnhError(
-                f"{checkpoint}: the exported model gives shape {exported.shape} on "
-                f"{parity_source}, the checkpoint {eager.shape}; not written"
-            )
-        diff = float(np.abs(exported - eager).max())
-        if not diff <= tolerance:
-            raise LidarEnhError(
-                f"{checkpoint}: exported {fmt} model differs from the checkpoint by {diff:.2e} "
-                f"(tolerance {tolerance:.0e}) on {parity_source}; not written"
-            )
+        diff = _parity(checkpoint, fmt, model_path, x, eager, parity_source, tolerance)
         card = _card(checkpoint, ckpt, info, kind, fmt, model_path, multiple, x, eager)
         card["parity"] = {"max_abs_diff": diff, "tolerance": tolerance, "input": parity_source,
                           "input_shape": list(x.shape)}
         (staging / "model.json").write_text(json.dumps(card, indent=2) + "\n")
-        if out.exists():
-            shutil.rmtree(out)
-        staging.rename(out)
-    finally:
-        if staging.exists():
-            shutil.rmtree(staging, ignore_errors=True)
     return ExportResult(out=out, card=card)
+
+
+def _parity(checkpoint, fmt: str, model_path: Path, x: torch.Tensor, eager: np.ndarray,
+            parity_source: str, tolerance: float) -> float:
+    """Largest |exported - eager| on `x`; LidarEnhError (nothing written) when over `tolerance`."""
+    exported = run_backend(fmt, model_path, x.numpy())
+    if exported.shape != eager.shape:
+        raise LidarEnhError(
+            f"{checkpoint}: the exported model gives shape {exported.shape} on "
+            f"{parity_source}, the checkpoint {eager.shape}; not written"
+        )
+    diff = float(np.abs(exported - eager).max())
+    if not diff <= tolerance:
+        raise LidarEnhError(
+            f"{checkpoint}: exported {fmt} model differs from the checkpoint by {diff:.2e} "
+            f"(tolerance {tolerance:.0e}) on {parity_source}; not written"
+        )
+    return diff
 
 
 def _card(checkpoint, ckpt, info, kind, fmt, model_path, multiple, x, y) -> dict:

@@ -17,3 +17,26 @@ def natural_key(path: str | Path) -> tuple:
 def natural_sorted(paths) -> list[Path]:
     """`paths` as a list of Path, naturally sorted by file name."""
     return sorted((Path(p) for p in paths), key=natural_key)
+
+
+def split_query(spec: str | Path) -> tuple[Path, dict[str, str]]:
+    """``"dataset?seq=00"`` -> (Path("dataset"), {"seq": "00"}); a path without a query, or
+    one that exists as written (a "?" in a real name), comes back with no options.
+
+    The query form lets one string name a source and its reader options where only a path
+    fits (a command-line argument, a ``data.sources`` entry): ``key=value`` pairs after the
+    last ``?``, joined by ``&``.
+    """
+    text = str(spec)
+    base, sep, query = text.rpartition("?")
+    if not sep or Path(text).exists():
+        return Path(text), {}
+    options = {}
+    for item in query.split("&"):
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip():
+            from lidarenh.errors import ConfigError
+
+            raise ConfigError(f"{text}: expected PATH?KEY=VALUE&KEY=VALUE, found {item!r}")
+        options[key.strip()] = value.strip()
+    return Path(base), options

@@ -31,20 +31,20 @@ folder, rosbags 0.9 - 0.11):
 keypoint table above), ``pose`` (4x4, NaN without ground truth), plus ``OUT/sampler.json``
 and ``OUT/ground_truth.tum`` when there is ground truth.
 
-Outputs appear atomically: they are written beside their final name and renamed at the end.
+Outputs appear atomically (:class:`lidarenh.data.atomic.AtomicOutput`): they are written
+beside their final name and renamed onto it when complete; an older output stays until then.
+:func:`read_sampled` reads either format back.
 """
 
 from __future__ import annotations
 
 import json
 import re
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from lidarenh.errors import ConfigError
+from lidarenh.errors import ConfigError, LidarEnhError
 from lidarenh.io.bags.write import RosBagWriter
 from lidarenh.io.frame import LidarFrame
 
@@ -120,40 +120,12 @@ def _little_endian(cloud: np.ndarray) -> np.ndarray:
     return cloud.astype(dtype)
 
 
-class Staged:
-    """Context manager: a path to write `final` at, renamed to `final` on success.
-
-    The staging folder sits beside `final` (same file system, so the rename is atomic); on an
-    error it is removed and `final` is untouched.
-    """
-
-    def __init__(self, final: Path, overwrite: bool):
-        self.final = Path(final)
-        if self.final.exists() and not overwrite:
-            raise ConfigError(f"{self.final}: output exists; pass --overwrite to replace it")
-        self.final.parent.mkdir(parents=True, exist_ok=True)
-
-    def __enter__(self) -> Path:
-        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.final.name}.tmp-", dir=self.final.parent))
-        return self.tmp / self.final.name
-
-    def __exit__(self, exc_type, *exc) -> None:
-        try:
-            if exc_type is None:
-                if self.final.is_dir():
-                    shutil.rmtree(self.final)
-                elif self.final.exists():
-                    self.final.unlink()
-                (self.tmp / self.final.name).rename(self.final)
-        finally:
-            shutil.rmtree(self.tmp, ignore_errors=True)
-
-
 class SampledBagWriter(RosBagWriter):
     """Write sampled scans as a ROS1 (``.bag``) or ROS2 (folder) bag; see the module docstring.
 
     Args:
-        path: where to write (must not exist; :class:`Staged` gives an atomic one).
+        path: where to write (must not exist; :class:`lidarenh.data.atomic.AtomicOutput`
+            gives an atomic one).
         cloud_topic: topic of the sampled clouds.
         gt_topic: topic of the ground-truth poses (None: no ground truth).
         info: JSON-able description written once on ``/lidarenh/sampler``.
@@ -223,3 +195,67 @@ def write_npz_scan(folder: Path, number: int, frame: LidarFrame, indices: np.nda
              stamp_ns=np.int64(frame.stamp_ns), keypoints=keypoints,
              pose=np.full((4, 4), np.nan) if pose is None else np.asarray(pose, np.float64))
     return path
+
+
+def read_sampled(path: str | Path) -> tuple[list, object, dict]:
+    """Read back what :func:`lidarenh.sampling.runner.write_samples` wrote (a bag or a .npz folder).
+
+    Returns:
+        (scans, ground_truth, info): per scan (stamp_ns, xyz (N, 3) float64 m, per-point time
+        (N,) float64 seconds from scan start or None), every point of the written cloud; the
+        Trajectory written with them, or None; the sampler description written with them.
+    """
+    from lidarenh.io.clouds.to_frame import TIME_FIELDS, find_field, times_s
+
+    path = Path(path)
+    if path.is_dir() and (path / "sampler.json").exists():
+        from lidarenh.io.trajectory import read_trajectory
+
+        clouds = []
+        for file in sorted(path.glob("[0-9]*.npz")):
+            with np.load(file) as z:
+                clouds.append((int(z["stamp_ns"]), z["points"]))
+        import json
+
+        tum = path / "ground_truth.tum"
+        truth = read_trajectory(tum) if tum.exists() else None
+        info = json.loads((path / "sampler.json").read_text())
+    else:
+        clouds, truth, info = _read_sampled_bag(path)
+    scans = []
+    for stamp, cloud in clouds:
+        xyz = np.stack([cloud["x"], cloud["y"], cloud["z"]], axis=1).astype(np.float64)
+        name = find_field(cloud.dtype.names or (), TIME_FIELDS)
+        scans.append((stamp, xyz, None if name is None else times_s(cloud[name])))
+    return scans, truth, info
+
+
+def _read_sampled_bag(path: Path):
+    """(stamp_ns, structured cloud) of the sampled-cloud topic, the ground truth, the info."""
+    import json
+    from contextlib import closing
+
+    from lidarenh.io.bags import truth as rosbag_truth
+    from lidarenh.io.bags.anyreader import bag_reader, read_errors
+    from lidarenh.io.bags.pointcloud2 import cloud_to_array
+
+    with closing(bag_reader(path)) as bag, read_errors(path, "the sampled clouds"):
+        conns = {c.topic: c for c in bag.connections}
+        if SAMPLER_TOPIC not in conns:
+            raise LidarEnhError(f"{path}: expected a bag written by lidarenh sample "
+                                f"(with {SAMPLER_TOPIC}), found none")
+        clouds = [c for c in bag.connections if c.msgtype == "sensor_msgs/msg/PointCloud2"
+                  and c.topic != KEYPOINT_TOPIC]
+        poses = [c for c in bag.connections if c.msgtype in rosbag_truth.POSE_TYPES]
+        _, _, raw = next(iter(bag.messages(connections=[conns[SAMPLER_TOPIC]])))
+        info = json.loads(bag.deserialize(raw, conns[SAMPLER_TOPIC].msgtype).data)
+        out, entries = [], []
+        for conn, bag_time, raw in bag.messages(connections=clouds + poses):
+            msg = bag.deserialize(raw, conn.msgtype)
+            if conn.msgtype in rosbag_truth.POSE_TYPES:
+                entries.extend(rosbag_truth.poses_of(msg, conn.msgtype, bag_time, None))
+            else:
+                out.append((rosbag_truth.stamp_ns(msg.header, bag_time),
+                            cloud_to_array(msg).reshape(-1)))
+    truth = rosbag_truth.trajectory_from_entries(entries, poses[0].topic) if entries else None
+    return out, truth, info

@@ -9,9 +9,16 @@ folder with ``metadata.yaml``,         ROS2 bag -> :func:`lidarenh.io.bags.read.
 ``*.db3`` or ``*.mcap``; SQLite or
 MCAP file; the metadata.yaml itself
 libpcap / pcapng magic; ``OSF``        :func:`lidarenh.io.ouster.pcap_osf.open_ouster`
+KITTI odometry ``sequences/NN`` (or   :func:`lidarenh.io.clouds.kitti.open_kitti_odometry`
+``dataset`` with ``sequence=``)
 folder of .pcd/.bin/.ply, or one       :func:`lidarenh.io.clouds.folder.open_cloud_folder`
 such file
 =====================================  =====================================================
+
+Where only a string fits (the command line), reader options may follow the path as a query:
+``dataset?seq=00`` is ``open_recording("dataset", sequence="00")``. A folder of lidar images
+(:mod:`lidarenh.io.images`) is refused with one sentence: it has no points, so it trains and
+scores SR and colorization (``data.sources``, eval/sr_quality.py) but is never a recording.
 
 Readers are imported only when used, so reading a folder of clouds never imports rosbags or
 ouster-sdk. ``ground_truth=`` (a TUM, KITTI, TIERS csv file or pose folder) replaces the
@@ -26,6 +33,7 @@ from pathlib import Path
 from lidarenh.errors import ConfigError, LidarEnhError, fail
 from lidarenh.io.clouds.files import CLOUD_SUFFIXES
 from lidarenh.io.frame import LidarFrame
+from lidarenh.io.paths import split_query
 from lidarenh.io.trajectory import Trajectory, detect_format, read_trajectory
 
 EXPECTED = "a recording (ROS1 .bag, ROS2 bag folder, Ouster .pcap/.osf, or point cloud files)"
@@ -36,7 +44,10 @@ READER_OPTIONS = {
     "bag": ("topic", "layout", "metadata", "gt_topic", "columns"),
     "ouster": ("metadata",),
     "clouds": ("rows", "columns", "poses", "frequency_hz", "fit_scans"),
+    "kitti": ("sequence", "rows", "columns", "poses", "frequency_hz", "fit_scans"),
 }
+# Query keys of a path string (``dataset?seq=00``) -> the option they set.
+QUERY_OPTIONS = {"seq": "sequence", "sequence": "sequence"}
 
 
 def open_recording(
@@ -66,7 +77,9 @@ def open_recording(
         LidarEnhError: no such path, an empty folder, content no reader knows, an option the
             reader does not take, or whatever the reader itself rejects.
     """
-    path = Path(path)
+    path, query = split_query(path)
+    if query:
+        options = {**_query_options(path, query), **options}
     kind = detect_kind(path)
     given = {"topic": topic, "layout": layout, "metadata": metadata, **options}
     given = {k: v for k, v in given.items() if v is not None}
@@ -85,13 +98,18 @@ def open_recording(
 
         rec = open_ouster(path, **given)
     else:
-        from lidarenh.io.clouds.folder import open_cloud_folder
-
         if ground_truth is not None and "poses" in given:
             raise ConfigError(f"{path}: give ground_truth or poses, not both")
         if ground_truth is not None:
             given["poses"] = ground_truth
-        rec = open_cloud_folder(path, gt_tolerance_s=gt_tolerance_s, **given)
+        if kind == "kitti":
+            from lidarenh.io.clouds.kitti import open_kitti_odometry
+
+            rec = open_kitti_odometry(path, gt_tolerance_s=gt_tolerance_s, **given)
+        else:
+            from lidarenh.io.clouds.folder import open_cloud_folder
+
+            rec = open_cloud_folder(path, gt_tolerance_s=gt_tolerance_s, **given)
         rec.gt_tolerance_s = gt_tolerance_s
         return rec
     if ground_truth is not None:
@@ -100,7 +118,21 @@ def open_recording(
     return rec
 
 
-_KIND_NAMES = {"bag": "a ROS bag", "ouster": "an Ouster pcap/osf", "clouds": "point clouds"}
+_KIND_NAMES = {"bag": "a ROS bag", "ouster": "an Ouster pcap/osf", "clouds": "point clouds",
+               "kitti": "a KITTI odometry sequence"}
+
+
+def _query_options(path: Path, query: dict[str, str]) -> dict[str, str]:
+    """Reader options from a path's query (``?seq=00``); image-source keys are refused."""
+    from lidarenh.io.images import IMAGE_OPTIONS, not_a_recording
+
+    if set(query) & set(IMAGE_OPTIONS):
+        raise not_a_recording(path)
+    unknown = sorted(set(query) - set(QUERY_OPTIONS))
+    if unknown:
+        raise ConfigError(f"{path}: query key {unknown[0]!r} is not a reader option "
+                          f"(known: {', '.join(QUERY_OPTIONS)})")
+    return {QUERY_OPTIONS[k]: v for k, v in query.items()}
 
 
 def detect_kind(path: Path) -> str:
@@ -115,10 +147,17 @@ def detect_kind(path: Path) -> str:
         if "metadata.yaml" in names or any(p.suffix in (".db3", ".mcap") for p in entries):
             return "bag"
         from lidarenh.io.clouds.folder import find_cloud_files
+        from lidarenh.io.clouds.kitti import is_kitti_sequence
 
+        if is_kitti_sequence(path):
+            return "kitti"
         try:
             find_cloud_files(path)
         except LidarEnhError:
+            from lidarenh.io.images import is_image_folder, not_a_recording
+
+            if is_image_folder(path):
+                raise not_a_recording(path) from None
             shown = ", ".join(sorted(names)[:5]) + (", ..." if len(names) > 5 else "")
             raise fail(path, EXPECTED, f"a folder holding only {shown}") from None
         return "clouds"

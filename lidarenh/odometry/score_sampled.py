@@ -40,7 +40,7 @@ def score_sampled(
         TrajectoryErrors` (ape_trans_mean, ape_trans_rmse, ape_rot_mean, ...)}.
     """
     from lidarenh.odometry.metrics import trajectory_errors
-    from lidarenh.sampling.runner import read_sampled
+    from lidarenh.io.sampled import read_sampled
 
     odometry = odometry or OdometrySettings()
     scans, truth, info = read_sampled(path)

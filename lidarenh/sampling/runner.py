@@ -2,7 +2,7 @@
 
 The points of every scan go out as a bag or as one .npz per scan (formats in
 :mod:`lidarenh.io.sampled`), so KISS-ICP, ROS tools or any other odometry can consume them;
-:func:`sampled_scans` reads them back as KISS-ICP input.
+:func:`lidarenh.io.sampled.read_sampled` reads them back as KISS-ICP input.
 """
 
 from __future__ import annotations
@@ -12,11 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
+from lidarenh.data.atomic import AtomicOutput
 from lidarenh.errors import ConfigError, LidarEnhError
 from lidarenh.io.sampled import (
     DEFAULT_CLOUD_TOPIC,
     SampledBagWriter,
-    Staged,
     keypoint_table,
     sampled_points,
     truth_topic,
@@ -78,7 +78,7 @@ def write_samples(
     truth = recording.ground_truth
     kept, raw = [], []
     sampler.reset()
-    with Staged(out, overwrite) as staging:
+    with AtomicOutput(out, overwrite) as staging:
         frames = (recording[i] for i in range(total))
         if fmt == "bag":
             topic = getattr(recording, "topic", None) or DEFAULT_CLOUD_TOPIC
@@ -130,68 +130,3 @@ def _pose_at(truth, stamp_ns: int) -> np.ndarray | None:
         return truth.at([stamp_ns])[0]
     except LidarEnhError:
         return None
-
-
-def read_sampled(path: str | Path) -> tuple[list, object, dict]:
-    """Read back what :func:`write_samples` wrote (a bag or a .npz folder).
-
-    Returns:
-        (scans, ground_truth, info): per scan (stamp_ns, xyz (N, 3) float64 m, per-point time
-        (N,) float64 seconds from scan start or None), every point of the written cloud; the
-        Trajectory written with them, or None; the sampler description written with them.
-    """
-    from lidarenh.io.clouds.to_frame import TIME_FIELDS, find_field, times_s
-
-    path = Path(path)
-    if path.is_dir() and (path / "sampler.json").exists():
-        from lidarenh.io.trajectory import read_trajectory
-
-        clouds = []
-        for file in sorted(path.glob("[0-9]*.npz")):
-            with np.load(file) as z:
-                clouds.append((int(z["stamp_ns"]), z["points"]))
-        import json
-
-        tum = path / "ground_truth.tum"
-        truth = read_trajectory(tum) if tum.exists() else None
-        info = json.loads((path / "sampler.json").read_text())
-    else:
-        clouds, truth, info = _read_sampled_bag(path)
-    scans = []
-    for stamp, cloud in clouds:
-        xyz = np.stack([cloud["x"], cloud["y"], cloud["z"]], axis=1).astype(np.float64)
-        name = find_field(cloud.dtype.names or (), TIME_FIELDS)
-        scans.append((stamp, xyz, None if name is None else times_s(cloud[name])))
-    return scans, truth, info
-
-
-def _read_sampled_bag(path: Path):
-    """(stamp_ns, structured cloud) of the sampled-cloud topic, the ground truth, the info."""
-    import json
-    from contextlib import closing
-
-    from lidarenh.io.bags import truth as rosbag_truth
-    from lidarenh.io.bags.anyreader import bag_reader, read_errors
-    from lidarenh.io.bags.pointcloud2 import cloud_to_array
-    from lidarenh.io.sampled import KEYPOINT_TOPIC, SAMPLER_TOPIC
-
-    with closing(bag_reader(path)) as bag, read_errors(path, "the sampled clouds"):
-        conns = {c.topic: c for c in bag.connections}
-        if SAMPLER_TOPIC not in conns:
-            raise LidarEnhError(f"{path}: expected a bag written by lidarenh sample "
-                                f"(with {SAMPLER_TOPIC}), found none")
-        clouds = [c for c in bag.connections if c.msgtype == "sensor_msgs/msg/PointCloud2"
-                  and c.topic != KEYPOINT_TOPIC]
-        poses = [c for c in bag.connections if c.msgtype in rosbag_truth.POSE_TYPES]
-        _, _, raw = next(iter(bag.messages(connections=[conns[SAMPLER_TOPIC]])))
-        info = json.loads(bag.deserialize(raw, conns[SAMPLER_TOPIC].msgtype).data)
-        out, entries = [], []
-        for conn, bag_time, raw in bag.messages(connections=clouds + poses):
-            msg = bag.deserialize(raw, conn.msgtype)
-            if conn.msgtype in rosbag_truth.POSE_TYPES:
-                entries.extend(rosbag_truth.poses_of(msg, conn.msgtype, bag_time, None))
-            else:
-                out.append((rosbag_truth.stamp_ns(msg.header, bag_time),
-                            cloud_to_array(msg).reshape(-1)))
-    truth = rosbag_truth.trajectory_from_entries(entries, poses[0].topic) if entries else None
-    return out, truth, info

@@ -110,7 +110,7 @@ def test_sample_writes_unorganized_clouds_with_the_input_fields(exported_sr, tmp
 def test_sample_npz_and_pcap_input_with_ground_truth(tmp_path):
     """The city pcap has no source cloud: the xyz of the sampled pixels are written with the
     channels as fields; its KITTI side poses go out as the ground truth."""
-    from lidarenh.sampling.runner import read_sampled
+    from lidarenh.io.sampled import read_sampled
 
     pcap = shared_path("ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap")
     bag, npz = tmp_path / "city.bag", tmp_path / "city-npz"

@@ -279,7 +279,13 @@ def _stamp_from_name(stem: str) -> int | None:
 def _match_poses(pose_path: Path, stamps: np.ndarray, stamps_source: str, tolerance_s: float,
                  frequency_hz: float) -> tuple[Trajectory, np.ndarray]:
     """Ground truth for the scans and the (possibly updated) scan stamps."""
-    trajectory = read_trajectory(pose_path, stamps_ns=None, frequency_hz=frequency_hz)
+    if pose_path.is_dir() and (pose_path / "calib.txt").is_file():
+        from lidarenh.io.clouds.kitti import read_camera_pose_folder
+
+        # KITTI-style camera poses: moved into the lidar frame with the calib's Tr.
+        trajectory = read_camera_pose_folder(pose_path)
+    else:
+        trajectory = read_trajectory(pose_path, stamps_ns=None, frequency_hz=frequency_hz)
     stamped = not (pose_path.is_dir() or _is_unstamped(pose_path))
     if not stamped:
         if len(trajectory) != len(stamps):
