@@ -144,8 +144,8 @@ class ExportedModel:
         """(B, C, H, W) float32 -> the graph's output, padded to its multiple and cropped."""
         h, w = x.shape[-2:]
         ph, pw = (-h) % self.multiple, (-w) % self.multiple
-        if pw:
-            x = np.concatenate([x, x[..., :pw]], axis=-1)  # azimuth wraps around
+        if pw:  # azimuth wraps around, as many times as an image narrower than it needs
+            x = np.take(x, np.arange(w + pw) % w, axis=-1)
         if ph:
             x = np.concatenate([x, np.repeat(x[..., -1:, :], ph, axis=-2)], axis=-2)
         y = self.graph(x)

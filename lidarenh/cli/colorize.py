@@ -67,16 +67,17 @@ def run(args: argparse.Namespace) -> int:
     import torch
 
     from lidarenh.checkpoint import load_checkpoint
-    from lidarenh.preprocess.colour import ColourSpec, compose_rgb, pseudo_colour
+    from lidarenh.preprocess.colour import compose_rgb, pseudo_colour
     from lidarenh.preprocess.paper import preprocess_signal
     from lidarenh.training.colorize import colour_panel
 
     net, info, _ = load_checkpoint(args.checkpoint, expected_kind="colorize")
-    spec = ColourSpec(**info.get("spec", {}))
+    spec = checkpoint_spec(info, args.checkpoint)
+    images = _images(args)  # the input is checked before the output folder is made
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    for name, item in _images(args):
+    for name, item in images:
         target = None
         if "frame" in item:
             frame = item["frame"]
@@ -116,6 +117,26 @@ def run(args: argparse.Namespace) -> int:
     }, indent=2))
     print(f"wrote {len(written)} colour image(s) to {out}")
     return 0
+
+
+def checkpoint_spec(info: dict, path: str):
+    """The checkpoint's ColourSpec; unknown keys or bad values are one sentence naming it."""
+    from dataclasses import fields
+
+    from lidarenh.preprocess.colour import ColourSpec
+
+    spec = info.get("spec", {})
+    if not isinstance(spec, dict):
+        raise fail(path, "a colour spec (a mapping) in the checkpoint", type(spec).__name__)
+    known = [f.name for f in fields(ColourSpec)]
+    unknown = sorted(set(spec) - set(known))
+    if unknown:
+        raise fail(path, f"a colour spec with keys among {', '.join(known)}",
+                   f"the unknown key {unknown[0]!r} (a checkpoint of another lidarenh version?)")
+    try:
+        return ColourSpec(**spec)
+    except ValueError as exc:
+        raise fail(path, "a valid colour spec", str(exc)) from None
 
 
 def _write_rgb(path: Path, rgb) -> None:

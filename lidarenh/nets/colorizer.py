@@ -243,8 +243,8 @@ class Colorizer(nn.Module):
         m = self.multiple
         ph, pw = (-h) % m, (-w) % m
         x = luminance
-        if pw:
-            x = F.pad(x, (0, pw, 0, 0), mode="circular")  # azimuth wraps around
+        if pw:  # azimuth wraps around, as many times as needed for an image narrower than m
+            x = x[..., torch.arange(w + pw, device=x.device) % w]
         if ph:
             x = F.pad(x, (0, 0, 0, ph), mode="replicate")
         feats = [self.stem(x)]  # (B, stem, H, W)
