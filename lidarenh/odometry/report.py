@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lidarenh.odometry.method_scores import safe_name
 from lidarenh.sampling.combos import IMAGE_KINDS
 
 GROUP_ORDER = {"combo": 0, "baseline": 1, "prior": 2}
@@ -232,8 +233,6 @@ def plot_recording(result: dict, out: Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from lidarenh.odometry.pipeline import _safe
-
     plot, label = result["plot"], result["recording"]
     paths = []
     fig, ax = plt.subplots(figsize=(7, 6))
@@ -250,7 +249,7 @@ def plot_recording(result: dict, out: Path) -> list[Path]:
     how = ", ".join(names[a] for a in plot.get("alignment", []))
     ax.set_title(f"{label}: trajectories" + (f" ({how})" if how else ""))
     ax.legend(fontsize=6, ncol=2)
-    paths.append(out / f"{_safe(label)}_trajectory.png")
+    paths.append(out / f"{safe_name(label)}_trajectory.png")
     fig.savefig(paths[-1], dpi=120, bbox_inches="tight")
     plt.close(fig)
     if plot["errors"]:
@@ -262,7 +261,7 @@ def plot_recording(result: dict, out: Path) -> list[Path]:
         ax.set_ylabel("APE translation (m)")
         ax.set_title(f"{label}: error over time")
         ax.legend(fontsize=6, ncol=2)
-        paths.append(out / f"{_safe(label)}_error.png")
+        paths.append(out / f"{safe_name(label)}_error.png")
         fig.savefig(paths[-1], dpi=120, bbox_inches="tight")
         plt.close(fig)
     return paths

@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.errors import LidarEnhError
-from lidarenh.odometry.pipeline import OdometrySettings, register
+from lidarenh.odometry.registration import register
+from lidarenh.odometry.settings import OdometrySettings
 
 
 def _unit_times(t: np.ndarray | None, period_s: float) -> np.ndarray | None:
@@ -39,8 +40,8 @@ def score_sampled(
         carries ground truth, the evo errors of :class:`~lidarenh.odometry.metrics.
         TrajectoryErrors` (ape_trans_mean, ape_trans_rmse, ape_rot_mean, ...)}.
     """
-    from lidarenh.odometry.metrics import trajectory_errors
     from lidarenh.io.sampled import read_sampled
+    from lidarenh.odometry.metrics import trajectory_errors
 
     odometry = odometry or OdometrySettings()
     scans, truth, info = read_sampled(path)

@@ -36,20 +36,69 @@ def test_shipped_mode_follows_the_ground_truth(lab):
     assert np.linalg.norm(est[-1, :3, 3] - truth[-1, :3, 3]) < 0.25 * moved
 
 
-def test_sampled_points_mode_registers_every_point(lab):
-    clouds, _ = lab
-    sparse = [(p[::40], t[::40]) for p, t in clouds]  # ~1.5k points, like a keypoint sampler
-    est = run_kiss_icp(sparse, max_range=50.0, downsample=False)
-    assert est.shape == (8, 4, 4) and np.isfinite(est).all()
+@pytest.fixture
+def map_updates(monkeypatch):
+    """Every (map, points (N, 3)) that KISS-ICP's local map is updated with, seen
+    through kiss_icp.mapping.VoxelHashMap so run_kiss_icp is driven only through its signature."""
+    from kiss_icp.mapping import VoxelHashMap
+
+    calls = []
+    update = VoxelHashMap.update
+
+    def recording_update(self, points, *args, **kwargs):
+        calls.append((self, np.array(points)))
+        return update(self, points, *args, **kwargs)
+
+    monkeypatch.setattr(VoxelHashMap, "update", recording_update)
+    return calls
 
 
-def test_scans_without_usable_timestamps_are_not_deskewed(lab):
-    clouds, _ = lab
-    flat = [(p, np.zeros(len(p))) for p, _ in clouds[:3]]  # equal stamps: deskew would crash
-    none = [(p, None) for p, _ in clouds[:3]]
-    a = run_kiss_icp(flat, max_range=50.0, deskew=True)
-    b = run_kiss_icp(none, max_range=50.0, deskew=True)
-    np.testing.assert_allclose(a, b)
+def _sparse_without_stamps(clouds, step=40, scans=4):
+    """~1.5k points a scan, as a keypoint sampler keeps; no stamps or all-zero ones (a cloud
+    folder without a time field), so deskewing must be skipped and the map gets the raw points."""
+    return [(p[::step], None if i % 2 else np.zeros(len(p[::step])))
+            for i, (p, _) in enumerate(clouds[:scans])]
+
+
+def _moved(sparse, poses) -> np.ndarray:
+    """(N, 3) every input point moved into the world by its scan's estimated pose."""
+    return np.concatenate([p @ pose[:3, :3].T + pose[:3, 3]
+                           for (p, _), pose in zip(sparse, poses, strict=True)])
+
+
+# KISS-ICP's map keeps up to 20 points a voxel, each at least voxel / sqrt(20) from the others
+VOXEL = 0.25
+RESOLUTION = VOXEL / np.sqrt(20)
+
+
+def test_sampled_points_mode_keeps_every_input_point_in_the_map(lab, map_updates):
+    from scipy.spatial import cKDTree
+
+    sparse = _sparse_without_stamps(lab[0])
+    est = run_kiss_icp(sparse, max_range=50.0, voxel_size=VOXEL, downsample=False)
+    local_map = map_updates[-1][0]
+    assert len(map_updates) == len(sparse) and all(m is local_map for m, _ in map_updates)
+    # every raw input point (not voxelized, not deskewed) is offered to the map
+    for (points, _), (_, offered) in zip(sparse, map_updates, strict=True):
+        np.testing.assert_array_equal(offered, points)
+    expected = _moved(sparse, est)
+    _, per_voxel = np.unique(np.floor(expected / VOXEL), axis=0, return_counts=True)
+    assert per_voxel.max() < 20  # premise: no voxel of this input fills up
+    held = local_map.point_cloud()
+    distance, _ = cKDTree(held).query(expected)
+    assert distance[: len(sparse[0][0])].max() < 1e-6  # the first scan, point for point
+    assert distance.max() < RESOLUTION  # later points are held or have a twin within 5.6 cm
+
+
+def test_shipped_mode_maps_a_voxelized_subset(lab, map_updates):
+    from scipy.spatial import cKDTree
+
+    sparse = _sparse_without_stamps(lab[0])
+    est = run_kiss_icp(sparse, max_range=50.0, downsample=True)  # 0.5 m voxels, as shipped
+    offered = [len(points) for _, points in map_updates]
+    assert all(n < 0.9 * len(p) for (p, _), n in zip(sparse, offered, strict=True))
+    distance, _ = cKDTree(map_updates[-1][0].point_cloud()).query(_moved(sparse, est))
+    assert (distance > 1e-6).mean() > 0.1  # input points missing from the map
 
 
 def test_nan_points_and_empty_scans_are_tolerated(lab):

@@ -1,0 +1,143 @@
+"""A recording opened for the downstream score: its scans, its ground truth, notes on both.
+
+Everything that can stop a run (too few scans, ground truth not covering the scans) is
+checked here, before any sampling; what only limits it (no ground truth, no point times,
+combinations that cannot run) becomes one note each.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from lidarenh.errors import LidarEnhError
+from lidarenh.io.frame import LidarFrame
+from lidarenh.io.sources import open_recording
+from lidarenh.odometry.registration import has_point_times
+from lidarenh.odometry.settings import RecordingSpec
+from lidarenh.sampling.combos import Combination
+from lidarenh.sampling.enhance import Enhancer
+from lidarenh.sampling.neighbourhood import PriorWork
+
+
+@dataclass
+class OdometryRecording:
+    """An opened recording, cut to the scans evaluated."""
+
+    spec: RecordingSpec
+    source: object  # open_recording's result: len(), [i] -> LidarFrame, .ground_truth
+    scans: int  # scans evaluated (spec.max_scans or all)
+    first: LidarFrame  # scan 0, for the channel and point-time checks
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def label(self) -> str:
+        return self.spec.label
+
+    @property
+    def ground_truth(self):
+        """The recording's Trajectory (poses in metres), or None."""
+        return self.source.ground_truth
+
+    def frames(self) -> Iterator[LidarFrame]:
+        """The evaluated scans in order, decoded one at a time."""
+        return (self.source[i] for i in range(self.scans))
+
+    def pose_at(self, stamp_ns: int) -> np.ndarray:
+        """Ground-truth pose (4, 4) at one scan stamp (the recording must have ground truth)."""
+        return self.ground_truth.at([stamp_ns], tolerance_s=self.spec.gt_tolerance_s)[0]
+
+    def relative_ground_truth(self, stamps_ns: list[int]) -> np.ndarray | None:
+        """Ground-truth poses (N, 4, 4) at the stamps, relative to the first; None without."""
+        if self.ground_truth is None:
+            return None
+        gt_poses = self.ground_truth.at(stamps_ns, tolerance_s=self.spec.gt_tolerance_s)
+        return np.linalg.inv(gt_poses[0]) @ gt_poses
+
+
+def open_for_odometry(spec: RecordingSpec, deskew: bool) -> OdometryRecording:
+    """Open `spec`, check it has 2+ scans and ground truth overlapping them (when it has any).
+
+    Raises LidarEnhError (one sentence) otherwise.
+    """
+    source = open_recording(
+        spec.path,
+        ground_truth=spec.ground_truth,
+        gt_tolerance_s=spec.gt_tolerance_s,
+        **spec.options,
+    )
+    n = len(source) if spec.max_scans is None else min(len(source), spec.max_scans)
+    if n < 2:
+        raise LidarEnhError(f"{spec.path}: expected at least 2 scans for odometry, found {n}")
+    rec = OdometryRecording(spec, source, n, source[0])
+    if deskew and not has_point_times(rec.first):
+        rec.notes.append(
+            f"{rec.label}: the clouds carry no per-point time, so scans are not deskewed"
+        )
+    if rec.ground_truth is None:
+        rec.notes.append(f"{rec.label}: no ground truth, so odometry is reported without errors")
+    else:
+        ground_truth_poses(source, spec, [rec.first.stamp_ns, source[n - 1].stamp_ns])
+    return rec
+
+
+def ground_truth_poses(recording, spec: RecordingSpec, stamps_ns: list[int]) -> np.ndarray | None:
+    """Ground-truth poses at the scan stamps, or None when the recording has none.
+
+    Raises LidarEnhError (one sentence) when the ground truth does not cover the scans.
+    """
+    gt = recording.ground_truth
+    if gt is None:
+        return None
+    stamps = np.asarray(stamps_ns, np.int64)
+    overlap = (stamps >= gt.stamps_ns[0] - spec.gt_tolerance_s * 1e9) & (
+        stamps <= gt.stamps_ns[-1] + spec.gt_tolerance_s * 1e9
+    )
+    if not overlap.any():
+        raise LidarEnhError(
+            f"{spec.ground_truth or spec.path}: expected ground truth overlapping the scans "
+            f"({stamps[0] * 1e-9:.3f}-{stamps[-1] * 1e-9:.3f} s), found poses at "
+            f"{gt.stamps_ns[0] * 1e-9:.3f}-{gt.stamps_ns[-1] * 1e-9:.3f} s"
+        )
+    return gt.at(stamps, tolerance_s=spec.gt_tolerance_s)
+
+
+def with_signal_channel(
+    rec: OdometryRecording, enhancers: list[tuple[str, Enhancer]]
+) -> list[tuple[str, Enhancer]]:
+    """The enhancers reading the recording's own signal channel, when its spec names one."""
+    channel = rec.spec.signal_channel
+    if not channel or channel == enhancers[0][1].signal_channel:
+        return enhancers
+    rec.notes.append(f"{rec.label}: {channel} is the signal image (sig and its kinds)")
+    return [(name, replace(enh, signal_channel=channel)) for name, enh in enhancers]
+
+
+def note_skipped(
+    rec: OdometryRecording,
+    enhancers: list[tuple[str, Enhancer]],
+    combos: list[Combination],
+    prior_work: list[PriorWork],
+) -> None:
+    """One note per combination (and prior work) that cannot run on this recording."""
+    for i, (model, enhancer) in enumerate(enhancers):
+        have = enhancer.available(rec.first)
+        channels = {"range"} | ({"signal"} if "sig" in have else set())
+        for combo in combos:
+            if not set(combo.images) <= have:
+                need_sr = {c for c in combo.channels if combo.needs_sr}
+                why = combo.missing(
+                    channels,
+                    need_sr <= set(enhancer.super_resolvers),
+                    enhancer.colorizer is not None,
+                )
+                rec.notes.append(
+                    f"{rec.label}: {combo.name} not run for model set {model!r} ({why})"
+                )
+        if i == 0 and prior_work and not {"rng", "sig"} <= have:
+            rec.notes.append(
+                f"{rec.label}: prior work {', '.join(p.name for p in prior_work)} not run "
+                f"(channel {enhancer.signal_channel} absent)"
+            )
