@@ -3,7 +3,11 @@
 ``downsample=True`` is KISS-ICP as shipped: it voxelizes each input scan (0.5 x and 1.5 x the
 voxel size) before registration. ``downsample=False`` is the paper's sampled-points mode: the
 few points a keypoint sampler kept are all registered and all go into the map (the map's own
-voxel grid and its points-per-voxel limit are unchanged).
+voxel grid and its points-per-voxel limit are unchanged). That mode replaces
+``KissICP.voxelize`` on the instance, an internal of kiss-icp 1.x (pinned ``<2``); every frame
+checks that the replacement was really called and that the local map was offered the whole
+frame (:class:`SampledMode`), so a release that registers differently fails in one sentence
+instead of silently running the shipped mode.
 
 Deskewing needs per-point timestamps that actually vary; a scan without them (None, or all
 equal, e.g. a cloud folder without a time field) is registered without deskewing, because
@@ -80,8 +84,7 @@ def run_kiss_icp(
     odometry = KissICP(config)
     plain = get_preprocessor(make_config(max_range, min_range, voxel_size, False, threads))
     skewed = odometry.preprocessor
-    if not downsample:
-        odometry.voxelize = lambda frame: (frame, frame)  # register and map every input point
+    sampled = None if downsample else SampledMode(odometry)
     poses = []
     for i, (points, stamps) in enumerate(scans):
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
@@ -104,5 +107,48 @@ def run_kiss_icp(
             poses.append(odometry.last_pose.copy())
             continue
         odometry.register_frame(pts, t)
+        if sampled is not None:
+            sampled.check(i)
         poses.append(odometry.last_pose.copy())
     return np.array(poses).reshape(-1, 4, 4)
+
+
+class SampledMode:
+    """Sampled-points mode on one KissICP: registration and map get every input point.
+
+    Replaces the instance's ``voxelize`` (kiss-icp 1.x calls ``self.voxelize(frame)`` in
+    ``register_frame``) by the identity and wraps its local map's ``update`` to count what it
+    is given; :meth:`check` after each ``register_frame`` proves both happened for that frame.
+    """
+
+    def __init__(self, odometry):
+        self.voxelized: int | None = None  # points the replaced voxelize got, this frame
+        self.mapped: int | None = None  # points the map update got, this frame
+        odometry.voxelize = self.voxelize
+        update = odometry.local_map.update
+
+        def counted_update(points, *args, **kwargs):
+            self.mapped = len(points)
+            return update(points, *args, **kwargs)
+
+        odometry.local_map.update = counted_update
+
+    def voxelize(self, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(source, map points) = the whole preprocessed frame (N, 3), for both."""
+        self.voxelized = len(frame)
+        return frame, frame
+
+    def check(self, scan: int) -> None:
+        """LidarEnhError unless the last register_frame went through the bypass whole."""
+        voxelized, mapped = self.voxelized, self.mapped
+        self.voxelized = self.mapped = None
+        if voxelized is not None and mapped == voxelized:
+            return
+        from importlib.metadata import version
+
+        what = ("never called the voxelization lidarenh replaces" if voxelized is None
+                else f"mapped {mapped} of the {voxelized} points of the frame")
+        raise LidarEnhError(
+            f"KISS-ICP {version('kiss-icp')}: sampled-points mode did not take on scan {scan} "
+            f"(register_frame {what}); expected kiss-icp>=1.0,<2 as pyproject.toml pins"
+        )
