@@ -9,7 +9,7 @@ import numpy as np
 from lidarenh.sensor.geometry import SensorGeometry
 from lidarenh.sim.channels import max_range_for, render_channels
 from lidarenh.sim.primitives.raycast import Hits, ScanView, cast_rays
-from lidarenh.sim.scenes import Scene
+from lidarenh.sim.scene import Scene
 
 
 @dataclass

@@ -7,7 +7,7 @@ import numpy as np
 from lidarenh.sim.channels import Lighting
 from lidarenh.sim.motion import LoopPath, SensorMotion, ShuttlePath
 from lidarenh.sim.primitives.shapes import Box, Cylinder, Room
-from lidarenh.sim.scenes import Scene
+from lidarenh.sim.scene import Scene
 from lidarenh.sim.textures import Material
 
 

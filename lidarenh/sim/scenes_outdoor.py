@@ -7,7 +7,7 @@ import numpy as np
 from lidarenh.sim.channels import Lighting
 from lidarenh.sim.motion import LinePath, LoopPath, SensorMotion
 from lidarenh.sim.primitives.shapes import Box, Cylinder, Ellipsoid, HeightField, Plane
-from lidarenh.sim.scenes import Scene
+from lidarenh.sim.scene import Scene
 from lidarenh.sim.textures import Material
 
 SUN = np.array([0.45, 0.3, 0.84]) / np.linalg.norm([0.45, 0.3, 0.84])

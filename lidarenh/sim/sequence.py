@@ -9,27 +9,13 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.errors import ConfigError
-from lidarenh.io.bags.write import GT_NAME, LAYOUTS, BagWriter, ouster_metadata
+from lidarenh.io.bags.write import GT_NAME, LAYOUTS, BagWriter
 from lidarenh.io.trajectory import Trajectory, write_tum
-from lidarenh.sensor.geometry import SensorGeometry
+from lidarenh.sim.geometry import sim_geometry
 from lidarenh.sim.scenes import SCENES
 from lidarenh.sim.stream import simulate_scans
 
 GT_TOPIC = f"/vrpn_client_node/{GT_NAME}/pose"
-
-
-def sim_geometry(sensor: str, columns: int, frequency_hz: float) -> SensorGeometry:
-    """The nominal geometry of `sensor`, passed through its own metadata JSON.
-
-    The round trip makes the simulator use exactly the numbers a reader of the bag's
-    ``/ouster/metadata`` reconstructs (millimetre <-> metre conversions included).
-    """
-    from lidarenh.sensor.metadata import parse_metadata
-
-    nominal = SensorGeometry.from_model(sensor, columns=columns, frequency_hz=frequency_hz)
-    geometry = parse_metadata(ouster_metadata(nominal))
-    geometry.source = f"simulated {nominal.model}"
-    return geometry
 
 
 def tum_path(out: Path) -> Path:

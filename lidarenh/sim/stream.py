@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lidarenh.sensor.geometry import SensorGeometry
+from lidarenh.sim.geometry import sim_geometry
 from lidarenh.sim.scan import ScanSimulator, SimScan
 from lidarenh.sim.scenes import build_scene
 
@@ -39,8 +40,6 @@ class SequenceSpec:
         return int(round(1e9 / self.frequency_hz))
 
     def geometry(self) -> SensorGeometry:
-        from lidarenh.sim.sequence import sim_geometry
-
         return sim_geometry(self.sensor, self.columns, self.frequency_hz)
 
     def simulator(self) -> ScanSimulator:
