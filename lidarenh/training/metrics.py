@@ -50,15 +50,39 @@ def masked_ssim(
     mask: torch.Tensor,
     data_range: float = 1.0,
     window_size: int = 11,
+    min_window_valid: float = 0.5,
 ) -> torch.Tensor:
-    """(B,) structural similarity (Gaussian 11x11 window) averaged over valid pixels.
+    """(B,) structural similarity (Gaussian 11x11 window, sigma 1.5) over valid pixels.
 
-    Invalid pixels are set to 0 in both images first so they add no difference of their own;
-    windows that straddle a hole still see it, which is the honest cost of holes.
+    The local means, variances and covariance are mask-normalised: windowed sums of
+    ``mask * x`` (``mask * x * y``, ...) divided by the window's valid weight, so a hole
+    contributes nothing rather than a patch of zeros both images share (zero-filling makes
+    holes look like matching structure and raises SSIM the more holes there are). A pixel
+    counts when it is valid and at least `min_window_valid` of its window's Gaussian weight
+    falls on valid pixels. With an all-True mask this is kornia's SSIM (reflected borders,
+    C1 = (0.01 L)^2, C2 = (0.03 L)^2) averaged over the image. NaN for an image with no
+    pixel that counts.
     """
     m = mask.expand_as(pred).to(pred.dtype)
-    ssim_map = kornia.metrics.ssim(pred * m, target * m, window_size, max_val=data_range)
-    return _per_image_mean(ssim_map, mask)
+    kernel = kornia.filters.get_gaussian_kernel1d(
+        window_size, 1.5, device=pred.device, dtype=pred.dtype
+    )
+
+    def window(x: torch.Tensor) -> torch.Tensor:
+        return kornia.filters.filter2d_separable(x, kernel, kernel, border_type="reflect")
+
+    weight = window(m)  # (B, C, H, W) valid share of each window, in [0, 1]
+    safe = weight.clamp_min(1e-6)
+    mu_p, mu_t = window(m * pred) / safe, window(m * target) / safe
+    var_p = window(m * pred * pred) / safe - mu_p.square()
+    var_t = window(m * target * target) / safe - mu_t.square()
+    cov = window(m * pred * target) / safe - mu_p * mu_t
+    c1, c2 = (0.01 * data_range) ** 2, (0.03 * data_range) ** 2
+    ssim_map = ((2 * mu_p * mu_t + c1) * (2 * cov + c2)) / (
+        (mu_p.square() + mu_t.square() + c1) * (var_p + var_t + c2)
+    )
+    counted = mask.expand_as(pred) & (weight >= min_window_valid)
+    return _per_image_mean(ssim_map, counted)
 
 
 def masked_gradient_l1(
