@@ -15,16 +15,15 @@ from __future__ import annotations
 
 import sys
 
-from lightning.pytorch.cli import LightningCLI
-
 from lidarenh.data.colour_pairs import ColourDataModule
 from lidarenh.errors import exit_status
 from lidarenh.training.colorize import ColorizeModule
+from lidarenh.training.config_errors import ConfigCheckedCLI
 
 
-def cli_main(args: list[str] | None = None, run: bool = True) -> LightningCLI:
+def cli_main(args: list[str] | None = None, run: bool = True) -> ConfigCheckedCLI:
     """Run the CLI on `args` (sys.argv when None); returns it (tests read ``cli.trainer``)."""
-    return LightningCLI(
+    return ConfigCheckedCLI(
         ColorizeModule,
         ColourDataModule,
         args=args,

@@ -18,11 +18,10 @@ from __future__ import annotations
 
 import sys
 
-from lightning.pytorch.cli import LightningCLI
-
 from lidarenh.data.datamodule import LidarImageDataModule
 from lidarenh.errors import exit_status
 from lidarenh.preprocess.degrade import scale_factors
+from lidarenh.training.config_errors import ConfigCheckedCLI
 from lidarenh.training.sr import SRModule
 
 
@@ -31,8 +30,9 @@ def column_scale(scale: int, degradation: str) -> int:
     return scale_factors(degradation, scale)[1]
 
 
-class SRCLI(LightningCLI):
-    """LightningCLI with the links between data and model arguments."""
+class SRCLI(ConfigCheckedCLI):
+    """LightningCLI with the links between data and model arguments (bad model values:
+    one sentence naming the key, see lidarenh.training.config_errors)."""
 
     def add_arguments_to_parser(self, parser) -> None:
         parser.link_arguments("data.scale", "model.scale")
