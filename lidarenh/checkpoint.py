@@ -14,7 +14,10 @@ use it without the training code::
         ...                                  # kind-specific facts (degradation, data summary)
     }
 
-:func:`load_checkpoint` rebuilds the network from that dict and loads its weights;
+:func:`load_checkpoint` rebuilds the network from that dict and loads its weights (the one
+file without that dict it accepts is the published CARN-M DIV2K state dict,
+``carn_m-div2k.pth``, which becomes an 8-bit-domain signal x2 SR model, see
+:mod:`lidarenh.nets.carn_div2k`);
 :func:`load_weights` is the weights-only load used for fine-tuning (``init_from``). Every
 problem with the file (missing, unreadable, not a lidarenh checkpoint, wrong kind, scale not
 trained, shapes that disagree) is a :class:`~lidarenh.errors.LidarEnhError` with one sentence.
@@ -68,6 +71,9 @@ def read_checkpoint(path: str | Path) -> dict:
         raise fail(path, "a checkpoint file", "no such file")
     if not path.is_file():
         raise fail(path, "a checkpoint file", "a directory")
+    image = _image_format(path)
+    if image:
+        raise fail(path, "a PyTorch checkpoint", f"a {image} image")
     try:
         ckpt = torch.load(path, map_location="cpu", weights_only=True)
     except (pickle.UnpicklingError, zipfile.BadZipFile, EOFError, RuntimeError, ValueError) as exc:
@@ -78,6 +84,17 @@ def read_checkpoint(path: str | Path) -> dict:
     if not isinstance(ckpt, dict):
         raise fail(path, "a checkpoint dict", f"a {type(ckpt).__name__}")
     return ckpt
+
+
+# leading bytes of the image files a user may pass by mistake (a photo is not a model)
+IMAGE_MAGIC = {b"\x89PNG": "PNG", b"\xff\xd8\xff": "JPEG", b"II*\x00": "TIFF", b"MM\x00*": "TIFF"}
+
+
+def _image_format(path: Path) -> str | None:
+    """"PNG", "JPEG" or "TIFF" when the file starts like one, else None."""
+    with open(path, "rb") as fh:
+        head = fh.read(4)
+    return next((name for magic, name in IMAGE_MAGIC.items() if head.startswith(magic)), None)
 
 
 def load_checkpoint(
@@ -94,10 +111,8 @@ def load_checkpoint(
         ``(net, info, kind)``: the network in eval mode on the CPU, the checkpoint's
         ``"lidarenh"`` dict (channel, scale, normalization, ...), and its kind.
     """
-    ckpt = read_checkpoint(path)
-    info = ckpt.get("lidarenh")
-    if not isinstance(info, dict) or "kind" not in info:
-        raise fail(path, "a lidarenh checkpoint", "a checkpoint without lidarenh metadata")
+    ckpt = _as_lidarenh(read_checkpoint(path), path)
+    info = ckpt["lidarenh"]
     kind = info["kind"]
     if expected_kind is not None and kind != expected_kind:
         raise fail(path, f"a {expected_kind!r} checkpoint", f"a {kind!r} checkpoint")
@@ -110,6 +125,22 @@ def load_checkpoint(
         raise fail(path, "a checkpoint with a state_dict", "none")
     load_state(net, state, info.get("state_prefix", ""), path)
     return net.eval(), info, kind
+
+
+def _as_lidarenh(ckpt: dict, path: str | Path) -> dict:
+    """`ckpt` if it carries lidarenh metadata; the published CARN-M DIV2K state dict
+    (``carn_m-div2k.pth``) wrapped as an SR checkpoint; any other file is an error."""
+    info = ckpt.get("lidarenh")
+    if isinstance(info, dict) and "kind" in info:
+        return ckpt
+    from lidarenh.nets import carn_div2k
+
+    if carn_div2k.is_reference_state(ckpt):
+        return carn_div2k.reference_checkpoint(ckpt)
+    if ckpt and all(isinstance(v, torch.Tensor) for v in ckpt.values()):
+        raise fail(path, "a lidarenh checkpoint or the CARN-M DIV2K weights",
+                   f"the bare weights of another network ({len(ckpt)} tensors)")
+    raise fail(path, "a lidarenh checkpoint", "a checkpoint without lidarenh metadata")
 
 
 def build_net(spec: dict | None, path: str | Path) -> nn.Module:
