@@ -19,11 +19,16 @@ from lidarenh.data.colour_pairs import ColourDataModule
 from lidarenh.errors import exit_status
 from lidarenh.training.colorize import ColorizeModule
 from lidarenh.training.config_errors import ConfigCheckedCLI
+from lidarenh.training.trainer_flags import TrainerFlagsCLI
 
 
-def cli_main(args: list[str] | None = None, run: bool = True) -> ConfigCheckedCLI:
+class ColorizeCLI(TrainerFlagsCLI, ConfigCheckedCLI):
+    """Bad model values are one sentence; callbacks a trainer flag turned off are left out."""
+
+
+def cli_main(args: list[str] | None = None, run: bool = True) -> ColorizeCLI:
     """Run the CLI on `args` (sys.argv when None); returns it (tests read ``cli.trainer``)."""
-    return ConfigCheckedCLI(
+    return ColorizeCLI(
         ColorizeModule,
         ColourDataModule,
         args=args,

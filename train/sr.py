@@ -23,6 +23,7 @@ from lidarenh.errors import exit_status
 from lidarenh.preprocess.degrade import scale_factors
 from lidarenh.training.config_errors import ConfigCheckedCLI
 from lidarenh.training.sr import SRModule
+from lidarenh.training.trainer_flags import TrainerFlagsCLI
 
 
 def column_scale(scale: int, degradation: str) -> int:
@@ -30,7 +31,7 @@ def column_scale(scale: int, degradation: str) -> int:
     return scale_factors(degradation, scale)[1]
 
 
-class SRCLI(ConfigCheckedCLI):
+class SRCLI(TrainerFlagsCLI, ConfigCheckedCLI):
     """LightningCLI with the links between data and model arguments (bad model values:
     one sentence naming the key, see lidarenh.training.config_errors)."""
 
