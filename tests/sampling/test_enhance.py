@@ -93,25 +93,32 @@ def test_checkpoints_load_by_kind(tmp_path):
         load_colorizer(ckpt)
 
 
-def test_cost_charges_a_method_only_for_the_images_it_uses():
-    import time
+def test_cost_charges_a_method_only_for_the_images_it_uses(monkeypatch):
+    """The enhancer's clock is a fake one that only the models move (SR 0.2 s, colorizer
+    0.3 s, preprocessing 0 s), so the charged seconds are exact and no test sleeps."""
+    from types import SimpleNamespace
+
+    import lidarenh.sampling.enhance as enhance
+
+    clock = SimpleNamespace(now=0.0)
+    monkeypatch.setattr(enhance, "time", SimpleNamespace(perf_counter=lambda: clock.now))
 
     class SlowSR:
         scale, channel = 2, "signal"
 
         def __call__(self, image, valid):
-            time.sleep(0.2)
+            clock.now += 0.2
             return np.repeat(np.repeat(image, 2, 0), 2, 1)
 
     class SlowColour:
         def __call__(self, image):
-            time.sleep(0.3)
+            clock.now += 0.3
             return np.repeat(image[..., None], 3, axis=-1)
 
     enhancer = Enhancer({"signal": SlowSR()}, SlowColour())
     enhancer(_frame(), ["rng", "sig", "sig_2r", "sig_2r_c"])
     assert set(enhancer.seconds) == {"rng", "sig", "sig_2r", "sig_2r_c"}
-    assert enhancer.cost(["rng", "sig"]) < 0.15  # no SR, no colorizer
-    assert 0.2 <= enhancer.cost(["sig_2r"]) < 0.45
+    assert enhancer.cost(["rng", "sig"]) == 0.0  # no SR, no colorizer
+    assert enhancer.cost(["sig_2r"]) == pytest.approx(0.2)
     both = enhancer.cost(["sig_2r_c"])  # the colour image and the SR image it is made from
-    assert both >= 0.5 and enhancer.cost(["sig_2r", "sig_2r_c"]) == both
+    assert both == pytest.approx(0.5) and enhancer.cost(["sig_2r", "sig_2r_c"]) == both
