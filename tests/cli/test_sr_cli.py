@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -100,7 +101,8 @@ def resume_counting_steps(args: list[str]) -> list[int]:
 
 
 def run_train(args: list[str], **kwargs) -> subprocess.Popen:
-    env = dict(os.environ, OMP_NUM_THREADS="1", PYTHONUNBUFFERED="1")
+    # PYTHONPATH: the run can load test callbacks (tests.cli.step_gate)
+    env = dict(os.environ, OMP_NUM_THREADS="1", PYTHONUNBUFFERED="1", PYTHONPATH=str(ROOT))
     return subprocess.Popen([sys.executable, str(ROOT / "train" / "sr.py"), "fit", *args],
                             cwd=ROOT, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, **kwargs)
@@ -119,24 +121,32 @@ def test_ddp_two_cpu_processes_shard_the_data(city_store, tmp_path):
     assert "distributed_backend=gloo" in out and "Starting with 2 processes" in out
 
 
+def wait_for_file(proc: subprocess.Popen, path: Path, timeout_s: float) -> None:
+    """Block until the run writes `path`; fail with its output if it exits first."""
+    deadline = time.monotonic() + timeout_s
+    while not path.exists():
+        assert proc.poll() is None, proc.communicate()[0][-3000:]
+        assert time.monotonic() < deadline, f"no {path.name} after {timeout_s} s"
+        time.sleep(0.1)
+
+
 @pytest.mark.slow
 def test_sigterm_mid_epoch_leaves_resumable_checkpoint(city_store, tmp_path):
-    # one long epoch (2 scans x 400 crops, batch 2 = 400 steps) so the kill lands mid-epoch
+    # one long epoch (2 scans x 400 crops, batch 2 = 400 steps); StepGate holds the run after
+    # step 5 until the SIGTERM has arrived, so the kill lands mid-epoch at exactly step 5
+    flag = tmp_path / "step.flag"
+    gate = json.dumps({"class_path": "tests.cli.step_gate.StepGate",
+                       "init_args": {"flag": str(flag), "at_step": 5}})
     args = train_args(city_store, tmp_path, "--trainer.max_epochs=1",
-                      "--data.crops_per_scan=400", "--trainer.log_every_n_steps=1")
+                      "--data.crops_per_scan=400", f"--trainer.callbacks+={gate}")
     proc = run_train(args)
-    events = tmp_path / "sr" / "quickstart"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not list(events.glob("events.out.tfevents*")):
-        assert proc.poll() is None, proc.communicate()[0][-3000:]
-        time.sleep(0.5)
-    time.sleep(8)  # let it take some steps
+    wait_for_file(proc, flag, timeout_s=300)
     proc.send_signal(signal.SIGTERM)
     out, _ = proc.communicate(timeout=120)
-    last = events / "checkpoints" / "last.ckpt"
+    last = tmp_path / "sr" / "quickstart" / "checkpoints" / "last.ckpt"
     assert last.is_file(), out[-3000:]
     step = read_checkpoint(last)["global_step"]
-    assert 0 < step < 400, out[-2000:]
+    assert step == int(flag.read_text()) == 5, out[-2000:]
     more = [f"--trainer.max_steps={step + 2}", "--data.crops_per_scan=400"]
     steps = resume_counting_steps(train_args(city_store, tmp_path, *more))
     assert steps == [step + 1, step + 2]
