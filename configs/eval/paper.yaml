@@ -12,7 +12,7 @@ recordings:
   - {path: ../shared/data/spinning/hilti, name: hilti}                 # range only
   - {path: ../shared/data/spinning/nuscenes, name: nuscenes}           # range only, 2 Hz
 out: results/odometry/paper
-combos: configs/eval/combos.yaml
+# combos: the paper's comb_0..comb_6 + rng_sig, rng_only, rng_rng2r (lidarenh/sampling/combos.py)
 baselines: [raw, voxel]
 prior_work: ["4_7", "5_5", "7_5"]   # quoted: YAML reads 4_7 as the number 47
 sampling:

@@ -7,9 +7,7 @@ recordings:
   - {path: ../shared/data/spinning/hilti, name: hilti}
   - {path: ../shared/data/spinning/nuscenes, name: nuscenes}
 out: results/odometry/range_models
-combos:
-  rng_only: [rng]
-  rng_rng2r: [rng, rng_2r]
+combos: [rng_only, rng_rng2r]   # built-in ones by name (lidarenh/sampling/combos.py)
 baselines: [raw, voxel]
 prior_work: []
 models:

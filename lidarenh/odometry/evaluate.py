@@ -30,17 +30,15 @@ from lidarenh.odometry.pipeline import (
 )
 from lidarenh.odometry.report import TABLES, leaderboard, plot_recording, write_repeatability
 from lidarenh.odometry.report import write_table as _write_table
-from lidarenh.sampling.combos import combos_from_mapping, load_combos
+from lidarenh.sampling.combos import combos_from_mapping, load_combos, paper_combos
 from lidarenh.sampling.neighbourhood import PAPER_PRIOR_WORK, PriorWork
-
-DEFAULT_COMBOS = Path(__file__).resolve().parents[2] / "configs" / "eval" / "combos.yaml"
 
 
 def evaluate_odometry(
     recordings: list[RecordingSpec],
     out: str = "results/odometry",
     models: list[ModelSpec] | None = None,
-    combos: str | dict | None = None,
+    combos: str | list[str] | dict | None = None,
     baselines: list[str] = ("raw", "voxel"),
     prior_work: list[str] = PAPER_PRIOR_WORK,
     sampling: SamplingSettings | None = None,
@@ -53,7 +51,8 @@ def evaluate_odometry(
         recordings: recordings with (or without) ground truth.
         out: results folder (created; existing files are overwritten).
         models: SR / colorization checkpoint sets; none = native images only.
-        combos: YAML file or mapping name -> image kinds (default configs/eval/combos.yaml).
+        combos: names of built-in combinations, a mapping name -> image kinds or a YAML file
+            of one (default: all built-in ones, lidarenh.sampling.combos).
         baselines: any of "raw" (all points, KISS-ICP as shipped) and "voxel".
         prior_work: k_j neighbourhood settings "sig_rng" (paper: 4_7, 5_5, 7_5).
         sampling: detector and preprocessing settings.
@@ -79,10 +78,12 @@ def evaluate_odometry(
     unknown = [b for b in baselines if b not in ("raw", "voxel")]
     if unknown:
         raise ConfigError(f"baselines: expected raw and/or voxel, found {unknown}")
-    if isinstance(combos, dict):
+    if combos is None:
+        combo_list = paper_combos()
+    elif isinstance(combos, (dict, list)):
         combo_list = combos_from_mapping(combos)
     else:
-        combo_list = load_combos(combos or DEFAULT_COMBOS)
+        combo_list = load_combos(combos)
     priors = [PriorWork.parse(p) for p in prior_work]
     # loaded here, so a checkpoint of the wrong kind stops the run (exit 2) before any work
     enhancers = [(model.name, build_enhancer(model, sampling, threads=1)) for model in models]

@@ -13,7 +13,10 @@ sig_c       sig colorized (RGB)                                     signal, colo
 sig_2r_c    sig_2r colorized (RGB)                                  signal, SR, colour
 =========== ======================================================= ===========
 
-A YAML file holds ``{name: [kind, ...]}``, optionally under a top-level ``combos:`` key.
+This module is the one definition of the paper's combinations (:data:`PAPER_COMBOS`) and the
+extra ones (:data:`EXTRA_COMBOS`); configs pick them by name (``combos: [rng_only, rng_rng2r]``)
+or, for new ones, define ``{name: [kind, ...]}`` (a YAML file may hold it under a top-level
+``combos:`` key).
 """
 
 from __future__ import annotations
@@ -90,10 +93,13 @@ class Combination:
         return ", ".join(reasons) or None
 
 
-def combos_from_mapping(mapping: dict) -> list[Combination]:
-    """``{name: [kind, ...]}`` (optionally under a ``combos`` key) -> Combinations, in order."""
+def combos_from_mapping(mapping: dict | list[str]) -> list[Combination]:
+    """``{name: [kind, ...]}`` (optionally under a ``combos`` key) -> Combinations, in order;
+    a list of names picks built-in ones (:func:`paper_combos`)."""
     if isinstance(mapping, dict) and set(mapping) == {"combos"}:
         mapping = mapping["combos"]
+    if isinstance(mapping, (list, tuple)):
+        return combos_by_name(mapping)
     if not isinstance(mapping, dict):
         raise ConfigError(
             "combinations: expected a mapping name -> list of image kinds, "
@@ -118,6 +124,17 @@ def load_combos(path: str | Path) -> list[Combination]:
         return combos_from_mapping(data)
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from None
+
+
+def combos_by_name(names: list[str]) -> list[Combination]:
+    """The built-in combinations called `names`, in that order; ConfigError for another name."""
+    table = {c.name: c for c in paper_combos()}
+    unknown = [n for n in names if n not in table]
+    if unknown:
+        raise ConfigError(
+            f"combinations: expected names from {', '.join(table)}, found {unknown[0]!r}"
+        )
+    return [table[n] for n in names]
 
 
 def paper_combos(with_extra: bool = True) -> list[Combination]:

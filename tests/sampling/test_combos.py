@@ -1,22 +1,51 @@
-"""Combinations are data: the paper's table resolves from YAML, bad entries are one sentence."""
+"""Combinations are data: defined once in lidarenh.sampling.combos, picked by name in configs,
+new ones from YAML; bad entries are one sentence."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
+import yaml
 
 from lidarenh.errors import LidarEnhError
-from lidarenh.sampling.combos import PAPER_COMBOS, load_combos, paper_combos
+from lidarenh.sampling.combos import (
+    EXTRA_COMBOS,
+    PAPER_COMBOS,
+    combos_from_mapping,
+    load_combos,
+    paper_combos,
+)
 
-CONFIG = Path(__file__).resolve().parents[2] / "configs" / "eval" / "combos.yaml"
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
 
-def test_paper_combos_resolve_from_the_shipped_yaml():
-    combos = {c.name: c.images for c in load_combos(CONFIG)}
-    for name, images in PAPER_COMBOS.items():
-        assert combos[name] == images
+def test_paper_table():
+    combos = {c.name: c.images for c in paper_combos()}
+    assert list(combos) == [*PAPER_COMBOS, *EXTRA_COMBOS]
     assert combos["comb_4"] == ("rng", "rng_2r", "sig", "sig_c", "sig_2r", "sig_2r_c")
+    assert [c.name for c in paper_combos(with_extra=False)] == [f"comb_{i}" for i in range(7)]
+
+
+def test_configs_pick_built_in_combos_by_name_and_never_restate_them():
+    built_in = set(PAPER_COMBOS) | set(EXTRA_COMBOS)
+    for path in sorted(CONFIGS.rglob("*.yaml")):
+        combos = (yaml.safe_load(path.read_text()) or {}).get("combos")
+        if isinstance(combos, dict):
+            assert not set(combos) & built_in, f"{path} restates {set(combos) & built_in}"
+        elif isinstance(combos, list):
+            assert {c.name for c in combos_from_mapping(combos)} == set(combos)
+    assert not (CONFIGS / "eval" / "combos.yaml").exists()
+
+
+def test_names_pick_built_in_combos_in_order():
+    picked = combos_from_mapping(["rng_rng2r", "comb_0"])
+    assert [(c.name, c.images) for c in picked] == [
+        ("rng_rng2r", ("rng", "rng_2r")),
+        ("comb_0", ("rng", "sig", "sig_2r")),
+    ]
+    with pytest.raises(LidarEnhError, match="expected names from comb_0.*found 'comb_9'"):
+        combos_from_mapping(["comb_9"])
 
 
 def test_user_combo_from_yaml(tmp_path):
