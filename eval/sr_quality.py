@@ -1,6 +1,8 @@
 """Per-scan quality of an SR checkpoint against bicubic and nearest upsampling.
 
     python eval/sr_quality.py CKPT RECORDING:SCAN [RECORDING:SCAN ...]
+    python eval/sr_quality.py CKPT "IMAGE_DIR?channel=signal&scale=256:INDEX" (a folder of lidar
+        images, e.g. ../shared/data/real/tiers-os0-128-signal-png, see lidarenh.io.images)
     python eval/sr_quality.py checkpoints/sr/carn_x2_range/checkpoints/last.ckpt \\
         ../shared/data/bags/os1-128-city-3scans.bag:2 ../shared/data/bags/os0-128-lab-2scans:1
 
@@ -22,6 +24,8 @@ import torch
 from lidarenh.checkpoint import load_checkpoint
 from lidarenh.data.store import channel_valid
 from lidarenh.errors import LidarEnhError
+from lidarenh.io.images import ImageFolder, ImageScan, parse_image_source
+from lidarenh.io.paths import split_query
 from lidarenh.io.sources import open_recording
 from lidarenh.nets.carn import upsample_image
 from lidarenh.nets.tiled import upsample_wrapped
@@ -37,8 +41,7 @@ def score_scan(net, info: dict, frame) -> dict[str, tuple[float, float, float, i
     channel, scale = info["channel"], int(info["scale"])
     factors = tuple(info.get("factors", (scale, scale)))
     norm = ChannelNorm.from_dict(info["normalization"])
-    image = torch.from_numpy(np.ascontiguousarray(frame.channel(channel), np.float32))
-    valid = torch.from_numpy(channel_valid(frame, channel))
+    image, valid = (torch.from_numpy(a) for a in scan_channel(frame, channel))
     image, valid = crop_to_multiple(image, factors), crop_to_multiple(valid, factors)
     hr_mask = valid[None, None]
     lr, _ = degrade(image[None, None] * hr_mask, hr_mask, scale, info.get("degradation", "area"))
@@ -54,19 +57,44 @@ def score_scan(net, info: dict, frame) -> dict[str, tuple[float, float, float, i
     }
 
 
+def scan_channel(scan, channel: str) -> tuple[np.ndarray, np.ndarray]:
+    """(H, W) float32 image and (H, W) bool validity of `channel` in a LidarFrame or an
+    ImageScan (one image of a folder of lidar images)."""
+    if isinstance(scan, ImageScan):
+        return scan.image(channel)
+    return np.ascontiguousarray(scan.channel(channel), np.float32), channel_valid(scan, channel)
+
+
+def open_scan(item: str):
+    """The scan of ``RECORDING:SCAN``, or the image of ``DIR?channel=C&scale=S:INDEX``."""
+    path, _, index = item.rpartition(":")
+    if not index.strip().lstrip("-").isdigit():
+        raise LidarEnhError(f"{item}: expected RECORDING:SCAN with a scan number")
+    images = parse_image_source(path)
+    if images is not None:
+        return ImageFolder(images).scan(int(index))
+    return open_recording(path)[int(index)]
+
+
+def scan_name(item: str) -> str:
+    """``NAME:SCAN`` of an item, its folders and any ``?channel=...`` query left out."""
+    path, _, index = item.rpartition(":")
+    return f"{split_query(path)[0].name}:{index}"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("checkpoint")
-    parser.add_argument("scans", nargs="+", help="RECORDING:SCAN (0-based scan number)")
+    parser.add_argument("scans", nargs="+", help="RECORDING:SCAN (0-based scan number), or "
+                        "IMAGE_DIR?channel=C&scale=S:INDEX")
     args = parser.parse_args(argv)
     torch.set_num_threads(min(2, torch.get_num_threads()))
     try:
         net, info, _ = load_checkpoint(args.checkpoint, expected_kind="sr")
         rows = []
         for item in args.scans:
-            path, _, index = item.rpartition(":")
-            frame = open_recording(path)[int(index)]
-            rows.append((item.split("/")[-1], score_scan(net, info, frame)))
+            frame = open_scan(item)
+            rows.append((scan_name(item), score_scan(net, info, frame)))
     except LidarEnhError as exc:
         print(f"sr_quality: error: {exc}", file=sys.stderr)
         return 2

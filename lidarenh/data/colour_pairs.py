@@ -115,7 +115,7 @@ class ColourDataModule(LidarImageDataModule):
 
     def __init__(
         self,
-        sources: list[str] | None = None,
+        sources: list[str | dict] | None = None,
         spec: str | ColourSpec = "lab",
         crop: tuple[int, int] | None = (64, 256),
         batch_size: int = 8,

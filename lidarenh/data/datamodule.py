@@ -16,6 +16,7 @@ from lidarenh.data.split import assign_split, check_names, parse_holdout
 from lidarenh.data.store import MANIFEST, PreparedStore, ScanRef, prepare_store
 from lidarenh.errors import ConfigError
 from lidarenh.io.frame import CHANNELS
+from lidarenh.io.images import source_text
 from lidarenh.preprocess.degrade import scale_factors
 from lidarenh.preprocess.normalize import ChannelNorm
 
@@ -42,7 +43,9 @@ class LidarImageDataModule(L.LightningDataModule):
     (whose manifest split is what `lidarenh prepare` was told).
 
     Args:
-        sources: paths of recordings or prepared stores.
+        sources: paths of recordings or prepared stores, or folders of lidar images with
+            their channel and scale, ``{path: DIR, channel: signal, scale: 256}`` or
+            ``DIR?channel=signal&scale=256`` (see :mod:`lidarenh.io.images`).
         channel: ``"range"``, ``"signal"``, ``"near_ir"`` or ``"reflectivity"``.
         scale: 2, 3 or 4.
         degradation: ``"area"``, ``"beams"`` or ``"both"`` (see lidarenh.preprocess.degrade).
@@ -72,7 +75,7 @@ class LidarImageDataModule(L.LightningDataModule):
 
     def __init__(
         self,
-        sources: list[str] | None = None,
+        sources: list[str | dict] | None = None,
         channel: str = "range",
         scale: int = 2,
         degradation: str = "area",
@@ -96,7 +99,7 @@ class LidarImageDataModule(L.LightningDataModule):
         self.factors = scale_factors(degradation, scale)  # validates scale and degradation
         if not sources and not simulate:
             raise ConfigError("data: expected sources or a simulate section, found neither")
-        self.sources = [str(s) for s in sources or []]
+        self.sources = [source_text(s) for s in sources or []]
         self.channel = channel
         self.scale = scale
         self.degradation = degradation

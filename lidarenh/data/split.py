@@ -5,6 +5,8 @@ A hold-out names a recording and, optionally, scans of it:
 * ``"os1-128-city-3scans.bag:2"`` — scan 2 of that recording;
 * ``"os0-128-lab-2scans:0,1"`` — scans 0 and 1 (a bare number continues the previous name);
   the dict form ``{"os0-128-lab-2scans": [0, 1]}`` says the same;
+* ``"tiers-os0-128-signal-png:250-299"`` — a contiguous block, scans 250 to 299 inclusive
+  (``{"tiers-os0-128-signal-png": "250-299"}`` in the dict form);
 * ``"nuscenes"`` — the whole recording (split by recording).
 
 A recording is named by its file or folder name, with or without suffix, or by its id in the
@@ -16,12 +18,14 @@ near-duplicates, so a contiguous tail leaks less than a random pick.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable, Sequence
 
 from lidarenh.errors import ConfigError
 
 # recording name -> scan indices, or None for every scan
 Holdout = dict[str, list[int] | None]
+_BLOCK = re.compile(r"^\s*(\d+)\s*-\s*(\d+)\s*$")  # "250-299": first and last scan
 
 
 def parse_holdout(spec: str | Sequence[str] | dict | None) -> Holdout:
@@ -35,8 +39,10 @@ def parse_holdout(spec: str | Sequence[str] | dict | None) -> Holdout:
                 out[str(name)] = None
             elif isinstance(idx, int):
                 out[str(name)] = [idx]
+            elif isinstance(idx, str):
+                out[str(name)] = _indices(name, idx)
             else:
-                out[str(name)] = sorted({_index(name, i) for i in idx})
+                out[str(name)] = sorted({i for v in idx for i in _indices(name, v)})
         return out
     items = spec.split(",") if isinstance(spec, str) else list(spec)
     out = {}
@@ -44,9 +50,9 @@ def parse_holdout(spec: str | Sequence[str] | dict | None) -> Holdout:
     for item in items:
         item = str(item).strip()
         name, sep, idx = item.rpartition(":")
-        if not sep and item.isdigit() and previous:
+        if not sep and (item.isdigit() or _BLOCK.match(item)) and previous:
             name, idx = previous, item
-        elif not sep or not idx.strip().lstrip("-").isdigit():
+        elif not sep or not (idx.strip().lstrip("-").isdigit() or _BLOCK.match(idx)):
             name, idx = item, ""
         previous = name
         if not name:
@@ -54,8 +60,19 @@ def parse_holdout(spec: str | Sequence[str] | dict | None) -> Holdout:
         if idx == "":
             out[name] = None
         elif out.get(name, []) is not None:
-            out[name] = sorted({*out.get(name, []), _index(name, idx)})
+            out[name] = sorted({*out.get(name, []), *_indices(name, idx)})
     return out
+
+
+def _indices(name: object, value: object) -> list[int]:
+    """Scan indices of one hold-out value: an integer, or a block ``"250-299"`` (inclusive)."""
+    block = _BLOCK.match(str(value))
+    if block is None:
+        return [_index(name, value)]
+    first, last = int(block[1]), int(block[2])
+    if last < first:
+        raise ConfigError(f"hold-out {name}:{value}: expected FIRST-LAST with FIRST <= LAST")
+    return list(range(first, last + 1))
 
 
 def _index(name: object, value: object) -> int:

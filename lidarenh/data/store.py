@@ -32,6 +32,8 @@ from lidarenh.data.manifest import MANIFEST, STORE_FORMAT, ScanRef, StoredRecord
 from lidarenh.data.split import Holdout, assign_split, check_names, parse_holdout
 from lidarenh.errors import LidarEnhError, fail
 from lidarenh.io.frame import CHANNELS, LidarFrame
+from lidarenh.io.images import ImageSource, parse_image_source
+from lidarenh.io.paths import split_query
 from lidarenh.io.recording import Recording
 
 if TYPE_CHECKING:
@@ -110,7 +112,7 @@ class PreparedStore:
 
 
 def prepare_store(
-    sources: Sequence[str | Path | Recording],
+    sources: Sequence[str | Path | dict | Recording],
     out: str | Path,
     *,
     holdout: str | Sequence[str] | dict | None = None,
@@ -121,8 +123,10 @@ def prepare_store(
     """Write the frames of `sources` into a prepared store at `out`; returns `out`.
 
     Args:
-        sources: recording paths (anything :func:`lidarenh.io.sources.open_recording` reads)
-            or already opened recordings.
+        sources: recording paths (anything :func:`lidarenh.io.sources.open_recording` reads,
+            reader options as a query: ``dataset?seq=00``), already opened recordings, or
+            folders of lidar images with their channel and scale (``DIR?channel=signal&
+            scale=256`` or a dict, see :mod:`lidarenh.io.images`; no geometry, no points).
         out: store directory. An existing store of other inputs is rebuilt; an existing
             folder that is not a store is refused.
         holdout: scans/recordings for validation (see :mod:`lidarenh.data.split`).
@@ -181,7 +185,20 @@ def _split(recs: list[StoredRecording], held: Holdout, val_fraction: float) -> l
     return split
 
 
-def _source_entry(source: str | Path | Recording) -> tuple[object, Path, dict]:
+def _source_entry(source: str | Path | dict | Recording) -> tuple[object, Path, dict]:
+    if not isinstance(source, Recording):
+        image = parse_image_source(source)  # a folder of lidar images, channels declared
+        if image is not None:
+            from lidarenh.data.image_store import image_source_entry
+
+            return image_source_entry(image)
+        base, query = split_query(source)
+        if query:  # reader options after the path, e.g. a KITTI dataset?seq=00
+            path = base.resolve()
+            if not path.exists():
+                raise fail(path, "a recording (bag, pcap, osf or folder of clouds)", "no such file")
+            text = "&".join(f"{k}={v}" for k, v in sorted(query.items()))
+            return f"{path}?{text}", path, {**fingerprint(path), "options": query}
     path = Path(source.path if isinstance(source, Recording) else source).resolve()
     if not path.exists():
         raise fail(path, "a recording (bag, pcap, osf or folder of clouds)", "no such file")
@@ -198,12 +215,17 @@ def _names(i: int, path: Path) -> tuple[str, str, list[str]]:
 def _write_recording(
     root: Path, i: int, source: object, path: Path, fp: dict, bar: Progress
 ) -> StoredRecording:
+    if isinstance(source, ImageSource):
+        from lidarenh.data.image_store import write_image_recording
+
+        rec_id, _, names = _names(i, path)
+        return write_image_recording(root / rec_id, rec_id, names, source, fp, bar)
     if isinstance(source, Recording):
         rec = source
     else:
         from lidarenh.io.sources import open_recording
 
-        rec = open_recording(path)
+        rec = open_recording(source if isinstance(source, str) and "?" in source else path)
     n = len(rec)
     if n == 0:
         raise fail(path, "at least one scan", "none")

@@ -45,8 +45,9 @@ EXAMPLE = "DIR?channel=signal&scale=256 (or {path: DIR, channel: signal, scale: 
 def not_a_recording(path: Path) -> LidarEnhError:
     """The one sentence for a folder of images used where scans with points are needed."""
     return fail(path, "a recording with points",
-                "a folder of lidar images (images train and score SR and colorization through "
-                "data.sources and eval/sr_quality.py, but have no points to sample for odometry)")
+                "a folder of lidar images (images train and score SR and colorization, declared "
+                "as DIR?channel=signal&scale=256 in data.sources or eval/sr_quality.py, but "
+                "have no points to sample for odometry)")
 
 
 def is_image_folder(path: Path) -> bool:
@@ -110,6 +111,18 @@ def parse_image_source(entry: str | Path | dict) -> ImageSource | None:
                           f"{EXAMPLE}; found only {', '.join(options)}")
     scales = _channel_scales(path, {options["channel"]: options["scale"]})
     return ImageSource(path, tuple(scales.items()), single=True)
+
+
+def source_text(entry: str | Path | dict) -> str:
+    """A ``data.sources`` entry as one string: image sources (string or mapping) in the form
+    :func:`parse_image_source` reads back, anything else as given."""
+    image = parse_image_source(entry)
+    if image is not None:
+        return image.text
+    if isinstance(entry, dict):
+        raise ConfigError(f"data source {entry}: a mapping is an image source and declares "
+                          f"its channel and scale, e.g. {EXAMPLE}")
+    return str(entry)
 
 
 def _channel_scales(path: Path, spec: str | dict) -> dict[str, float]:
@@ -204,6 +217,28 @@ class ImageFolder:
             raise IndexError(f"image {index} of a folder with {len(self)} images")
         raw = read_image(self.files[channel][index])
         return (raw * np.float32(self.scales[channel])).astype(np.float32), raw > 0
+
+    def scan(self, index: int) -> ImageScan:
+        """Every channel of image `index` (see :meth:`image`)."""
+        return ImageScan(str(self.path), index, {c: self.image(index, c) for c in self.channels})
+
+
+@dataclass(frozen=True)
+class ImageScan:
+    """One image of a folder where SR scoring takes a scan: per channel the (H, W) float32
+    image in sensor units and its (H, W) bool validity; no geometry, so no point clouds."""
+
+    source: str
+    index: int
+    channels: dict[str, tuple[np.ndarray, np.ndarray]]
+    geometry: None = None
+
+    def image(self, channel: str) -> tuple[np.ndarray, np.ndarray]:
+        """(image, valid) of `channel`; raises naming the folder when it lacks it."""
+        if channel not in self.channels:
+            raise LidarEnhError(f"{self.source}: channel {channel!r} is absent from this image "
+                                f"source (it has {', '.join(self.channels)})")
+        return self.channels[channel]
 
 
 def image_size(path: Path) -> tuple[int, int]:
