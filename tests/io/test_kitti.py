@@ -160,3 +160,14 @@ def test_several_sequences_need_a_choice(kitti_dataset, capsys):
     assert "04, 07" in err and "seq=" in err
     assert lidarenh_main(["info", f"{dataset}?seq=09"]) == 2
     assert "sequence 09" in capsys.readouterr().err
+
+
+def test_a_sequence_of_the_dataset_is_a_training_source(kitti_dataset, tmp_path):
+    from lidarenh.data.store import PreparedStore, prepare_store
+
+    dataset, _, _ = kitti_dataset
+    out = prepare_store([f"{dataset}?seq=04"], tmp_path / "store", holdout="dataset:5",
+                        progress=False)
+    (rec,) = PreparedStore(out).recordings
+    assert rec.shape[0] == SCANS and rec.split[-1] == "val" and "signal" in rec.channels
+    assert rec.stamps_ns[1] == 103_000_000  # from times.txt
