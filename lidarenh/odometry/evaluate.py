@@ -20,13 +20,13 @@ from pathlib import Path
 
 from lidarenh.errors import ConfigError
 from lidarenh.io.frame import CHANNELS
+from lidarenh.odometry.detectors import detector_settings, evaluate_detectors
 from lidarenh.odometry.pipeline import (
     ModelSpec,
     OdometrySettings,
     RecordingSpec,
     SamplingSettings,
     build_enhancer,
-    evaluate_recording,
 )
 from lidarenh.odometry.report import TABLES, leaderboard, plot_recording, write_repeatability
 from lidarenh.odometry.report import write_table as _write_table
@@ -44,6 +44,7 @@ def evaluate_odometry(
     sampling: SamplingSettings | None = None,
     odometry: OdometrySettings | None = None,
     workers: int = 1,
+    detectors: list[dict] | None = None,
 ) -> dict:
     """Score keypoint sampling for KISS-ICP odometry on every recording (Algorithm 1).
 
@@ -58,6 +59,8 @@ def evaluate_odometry(
         sampling: detector and preprocessing settings.
         odometry: KISS-ICP settings shared by every method.
         workers: recordings evaluated in parallel (processes).
+        detectors: overrides of `sampling`, one run of Algorithm 1 per entry, e.g. ORB and
+            ALIKED (lidarenh.odometry.detectors); none = `sampling` alone.
 
     Returns:
         {"rows": [...], "notes": [...], "out": path}.
@@ -85,14 +88,16 @@ def evaluate_odometry(
     else:
         combo_list = load_combos(combos)
     priors = [PriorWork.parse(p) for p in prior_work]
+    samplings = detector_settings(sampling, detectors)
     # loaded here, so a checkpoint of the wrong kind stops the run (exit 2) before any work
     enhancers = [(model.name, build_enhancer(model, sampling, threads=1)) for model in models]
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
     _write_config(
-        out_dir, recordings, models, combo_list, baselines, prior_work, sampling, odometry, workers
+        out_dir, recordings, models, combo_list, baselines, prior_work, sampling, odometry, workers,
+        detectors,
     )
-    rest = (combo_list, list(baselines), priors, sampling, odometry, out_dir)
+    rest = (combo_list, list(baselines), priors, samplings, odometry, out_dir)
     if workers > 1 and len(recordings) > 1:
         # networks with parametrizations (spectral norm) do not pickle: workers load the
         # checkpoints themselves from the model specs
@@ -103,17 +108,17 @@ def evaluate_odometry(
             results = list(pool.map(_evaluate_one, args))
     else:
         results = [
-            evaluate_recording(spec, enhancers, *rest, i) for i, spec in enumerate(recordings)
+            evaluate_detectors(spec, enhancers, *rest, i) for i, spec in enumerate(recordings)
         ]
     return write_results(results, out_dir)
 
 
 def _evaluate_one(args: tuple) -> dict:
     """Worker: load the model sets, then score one recording."""
-    spec, models, combos, baselines, priors, sampling, odometry, out_dir, position = args
-    enhancers = [(model.name, build_enhancer(model, sampling, threads=1)) for model in models]
-    return evaluate_recording(
-        spec, enhancers, combos, baselines, priors, sampling, odometry, out_dir, position
+    spec, models, combos, baselines, priors, samplings, odometry, out_dir, position = args
+    enhancers = [(model.name, build_enhancer(model, samplings[0], threads=1)) for model in models]
+    return evaluate_detectors(
+        spec, enhancers, combos, baselines, priors, samplings, odometry, out_dir, position
     )
 
 
@@ -153,7 +158,8 @@ def write_results(results: list[dict], out_dir: Path) -> dict:
 
 
 def _write_config(
-    out_dir: Path, recordings, models, combos, baselines, prior_work, sampling, odometry, workers
+    out_dir: Path, recordings, models, combos, baselines, prior_work, sampling, odometry, workers,
+    detectors=None,
 ) -> None:
     import yaml
 
@@ -167,5 +173,6 @@ def _write_config(
         "sampling": asdict(sampling),
         "odometry": asdict(odometry),
         "workers": workers,
+        "detectors": [dict(d) for d in detectors] if detectors else None,
     }
     (out_dir / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))

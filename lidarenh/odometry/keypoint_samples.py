@@ -82,7 +82,8 @@ def build_samplers(
 ) -> list[KeypointSampler]:
     """One KeypointSampler per model set, all sharing one detector."""
     detector = make_detector(
-        sampling.detector, max_keypoints=sampling.max_keypoints, weights=sampling.weights
+        sampling.detector, max_keypoints=sampling.max_keypoints, weights=sampling.weights,
+        detection_threshold=sampling.detection_threshold,
     )
     return [
         KeypointSampler(
@@ -91,6 +92,7 @@ def build_samplers(
             combos if i == 0 else [c for c in combos if c.needs_sr or c.needs_colour],
             prior_work if i == 0 else [],
             sampling.max_distance,
+            sampling.min_similarity,
         )
         for i in range(len(models))
     ]

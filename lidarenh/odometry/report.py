@@ -4,6 +4,8 @@ Paper layout: one row per method (comb_0..comb_6, then the baselines and the pri
 k_j), one column per recording. The error table's cells read
 ``(APE trans mean/rmse m, APE rot mean deg)``; the points table gives points per frame.
 Extra tables the paper lacks: RPE, percent of raw points, time per frame, repeatability.
+With several detectors (lidarenh.odometry.detectors) every row but the baselines' carries its
+detector: ``native [aliked]/comb_0``, ``4_7 [aliked]``, and so does the leaderboard.
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ GROUP_ORDER = {"combo": 0, "baseline": 1, "prior": 2}
 def _row_key(row: dict, many_models: bool) -> str:
     if row["group"] == "combo" and many_models:
         return f"{row['model']}/{row['method']}"
+    if row.get("detector"):  # a prior-work row of one of several detectors
+        return f"{row['method']} [{row['detector']}]"
     return row["method"]
 
 
@@ -155,6 +159,12 @@ def write_repeatability(results: list[dict], out: Path) -> str:
 NATIVE = "native images (no model)"
 
 
+def _native(model: str) -> str:
+    """The leaderboard's name for native-only rows of `model` ("native [orb]": per detector)."""
+    detector = model[model.rindex(" ["):] if model.endswith("]") and " [" in model else ""
+    return NATIVE + detector
+
+
 def _enhanced(kinds) -> bool:
     """Whether any of these image kinds comes from an SR or colorization model."""
     return any(IMAGE_KINDS[k][1] or IMAGE_KINDS[k][2] for k in kinds if k in IMAGE_KINDS)
@@ -185,7 +195,8 @@ def leaderboard(results: list[dict], out: Path) -> str:
             if row["group"] == "baseline":
                 reference[row["method"]] = row["ape_trans_rmse"]
             elif row["group"] == "combo":
-                model = row["model"] if _enhanced(row.get("points_per_kind", {})) else NATIVE
+                model = row["model"]
+                model = model if _enhanced(row.get("points_per_kind", {})) else _native(model)
                 best[model] = min(best.get(model, math.inf), row["ape_trans_rmse"])
                 mean_combo.setdefault(model, []).append(row["ape_trans_rmse"])
         ref = reference.get("voxel", reference.get("raw"))
@@ -202,7 +213,7 @@ def leaderboard(results: list[dict], out: Path) -> str:
     for res in results:
         for key, value in res["repeatability"].items():
             model, _, kind = key.partition("/")
-            rep.setdefault(model if _enhanced([kind]) else NATIVE, []).append(value)
+            rep.setdefault(model if _enhanced([kind]) else _native(model), []).append(value)
     ranked = sorted(by_model, key=lambda m: (score(m), np.mean(by_model[m])))
     lines = [
         "**Leaderboard of model sets** (lower is better; each is scored on the combinations "

@@ -62,13 +62,17 @@ class ModelSpec:
 
 @dataclass
 class SamplingSettings:
-    """Keypoints: detector name (keypoints.DETECTORS), per-plane cap, ALIKED weights file,
-    optional MNN descriptor-distance bound, the frame channel used as the paper's signal."""
+    """Keypoints: detector name (keypoints.DETECTORS), per-plane cap, ALIKED weights file and
+    score threshold (None: 0.2), optional MNN descriptor-distance bound, optional cosine MNN
+    bound for float descriptors (ALIKED: the paper's 0.8; ORB stays Hamming), the frame
+    channel used as the paper's signal."""
 
     detector: str = "orb"
     max_keypoints: int = 500
     weights: str | None = None
     max_distance: float | None = None
+    detection_threshold: float | None = None
+    min_similarity: float | None = None
     signal_channel: str = "signal"
     preprocess: dict = field(default_factory=dict)
 

@@ -288,8 +288,15 @@ class AlikedDetector(_PlaneDetector):
         }
 
 
-def make_detector(name: str, *, max_keypoints: int = 1000, weights: str | None = None) -> Detector:
-    """Build a detector by name (one of :data:`DETECTORS`) from plain values."""
+def make_detector(
+    name: str,
+    *,
+    max_keypoints: int = 1000,
+    weights: str | None = None,
+    detection_threshold: float | None = None,
+) -> Detector:
+    """Build a detector by name (one of :data:`DETECTORS`) from plain values
+    (`detection_threshold`: ALIKED's score threshold; None = its default 0.2)."""
     if name in ("orb", "sift", "gftt", "fast"):
         return OpenCVDetector(name=name, max_keypoints=max_keypoints)
     if name in ("dog", "harris"):
@@ -297,5 +304,8 @@ def make_detector(name: str, *, max_keypoints: int = 1000, weights: str | None =
     if name == "aliked":
         if not weights:
             raise ConfigError("detector 'aliked' needs weights: a local aliked-*.pth file")
-        return AlikedDetector(weights=weights, max_keypoints=max_keypoints)
+        if detection_threshold is None:
+            return AlikedDetector(weights=weights, max_keypoints=max_keypoints)
+        return AlikedDetector(weights=weights, max_keypoints=max_keypoints,
+                              detection_threshold=float(detection_threshold))
     raise ConfigError(f"unknown detector {name!r}: expected one of {', '.join(DETECTORS)}")

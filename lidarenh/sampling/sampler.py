@@ -84,6 +84,8 @@ class KeypointSampler:
         combos: combinations to sample.
         prior_work: k_j neighbourhood baselines (on rng and sig keypoints).
         max_distance: optional descriptor distance bound for MNN matches.
+        min_similarity: optional cosine-similarity bound: float descriptors (ALIKED) are then
+            MNN-matched by cosine similarity above it (see matching.mnn_match).
     """
 
     def __init__(
@@ -92,11 +94,13 @@ class KeypointSampler:
         combos: list[Combination],
         prior_work: list[PriorWork] = (),
         max_distance: float | None = None,
+        min_similarity: float | None = None,
     ):
         self.detector = detector
         self.combos = list(combos)
         self.prior_work = list(prior_work)
         self.max_distance = max_distance
+        self.min_similarity = min_similarity
         self.previous: dict[str, dict] = {}
         self.features: dict[str, dict] = {}  # kind -> this frame's features (+ "tracked" mask)
         self.seconds: dict[str, float] = {}  # kind -> this frame's detect + match time
@@ -123,7 +127,7 @@ class KeypointSampler:
         if prev is None:
             tracked[:] = True  # first frame: nothing to track against, keep everything
         else:
-            pairs = match_features(prev, feats, self.max_distance)
+            pairs = match_features(prev, feats, self.max_distance, self.min_similarity)
             tracked[pairs[:, 1]] = True
         feats["tracked"] = tracked
         feats["image_shape"] = image.shape[:2]
