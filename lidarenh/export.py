@@ -172,8 +172,13 @@ def _checkpoint_metrics(ckpt: dict) -> dict:
     return out
 
 
-def _downstream(metrics: dict) -> dict | None:
-    """The downstream score (DownstreamScore keys) among the metrics."""
+def _downstream(metrics: dict, ckpt: dict | None = None) -> dict | None:
+    """The downstream score: every figure DownstreamScore saved in the checkpoint (with the
+    epoch it was scored on), else the DownstreamScore keys among the metrics."""
+    for key, state in ((ckpt or {}).get("callbacks") or {}).items():
+        if str(key).startswith("DownstreamScore") and isinstance(state, dict) and state.get("last"):
+            figures = {k: float(v) for k, v in state["last"].items()}
+            return {**figures, "epoch": state.get("epoch")}
     found = {k.split("downstream/", 1)[1]: v for k, v in metrics.items() if "downstream/" in k
              and k.startswith("best/")}
     return found or None
@@ -317,7 +322,7 @@ def _card(checkpoint, ckpt, info, kind, fmt, model_path, multiple, x, y) -> dict
                      "phases": info.get("phases"), "epoch": ckpt.get("epoch"),
                      "global_step": ckpt.get("global_step")},
         "metrics": metrics,
-        "downstream": info.get("downstream") or _downstream(metrics),
+        "downstream": info.get("downstream") or _downstream(metrics, ckpt),
         "versions": versions,
         "source_checkpoint": str(Path(checkpoint).resolve()),
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),

@@ -75,6 +75,7 @@ class DownstreamScore(Callback):
         self.sampling = sampling or SamplingSettings()
         self.odometry = odometry or OdometrySettings()
         self.last: dict[str, float] = {}
+        self.scored_epoch: int | None = None  # the epoch `last` was scored on
 
     def enhancer(self, pl_module) -> Enhancer:
         """An Enhancer with a CPU copy of the module's network (and the fixed checkpoints)."""
@@ -125,6 +126,16 @@ class DownstreamScore(Callback):
 
             threads = torch.get_num_threads()
             self.last = self.score(pl_module)
+            self.scored_epoch = int(trainer.current_epoch)
             torch.set_num_threads(threads)  # the pipeline runs single-threaded
         for key, value in self.last.items():
             pl_module.log(f"downstream/{key}", value, prog_bar=key == "ape_trans_rmse")
+
+    def state_dict(self) -> dict:
+        """The latest score and its epoch: saved in every checkpoint, so `lidarenh export`
+        puts what the checkpoint scored into the card's ``downstream`` field."""
+        return {"last": dict(self.last), "epoch": self.scored_epoch}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.last = {k: float(v) for k, v in (state.get("last") or {}).items()}
+        self.scored_epoch = state.get("epoch")
