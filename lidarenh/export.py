@@ -41,7 +41,11 @@ from lidarenh.checkpoint import load_checkpoint, read_checkpoint
 from lidarenh.data.atomic import AtomicOutput
 from lidarenh.errors import ConfigError, LidarEnhError
 from lidarenh.io.frame import LidarFrame
+from lidarenh.io.sources import open_recording
+from lidarenh.nets.colorizer import remove_spectral_norm
+from lidarenh.preprocess.normalize import normalize
 from lidarenh.runtime import CARD_FORMAT, MODEL_FILES, run_backend, sha256_file
+from lidarenh.sim import simulate_sequence
 
 FORMATS = ("onnx", "torchscript")
 PARITY_TOLERANCE = 1e-4
@@ -56,7 +60,7 @@ class ColorizeToRGB(nn.Module):
         self.net = net
 
     def forward(self, luminance: torch.Tensor) -> torch.Tensor:
-        from lidarenh.preprocess.colour import compose_rgb
+        from lidarenh.preprocess.colour import compose_rgb  # deferred: kornia, colour only
 
         return compose_rgb(luminance, self.net(luminance))
 
@@ -82,8 +86,6 @@ def exportable(net: nn.Module, kind: str) -> tuple[nn.Module, int]:
     if kind == "sr":
         return net, 1
     if kind == "colorize":
-        from lidarenh.nets.colorizer import remove_spectral_norm
-
         remove_spectral_norm(net)
         return ColorizeToRGB(net).eval(), int(getattr(net, "multiple", 1))
     raise ConfigError(f"cannot export a {kind!r} model: expected an 'sr' or 'colorize' checkpoint")
@@ -97,14 +99,13 @@ def model_input(frame: LidarFrame, kind: str, info: dict, multiple: int = 1) -> 
         padded to `multiple` (circular in azimuth, replicated rows) when needed.
     """
     if kind == "sr":
-        from lidarenh.preprocess.normalize import normalize
-
         norm = info.get("normalization") or {}
         channel = info.get("channel", "range")
         image = torch.from_numpy(frame.channel(channel))[None, None]
         mask = torch.from_numpy(frame.valid)[None, None]
         x = normalize(image, norm.get("transform", "linear"), float(norm.get("scale", 1.0)), mask)
     else:
+        # deferred: kornia and OpenCV, needed by colorization exports only
         from lidarenh.preprocess.colour import resolve_spec
         from lidarenh.preprocess.paper import preprocess_signal
 
@@ -121,7 +122,7 @@ def model_input(frame: LidarFrame, kind: str, info: dict, multiple: int = 1) -> 
 
 def resolve_spec_dict(spec: dict):
     """ColourSpec from the plain dict a colorize checkpoint stores."""
-    from lidarenh.preprocess.colour import ColourSpec
+    from lidarenh.preprocess.colour import ColourSpec  # deferred: kornia, colour only
 
     return ColourSpec(**spec)
 
@@ -187,20 +188,15 @@ def _downstream(metrics: dict, ckpt: dict | None = None) -> dict | None:
 def _parity_frame(check_on: str | Path | None, scan: int) -> tuple[LidarFrame, str]:
     """The scan the parity check runs on: `check_on`'s scan `scan`, or a simulated scan."""
     if check_on is not None:
-        from lidarenh.io.sources import open_recording
-
         recording = open_recording(check_on)
         if not 0 <= scan < len(recording):
             raise ConfigError(
                 f"{check_on}: scan {scan} does not exist (it has {len(recording)} scans)"
             )
         return recording[scan], f"{check_on}#{scan}"
-    from lidarenh.sim import simulate_sequence
 
     tmp = Path(tempfile.mkdtemp(prefix="lidarenh-parity-"))
     try:
-        from lidarenh.io.sources import open_recording
-
         path = simulate_sequence("lab-easy", 1, out=tmp / "scan", layout="ouster-ros", seed=0)
         return open_recording(path)[0], "simulator lab-easy seed 0 scan 0"
     finally:

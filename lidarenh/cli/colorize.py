@@ -20,6 +20,7 @@ import json
 from pathlib import Path
 
 from lidarenh.errors import ConfigError, fail
+from lidarenh.io.sources import open_recording
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -36,8 +37,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _images(args) -> list[tuple[str, dict]]:
     """(name, channels mapping) per scan or .npy image, in order."""
     import numpy as np
-
-    from lidarenh.io.sources import open_recording
 
     path = Path(args.input)
     npys = sorted(path.glob("*.npy")) if path.is_dir() else [path] if path.suffix == ".npy" else []
@@ -64,6 +63,8 @@ def _images(args) -> list[tuple[str, dict]]:
 
 def run(args: argparse.Namespace) -> int:
     import numpy as np
+
+    # deferred: torch and kornia load when a checkpoint runs, not for --help
     import torch
 
     from lidarenh.checkpoint import load_checkpoint
@@ -123,7 +124,7 @@ def checkpoint_spec(info: dict, path: str):
     """The checkpoint's ColourSpec; unknown keys or bad values are one sentence naming it."""
     from dataclasses import fields
 
-    from lidarenh.preprocess.colour import ColourSpec
+    from lidarenh.preprocess.colour import ColourSpec  # deferred: kornia and torch
 
     spec = info.get("spec", {})
     if not isinstance(spec, dict):

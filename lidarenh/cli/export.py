@@ -24,7 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from lidarenh.export import export_checkpoint
+    from lidarenh.export import export_checkpoint  # deferred: torch, not for --help
 
     result = export_checkpoint(args.checkpoint, args.format, args.out, check_on=args.check_on,
                                scan=args.scan, overwrite=args.overwrite)

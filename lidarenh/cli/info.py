@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 import json
 
+from lidarenh.io.sources import open_recording
+
 LABEL_WIDTH = 14
 
 
@@ -30,8 +32,6 @@ def add_source_arguments(parser: argparse.ArgumentParser) -> None:
 
 def open_from_args(args: argparse.Namespace):
     """The recording named by the shared source arguments."""
-    from lidarenh.io.sources import open_recording
-
     return open_recording(args.path, topic=args.topic, layout=args.layout,
                           metadata=args.metadata, ground_truth=args.ground_truth)
 

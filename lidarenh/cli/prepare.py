@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from lidarenh.data.store import prepare_store
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("sources", nargs="+", help="recordings: bags, pcap/osf, cloud folders")
@@ -27,8 +29,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from lidarenh.data.store import prepare_store
-
     prepare_store(
         args.sources,
         args.out,

@@ -13,6 +13,9 @@ from __future__ import annotations
 
 import argparse
 
+from lidarenh.io.sources import open_recording
+from lidarenh.sampling.runner import write_samples
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", help="a recording open_recording reads (bag, pcap, osf, folder)")
@@ -41,8 +44,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
 
-    from lidarenh.io.sources import open_recording
-    from lidarenh.sampling.runner import write_samples
+    # deferred: OpenCV and the model runtimes load when sampling, not for --help
     from lidarenh.sampling.sampler import Sampler
 
     sampler = Sampler.from_exported(

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import argparse
 
+from lidarenh.sim.geometry import sim_geometry
 from lidarenh.sim.scenes import SCENES
+from lidarenh.sim.sequence import check_arguments, layout_for, simulate_sequence, tum_path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,14 +36,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
-
-    from lidarenh.sim.sequence import (
-        check_arguments,
-        layout_for,
-        sim_geometry,
-        simulate_sequence,
-        tum_path,
-    )
 
     # bad arguments fail before the progress bar is drawn
     check_arguments(args.scene, args.scans, args.layout, args.out, args.overwrite)

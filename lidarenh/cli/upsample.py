@@ -19,7 +19,9 @@ import argparse
 import json
 from pathlib import Path
 
+from lidarenh.data.store import channel_valid
 from lidarenh.errors import ConfigError, fail
+from lidarenh.io.sources import open_recording
 
 RANGE_PNG_UNIT_M = 0.004  # metres per PNG count for range, like the Ouster range image
 
@@ -41,11 +43,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import numpy as np
+
+    # deferred: torch loads when a checkpoint runs, not for --help
     import torch
 
     from lidarenh.checkpoint import load_checkpoint
-    from lidarenh.data.store import channel_valid
-    from lidarenh.io.sources import open_recording
     from lidarenh.nets.tiled import DEFAULT_MARGIN, upsample_wrapped
     from lidarenh.preprocess.normalize import ChannelNorm
 

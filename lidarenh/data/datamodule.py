@@ -19,6 +19,7 @@ from lidarenh.io.frame import CHANNELS
 from lidarenh.io.images import source_text
 from lidarenh.preprocess.degrade import scale_factors
 from lidarenh.preprocess.normalize import ChannelNorm
+from lidarenh.sim import simulate_sequence
 
 
 def default_store_dir(sources: list[str], simulate: dict | None) -> Path:
@@ -160,8 +161,6 @@ class LidarImageDataModule(L.LightningDataModule):
             return out
         from rich.console import Console
         from rich.progress import Progress
-
-        from lidarenh.sim import simulate_sequence
 
         out.parent.mkdir(parents=True, exist_ok=True)
         console = Console(stderr=True)

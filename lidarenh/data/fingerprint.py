@@ -5,6 +5,8 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
+from lidarenh.io.ouster.pcap_osf import find_metadata
+
 # Files up to this size are hashed by content (metadata JSON, metadata.yaml, pose files);
 # larger ones (the scans themselves) by size and modification time, which is cheap.
 CONTENT_HASH_BYTES = 1 << 20
@@ -13,8 +15,6 @@ CONTENT_HASH_BYTES = 1 << 20
 def side_files(path: Path) -> list[Path]:
     """Files a reader takes from beside `path`: the metadata JSON of a .pcap."""
     if path.suffix.lower() == ".pcap":
-        from lidarenh.io.ouster.pcap_osf import find_metadata
-
         meta = find_metadata(path)
         return [meta] if meta is not None else []
     return []

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from lidarenh import __version__
 from lidarenh.data.atomic import clean_stale, staging_dir, swap_into_place
 from lidarenh.data.fingerprint import fingerprint
 from lidarenh.data.manifest import MANIFEST, STORE_FORMAT, ScanRef, StoredRecording
@@ -35,6 +36,7 @@ from lidarenh.io.frame import CHANNELS, LidarFrame
 from lidarenh.io.images import ImageSource, parse_image_source
 from lidarenh.io.paths import split_query
 from lidarenh.io.recording import Recording
+from lidarenh.io.sources import open_recording
 
 if TYPE_CHECKING:
     from rich.progress import Progress
@@ -223,8 +225,6 @@ def _write_recording(
     if isinstance(source, Recording):
         rec = source
     else:
-        from lidarenh.io.sources import open_recording
-
         rec = open_recording(source if isinstance(source, str) and "?" in source else path)
     n = len(rec)
     if n == 0:
@@ -288,8 +288,6 @@ def _open(path: Path, dtype, shape: tuple[int, ...]) -> np.ndarray:
 
 
 def _manifest(recs: list[StoredRecording], held: Holdout, val_fraction: float) -> dict:
-    from lidarenh import __version__
-
     return {
         "format": STORE_FORMAT,
         "lidarenh_version": __version__,

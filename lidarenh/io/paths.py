@@ -5,6 +5,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from lidarenh.errors import ConfigError
+
 _DIGITS = re.compile(r"(\d+)")
 
 
@@ -35,8 +37,6 @@ def split_query(spec: str | Path) -> tuple[Path, dict[str, str]]:
     for item in query.split("&"):
         key, eq, value = item.partition("=")
         if not eq or not key.strip():
-            from lidarenh.errors import ConfigError
-
             raise ConfigError(f"{text}: expected PATH?KEY=VALUE&KEY=VALUE, found {item!r}")
         options[key.strip()] = value.strip()
     return Path(base), options

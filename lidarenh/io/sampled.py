@@ -45,8 +45,13 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.errors import ConfigError, LidarEnhError
+from lidarenh.io.bags import truth as rosbag_truth
+from lidarenh.io.bags.anyreader import bag_reader, read_errors
+from lidarenh.io.bags.pointcloud2 import cloud_to_array
 from lidarenh.io.bags.write import RosBagWriter
+from lidarenh.io.clouds.to_frame import TIME_FIELDS, find_field, times_s
 from lidarenh.io.frame import LidarFrame
+from lidarenh.io.trajectory import read_trajectory
 
 KEYPOINT_TOPIC = "/lidarenh/keypoints"
 SAMPLER_TOPIC = "/lidarenh/sampler"
@@ -205,12 +210,8 @@ def read_sampled(path: str | Path) -> tuple[list, object, dict]:
         (N,) float64 seconds from scan start or None), every point of the written cloud; the
         Trajectory written with them, or None; the sampler description written with them.
     """
-    from lidarenh.io.clouds.to_frame import TIME_FIELDS, find_field, times_s
-
     path = Path(path)
     if path.is_dir() and (path / "sampler.json").exists():
-        from lidarenh.io.trajectory import read_trajectory
-
         clouds = []
         for file in sorted(path.glob("[0-9]*.npz")):
             with np.load(file) as z:
@@ -234,10 +235,6 @@ def _read_sampled_bag(path: Path):
     """(stamp_ns, structured cloud) of the sampled-cloud topic, the ground truth, the info."""
     import json
     from contextlib import closing
-
-    from lidarenh.io.bags import truth as rosbag_truth
-    from lidarenh.io.bags.anyreader import bag_reader, read_errors
-    from lidarenh.io.bags.pointcloud2 import cloud_to_array
 
     with closing(bag_reader(path)) as bag, read_errors(path, "the sampled clouds"):
         conns = {c.topic: c for c in bag.connections}

@@ -31,8 +31,13 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from lidarenh.errors import ConfigError, LidarEnhError, fail
+from lidarenh.io.bags.read import open_bag
 from lidarenh.io.clouds.files import CLOUD_SUFFIXES
+from lidarenh.io.clouds.folder import find_cloud_files, open_cloud_folder
+from lidarenh.io.clouds.kitti import is_kitti_sequence, open_kitti_odometry
 from lidarenh.io.frame import LidarFrame
+from lidarenh.io.images import IMAGE_OPTIONS, is_image_folder, not_a_recording
+from lidarenh.io.ouster.pcap_osf import open_ouster
 from lidarenh.io.paths import split_query
 from lidarenh.io.trajectory import Trajectory, detect_format, read_trajectory
 
@@ -90,12 +95,8 @@ def open_recording(
             f"(it takes {', '.join(READER_OPTIONS[kind])})"
         )
     if kind == "bag":
-        from lidarenh.io.bags.read import open_bag
-
         rec = open_bag(path, **given)
     elif kind == "ouster":
-        from lidarenh.io.ouster.pcap_osf import open_ouster
-
         rec = open_ouster(path, **given)
     else:
         if ground_truth is not None and "poses" in given:
@@ -103,12 +104,8 @@ def open_recording(
         if ground_truth is not None:
             given["poses"] = ground_truth
         if kind == "kitti":
-            from lidarenh.io.clouds.kitti import open_kitti_odometry
-
             rec = open_kitti_odometry(path, gt_tolerance_s=gt_tolerance_s, **given)
         else:
-            from lidarenh.io.clouds.folder import open_cloud_folder
-
             rec = open_cloud_folder(path, gt_tolerance_s=gt_tolerance_s, **given)
         rec.gt_tolerance_s = gt_tolerance_s
         return rec
@@ -124,8 +121,6 @@ _KIND_NAMES = {"bag": "a ROS bag", "ouster": "an Ouster pcap/osf", "clouds": "po
 
 def _query_options(path: Path, query: dict[str, str]) -> dict[str, str]:
     """Reader options from a path's query (``?seq=00``); image-source keys are refused."""
-    from lidarenh.io.images import IMAGE_OPTIONS, not_a_recording
-
     if set(query) & set(IMAGE_OPTIONS):
         raise not_a_recording(path)
     unknown = sorted(set(query) - set(QUERY_OPTIONS))
@@ -146,16 +141,12 @@ def detect_kind(path: Path) -> str:
         names = {p.name for p in entries}
         if "metadata.yaml" in names or any(p.suffix in (".db3", ".mcap") for p in entries):
             return "bag"
-        from lidarenh.io.clouds.folder import find_cloud_files
-        from lidarenh.io.clouds.kitti import is_kitti_sequence
 
         if is_kitti_sequence(path):
             return "kitti"
         try:
             find_cloud_files(path)
         except LidarEnhError:
-            from lidarenh.io.images import is_image_folder, not_a_recording
-
             if is_image_folder(path):
                 raise not_a_recording(path) from None
             shown = ", ".join(sorted(names)[:5]) + (", ..." if len(names) > 5 else "")

@@ -9,6 +9,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from lidarenh.errors import LidarEnhError, fail
+from lidarenh.io.paths import natural_sorted
 
 
 @dataclass
@@ -273,8 +274,6 @@ def _read_kitti(path: Path) -> np.ndarray:
 
 def _read_pose_folder(path: Path) -> np.ndarray:
     """One text file per scan, naturally sorted (0.txt, 1.txt, ..., 10.txt)."""
-    from lidarenh.io.paths import natural_sorted
-
     files = natural_sorted(p for p in path.iterdir() if p.suffix.lower() == ".txt")
     if not files:
         raise fail(path, "a folder of per-scan pose files (*.txt)", "no .txt files")

@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.errors import LidarEnhError
+from lidarenh.io.sampled import read_sampled
+from lidarenh.odometry.metrics import trajectory_errors
 from lidarenh.odometry.registration import register
 from lidarenh.odometry.settings import OdometrySettings
 
@@ -40,9 +42,6 @@ def score_sampled(
         carries ground truth, the evo errors of :class:`~lidarenh.odometry.metrics.
         TrajectoryErrors` (ape_trans_mean, ape_trans_rmse, ape_rot_mean, ...)}.
     """
-    from lidarenh.io.sampled import read_sampled
-    from lidarenh.odometry.metrics import trajectory_errors
-
     odometry = odometry or OdometrySettings()
     scans, truth, info = read_sampled(path)
     period = 1.0 / float(info.get("frequency_hz") or 10.0)

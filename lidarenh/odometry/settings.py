@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from lidarenh.runtime import ExportedColorizer, ExportedSuperResolver
 from lidarenh.sampling.enhance import Enhancer, load_colorizer, load_super_resolver
 
 
@@ -99,7 +100,6 @@ class OdometrySettings:
 def _load(path: str, kind: str, threads: int | None):
     """A checkpoint file or an exported folder of `kind` ("sr" / "colorize") as a model."""
     if Path(path).is_dir():  # these check the kind on the card themselves
-        from lidarenh.runtime import ExportedColorizer, ExportedSuperResolver
 
         return (ExportedSuperResolver if kind == "sr" else ExportedColorizer)(path, threads)
     return load_super_resolver(path) if kind == "sr" else load_colorizer(path)

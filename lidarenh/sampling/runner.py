@@ -22,6 +22,7 @@ from lidarenh.io.sampled import (
     truth_topic,
     write_npz_scan,
 )
+from lidarenh.io.trajectory import write_tum
 
 FORMATS = ("bag", "npz")
 
@@ -95,8 +96,6 @@ def write_samples(
                     bag.write_truth(truth.stamps_ns, truth.poses)
         else:
             import json
-
-            from lidarenh.io.trajectory import write_tum
 
             staging.mkdir()
             for i, frame in enumerate(frames):

@@ -18,9 +18,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lidarenh.errors import ConfigError, LidarEnhError
 from lidarenh.io.frame import LidarFrame
-from lidarenh.sampling.combos import Combination
-from lidarenh.sampling.keypoints import Detector
+from lidarenh.runtime import load_exported
+from lidarenh.sampling.combos import (
+    IMAGE_KINDS,
+    Combination,
+    combos_from_mapping,
+    load_combos,
+    paper_combos,
+)
+from lidarenh.sampling.enhance import Enhancer, load_colorizer, load_super_resolver
+from lidarenh.sampling.keypoints import Detector, make_detector
 from lidarenh.sampling.matching import match_features
 from lidarenh.sampling.neighbourhood import PriorWork, neighbourhood_pixels
 
@@ -181,8 +190,6 @@ def resolve_combo(combo, combos=None) -> Combination:
     """A Combination from a name (looked up in `combos`: YAML path or mapping; default the
     paper's comb_0..comb_6 and the extra native / range-only ones), a list of image kinds, or
     a Combination."""
-    from lidarenh.sampling.combos import combos_from_mapping, load_combos, paper_combos
-
     if isinstance(combo, Combination):
         return combo
     if not isinstance(combo, str):
@@ -195,8 +202,6 @@ def resolve_combo(combo, combos=None) -> Combination:
         table = load_combos(combos)
     found = [c for c in table if c.name == combo]
     if not found:
-        from lidarenh.errors import ConfigError
-
         raise ConfigError(
             f"combination {combo!r}: expected one of {', '.join(c.name for c in table)}"
         )
@@ -240,8 +245,6 @@ class Sampler:
         images = self.enhancer(frame, self.keypoint_sampler.kinds())
         samples = self.keypoint_sampler(images, frame)
         if self.combo.name not in samples:
-            from lidarenh.errors import LidarEnhError
-
             channels = {"range"} | (
                 {"signal"} if "sig" in self.enhancer.available(frame) else set()
             )
@@ -276,15 +279,12 @@ class Sampler:
     @classmethod
     def from_exported(cls, *folders, combo="comb_3", detector="orb", **options) -> Sampler:
         """A sampler whose models are ``lidarenh export`` folders (see :meth:`_build`)."""
-        from lidarenh.runtime import load_exported
-
         return cls._build([load_exported(f) for f in folders], combo, detector, **options)
 
     @classmethod
     def from_checkpoints(cls, *checkpoints, combo="comb_3", detector="orb", **options) -> Sampler:
         """A sampler whose models are training checkpoints, run in-process with torch."""
-        from lidarenh.checkpoint import read_checkpoint
-        from lidarenh.sampling.enhance import load_colorizer, load_super_resolver
+        from lidarenh.checkpoint import read_checkpoint  # deferred: torch, for checkpoints only
 
         models = []
         for path in checkpoints:
@@ -315,11 +315,6 @@ class Sampler:
                 detector object.
             signal_channel, preprocess: as in :class:`~lidarenh.sampling.enhance.Enhancer`.
         """
-        from lidarenh.errors import ConfigError
-        from lidarenh.sampling.combos import IMAGE_KINDS
-        from lidarenh.sampling.enhance import Enhancer
-        from lidarenh.sampling.keypoints import make_detector
-
         combo = resolve_combo(combo, combos)
         resolvers, colorizer = {}, None
         for model in models:

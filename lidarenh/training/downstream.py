@@ -29,8 +29,14 @@ from lidarenh.odometry.pipeline import (
     SamplingSettings,
     evaluate_recording,
 )
-from lidarenh.sampling.combos import combos_from_mapping
-from lidarenh.sampling.enhance import ColorizerModel, Enhancer, SuperResolver
+from lidarenh.sampling.combos import combos_from_mapping, paper_combos
+from lidarenh.sampling.enhance import (
+    ColorizerModel,
+    Enhancer,
+    SuperResolver,
+    load_colorizer,
+    load_super_resolver,
+)
 
 KEYS = ("ape_trans_rmse", "ape_trans_mean", "ape_rot_mean", "rpe_trans_rmse")
 
@@ -66,8 +72,6 @@ class DownstreamScore(Callback):
         self.spec = RecordingSpec(recording, ground_truth=ground_truth, max_scans=max_scans)
         self.every_n_epochs = max(1, int(every_n_epochs))
         if combos is None:
-            from lidarenh.sampling.combos import paper_combos
-
             self.combos = paper_combos()
         else:
             self.combos = combos_from_mapping(combos)
@@ -79,8 +83,6 @@ class DownstreamScore(Callback):
 
     def enhancer(self, pl_module) -> Enhancer:
         """An Enhancer with a CPU copy of the module's network (and the fixed checkpoints)."""
-        from lidarenh.sampling.enhance import load_colorizer, load_super_resolver
-
         resolvers = {sr.channel: sr for sr in map(load_super_resolver, self.fixed_sr)}
         colorizer = load_colorizer(self.fixed_colorizer) if self.fixed_colorizer else None
         net = copy.deepcopy(pl_module.net).cpu().eval()

@@ -27,6 +27,7 @@ import numpy as np
 
 from lidarenh.errors import ConfigError, fail
 from lidarenh.io.frame import LidarFrame
+from lidarenh.io.paths import natural_sorted
 from lidarenh.io.trajectory import Trajectory, read_trajectory
 
 CALIB_NAME = "calib.txt"
@@ -110,7 +111,6 @@ def read_camera_pose_folder(folder: Path) -> Trajectory:
     ``Tr`` of the ``calib.txt`` among them; stamps are the scan numbers at 10 Hz (the caller
     re-stamps them with the scans')."""
     tr = read_calib_tr(folder / CALIB_NAME)
-    from lidarenh.io.paths import natural_sorted
 
     files = natural_sorted(p for p in folder.iterdir()
                            if p.suffix.lower() == ".txt" and p.name != CALIB_NAME)
