@@ -23,6 +23,7 @@ ALIKED from a local weights file (OpenCV 5 has no AKAZE / BRISK / KAZE).
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
@@ -92,7 +93,7 @@ def _concat(per_plane: list[dict]) -> dict:
     return out
 
 
-class _PlaneDetector:
+class _PlaneDetector(ABC):
     """Base: convert once, split colour into planes, run `detect_plane`, concatenate."""
 
     name = "base"
@@ -118,8 +119,9 @@ class _PlaneDetector:
             )
         return _concat(results)
 
+    @abstractmethod
     def detect_plane(self, plane: np.ndarray) -> dict | None:
-        raise NotImplementedError
+        """The contract's dict for one (H, W) uint8 plane, or None when nothing is found."""
 
 
 def _padded(plane: np.ndarray, pad: int) -> np.ndarray:
