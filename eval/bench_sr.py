@@ -1,10 +1,13 @@
-"""Benchmark super-resolution: training samples/s and ms per full scan, CARN vs CARN-M vs bicubic.
+"""Benchmark super-resolution: training samples/s and ms per full scan, CARN vs CARN-M vs EdgeSR.
 
     python eval/bench_sr.py                # CPU: all variants, a few iterations each
     python eval/bench_sr.py --no-compile   # skip torch.compile (its first call compiles)
+    python eval/bench_sr.py --nets carn32 edge --no-compile   # the edge-keeping model vs CARN
 
-In one run it measures, for CARN (64 features), CARN-M (64 features, groups 4) and bicubic
-interpolation (the baseline every ratio is against):
+In one run it measures, for CARN (64 features), CARN-M (64 features, groups 4), the range
+models of configs/sr/edge_x2_range*.yaml (``carn32``: CARN, 32 features, bicubic skip;
+``edge``: EdgeSR, 32 features, 3x3 candidates) and bicubic interpolation (the baseline every
+ratio is against):
 
 - training: samples/s of forward + masked L1 + backward + AdamW step on batches of HR crops
   (default 8 x 64 x 256, LR 32 x 128), eager vs channels_last vs torch.compile;
@@ -13,7 +16,8 @@ interpolation (the baseline every ratio is against):
 - peak memory of each measurement: CUDA max allocated when on a GPU, else the growth of the
   process's peak resident set (each measurement runs in a fresh process so peaks do not mix).
 
-Prints one table; ratios are against bicubic (inference) and eager CARN (training).
+Prints one table; ratios are against bicubic (inference) and the first network eager (training),
+and a last line with EdgeSR against the CARN of the same width.
 """
 
 from __future__ import annotations
@@ -24,13 +28,19 @@ import resource
 import sys
 import time
 
-NETS = ("carn", "carn_m")
+NETS = ("carn", "carn_m", "carn32", "edge")
 
 
 def build(name: str):
     from lidarenh.nets.carn import CARN, CARNM
+    from lidarenh.nets.edge_sr import EdgeSR
 
-    return CARN(features=64) if name == "carn" else CARNM(features=64, groups=4)
+    return {
+        "carn": lambda: CARN(features=64),
+        "carn_m": lambda: CARNM(features=64, groups=4),
+        "carn32": lambda: CARN(features=32, skip="bicubic"),
+        "edge": lambda: EdgeSR(features=32),
+    }[name]()
 
 
 def prepare(net, variant: str, device, example):
@@ -135,6 +145,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--threads", type=int, default=2, help="torch CPU threads")
     parser.add_argument("--no-compile", action="store_true", help="skip torch.compile variants")
     parser.add_argument("--device", default=None, help="cpu or cuda (default: cuda if present)")
+    parser.add_argument("--nets", nargs="+", choices=NETS, default=list(NETS),
+                        help="networks to measure (default all)")
     ns = parser.parse_args(argv)
     sys.stdout.reconfigure(line_buffering=True)  # rows appear as they are measured
     import torch
@@ -148,12 +160,13 @@ def main(argv: list[str] | None = None) -> int:
           f"{'CUDA max allocated' if device == 'cuda' else 'growth of peak RSS'}")
 
     print(f"\ntraining, batch {ns.batch} x {ns.crop[0]} x {ns.crop[1]} HR crops")
-    print(f"{'model':8} {'variant':14} {'samples/s':>10} {'x eager CARN':>13} {'peak MiB':>9}")
+    print(f"{'model':8} {'variant':14} {'samples/s':>10} {'x ' + ns.nets[0] + ' eager':>13} "
+          f"{'peak MiB':>9}")
     ref = None
-    for name in NETS:
+    for name in ns.nets:
         for variant in variants:
             sec, peak, err = run_isolated("train", name, variant, args)
-            ref = ref or (1 / sec if name == "carn" and variant == "eager" else None)
+            ref = ref or (1 / sec if variant == "eager" else None)
             rate = 1 / sec
             note = f"  ({err})" if err else ""
             print(f"{name:8} {variant:14} {rate:10.2f} {rate / ref if ref else float('nan'):13.2f} "
@@ -163,11 +176,18 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'model':8} {'variant':14} {'ms/scan':>10} {'x bicubic':>10} {'peak MiB':>9}")
     base, _, _ = run_isolated("infer", "bicubic", "eager", args)
     print(f"{'bicubic':8} {'eager':14} {base * 1e3:10.1f} {1.0:10.1f}")
-    for name in NETS:
+    eager = {}
+    for name in ns.nets:
         for variant in [*variants, "tiled"]:
             sec, peak, err = run_isolated("infer", name, variant, args)
             note = f"  ({err})" if err else ""
             print(f"{name:8} {variant:14} {sec * 1e3:10.1f} {sec / base:10.1f} {peak:9.0f}{note}")
+            if variant == "eager":
+                eager[name] = sec
+    if "edge" in eager and "carn32" in eager:
+        print(f"\nEdgeSR vs CARN (32 features, eager, same run): {eager['edge'] * 1e3:.1f} vs "
+              f"{eager['carn32'] * 1e3:.1f} ms per 128 x 1024 scan = "
+              f"{eager['edge'] / eager['carn32']:.2f}x")
     print("\n'tiled' = eager in 256-column tiles with 24 columns of circular context per side.")
     return 0
 

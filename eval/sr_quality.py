@@ -9,8 +9,12 @@
 Self-supervised like training: HR = the real full scan of the checkpoint's channel, LR =
 degrade(HR) with the checkpoint's degradation, then the network (full 360 degrees, wrap-around
 in azimuth) and the interpolations are scored on the valid HR pixels: PSNR and SSIM in
-normalised units, MAE in sensor units (metres for range). The last row pools all scans
-(pixel-weighted MAE, mean PSNR/SSIM, as val/* in training).
+normalised units, MAE in sensor units (metres for range). For range, the SR and real clouds
+(xyz along the real scan's rays) are compared too (lidarenh.training.cloud_metrics): symmetric
+Chamfer distance in metres and the share of flying points (farther than 0.1 m and 1 % of their
+range from every real point); the SR cloud is every output pixel whose LR pixel has a return.
+The last row pools all scans (pixel-weighted MAE, mean PSNR/SSIM/Chamfer, flying share over all
+SR points, as val/* in training).
 """
 
 from __future__ import annotations
@@ -31,30 +35,39 @@ from lidarenh.nets.carn import upsample_image
 from lidarenh.nets.tiled import upsample_wrapped
 from lidarenh.preprocess.degrade import crop_to_multiple, degrade
 from lidarenh.preprocess.normalize import ChannelNorm
+from lidarenh.training.cloud_metrics import scan_cloud_scores
 from lidarenh.training.metrics import masked_mae, masked_psnr, masked_ssim
 
 METHODS = ("sr", "bicubic", "nearest")
 
 
-def score_scan(net, info: dict, frame) -> dict[str, tuple[float, float, float, int]]:
-    """method -> (PSNR dB, SSIM, MAE sensor units, valid pixels) on one scan."""
+def score_scan(net, info: dict, frame) -> dict[str, tuple]:
+    """method -> (PSNR dB, SSIM, MAE sensor units, valid pixels, Chamfer m, flying share,
+    SR points) on one scan; the last three NaN, NaN, 0 for channels other than range."""
     channel, scale = info["channel"], int(info["scale"])
     factors = tuple(info.get("factors", (scale, scale)))
     norm = ChannelNorm.from_dict(info["normalization"])
     image, valid = (torch.from_numpy(a) for a in scan_channel(frame, channel))
     image, valid = crop_to_multiple(image, factors), crop_to_multiple(valid, factors)
     hr_mask = valid[None, None]
-    lr, _ = degrade(image[None, None] * hr_mask, hr_mask, scale, info.get("degradation", "area"))
+    lr, lr_mask = degrade(image[None, None] * hr_mask, hr_mask, scale,
+                          info.get("degradation", "area"))
     hr, lr = norm(image, valid)[None, None], norm(lr)
     with torch.inference_mode():
         preds = {"sr": upsample_wrapped(net, lr, factors)}
     preds |= {m: upsample_image(lr, factors, m) for m in METHODS[1:]}
     count = int(valid.sum())
-    return {
-        m: (float(masked_psnr(p, hr, hr_mask)), float(masked_ssim(p, hr, hr_mask)),
-            float(masked_mae(norm.inverse(p), norm.inverse(hr), hr_mask)), count)
-        for m, p in preds.items()
-    }
+    keep = upsample_image(lr_mask.float(), factors, "nearest")[0, 0] > 0.5  # what a user gets
+    scores = {}
+    for m, p in preds.items():
+        cloud = {"chamfer_m": float("nan"), "flying": float("nan"), "points": 0}
+        if channel == "range" and frame.geometry is not None:  # image folders have none
+            cloud = scan_cloud_scores(norm.inverse(p)[0, 0].numpy(), keep.numpy(),
+                                      image.numpy(), valid.numpy(), frame.geometry)
+        scores[m] = (float(masked_psnr(p, hr, hr_mask)), float(masked_ssim(p, hr, hr_mask)),
+                     float(masked_mae(norm.inverse(p), norm.inverse(hr), hr_mask)), count,
+                     cloud["chamfer_m"], cloud["flying"], cloud["points"])
+    return scores
 
 
 def scan_channel(scan, channel: str) -> tuple[np.ndarray, np.ndarray]:
@@ -102,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{info['channel']} x{info['scale']} ({info.get('degradation', 'area')}), "
           f"checkpoint {args.checkpoint}")
     print(f"{'scan':44} {'method':8} {'PSNR dB':>8} {'SSIM':>7} {'MAE ' + unit:>10} "
-          f"{'dPSNR':>7} {'dMAE %':>7}")
+          f"{'dPSNR':>7} {'dMAE %':>7} {'Chamfer m':>9} {'flying %':>8}")
     pooled = {m: [] for m in METHODS}
     for name, scores in rows:
         for m in METHODS:
@@ -111,18 +124,21 @@ def main(argv: list[str] | None = None) -> int:
     totals = {}
     for m, values in pooled.items():
         v = np.array(values)
-        totals[m] = (v[:, 0].mean(), v[:, 1].mean(), np.average(v[:, 2], weights=v[:, 3]), 0)
+        points = v[:, 6] if v[:, 6].sum() > 0 else np.ones(len(v))
+        totals[m] = (v[:, 0].mean(), v[:, 1].mean(), np.average(v[:, 2], weights=v[:, 3]), 0,
+                     v[:, 4].mean(), np.average(v[:, 5], weights=points), 0)
     _print_rows("all (mean; MAE pixel-weighted)", totals)
     return 0
 
 
 def _print_rows(name: str, scores: dict) -> None:
-    base_psnr, _, base_mae, _ = scores["bicubic"]
+    base_psnr, _, base_mae = scores["bicubic"][:3]
     for m in METHODS:
-        psnr, ssim, mae, _ = scores[m]
+        psnr, ssim, mae, _, chamfer, flying, _ = scores[m]
         gain = f"{psnr - base_psnr:+7.2f}" if m != "bicubic" else f"{'':7}"
         less = f"{100 * (1 - mae / base_mae):+7.1f}" if m != "bicubic" else f"{'':7}"
-        print(f"{name[:44]:44} {m:8} {psnr:8.2f} {ssim:7.4f} {mae:10.4f} {gain} {less}")
+        print(f"{name[:44]:44} {m:8} {psnr:8.2f} {ssim:7.4f} {mae:10.4f} {gain} {less} "
+              f"{chamfer:9.4f} {100 * flying:8.3f}")
 
 
 if __name__ == "__main__":

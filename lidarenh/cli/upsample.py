@@ -11,6 +11,12 @@ context, seam-free), de-normalised and written as
   range image; 0 = no return), other channels in sensor units clipped to 0..65535;
 
 plus ``upsample.json`` saying which checkpoint, channel, scale and units produced them.
+
+``--format pcd|npz|bag`` (range models) writes the super-resolved range as xyz points instead:
+new rows at interpolated beam elevations, new columns at interpolated azimuths, the sensor's
+beam-origin offset honoured (lidarenh.sensor.upsampled); a PCD folder or a ROS2 bag that
+``open_recording`` reads back (the bag and the PCD folder keep the input's ground truth), or
+organized .npz arrays; see lidarenh.io.upsampled. Each output appears complete or not at all.
 """
 
 from __future__ import annotations
@@ -39,6 +45,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="circular context columns per tile side (default 24)")
     parser.add_argument("--topic", default=None, help="point-cloud topic of a bag")
     parser.add_argument("--metadata", default=None, help="sensor metadata JSON")
+    parser.add_argument("--format", default="npy", choices=("npy", "pcd", "npz", "bag"),
+                        help="npy: .npy + 16-bit .png images (default); pcd/npz/bag: range "
+                             "models only, xyz points of the super-resolved scan")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -55,6 +64,9 @@ def run(args: argparse.Namespace) -> int:
     net, info, _ = load_checkpoint(args.checkpoint, expected_kind="sr", scale=args.scale)
     scale = args.scale or int(info["scale"])
     channel = info["channel"]
+    if args.format != "npy" and channel != "range":
+        raise ConfigError(f"{args.checkpoint}: --format {args.format} needs a range model, "
+                          f"found a {channel} model")
     norm = ChannelNorm.from_dict(info["normalization"])
     recording = open_recording(args.input, topic=args.topic, metadata=args.metadata)
     scans = range(len(recording)) if args.scan is None else [args.scan]
@@ -74,9 +86,8 @@ def run(args: argparse.Namespace) -> int:
     def apply(x: torch.Tensor) -> torch.Tensor:
         return net(x, scale) if multi else net(x)
 
-    written = []
-    for i in scans:
-        frame = recording[i]
+    def super_resolve(frame) -> np.ndarray:
+        """(sy H, sx W) float32 sensor units, 0 where the native pixel had no return."""
         image = torch.from_numpy(np.ascontiguousarray(frame.channel(channel), np.float32))
         valid = torch.from_numpy(channel_valid(frame, channel))
         x = norm(image, valid)[None, None]  # (1, 1, H, W) normalised, 0 where invalid
@@ -84,7 +95,16 @@ def run(args: argparse.Namespace) -> int:
             y = upsample_wrapped(apply, x, (sy, sx), tile_columns=args.tile_columns or None,
                                  margin=margin)
         keep = valid.repeat_interleave(sy, 0).repeat_interleave(sx, 1)  # (sy H, sx W)
-        sr = (norm.inverse(y[0, 0]).clamp_min(0) * keep).numpy().astype(np.float32)
+        return (norm.inverse(y[0, 0]).clamp_min(0) * keep).numpy().astype(np.float32)
+
+    if args.format != "npy":
+        from lidarenh.cli.upsample_clouds import write_clouds
+
+        return write_clouds(args, recording, scans, super_resolve, (sy, sx), info)
+    written = []
+    for i in scans:
+        frame = recording[i]
+        sr = super_resolve(frame)
         name = f"{stem}_{frame.index:05d}_{channel}_{tag}"
         np.save(out / f"{name}.npy", sr)
         write_png16(out / f"{name}.png", sr, channel)

@@ -10,7 +10,11 @@ Training minimises masked L1 (+ ``edge_loss_weight`` x masked gradient L1). Each
 masked PSNR and SSIM in normalised units, and MAE in sensor units (metres for range). Keys:
 ``val/psnr``, ``val/psnr_bicubic``, ``val/psnr_nearest``, ``val/psnr_gain_vs_bicubic``,
 ``val/ssim*``, ``val/range_mae_m*`` (``val/<channel>_mae*`` for other channels) and
-``val/mae_reduction_vs_bicubic`` (1 - MAE / bicubic MAE).
+``val/mae_reduction_vs_bicubic`` (1 - MAE / bicubic MAE). For range on full validation scans
+(the sensor geometry comes from the datamodule's store) also the point-cloud scores of
+lidarenh.training.cloud_metrics: ``val/chamfer*`` (symmetric Chamfer distance, metres) and
+``val/flying*`` (share of SR points farther than 0.1 m and 1 % of their range from every real
+point), for the network, bicubic and nearest.
 """
 
 from __future__ import annotations
@@ -27,7 +31,10 @@ from lidarenh.errors import ConfigError
 from lidarenh.nets.carn import upsample_image
 from lidarenh.preprocess.degrade import scale_factors
 from lidarenh.preprocess.normalize import ChannelNorm
+from lidarenh.sensor.geometry import SensorGeometry
+from lidarenh.training.cloud_metrics import scan_cloud_scores
 from lidarenh.training.metrics import (
+    compute_over_ranks,
     masked_gradient_l1,
     masked_l1,
     masked_mae,
@@ -100,7 +107,8 @@ class SRModule(L.LightningModule):
         self.optimizer_factory = optimizer
         self.scheduler_factory = scheduler
         self.multi_scale = len(net_scales) > 1
-        names = ["psnr", "ssim", "mae"]
+        names = ["psnr", "ssim", "mae", *(["chamfer", "flying"] if channel == "range" else [])]
+        self._geometries: dict[str, SensorGeometry | None] = {}
         self.metrics = nn.ModuleDict(
             {
                 stage: nn.ModuleDict(
@@ -184,8 +192,47 @@ class SRModule(L.LightningModule):
             weight = valid.flatten(1).sum(1).to(mae.dtype)
             metrics[f"mae{suffix}"].update(mae, weight)
         metrics["psnr_gain_vs_bicubic"].update(psnr[""] - psnr["_bicubic"])
+        if "chamfer" in metrics:
+            self._update_cloud_metrics(batch, preds, metrics)
         if batch_idx == 0:
             self._log_panels(lr, preds, hr, mask, stage)
+
+    def _update_cloud_metrics(self, batch: dict, preds: dict, metrics: nn.ModuleDict) -> None:
+        """Chamfer distance and flying-point share of every full scan whose geometry is known.
+
+        SR points are the output pixels whose LR pixel is valid (what `lidarenh upsample`
+        writes); the real cloud is the valid HR pixels; both along the real scan's rays.
+        """
+        lr_keep = upsample_image(batch["lr_mask"].float(), self.factors, "nearest") > 0.5
+        hr = self.norm.inverse(batch["hr"]).detach().cpu().numpy()
+        hr_mask = batch["hr_mask"].cpu().numpy()
+        for i, rec_id in enumerate(batch.get("recording", [])):
+            geometry = self._geometry(rec_id)
+            if geometry is None or hr.shape[-2] > geometry.H or hr.shape[-1] > geometry.W:
+                continue
+            for suffix, pred in preds.items():
+                scores = scan_cloud_scores(
+                    self.norm.inverse(pred[i, 0]).detach().cpu().numpy(),
+                    lr_keep[i, 0].cpu().numpy(), hr[i, 0], hr_mask[i, 0], geometry,
+                )
+                if scores["points"]:
+                    chamfer, flying = (torch.tensor(scores[k], device=self.device)
+                                       for k in ("chamfer_m", "flying"))
+                    metrics[f"chamfer{suffix}"].update(chamfer)
+                    metrics[f"flying{suffix}"].update(flying, float(scores["points"]))
+
+    def _geometry(self, rec_id: str) -> SensorGeometry | None:
+        """The SensorGeometry of a store recording (cached), None outside a datamodule store."""
+        if rec_id not in self._geometries:
+            dm = getattr(self.trainer, "datamodule", None) if self._trainer is not None else None
+            found = None
+            for store in getattr(dm, "stores", []) or []:
+                rec = next((r for r in store.recordings if r.id == rec_id), None)
+                if rec is not None and rec.geometry:
+                    found = SensorGeometry.from_dict(rec.geometry)
+                    break
+            self._geometries[rec_id] = found
+        return self._geometries[rec_id]
 
     def on_validation_epoch_end(self) -> None:
         self._log_epoch("val")
@@ -196,17 +243,16 @@ class SRModule(L.LightningModule):
     def _log_epoch(self, stage: str) -> None:
         channel = self.hparams.channel
         mae_name = "range_mae_m" if channel == "range" else f"{channel}_mae"
-        values = {}
-        for name, metric in self.metrics[stage].items():
-            if metric.update_count == 0:
-                continue
-            values[f"{stage}/{name.replace('mae', mae_name, 1)}"] = metric.compute()
-            metric.reset()
+        # pooled over every process's scans (the metrics' sums are reduced over ranks)
+        pooled = compute_over_ranks(self.metrics[stage], self.trainer.strategy)
+        values = {f"{stage}/{name.replace('mae', mae_name, 1)}": v for name, v in pooled.items()}
         mae = values.get(f"{stage}/{mae_name}")
         mae_bicubic = values.get(f"{stage}/{mae_name}_bicubic")
         if mae is not None and mae_bicubic is not None and mae_bicubic > 0:
             values[f"{stage}/mae_reduction_vs_bicubic"] = 1.0 - mae / mae_bicubic
-        self.log_dict(values)
+        # every rank holds the same numbers now; sync_dist averages identical values (what
+        # Lightning expects of epoch-level logs under DDP), it does not pool them
+        self.log_dict(values, sync_dist=True)
 
     def _log_panels(self, lr, preds, hr, mask, stage: str) -> None:
         """TensorBoard image: one row per image, LR (nearest) | bicubic | SR | HR side by side."""

@@ -1,0 +1,116 @@
+"""`lidarenh upsample --format pcd|npz|bag`: super-resolved range scans written as points.
+
+The part of :mod:`lidarenh.cli.upsample` that turns each super-resolved range image into xyz
+(lidarenh.sensor.upsampled) and writes it with lidarenh.io.upsampled:
+``OUT/<stem>_range_<tag>_<format>/`` (a PCD folder, a folder of .npz files, or a ROS2 bag
+folder), built beside its final name and renamed onto it when complete, plus
+``OUT/upsample.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+import numpy as np
+
+
+def write_clouds(
+    args: argparse.Namespace,
+    recording,
+    scans: Iterable[int],
+    super_resolve: Callable[[object], np.ndarray],
+    factors: tuple[int, int],
+    info: dict,
+) -> int:
+    """Write the scans `scans` of `recording` in ``args.format``; returns the exit status 0.
+
+    Args:
+        args: the parsed command line (checkpoint, input, out, format).
+        recording: the opened input.
+        scans: scan numbers to write.
+        super_resolve: frame -> (sy H, sx W) float32 range in metres, 0 = no return.
+        factors: (row, column) upsampling factors of the model.
+        info: the checkpoint's ``"lidarenh"`` dict (degradation, normalization).
+    """
+    from lidarenh.data.atomic import AtomicOutput
+    from lidarenh.io.upsampled import (
+        UpsampledBagWriter,
+        scan_points,
+        write_npz_scan,
+        write_pcd_scan,
+        write_truth_tum,
+    )
+    from lidarenh.sensor.upsampled import upsampled_geometry
+
+    sy, sx = factors
+    tag = f"x{sy}" if sy == sx else f"x{sy}x{sx}"
+    degradation = info.get("degradation", "area")
+    out = Path(args.out)
+    stem = Path(args.input).name.split(".")[0]
+    final = out / f"{stem}_range_{tag}_{args.format}"
+    truth = getattr(recording, "ground_truth", None)
+    points, native_points = 0, 0
+    scans = list(scans)
+    with AtomicOutput(final, overwrite=True, what="upsampled clouds") as target:
+        writer = None
+        if args.format == "bag":
+            first = recording[scans[0]]
+            writer = UpsampledBagWriter(
+                target, upsampled_geometry(first.geometry, factors, degradation)
+            ).__enter__()
+        else:
+            target.mkdir(parents=True)
+        try:
+            for i in scans:
+                frame = recording[i]
+                geometry = upsampled_geometry(frame.geometry, factors, degradation)
+                scan = scan_points(frame, super_resolve(frame), geometry, factors)
+                points += int(scan["valid"].sum())
+                native_points += int(frame.valid.sum())
+                if args.format == "pcd":
+                    write_pcd_scan(target, frame, scan)
+                elif args.format == "npz":
+                    pose = _pose_at(truth, frame.stamp_ns, recording)
+                    write_npz_scan(target / f"{stem}_{frame.index:05d}_range_{tag}.npz",
+                                   frame, scan, geometry, pose)
+                else:
+                    writer.write_frame(frame, scan)
+            if writer is not None:
+                writer.write_truth(truth)
+            elif args.format == "pcd":
+                write_truth_tum(target, truth)
+        finally:
+            if writer is not None:
+                writer.__exit__(None, None, None)
+    (out / "upsample.json").write_text(json.dumps({
+        "checkpoint": str(Path(args.checkpoint).resolve()),
+        "input": str(Path(args.input).resolve()),
+        "channel": "range",
+        "factors": [sy, sx],
+        "degradation": degradation,
+        "format": args.format,
+        "output": str(final),
+        "scans": scans,
+        "points": points,
+        "native_points": native_points,
+        "ground_truth_poses": 0 if truth is None else len(truth),
+    }, indent=2))
+    ratio = points / max(native_points, 1)
+    print(f"wrote {len(scans)} {tag} range scan(s) as {args.format} to {final}: {points} points, "
+          f"{ratio:.2f}x the {native_points} of the input")
+    return 0
+
+
+def _pose_at(truth, stamp_ns: int, recording) -> np.ndarray | None:
+    """The ground-truth pose at a scan stamp (interpolated), or None without one in reach."""
+    if truth is None or not len(truth):
+        return None
+    from lidarenh.errors import LidarEnhError
+
+    try:
+        return truth.at([stamp_ns], getattr(recording, "gt_tolerance_s", 0.05))[0]
+    except LidarEnhError:
+        return None
