@@ -12,6 +12,7 @@ import lightning as L
 from torch.utils.data import DataLoader, Dataset
 
 from lidarenh.data.datasets import SRPairs
+from lidarenh.data.distributed import evaluation_sampler
 from lidarenh.data.split import assign_split, check_names, parse_holdout
 from lidarenh.data.store import MANIFEST, PreparedStore, ScanRef, prepare_store
 from lidarenh.errors import ConfigError
@@ -245,6 +246,8 @@ class LidarImageDataModule(L.LightningDataModule):
             dataset,
             batch_size=batch_size,
             shuffle=shuffle,
+            # validation / test under DDP: each scan once (no padding repeats), see distributed.py
+            sampler=None if shuffle else evaluation_sampler(dataset),
             drop_last=shuffle and len(dataset) >= batch_size,
             num_workers=self.num_workers,
             persistent_workers=self.num_workers > 0,

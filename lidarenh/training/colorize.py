@@ -29,7 +29,6 @@ lidarenh.training.colour_metrics).
 from __future__ import annotations
 
 import warnings
-from collections import defaultdict
 from dataclasses import asdict, dataclass
 
 import kornia
@@ -39,13 +38,22 @@ import torch.nn.functional as F
 from lightning.pytorch.callbacks import BaseFinetuning
 from lightning.pytorch.loggers import TensorBoardLogger
 from torch import nn
+from torchmetrics import MeanMetric
 
 from lidarenh.checkpoint import inference_spec, load_weights
 from lidarenh.errors import ConfigError
 from lidarenh.preprocess.colour import colourfulness, compose_rgb, resolve_spec
 from lidarenh.training.colour_metrics import chroma_l1, chroma_roughness, noise_roughness
+from lidarenh.training.metrics import compute_over_ranks
 
 PHASES = ("generator", "critic", "gan")
+STAGES = ("val", "test")
+# per-image validation metrics, averaged over every image of every process (see _evaluate)
+IMAGE_METRICS = (
+    "chroma_l1", "chroma_l1_grey", "chroma_l1_mean", "chroma_l1_a", "chroma_l1_a_mean",
+    "roughness", "roughness_target", "roughness_noise", "roughness_target_noise",
+    "colourfulness", "colourfulness_target", "colourfulness_mean",
+)
 
 
 @dataclass
@@ -109,7 +117,11 @@ class ColorizeModule(L.LightningModule):
         # The mean-chroma baseline; filled from the datamodule, saved with the weights.
         self.register_buffer("mean_chroma", torch.zeros(2))
         self.spec: dict | None = None
-        self._val: dict[str, list[torch.Tensor]] = defaultdict(list)
+        # states are sums and counts, reduced over all processes by compute() (not saved)
+        self.metrics = nn.ModuleDict({
+            stage: nn.ModuleDict({k: MeanMetric(nan_strategy="ignore") for k in IMAGE_METRICS})
+            for stage in STAGES
+        })
         if init_from:
             load_weights(self.net, init_from)
 
@@ -244,6 +256,9 @@ class ColorizeModule(L.LightningModule):
         pred = self.net(lum)
         grey = torch.zeros_like(target)
         mean = self.mean_chroma.view(1, 2, 1, 1).expand_as(target) * mask
+        # the shuffle follows the batch's first scan, not the batch number, so a scan gets the
+        # same noise reference however the scans are shared among processes
+        seed = int(batch["index"][0]) if "index" in batch else batch_idx
         values = {
             "chroma_l1": chroma_l1(pred, target, mask),
             "chroma_l1_grey": chroma_l1(grey, target, mask),
@@ -252,13 +267,13 @@ class ColorizeModule(L.LightningModule):
             "chroma_l1_a_mean": chroma_l1(mean[:, :1], target[:, :1], mask),
             "roughness": chroma_roughness(pred, mask),
             "roughness_target": chroma_roughness(target, mask),
-            "roughness_noise": noise_roughness(pred, mask, seed=batch_idx),
-            "roughness_target_noise": noise_roughness(target, mask, seed=batch_idx),
+            "roughness_noise": noise_roughness(pred, mask, seed=seed),
+            "roughness_target_noise": noise_roughness(target, mask, seed=seed),
         }
         for name, chroma in (("", pred), ("_target", target), ("_mean", mean)):
             values[f"colourfulness{name}"] = colourfulness(compose_rgb(lum, chroma), mask)
         for key, v in values.items():
-            self._val[f"{stage}/{key}"].append(v.detach().float().cpu())
+            self.metrics[stage][key].update(v.detach().float())
         if batch_idx == 0:
             self._log_panels(lum, pred, target, mask, stage)
 
@@ -269,20 +284,17 @@ class ColorizeModule(L.LightningModule):
         self._log_epoch("test")
 
     def _log_epoch(self, stage: str) -> None:
-        if not self._val:
+        pooled = compute_over_ranks(self.metrics[stage], self.trainer.strategy)
+        if "chroma_l1" not in pooled:
             return
-        values = {k: torch.cat(v).nanmean() for k, v in self._val.items()}
-        self._val.clear()
-        values[f"{stage}/chroma_l1_vs_mean"] = (
-            values[f"{stage}/chroma_l1"] / values[f"{stage}/chroma_l1_mean"]
-        )
-        values[f"{stage}/roughness_vs_target"] = (
-            values[f"{stage}/roughness"] / values[f"{stage}/roughness_target"]
-        )
+        values = {f"{stage}/{k}": v for k, v in pooled.items()}
         # Spatial coherence: roughness over that of the same colours shuffled (1 = noise).
-        values[f"{stage}/coherence_vs_noise"] = (
-            values[f"{stage}/roughness"] / values[f"{stage}/roughness_noise"]
-        )
+        for ratio, num, den in (("chroma_l1_vs_mean", "chroma_l1", "chroma_l1_mean"),
+                                ("roughness_vs_target", "roughness", "roughness_target"),
+                                ("coherence_vs_noise", "roughness", "roughness_noise")):
+            if num in pooled and den in pooled:
+                values[f"{stage}/{ratio}"] = pooled[num] / pooled[den]
+        # every rank holds the same pooled numbers: sync_dist averages identical values
         self.log_dict(values, sync_dist=True)
 
     def _log_panels(self, lum, pred, target, mask, stage: str) -> None:

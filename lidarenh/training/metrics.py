@@ -107,3 +107,32 @@ def nanmean(values: torch.Tensor) -> torch.Tensor:
     """Mean of the finite entries of `values` (0 when there are none)."""
     finite = values[torch.isfinite(values)]
     return finite.mean() if finite.numel() else values.new_zeros(())
+
+
+def compute_over_ranks(metrics, strategy) -> dict[str, torch.Tensor]:
+    """{name: value} of every torchmetrics Metric in `metrics` that some process updated.
+
+    Each Metric's compute() reduces its states (sums and weights, or pixel-weighted sums)
+    over all processes, so the value is the pooled one of the whole validation set, not a
+    mean of per-rank means. Which metrics to compute is decided on the update counts summed
+    over ranks, so every rank takes part in the same collectives (a rank that saw no batch
+    would otherwise skip a gather the others wait in). Metrics are reset afterwards; a value
+    that is NaN (no finite input anywhere) is left out.
+
+    Args:
+        metrics: mapping name -> Metric (e.g. an nn.ModuleDict of MeanMetric).
+        strategy: the Trainer's strategy (``strategy.reduce(tensor, reduce_op="sum")``).
+    """
+    names = list(metrics.keys())
+    if not names:
+        return {}
+    counts = torch.tensor([float(metrics[n].update_count) for n in names], dtype=torch.float64)
+    counts = strategy.reduce(counts.to(strategy.root_device), reduce_op="sum").cpu()
+    values = {}
+    for name, count in zip(names, counts.tolist(), strict=True):
+        if count > 0:
+            value = metrics[name].compute()
+            if not torch.isnan(value).any():
+                values[name] = value
+        metrics[name].reset()
+    return values
