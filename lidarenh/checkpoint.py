@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import importlib
 import pickle
+import struct
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -61,6 +62,13 @@ def inference_spec(kind: str, net: nn.Module, state_prefix: str, **facts: Any) -
     return {"kind": kind, "format": FORMAT, "net": spec, "state_prefix": state_prefix, **facts}
 
 
+# What torch.load raises for a damaged file: its zip reader (RuntimeError, OSError "Invalid
+# argument" on a cut-off archive, BadZipFile) and the weights-only unpickler on garbage
+# (UnpicklingError, and KeyError/IndexError/struct.error/UnicodeDecodeError from bad opcodes).
+UNREADABLE_CHECKPOINT = (pickle.UnpicklingError, zipfile.BadZipFile, EOFError, RuntimeError,
+                         ValueError, OSError, KeyError, IndexError, struct.error)
+
+
 def read_checkpoint(path: str | Path) -> dict:
     """torch.load a checkpoint file onto the CPU (tensors and plain data only).
 
@@ -76,7 +84,7 @@ def read_checkpoint(path: str | Path) -> dict:
         raise fail(path, "a PyTorch checkpoint", f"a {image} image")
     try:
         ckpt = torch.load(path, map_location="cpu", weights_only=True)
-    except (pickle.UnpicklingError, zipfile.BadZipFile, EOFError, RuntimeError, ValueError) as exc:
+    except UNREADABLE_CHECKPOINT as exc:
         reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         if "Weights only load failed" in reason:
             reason = "a pickle with objects other than tensors and plain data"

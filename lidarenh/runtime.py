@@ -60,6 +60,26 @@ def read_card(folder: str | Path) -> dict:
     return card
 
 
+# onnxruntime's own exception types (pybind11 classes, not RuntimeError subclasses)
+ORT_ERRORS = ("Fail", "InvalidArgument", "InvalidGraph", "InvalidProtobuf", "NoSuchFile",
+              "NoModel", "NotImplemented", "RuntimeException", "EPFail")
+
+
+def backend_errors(backend: str) -> tuple[type[BaseException], ...]:
+    """What onnxruntime or torch.jit raise for a damaged or unsuitable model file.
+
+    torch's c10::Error is a RuntimeError; onnxruntime adds its own types and, when its
+    session setup reads a garbled graph, UnicodeDecodeError (a ValueError). A TypeError,
+    AttributeError ... of lidarenh's is none of these and keeps its traceback.
+    """
+    common = (RuntimeError, ValueError, OSError)
+    if backend != "onnx":
+        return common
+    from onnxruntime.capi import onnxruntime_pybind11_state as state
+
+    return common + tuple(getattr(state, name) for name in ORT_ERRORS if hasattr(state, name))
+
+
 class Backend:
     """One exported graph: ``(B, C, H, W) float32 -> float32`` numpy in, numpy out.
 
@@ -87,7 +107,7 @@ class Backend:
         except ImportError as exc:
             raise fail(path, f"the {exc.name} package to run it", "it is not installed "
                        '(pip install "lidarenh[export]")') from None
-        except Exception as exc:  # onnxruntime/torch raise many types for a damaged file
+        except backend_errors(backend) as exc:
             first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:120]
             raise fail(path, f"a loadable {backend} model", f"a damaged file ({first})") from None
 
@@ -133,7 +153,7 @@ class ExportedModel:
         expected = (1, channels, h * scale, 2 * h * scale)
         try:
             found = tuple(self.graph(np.zeros((1, 1, h, 2 * h), np.float32)).shape)
-        except Exception as exc:  # the graph itself does not accept a (1, 1, H, W) input
+        except backend_errors(self.card["backend"]) as exc:  # the graph refuses a (1,1,H,W)
             first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:120]
             found = f"a model that fails on it ({first})"
         if found != expected:

@@ -266,11 +266,20 @@ def image_size(path: Path) -> tuple[int, int]:
 def read_image(path: Path) -> np.ndarray:
     """(H, W) float32 stored values of an 8/16-bit grey PNG or a 2-D numeric .npy."""
     if path.suffix.lower() == ".npy":
-        array = np.load(path)
+        try:
+            array = np.load(path, allow_pickle=False)
+        except (OSError, ValueError, EOFError) as exc:
+            raise fail(path, "a readable .npy image", " ".join(str(exc).split())[:80]) from None
         if array.ndim != 2 or array.dtype.kind not in "fiub":
             raise fail(path, "a 2-D numeric (H, W) image", f"{array.dtype} {array.shape}")
         return array.astype(np.float32)
-    from PIL import Image
+    import zlib
 
-    with Image.open(path) as im:
-        return np.asarray(im).astype(np.float32)
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as im:
+            return np.asarray(im).astype(np.float32)
+    except (OSError, UnidentifiedImageError, ValueError, zlib.error) as exc:
+        # PIL: "image file is truncated", a broken zlib stream, a bad chunk
+        raise fail(path, "a readable PNG image", " ".join(str(exc).split())[:80]) from None

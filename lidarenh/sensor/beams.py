@@ -25,6 +25,7 @@ from lidarenh.errors import LidarEnhError
 
 STANDARD_BEAMS = (16, 32, 64, 128)
 COLUMN_STEP = 64  # image widths are multiples of this (crops and 2x models need even sizes)
+MAX_COLUMNS = 16384  # no spinning lidar fires more often per turn (Ouster: 2048)
 _BIN_DEG = 0.02
 
 
@@ -162,4 +163,6 @@ def estimate_columns(azimuth_rad: np.ndarray, rows: np.ndarray) -> int:
     if not steps:
         return 1024
     per_revolution = 2 * np.pi / float(np.median(steps))
-    return max(COLUMN_STEP, COLUMN_STEP * int(per_revolution * 1.005 // COLUMN_STEP))
+    width = max(COLUMN_STEP, COLUMN_STEP * int(per_revolution * 1.005 // COLUMN_STEP))
+    # capped: a damaged or random cloud has tiny azimuth gaps and would ask for a gigapixel image
+    return min(width, MAX_COLUMNS)

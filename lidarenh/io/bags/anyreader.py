@@ -67,6 +67,29 @@ def _ros1_problem(path: Path) -> str | None:
     return None
 
 
+def bag_errors() -> tuple[type[BaseException], ...]:
+    """What rosbags and the libraries under it raise for a damaged or unreadable bag.
+
+    rosbags' own errors, and what its readers let through from below: struct (ROS1 records,
+    CDR), sqlite3 (ROS2 .db3), yaml (metadata.yaml), zlib/bz2/lz4 (compressed chunks; lz4
+    and bz2 say RuntimeError / OSError), UnicodeDecodeError (names, message definitions) and
+    EOFError. A TypeError, AttributeError, KeyError ... from lidarenh itself is a bug and
+    keeps its traceback.
+    """
+    import zlib
+
+    import yaml
+    from rosbags.highlevel import AnyReaderError
+    from rosbags.rosbag1 import ReaderError as Ros1ReaderError
+    from rosbags.rosbag2 import ReaderError as Ros2ReaderError
+    from rosbags.serde import SerdeError
+    from rosbags.typesys import TypesysError
+
+    return (AnyReaderError, Ros1ReaderError, Ros2ReaderError, SerdeError, TypesysError,
+            struct.error, sqlite3.Error, yaml.YAMLError, zlib.error, UnicodeDecodeError,
+            EOFError, OSError, RuntimeError)
+
+
 def _reason(exc: BaseException) -> str:
     """A short, one-line description of an exception from rosbags or below."""
     text = " ".join(str(exc).split()) or type(exc).__name__
@@ -97,7 +120,7 @@ def bag_reader(path: Path):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             reader.open()
-    except Exception as exc:  # rosbags, struct, sqlite3, yaml, lz4 ... all mean "unreadable"
+    except bag_errors() as exc:
         raise fail(path, EXPECTED, f"a damaged or unreadable bag ({_reason(exc)})") from None
     return reader
 
@@ -112,12 +135,13 @@ def reader_is_open(reader) -> bool:
 
 @contextmanager
 def read_errors(path: Path, what: str) -> Iterator[None]:
-    """Turn any failure while reading `what` from the bag into one LidarEnhError sentence."""
+    """Turn a reader's failure (see :func:`bag_errors`) while reading `what` from the bag into
+    one LidarEnhError sentence."""
     try:
         yield
     except LidarEnhError:
         raise
-    except Exception as exc:
+    except bag_errors() as exc:
         raise fail(path, f"a readable {what}", f"a damaged one ({_reason(exc)})") from None
 
 

@@ -33,12 +33,19 @@ def import_sdk(path: Path):
     return sdk
 
 
+def sdk_errors(sdk) -> tuple[type[BaseException], ...]:
+    """What ouster-sdk raises for an unreadable file: SourceURLException from open_source (it
+    wraps every failure of its readers), RuntimeError from its C++ core (header checks, mmap,
+    decode), ValueError/OSError for bad metadata or files. Nothing of lidarenh's own."""
+    return (sdk.SourceURLException, RuntimeError, ValueError, OSError)
+
+
 def open_frame_source(sdk, path: Path, metadata: Path | None):
     """An indexed, single-sensor ouster-sdk frame source for `path`."""
     options = {"meta": [str(metadata)]} if metadata is not None and path.suffix == ".pcap" else {}
     try:
         return sdk.open_source(str(path), collate=False, sensor_idx=0, index=True, **options)
-    except Exception as exc:  # ouster-sdk raises SourceURLException/RuntimeError/ValueError
+    except sdk_errors(sdk) as exc:
         detail = str(exc).split("more details:")[-1].strip().rstrip(".") or type(exc).__name__
         kind = "an Ouster pcap with matching metadata" if path.suffix == ".pcap" else "an OSF file"
         raise fail(path, kind, f"a file ouster-sdk cannot read ({detail})") from None
@@ -50,7 +57,7 @@ def embedded_osf_metadata(path: Path) -> str:
 
     try:
         entries = osf.Reader(str(path)).meta_store.items()
-    except Exception as exc:  # ouster-sdk raises RuntimeError or its own types
+    except sdk_errors(import_sdk(path)) as exc:
         found = f"a file ouster-sdk cannot read ({str(exc).rstrip('.')})"
         raise fail(path, "an OSF file", found) from None
     for _, entry in entries:
