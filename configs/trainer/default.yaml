@@ -3,7 +3,9 @@
 # A run writes everything under checkpoints/<name>/<version>/: TensorBoard events, the resolved
 # config.yaml, checkpoints/last.ckpt and the best checkpoint by the monitored metric.
 # Same config again + `--ckpt_path last` resumes that run. GPUs: --trainer.accelerator gpu
-# --trainer.devices N (--trainer.strategy ddp, --trainer.num_nodes M for several machines).
+# --trainer.devices N (--trainer.strategy ddp, --trainer.num_nodes M for several machines);
+# val/* metrics are pooled over all processes. --trainer.enable_progress_bar=false and
+# --trainer.logger false leave out the RichProgressBar / LearningRateMonitor listed below.
 seed_everything: 0
 trainer:
   accelerator: auto

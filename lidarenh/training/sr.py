@@ -15,6 +15,10 @@ masked PSNR and SSIM in normalised units, and MAE in sensor units (metres for ra
 lidarenh.training.cloud_metrics: ``val/chamfer*`` (symmetric Chamfer distance, metres) and
 ``val/flying*`` (share of SR points farther than 0.1 m and 1 % of their range from every real
 point), for the network, bicubic and nearest.
+
+Under DDP every metric is pooled over all processes' scans (torchmetrics sums, reduced on
+compute; each validation scan is evaluated once, see lidarenh.data.distributed), so the
+logged numbers and the best-checkpoint choice equal a single-process validation.
 """
 
 from __future__ import annotations
