@@ -41,13 +41,20 @@ def sdk_errors(sdk) -> tuple[type[BaseException], ...]:
 
 
 def open_frame_source(sdk, path: Path, metadata: Path | None):
-    """An indexed, single-sensor ouster-sdk frame source for `path`."""
-    options = {"meta": [str(metadata)]} if metadata is not None and path.suffix == ".pcap" else {}
+    """A random-access, single-sensor ouster-sdk frame source for `path`; `path` is never
+    written (a pcap is indexed in memory; an unindexed OSF is read through an indexed copy,
+    see :mod:`lidarenh.io.ouster.osf_index`)."""
+    from lidarenh.io.ouster.osf_index import readable_osf
+
+    pcap = path.suffix.lower() == ".pcap"
+    options = {"meta": [str(metadata)]} if metadata is not None and pcap else {}
     try:
-        return sdk.open_source(str(path), collate=False, sensor_idx=0, index=True, **options)
+        source = path if pcap else readable_osf(sdk, path)
+        # index=True on an OSF would rewrite it in place; readable_osf made sure it needs none
+        return sdk.open_source(str(source), collate=False, sensor_idx=0, index=pcap, **options)
     except sdk_errors(sdk) as exc:
         detail = str(exc).split("more details:")[-1].strip().rstrip(".") or type(exc).__name__
-        kind = "an Ouster pcap with matching metadata" if path.suffix == ".pcap" else "an OSF file"
+        kind = "an Ouster pcap with matching metadata" if pcap else "an OSF file"
         raise fail(path, kind, f"a file ouster-sdk cannot read ({detail})") from None
 
 
