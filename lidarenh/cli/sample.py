@@ -32,6 +32,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-keypoints", type=int, default=500,
                         help="keypoints per image plane (default 500)")
     parser.add_argument("--weights", default=None, help="ALIKED weights file (detector aliked)")
+    parser.add_argument("--detection-threshold", type=float, default=None,
+                        help="ALIKED score threshold (default 0.2)")
+    parser.add_argument("--min-similarity", type=float, default=None,
+                        help="track float descriptors by cosine MNN above this (paper's ALIKED: "
+                             "0.8); binary ones (ORB) stay Hamming")
     parser.add_argument("--signal-channel", default="signal",
                         help="frame channel used as the signal image (default signal)")
     parser.add_argument("--scans", type=int, default=None, help="only the first N scans")
@@ -50,7 +55,8 @@ def run(args: argparse.Namespace) -> int:
     sampler = Sampler.from_exported(
         *args.models, combo=args.combo, combos=args.combos, detector=args.detector,
         max_keypoints=args.max_keypoints, weights=args.weights,
-        signal_channel=args.signal_channel,
+        signal_channel=args.signal_channel, detection_threshold=args.detection_threshold,
+        min_similarity=args.min_similarity,
     )
     recording = open_recording(args.input, topic=args.topic, metadata=args.metadata,
                                ground_truth=args.ground_truth)

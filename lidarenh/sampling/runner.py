@@ -40,6 +40,7 @@ def sampler_info(sampler, source: str) -> dict:
     return {"combo": sampler.combo.name, "kinds": list(sampler.combo.images),
             "detector": getattr(sampler.detector, "name", type(sampler.detector).__name__),
             "max_distance": sampler.max_distance, "signal_channel": enh.signal_channel,
+            "min_similarity": getattr(sampler, "min_similarity", None),
             "models": described, "source": source,
             "keypoint_fields": "u v: native pixel column/row; kind: index into kinds; "
                                "index: row of the keypoint's point in the sampled cloud"}

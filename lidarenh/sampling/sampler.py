@@ -222,21 +222,25 @@ class Sampler:
         combo: the combination whose points are returned.
         detector: dict-in/dict-out keypoint detector.
         max_distance: optional descriptor distance bound for MNN matches.
+        min_similarity: optional cosine MNN bound for float descriptors (ALIKED: 0.8).
 
     Attributes:
         last: the :class:`Sample` of the latest call (indices and per-kind counts).
     """
 
     def __init__(
-        self, enhancer, combo: Combination, detector: Detector, max_distance: float | None = None
+        self, enhancer, combo: Combination, detector: Detector, max_distance: float | None = None,
+        min_similarity: float | None = None,
     ):
         self.enhancer, self.combo, self.detector = enhancer, combo, detector
-        self.max_distance = max_distance
+        self.max_distance, self.min_similarity = max_distance, min_similarity
         self.reset()
 
     def reset(self) -> None:
         """Forget the previous frame (the next call starts a new stream)."""
-        self.keypoint_sampler = KeypointSampler(self.detector, [self.combo], (), self.max_distance)
+        self.keypoint_sampler = KeypointSampler(
+            self.detector, [self.combo], (), self.max_distance, self.min_similarity
+        )
         self.last: Sample | None = None
 
     def __call__(self, frame: LidarFrame) -> np.ndarray:
@@ -305,14 +309,17 @@ class Sampler:
         max_distance: float | None = None,
         signal_channel: str = "signal",
         preprocess: dict | None = None,
+        detection_threshold: float | None = None,
+        min_similarity: float | None = None,
     ) -> Sampler:
         """Sort `models` into SR (one per channel) and colorizer (at most one), check that
         they can make `combo`'s image kinds, and build the detector.
 
         Args:
             combo: name (in `combos`, default the paper's), list of image kinds or Combination.
-            detector: a name from keypoints.DETECTORS (with `max_keypoints`, `weights`) or a
-                detector object.
+            detector: a name from keypoints.DETECTORS (with `max_keypoints`, `weights`,
+                `detection_threshold`) or a detector object.
+            min_similarity: cosine MNN bound for float descriptors (the paper's ALIKED: 0.8).
             signal_channel, preprocess: as in :class:`~lidarenh.sampling.enhance.Enhancer`.
         """
         combo = resolve_combo(combo, combos)
@@ -342,6 +349,7 @@ class Sampler:
         if combo.needs_colour and colorizer is None:
             raise ConfigError(f"combination {combo.name} needs a colorization model, none given")
         if isinstance(detector, str):
-            detector = make_detector(detector, max_keypoints=max_keypoints, weights=weights)
+            detector = make_detector(detector, max_keypoints=max_keypoints, weights=weights,
+                                     detection_threshold=detection_threshold)
         enhancer = Enhancer(resolvers, colorizer, signal_channel, dict(preprocess or {}))
-        return cls(enhancer, combo, detector, max_distance)
+        return cls(enhancer, combo, detector, max_distance, min_similarity)

@@ -112,3 +112,23 @@ def test_quick_config_with_aliked_runs_both_detectors(tmp_path):
     assert (out / "aliked" / "city" / "native" / "rng_sig.tum").is_file()
     assert yaml.safe_load((out / "config.yaml").read_text())["detectors"][1]["detector"] == \
         "aliked"
+
+
+@pytest.mark.slow
+def test_lidarenh_sample_with_the_papers_aliked_settings(tmp_path):
+    """`lidarenh sample` takes the same ALIKED settings; the cosine bound tracks fewer
+    keypoints on the second scan than plain MNN, and sampler.json records it."""
+    from lidarenh.cli import main
+
+    pcap = shared_path(PCAP)
+    weights = shared_path("aliked-n16.pth", WEIGHTS)
+    common = [str(pcap), "--combo", "rng_sig", "--detector", "aliked", "--weights", str(weights),
+              "--max-keypoints", "1500", "--detection-threshold", "0.2",
+              "--signal-channel", "reflectivity", "--scans", "2", "--format", "npz"]
+    assert main(["sample", *common, "--min-similarity", "0.8", "--out", str(tmp_path / "cos")]) == 0
+    assert main(["sample", *common, "--out", str(tmp_path / "plain")]) == 0
+    info = json.loads((tmp_path / "cos" / "sampler.json").read_text())
+    assert info["detector"] == "aliked" and info["min_similarity"] == 0.8
+    kept = {name: len(np.load(tmp_path / name / "000001.npz")["indices"])
+            for name in ("cos", "plain")}
+    assert 0 < kept["cos"] < kept["plain"]
