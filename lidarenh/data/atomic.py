@@ -14,6 +14,7 @@ folder that is filled directly.
 
 from __future__ import annotations
 
+import glob
 import os
 import shutil
 import tempfile
@@ -67,7 +68,7 @@ def clean_stale(out: Path, keep_marker: str | None = None) -> None:
     out = Path(out)
     if not out.parent.is_dir():
         return
-    for p in sorted(out.parent.glob(f"{out.name}.*-*-*")):
+    for p in sorted(out.parent.glob(f"{glob.escape(out.name)}.*-*-*")):
         kind, _, rest = p.name[len(out.name) + 1 :].partition("-")
         pid = rest.split("-", 1)[0]
         if kind not in ("tmp", "old") or not pid.isdigit() or alive(int(pid)):

@@ -71,6 +71,14 @@ def test_clean_stale_removes_dead_runs_and_restores_an_old_output_left_aside(tmp
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out", f"out.bag.tmp-{pid}-x", mine.name]
 
 
+def test_names_with_glob_characters_are_cleaned_too(tmp_path):
+    out, pid = tmp_path / "run[1]", dead_pid()
+    (tmp_path / f"run[1].tmp-{pid}-abcd").mkdir()
+    with AtomicOutput(out, overwrite=False) as path:
+        path.write_text("new")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run[1]"]
+
+
 def test_swap_of_nothing_leaves_the_old_output(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
