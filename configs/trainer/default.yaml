@@ -23,22 +23,23 @@ trainer:
       version: default        # the run folder; the model configs name their own
       default_hp_metric: false
   callbacks:
-    # Lightning 2.6 writes last.ckpt only in a step where a checkpoint is saved, and a monitored
-    # checkpoint saves only on improvement: this unmonitored one saves every epoch, so
-    # checkpoints/last.ckpt really is the last epoch (what --ckpt_path last resumes).
-    - class_path: lightning.pytorch.callbacks.ModelCheckpoint
-      init_args:
-        monitor: null
-        save_top_k: 1
-        save_last: true
-        filename: "epoch{epoch:03d}"
-        auto_insert_metric_name: false
     - class_path: lightning.pytorch.callbacks.ModelCheckpoint   # the best by validation PSNR
       init_args:
         monitor: val/psnr
         mode: max
         save_top_k: 1
         filename: "best-epoch{epoch:03d}-psnr{val/psnr:.2f}"
+        auto_insert_metric_name: false
+    # Lightning 2.6 writes last.ckpt only in a step where a checkpoint is saved, and a monitored
+    # checkpoint saves only on improvement: this unmonitored one saves every epoch, so
+    # checkpoints/last.ckpt really is the last epoch (what --ckpt_path last resumes). It comes
+    # after the monitored one, so last.ckpt already holds the epoch's best val/psnr score.
+    - class_path: lightning.pytorch.callbacks.ModelCheckpoint
+      init_args:
+        monitor: null
+        save_top_k: 1
+        save_last: true
+        filename: "epoch{epoch:03d}"
         auto_insert_metric_name: false
     - class_path: lidarenh.training.interrupt.CheckpointOnInterrupt   # SIGTERM / Ctrl-C -> last.ckpt
     - class_path: lightning.pytorch.callbacks.LearningRateMonitor

@@ -57,6 +57,16 @@ def test_the_card_carries_what_the_trainer_saved(trained, tmp_path):
     assert card["parity"]["max_abs_diff"] <= PARITY_TOLERANCE
 
 
+def test_last_ckpt_carries_the_best_score(trained, tmp_path):
+    """configs/trainer/default.yaml lists the val/psnr checkpoint before the one that writes
+    last.ckpt, so last.ckpt (what most users export) already holds that epoch's best score."""
+    last, best, _ = trained
+    best_state = torch.load(best, weights_only=True, map_location="cpu")["callbacks"]
+    (state,) = [s for k, s in best_state.items() if "val/psnr" in k]
+    card = export_checkpoint(last, "torchscript", tmp_path / "ts").card
+    assert card["metrics"]["best/val/psnr"] == pytest.approx(float(state["best_model_score"]))
+
+
 @pytest.mark.parametrize("fmt", ["onnx", "torchscript"])
 def test_exported_trained_weights_equal_the_eager_network(trained, tmp_path, fmt):
     last, _, recording = trained
