@@ -19,11 +19,13 @@ from lidarenh.data.colour_pairs import ColourDataModule
 from lidarenh.errors import exit_status
 from lidarenh.training.colorize import ColorizeModule
 from lidarenh.training.config_errors import ConfigCheckedCLI
+from lidarenh.training.summary import RunSummaryCLI
 from lidarenh.training.trainer_flags import TrainerFlagsCLI
 
 
-class ColorizeCLI(TrainerFlagsCLI, ConfigCheckedCLI):
-    """Bad model values are one sentence; callbacks a trainer flag turned off are left out."""
+class ColorizeCLI(RunSummaryCLI, TrainerFlagsCLI, ConfigCheckedCLI):
+    """Bad model values are one sentence; callbacks a trainer flag turned off are left out;
+    a fit ends with lidarenh.training.summary.FitSummary."""
 
 
 def cli_main(args: list[str] | None = None, run: bool = True) -> ColorizeCLI:

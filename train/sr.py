@@ -23,6 +23,7 @@ from lidarenh.errors import exit_status
 from lidarenh.preprocess.degrade import scale_factors
 from lidarenh.training.config_errors import ConfigCheckedCLI
 from lidarenh.training.sr import SRModule
+from lidarenh.training.summary import RunSummaryCLI
 from lidarenh.training.trainer_flags import TrainerFlagsCLI
 
 
@@ -31,9 +32,10 @@ def column_scale(scale: int, degradation: str) -> int:
     return scale_factors(degradation, scale)[1]
 
 
-class SRCLI(TrainerFlagsCLI, ConfigCheckedCLI):
+class SRCLI(RunSummaryCLI, TrainerFlagsCLI, ConfigCheckedCLI):
     """LightningCLI with the links between data and model arguments (bad model values:
-    one sentence naming the key, see lidarenh.training.config_errors)."""
+    one sentence naming the key, see lidarenh.training.config_errors); a fit ends with
+    lidarenh.training.summary.FitSummary."""
 
     def add_arguments_to_parser(self, parser) -> None:
         parser.link_arguments("data.scale", "model.scale")
