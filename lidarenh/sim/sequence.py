@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import shutil
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +11,9 @@ import numpy as np
 from lidarenh.errors import ConfigError
 from lidarenh.io.bags.write import GT_NAME, LAYOUTS, BagWriter
 from lidarenh.io.trajectory import Trajectory, write_tum
+from lidarenh.sensor.geometry import SensorGeometry
 from lidarenh.sim.geometry import sim_geometry
+from lidarenh.sim.scan import SimScan
 from lidarenh.sim.scenes import SCENES
 from lidarenh.sim.stream import simulate_scans
 
@@ -114,22 +116,41 @@ def simulate_sequence(
     staging.mkdir(parents=True)
     try:
         bag, tum = staging / out.name, staging / tum_path(out).name
-        stamps, poses = [], []
-        with BagWriter(bag, layout, geometry) as writer:
-            for i, (stamp, scan, _) in enumerate(stream):
-                writer.write_scan(stamp, scan.as_fields(), scan.pose)
-                stamps.append(stamp)
-                poses.append(scan.pose)
-                if progress is not None:
-                    progress(i + 1, scans)
-        write_tum(Trajectory(np.array(stamps), np.array(poses), GT_TOPIC), tum)
-        for src, dst in ((bag, out), (tum, tum_path(out))):
-            if dst.is_dir():
-                shutil.rmtree(dst)
-            elif dst.exists():
-                dst.unlink()
-            src.rename(dst)
+        write_sequence(stream, bag, tum, layout, geometry, scans, progress)
+        replace_outputs([(bag, out), (tum, tum_path(out))])
     finally:
         stream.close()  # stops the worker processes if writing failed or was interrupted
         shutil.rmtree(staging, ignore_errors=True)
     return out
+
+
+def write_sequence(
+    stream: Iterator[tuple[int, SimScan, SensorGeometry]],
+    bag: Path,
+    tum: Path,
+    layout: str,
+    geometry: SensorGeometry,
+    scans: int,
+    progress: Callable[[int, int], None] | None = None,
+) -> None:
+    """Write the scans of `stream` (:func:`simulate_scans`) as bag `bag` in `layout`, with
+    their poses (sensor pose at each scan's first column, metres) in the bag and TUM `tum`."""
+    stamps, poses = [], []
+    with BagWriter(bag, layout, geometry) as writer:
+        for i, (stamp, scan, _) in enumerate(stream):
+            writer.write_scan(stamp, scan.as_fields(), scan.pose)
+            stamps.append(stamp)
+            poses.append(scan.pose)
+            if progress is not None:
+                progress(i + 1, scans)
+    write_tum(Trajectory(np.array(stamps), np.array(poses), GT_TOPIC), tum)
+
+
+def replace_outputs(moves: list[tuple[Path, Path]]) -> None:
+    """Rename each finished (source, destination), replacing a file or folder already there."""
+    for src, dst in moves:
+        if dst.is_dir():
+            shutil.rmtree(dst)
+        elif dst.exists():
+            dst.unlink()
+        src.rename(dst)
