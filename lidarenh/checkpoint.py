@@ -141,7 +141,7 @@ def _as_lidarenh(ckpt: dict, path: str | Path) -> dict:
     info = ckpt.get("lidarenh")
     if isinstance(info, dict) and "kind" in info:
         return ckpt
-    from lidarenh.nets import carn_div2k
+    from lidarenh.nets import carn_div2k  # deferred (OpenCV): for the DIV2K weights file only
 
     if carn_div2k.is_reference_state(ckpt):
         return carn_div2k.reference_checkpoint(ckpt)

@@ -37,6 +37,7 @@ class SuperResolver:
         self.channel = info.get("channel", "range")
         self.scale = int(info.get("scale", 2))
         norm = info.get("normalization") or {}
+        # deferred (torch): ONNX-only sampling never builds a SuperResolver
         from lidarenh.preprocess.normalize import DEFAULT_NORMS
 
         default = DEFAULT_NORMS.get(self.channel, ("linear", 1.0))
@@ -44,7 +45,7 @@ class SuperResolver:
         self.norm_scale = float(norm.get("scale", default[1]))
 
     def __call__(self, image: np.ndarray, valid: np.ndarray) -> np.ndarray:
-        import torch
+        import torch  # deferred: the native-only sampler runs without torch
 
         from lidarenh.preprocess.normalize import denormalize, normalize
 
@@ -64,7 +65,7 @@ class ColorizerModel:
         self.net, self.info, self.path = net, info, path
 
     def __call__(self, image: np.ndarray) -> np.ndarray:
-        import torch
+        import torch  # deferred, as kornia is: only colorization needs them
 
         from lidarenh.preprocess.colour import compose_rgb
 
@@ -78,7 +79,7 @@ class ColorizerModel:
 
 def load_super_resolver(path: str | Path) -> SuperResolver:
     """An SR checkpoint (kind "sr") -> SuperResolver; wrong kind -> LidarEnhError."""
-    from lidarenh.checkpoint import load_checkpoint
+    from lidarenh.checkpoint import load_checkpoint  # deferred: torch
 
     net, info, _ = load_checkpoint(path, expected_kind="sr")
     if int(info.get("scale", 2)) != 2:
@@ -88,7 +89,7 @@ def load_super_resolver(path: str | Path) -> SuperResolver:
 
 def load_colorizer(path: str | Path) -> ColorizerModel:
     """A colorization checkpoint (kind "colorize") -> ColorizerModel; wrong kind -> error."""
-    from lidarenh.checkpoint import load_checkpoint
+    from lidarenh.checkpoint import load_checkpoint  # deferred: torch
 
     net, info, _ = load_checkpoint(path, expected_kind="colorize")
     return ColorizerModel(net, info, str(path))
