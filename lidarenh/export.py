@@ -30,7 +30,9 @@ import tempfile
 import warnings
 from dataclasses import dataclass
 from datetime import datetime, timezone
+from functools import partial
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -46,6 +48,9 @@ from lidarenh.nets.colorizer import remove_spectral_norm
 from lidarenh.preprocess.normalize import normalize
 from lidarenh.runtime import CARD_FORMAT, MODEL_FILES, run_backend, sha256_file
 from lidarenh.sim import simulate_sequence
+
+if TYPE_CHECKING:
+    from lidarenh.quantize import Int8Settings
 
 FORMATS = ("onnx", "torchscript")
 PARITY_TOLERANCE = 1e-4
@@ -118,6 +123,11 @@ def model_input(frame: LidarFrame, kind: str, info: dict, multiple: int = 1) -> 
         prep = preprocess_signal(lum, frame.valid, p_thresh=spec.p_thresh, gamma=spec.gamma)
         x = torch.from_numpy(prep.astype(np.float32) / 255.0)[None, None]
     return pad_to_multiple(x, multiple)
+
+
+def _numpy_input(frame: LidarFrame, kind: str, info: dict, multiple: int) -> np.ndarray:
+    """:func:`model_input` as numpy (1, 1, H', W') float32 (int8 calibration inputs)."""
+    return model_input(frame, kind, info, multiple).numpy()
 
 
 def resolve_spec_dict(spec: dict):
@@ -212,6 +222,7 @@ def export_checkpoint(
     scan: int = 0,
     overwrite: bool = False,
     tolerance: float = PARITY_TOLERANCE,
+    int8: Int8Settings | None = None,
 ) -> ExportResult:
     """Export `checkpoint` as `fmt` ("onnx" or "torchscript") into the folder `out`.
 
@@ -222,6 +233,8 @@ def export_checkpoint(
         check_on: recording whose scan `scan` is used for the parity check; None = a
             simulated OS0-128 scan.
         tolerance: largest allowed |eager - exported| in normalised units.
+        int8: quantize the ONNX graph to int8 (:mod:`lidarenh.quantize`); the card's parity is
+            then PSNR / MAE against the float model, ``quantization`` says how it was made.
 
     Returns:
         :class:`ExportResult` with the folder and the card written into ``model.json``.
@@ -231,6 +244,8 @@ def export_checkpoint(
     """
     if fmt not in FORMATS:
         raise ConfigError(f"unknown export format {fmt!r}: expected one of {', '.join(FORMATS)}")
+    if int8 is not None and fmt != "onnx":
+        raise ConfigError(f"int8 quantization needs --format onnx, found {fmt!r}")
     out = Path(out)
     output = AtomicOutput(out, overwrite, "output folder")  # refuses an existing `out` now
     net, info, kind = load_checkpoint(checkpoint)
@@ -249,9 +264,21 @@ def export_checkpoint(
         ww = min(x.shape[-1], max(multiple, 128 // multiple * multiple))
         _write_model(module, x[..., :hh, :ww].contiguous(), fmt, model_path)
         diff = _parity(checkpoint, fmt, model_path, x, eager, parity_source, tolerance)
+        parity = {"max_abs_diff": diff, "tolerance": tolerance}
+        quantization = None
+        if int8 is not None:  # the float graph passed; its int8 version replaces it
+            # deferred: onnxruntime's quantization tools, int8 exports only
+            from lidarenh.quantize import quantize_export
+
+            parity, quantization = quantize_export(
+                model_path, int8, partial(_numpy_input, kind=kind, info=info, multiple=multiple),
+                x.numpy(), eager, what=str(checkpoint), check_on=check_on, scan=scan,
+                train_sources=(info.get("data") or {}).get("sources"))
+            parity["float_graph"] = {"max_abs_diff": diff, "tolerance": tolerance}
         card = _card(checkpoint, ckpt, info, kind, fmt, model_path, multiple, x, eager)
-        card["parity"] = {"max_abs_diff": diff, "tolerance": tolerance, "input": parity_source,
-                          "input_shape": list(x.shape)}
+        card["parity"] = {**parity, "input": parity_source, "input_shape": list(x.shape)}
+        if quantization is not None:
+            card["quantization"] = quantization
         (staging / "model.json").write_text(json.dumps(card, indent=2) + "\n")
     return ExportResult(out=out, card=card)
 
