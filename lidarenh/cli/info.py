@@ -12,6 +12,9 @@ import json
 from lidarenh.io.sources import open_recording
 
 LABEL_WIDTH = 14
+# describe() keys some readers add (cloud folders: how rows were found, points kept, stamps)
+EXTRA_FACTS = (("rows_from", "rows from"), ("points_kept", "points kept"),
+               ("scan_rate", "scan rate"), ("stamps", "stamps"))
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -62,6 +65,7 @@ def summary(rec, facts: dict) -> list[tuple[str, str]]:
         ("channels", f"present {', '.join(present) or 'none'}; "
                      f"absent {', '.join(absent) or 'none'}"),
         ("stagger", str(facts.get("stagger", "unknown"))),
+        *[(label, str(facts[key])) for key, label in EXTRA_FACTS if facts.get(key)],
         ("ground truth", _truth_line(rec, facts)),
     ]
     topics = facts.get("topics")

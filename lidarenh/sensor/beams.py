@@ -138,13 +138,14 @@ def nearest_beam(altitude_deg: np.ndarray, elevation_deg: np.ndarray) -> np.ndar
 
 
 def estimate_columns(azimuth_rad: np.ndarray, rows: np.ndarray) -> int:
-    """Image width for a scan: the largest multiple of 64 not above its firings per turn.
+    """Image width for a scan: the smallest multiple of 64 that holds its firings per turn.
 
     Firings per turn = 2 pi over the azimuth step, the step of a beam being the median gap
     between its sorted point azimuths (median over beams with at least 50 points); this
-    holds for clouds cropped to an azimuth window too, where counting points would not.
-    Rounding DOWN (with 0.5% slack, so an exact 1024 stays 1024) means no column is
-    systematically empty; the price is a few percent of points losing a collision.
+    holds for clouds cropped to an azimuth window, or with dropped returns, where counting
+    points would not. Rounding UP (with 0.5% slack, so an exact 2048 stays 2048) gives every
+    firing a column of its own: KITTI's HDL-64E ~2002 -> 2048, nuScenes' HDL-32E at 20 Hz
+    1084 -> 1088, a Hesai XT32's 2000 -> 2048; the price is a few empty pixels per row.
 
     Args:
         azimuth_rad: (N,) azimuth of each point of ONE scan, radians.
@@ -163,6 +164,75 @@ def estimate_columns(azimuth_rad: np.ndarray, rows: np.ndarray) -> int:
     if not steps:
         return 1024
     per_revolution = 2 * np.pi / float(np.median(steps))
-    width = max(COLUMN_STEP, COLUMN_STEP * int(per_revolution * 1.005 // COLUMN_STEP))
     # capped: a damaged or random cloud has tiny azimuth gaps and would ask for a gigapixel image
-    return min(width, MAX_COLUMNS)
+    per_revolution = min(per_revolution, MAX_COLUMNS)
+    return max(COLUMN_STEP, COLUMN_STEP * int(np.ceil(per_revolution * 0.995 / COLUMN_STEP)))
+
+
+def persistent_rings(
+    elevations_deg: list[np.ndarray],
+    ranges_m: list[np.ndarray],
+    *,
+    min_range_m: float = 2.0,
+    share: float = 0.4,
+    min_separation_deg: float = 0.3,
+) -> np.ndarray:
+    """Beam altitudes: the elevation peaks that recur in many scans of a recording.
+
+    One scan's comb has spurious teeth where its points are not seen from one origin (a
+    hand-held sensor turning during the sweep, near returns); the sensor's rings recur in
+    most scans at the same elevation while the spurious teeth wander. Each scan's prominent
+    peaks (at least a tenth of its 90th-percentile prominence) are pooled, and a ring is a
+    place where at least `share` of the scans have one, within ~0.1 deg.
+
+    Args:
+        elevations_deg: per scan, (N,) elevation of each valid point, degrees.
+        ranges_m: per scan, (N,) range of each point; nearer than `min_range_m` is left out.
+
+    Returns:
+        (K,) float64 ring altitudes, degrees, descending; K = the rings found.
+    """
+    peaks = []
+    for e, r in zip(elevations_deg, ranges_m, strict=True):
+        far = np.asarray(e)[np.asarray(r) > min_range_m]
+        centres, prominence = elevation_peaks(far if far.size > 100 else e, min_separation_deg)
+        if len(centres):
+            peaks.append(centres[prominence >= 0.1 * np.percentile(prominence, 90)])
+    if not peaks:
+        return np.empty(0)
+    pooled = np.concatenate(peaks)
+    edges = np.arange(pooled.min() - 1.0, pooled.max() + 1.0 + _BIN_DEG, _BIN_DEG)
+    hist, _ = np.histogram(pooled, bins=edges)
+    sigma = 5.0  # bins: 0.1 deg, the wander of one ring's peak between scans
+    # smoothed counts scaled so one scan's peak adds ~1 at its centre
+    votes = gaussian_filter1d(hist.astype(np.float64), sigma, mode="constant")
+    votes *= np.sqrt(2 * np.pi) * sigma
+    found, _ = find_peaks(votes, height=share * len(peaks),
+                          distance=max(1, int(round(min_separation_deg / _BIN_DEG))))
+    centres = _refine(pooled, edges[found] + _BIN_DEG / 2)
+    return centres[::-1].copy()
+
+
+def ring_phases_deg(azimuth_rad: np.ndarray, rows: np.ndarray, beams: int,
+                    columns: int) -> np.ndarray:
+    """(beams,) per-ring azimuth phase, degrees, that puts each ring's points mid-column.
+
+    A ring fires at fixed azimuths; when they sit near column edges, ``rint`` sends
+    neighbours to one pixel. The phase is the circular mean of the fractional column of the
+    ring's points (column ``(2 pi - azimuth) W / 2 pi``, as :meth:`SensorGeometry.project`
+    with zero beam azimuth), given in the geometry's beam-azimuth sense, so the projected
+    column ``col - phase * W / 360`` of each point lands near a whole number.
+
+    Args:
+        azimuth_rad: (N,) azimuth of each point, radians (counter-clockwise from +x).
+        rows: (N,) row of each point; rows outside [0, beams) are ignored.
+    """
+    rows = np.asarray(rows).reshape(-1)
+    keep = (rows >= 0) & (rows < beams)
+    column = np.mod(-np.asarray(azimuth_rad, dtype=np.float64)[keep] * columns / (2 * np.pi),
+                    columns)
+    turn = np.exp(2j * np.pi * column)  # the fractional column on a circle
+    sums = (np.bincount(rows[keep], weights=turn.real, minlength=beams)
+            + 1j * np.bincount(rows[keep], weights=turn.imag, minlength=beams))
+    fraction = np.where(np.abs(sums) > 0, np.angle(sums) / (2 * np.pi), 0.0)
+    return fraction * 360.0 / columns

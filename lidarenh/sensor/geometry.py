@@ -43,6 +43,9 @@ class SensorGeometry:
         column_window: (first, last) valid measurement columns, inclusive.
         source: where the geometry came from (metadata path, topic, ``"model table"``,
             ``"estimated"``).
+        rows_from: how an unorganized cloud's point finds its row (a method name of
+            :mod:`lidarenh.sensor.rings`: ring field, firing order, elevation rings); "" = the
+            nearest beam by elevation, as for every organized sensor.
     """
 
     beam_altitude_deg: np.ndarray
@@ -55,6 +58,7 @@ class SensorGeometry:
     model: str = ""
     column_window: tuple[int, int] | None = None
     source: str = ""
+    rows_from: str = ""
 
     def __post_init__(self) -> None:
         self.beam_altitude_deg = np.asarray(self.beam_altitude_deg, dtype=np.float64).reshape(-1)
@@ -170,7 +174,7 @@ class SensorGeometry:
 
     # --- projection ------------------------------------------------------------------------
     def project(
-        self, points: np.ndarray, iterations: int = 3
+        self, points: np.ndarray, iterations: int = 3, rows: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Project sensor-frame points to destaggered pixels.
 
@@ -179,6 +183,8 @@ class SensorGeometry:
 
         Args:
             points: (N, 3) sensor-frame points, metres.
+            rows: (N,) int64 beam of each point when known otherwise (a ring field, the
+                firing order); None = the beam nearest each point's elevation.
 
         Returns:
             rows (N,) int64 nearest beam, cols (N,) float64 destaggered column in [0, W),
@@ -191,14 +197,18 @@ class SensorGeometry:
         alt = np.deg2rad(self.beam_altitude_deg)
         az = np.deg2rad(self.beam_azimuth_deg)
         theta_e = np.arctan2(pl[:, 1], pl[:, 0])
-        rows = np.zeros(len(p), dtype=np.int64)
+        if bx == 0 and bz == 0:
+            iterations = 1  # rays start at the lidar origin: nothing to iterate on
+        known = rows is not None
+        rows = np.asarray(rows, dtype=np.int64) if known else np.zeros(len(p), dtype=np.int64)
         for _ in range(max(1, iterations)):
             origin = np.stack(
                 [bx * np.cos(theta_e), bx * np.sin(theta_e), np.full_like(theta_e, bz)], -1
             )
             v = pl - origin
-            elev = np.arctan2(v[:, 2], np.hypot(v[:, 0], v[:, 1]))
-            rows = _nearest_angle_index(alt, elev)
+            if not known:
+                elev = np.arctan2(v[:, 2], np.hypot(v[:, 0], v[:, 1]))
+                rows = _nearest_angle_index(alt, elev)
             theta_e = np.arctan2(v[:, 1], v[:, 0]) + az[rows]
         origin = np.stack(
             [bx * np.cos(theta_e), bx * np.sin(theta_e), np.full_like(theta_e, bz)], -1
@@ -243,6 +253,7 @@ class SensorGeometry:
             "lidar_to_sensor": self.lidar_to_sensor.tolist(),
             "column_window": list(self.column_window),
             "source": self.source,
+            "rows_from": self.rows_from,
         }
 
     @classmethod
@@ -259,6 +270,7 @@ class SensorGeometry:
             model=d.get("model", ""),
             column_window=tuple(d["column_window"]) if d.get("column_window") else None,
             source=d.get("source", ""),
+            rows_from=d.get("rows_from", ""),
         )
 
 

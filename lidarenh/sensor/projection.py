@@ -1,16 +1,16 @@
 """Spherical projection of an unorganized cloud of any spinning lidar into a lidar image.
 
-Rows come from the ``ring`` field when the cloud has one, else from the elevation of each point
-against beam altitudes fitted from the data (:mod:`lidarenh.sensor.beams`); columns come from
-the azimuth. Pixel ``(r, c)`` holds the NEAREST of the points that fall into it, and
-``point_index[r, c]`` says which point that is.
+Rows are rings, found in this order of evidence (:mod:`lidarenh.sensor.rings`): a ring/laser
+field; else the cloud's firing order (ring by ring or firing by firing); else elevation rings
+fitted over scans spread across the recording (:func:`lidarenh.sensor.beams.persistent_rings`).
+The geometry says which (``SensorGeometry.rows_from``). Columns come from the azimuth, shifted
+per ring by a fitted phase (stored as the ring's ``beam_azimuth_deg``, a fraction of a column)
+that puts the ring's points mid-column, so neighbours do not collide. Pixel ``(r, c)`` holds
+the NEAREST of the points that fall into it, and ``point_index[r, c]`` says which point.
 
-Without a ring field the pixel of a point is, by construction, exactly what
-``projection.geometry.project(point)`` returns: row = nearest beam, column =
-``rint(col) % W``. The geometry is a plain spherical one: zero beam azimuths, zero stagger,
-identity beam-to-lidar and lidar-to-sensor transforms. With a ring field the row is the
-ring's, which can differ from the nearest fitted beam for points smeared across beams (e.g. a
-cloud whose origin is not exactly the sensor's).
+The pixel of a point is, by construction, ``projection.geometry.project(point, rows=row)``
+with ``row`` its ring (:func:`point_rows`): for elevation rings that is the nearest beam,
+i.e. plain ``project(point)``. The geometry has zero stagger and identity transforms.
 """
 
 from __future__ import annotations
@@ -20,14 +20,26 @@ from dataclasses import dataclass
 import numpy as np
 
 from lidarenh.errors import LidarEnhError
+from lidarenh.sensor import rings as ring_methods
 from lidarenh.sensor.beams import (
-    estimate_beam_count,
     estimate_columns,
     fit_beam_altitudes,
     nearest_beam,
-    point_elevation_deg,
+    persistent_rings,
+    ring_phases_deg,
 )
 from lidarenh.sensor.geometry import SensorGeometry
+from lidarenh.sensor.rings import (
+    ORDER_METHODS,
+    elevation_azimuth,
+    elevation_rows,
+    ring_order,
+    scan_tilt_deg,
+)
+
+# Points within a quarter gap of their ring: ~0.5 for random elevations, >= 0.75 on every
+# real recording here (BALM's hand-held scans the lowest); below this there are no rings.
+MIN_RING_SHARPNESS = 0.65
 
 
 @dataclass
@@ -58,18 +70,29 @@ class Projection:
 
 
 def spherical_geometry(altitude_deg: np.ndarray, columns: int, source: str,
-                       frequency_hz: float = 10.0, model: str = "") -> SensorGeometry:
-    """A :class:`SensorGeometry` with the given beams and no offsets, shifts or transforms."""
+                       frequency_hz: float = 10.0, model: str = "",
+                       azimuth_deg: np.ndarray | None = None,
+                       rows_from: str = "") -> SensorGeometry:
+    """A :class:`SensorGeometry` with the given beams, zero stagger and identity transforms.
+
+    Args:
+        altitude_deg: (H,) beam elevations, degrees, top first.
+        columns: image width W.
+        source: where the geometry came from (for `lidarenh info`).
+        azimuth_deg: (H,) per-ring azimuth phase, degrees; None = zeros.
+        rows_from: how a point's row is found (:mod:`lidarenh.sensor.rings` method names).
+    """
     altitude_deg = np.asarray(altitude_deg, dtype=np.float64)
     h = len(altitude_deg)
     return SensorGeometry(
         beam_altitude_deg=altitude_deg,
-        beam_azimuth_deg=np.zeros(h),
+        beam_azimuth_deg=np.zeros(h) if azimuth_deg is None else azimuth_deg,
         columns=columns,
         pixel_shift_by_row=np.zeros(h, dtype=np.int64),
         frequency_hz=frequency_hz,
         model=model or f"spinning lidar, {h} beams",
         source=source,
+        rows_from=rows_from,
     )
 
 
@@ -80,43 +103,163 @@ def fit_geometry(
     rows: int | None = None,
     columns: int | None = 1024,
     frequency_hz: float = 10.0,
+    where: str = "cloud",
 ) -> SensorGeometry:
-    """Spherical geometry whose beams are fitted to the points of one or more scans.
+    """Spherical geometry whose rings are found in the points of one or more scans.
 
     Args:
-        xyz: (N, 3) points of one scan, or a list of such arrays (a steadier fit).
+        xyz: (N, 3) points of one scan in file order, or a list of such arrays (scans spread
+            over a recording: a steadier fit, and elevation rings that persist across scans).
         ring: (N,) ring of each point (or a list, as `xyz`): each beam is then one ring's
-            median elevation; without it the beams are the teeth of the elevation histogram
-            (:func:`lidarenh.sensor.beams.fit_beam_altitudes`).
-        rows: beam count; None = ring.max() + 1, or estimated.
-        columns: image width; None = estimated from the azimuth step (first scan).
-        frequency_hz: rotation rate stored in the geometry.
+            median elevation; without it rings come from the firing order, else elevations.
+        rows: ring count for an elevation fit; None = the rings found. A firing order or ring
+            field that disagrees with it is an error.
+        columns: image width; None = from the points per ring per revolution (first scan).
+        frequency_hz: scan rate stored in the geometry.
+        where: the recording, for messages.
+
+    Raises:
+        LidarEnhError: no valid point, scans whose firing orders disagree, or no rings found.
     """
-    scans = [np.asarray(p, dtype=np.float64).reshape(-1, 3) for p in
-             (xyz if isinstance(xyz, list | tuple) else [xyz])]
-    rings = None
+    scans = [np.asarray(p, dtype=np.float64).reshape(-1, 3) for p in _as_list(xyz)]
+    valids = [np.isfinite(p).all(axis=1) & (np.abs(p).sum(axis=1) > 0) for p in scans]
+    if not any(v.any() for v in valids):
+        raise LidarEnhError(f"{where}: expected points to fit rings to, found no valid point")
     if ring is not None:
-        rings = [np.asarray(r, dtype=np.int64).reshape(-1) for r in
-                 (ring if isinstance(ring, list | tuple) else [ring])]
-    keeps = [np.isfinite(p).all(axis=1) & (np.abs(p).sum(axis=1) > 0) for p in scans]
-    points = np.concatenate([p[k] for p, k in zip(scans, keeps, strict=True)])
-    if len(points) == 0:
-        raise LidarEnhError("cannot fit beam angles to a cloud with no valid points")
-    elevation, ranges = point_elevation_deg(points), np.linalg.norm(points, axis=1)
-    if rings is not None:
-        ring_all = np.concatenate([r[k] for r, k in zip(rings, keeps, strict=True)])
-        beams = rows or int(ring_all.max()) + 1
-        altitude = np.sort(_ring_altitudes(elevation, ring_all, beams))[::-1]
-        source = "ring field"
+        rings = [np.asarray(r).reshape(-1).astype(np.int64) for r in _as_list(ring)]
+        altitude, scan_rows, rows_from = _rings_from_field(scans, rings, valids, rows)
     else:
-        beams = rows or estimate_beam_count(elevation, ranges)
-        altitude = fit_beam_altitudes(elevation, beams, ranges_m=ranges)
-        source = "fitted from point elevations"
+        altitude, scan_rows, rows_from = _rings_from_order(scans, valids, rows, where)
+        if altitude is None:
+            altitude, scan_rows = _rings_from_elevation(scans, valids, rows, where)
+            rows_from = ring_methods.ELEVATION
+    azimuths = [elevation_azimuth(p[v])[1] for p, v in zip(scans, valids, strict=True)]
+    picked = [r[v] for r, v in zip(scan_rows, valids, strict=True)]
     if columns is None:
-        first = scans[0][keeps[0]]
-        azimuth = np.arctan2(first[:, 1], first[:, 0])
-        columns = estimate_columns(azimuth, nearest_beam(altitude, point_elevation_deg(first)))
-    return spherical_geometry(altitude, columns, source, frequency_hz)
+        columns = estimate_columns(azimuths[0], picked[0])
+    phase = ring_phases_deg(np.concatenate(azimuths), np.concatenate(picked), len(altitude),
+                            columns)
+    return spherical_geometry(altitude, columns, f"rows from the {rows_from}", frequency_hz,
+                              azimuth_deg=phase, rows_from=rows_from)
+
+
+def _as_list(values) -> list:
+    return list(values) if isinstance(values, list | tuple) else [values]
+
+
+def _rings_from_field(scans, rings, valids, rows):
+    """Beams = the rings' median elevations (descending); rows of each scan's points."""
+    elevations = [elevation_azimuth(p)[0] for p in scans]
+    ring_all = np.concatenate([r[v] for r, v in zip(rings, valids, strict=True)])
+    if ring_all.min() < 0:
+        raise LidarEnhError(f"ring values must be >= 0, found {ring_all.min()}")
+    beams = rows or int(ring_all.max()) + 1
+    elevation = np.concatenate([e[v] for e, v in zip(elevations, valids, strict=True)])
+    altitude = np.sort(_ring_altitudes(elevation, ring_all, beams))[::-1]
+    scan_rows = [_ring_field_rows(altitude, e, r, v)
+                 for e, r, v in zip(elevations, rings, valids, strict=True)]
+    return altitude, scan_rows, ring_methods.RING_FIELD
+
+
+def _rings_from_order(scans, valids, rows, where):
+    """(altitude, rows per scan, method) from the firing order, or (None, None, None)."""
+    orders = [ring_order(p, v) for p, v in zip(scans, valids, strict=True)]
+    found = [o for o in orders if o is not None]
+    if not found:
+        return None, None, None
+    kinds = {(o.method, o.count) for o in found}
+    if len(found) != len(orders) or len(kinds) > 1:
+        seen = ", ".join(f"{c} rings {m}" for m, c in sorted(kinds))
+        raise LidarEnhError(
+            f"{where}: expected every scan in one firing order, found {len(found)} of "
+            f"{len(orders)} sampled scans in one ({seen})"
+        )
+    method, count = kinds.pop()
+    if rows is not None and rows != count:
+        raise LidarEnhError(f"{where}: expected {rows} rows as asked, found {count} rings "
+                            f"in the {method}")
+    altitude = np.median(np.stack([o.altitude_deg for o in found]), axis=0)
+    return altitude, [o.rows for o in found], method
+
+
+def _rings_from_elevation(scans, valids, rows, where):
+    """Elevation rings over all scans: (altitude, rows per scan, levelled nearest ring).
+
+    Raises:
+        LidarEnhError: no comb of rings in the elevations (fewer than 2 or more than
+            ``MAX_RINGS`` peaks, or points no nearer their rings than random ones).
+    """
+    elevations = [elevation_azimuth(p)[0] for p in scans]
+    ranges = [np.linalg.norm(p, axis=1) for p in scans]
+    if rows is None:
+        altitude = persistent_rings([e[v] for e, v in zip(elevations, valids, strict=True)],
+                                    [r[v] for r, v in zip(ranges, valids, strict=True)])
+    else:
+        pick = np.concatenate(valids)
+        altitude = fit_beam_altitudes(np.concatenate(elevations)[pick], rows,
+                                      ranges_m=np.concatenate(ranges)[pick])
+    if not 1 <= len(altitude) <= ring_methods.MAX_RINGS:
+        raise LidarEnhError(
+            f"{where}: expected rings (a ring field, a firing order or a comb of elevations), "
+            f"found {len(altitude)} elevation peaks that recur over the scans"
+        )
+    sharpness = float(np.median([ring_sharpness(altitude, p, v)
+                                 for p, v in zip(scans, valids, strict=True)]))
+    if rows is None and sharpness < MIN_RING_SHARPNESS:  # asked-for rows are the user's call
+        raise LidarEnhError(
+            f"{where}: expected rings (a ring field, a firing order or a comb of elevations), "
+            f"found points scattered between {len(altitude)} elevation peaks "
+            f"({100 * sharpness:.0f} % within a quarter gap of one, random points give 50 %)"
+        )
+    scan_rows = [elevation_rows(altitude, p, v) for p, v in zip(scans, valids, strict=True)]
+    return altitude, scan_rows
+
+
+def ring_sharpness(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> float:
+    """Share of a scan's valid points within a quarter ring gap of their nearest ring, once
+    levelled (:func:`lidarenh.sensor.rings.scan_tilt_deg`): ~1 for rings, 0.5 for random."""
+    elevation, _ = elevation_azimuth(xyz)
+    if not valid.any():
+        return 0.0
+    levelled = elevation[valid] - scan_tilt_deg(altitude_deg, xyz, valid)[valid]
+    offset = np.abs(levelled - altitude_deg[nearest_beam(altitude_deg, levelled)])
+    # one ring (a 2D scanner): "a quarter gap" is taken as half a degree
+    gap = float(np.median(np.abs(np.diff(altitude_deg)))) if len(altitude_deg) > 1 else 2.0
+    return float(np.mean(offset < 0.25 * gap))
+
+
+def _ring_field_rows(altitude, elevation, ring, valid) -> np.ndarray:
+    """(N,) row of each point: its ring's beam, the one nearest the ring's median elevation."""
+    rows = np.full(len(ring), -1, dtype=np.int64)
+    if valid.any():
+        ring_alt = _ring_altitudes(elevation[valid], ring[valid], int(ring[valid].max()) + 1)
+        rows[valid] = nearest_beam(altitude, ring_alt)[ring[valid]]
+    return rows
+
+
+def point_rows(geometry: SensorGeometry, xyz: np.ndarray, valid: np.ndarray,
+               ring: np.ndarray | None = None, where: str = "cloud") -> np.ndarray | None:
+    """(N,) row of each point of a scan under `geometry`, or None for "nearest beam".
+
+    The ring field wins; else a geometry whose rows come from the firing order needs this
+    scan in the same order, with as many rings.
+
+    Raises:
+        LidarEnhError: a scan whose rings cannot be found the way the recording's were.
+    """
+    if ring is not None:
+        elevation = elevation_azimuth(xyz)[0]
+        return _ring_field_rows(geometry.beam_altitude_deg, elevation, ring, valid)
+    if geometry.rows_from == ring_methods.ELEVATION:
+        return elevation_rows(geometry.beam_altitude_deg, xyz, valid)
+    if geometry.rows_from not in ORDER_METHODS:
+        return None
+    order = ring_order(xyz, valid)
+    if order is None or order.method != geometry.rows_from or order.count != geometry.H:
+        found = "no firing order" if order is None else f"{order.count} rings {order.method}"
+        raise LidarEnhError(f"{where}: expected {geometry.H} rings in {geometry.rows_from} as "
+                            f"the recording's other scans, found {found}")
+    return order.rows
 
 
 def project_unorganized(
@@ -128,20 +271,22 @@ def project_unorganized(
     geometry: SensorGeometry | None = None,
     intensity: np.ndarray | None = None,
     min_range: float = 0.0,
+    where: str = "cloud",
 ) -> Projection:
     """Project an unorganized cloud into a lidar image, keeping the nearest point per pixel.
 
     Args:
-        xyz: (N, 3) points in the sensor frame, metres. Non-finite points and points at
-            range <= `min_range` get no pixel.
+        xyz: (N, 3) points in the sensor frame, metres, in file order (the order can say the
+            ring). Non-finite points and points at range <= `min_range` get no pixel.
         ring: (N,) beam number of each point, if the cloud has it (any numbering: rows are
             ordered by the rings' median elevation, top first).
-        rows: number of beams; None = ring.max() + 1 with a ring, else estimated.
-        columns: image width; None = estimated from the points per beam.
+        rows: number of beams for an elevation fit; None = the rings found.
+        columns: image width; None = estimated from the points per ring.
         geometry: use this geometry instead of fitting one (e.g. the one of the recording,
-            so every scan has the same beams); `rows` and `columns` are then ignored.
+            so every scan has the same rings); `rows` and `columns` are then ignored.
         intensity: (N,) per-point intensity -> ``Projection.signal``.
         min_range: metres; nearer points (ego-vehicle hits) are dropped.
+        where: the file, for messages.
 
     Returns:
         :class:`Projection`.
@@ -151,7 +296,8 @@ def project_unorganized(
         raise LidarEnhError(f"expected points of shape (N, 3), found {xyz.shape}")
     p64 = xyz.astype(np.float64)
     norm = np.linalg.norm(p64, axis=1)
-    valid = np.flatnonzero(np.isfinite(norm) & (norm > min_range))
+    returns = np.isfinite(norm) & (norm > 0)
+    valid = np.flatnonzero(returns & (norm > min_range))
     if valid.size == 0:
         raise LidarEnhError(f"cloud of {len(xyz)} points has no valid point beyond {min_range} m")
     if ring is not None:
@@ -161,20 +307,17 @@ def project_unorganized(
                 f"ring has {len(ring)} entries (min {ring.min()}), expected {len(xyz)} >= 0"
             )
     if geometry is None:
-        geometry = fit_geometry(p64[valid], ring=None if ring is None else ring[valid],
-                                rows=rows, columns=columns)
+        geometry = fit_geometry(p64, ring=ring, rows=rows, columns=columns, where=where)
+    row_of = point_rows(geometry, p64, returns, ring, where)
+    beam, col, rng = geometry.project(p64[valid], rows=None if row_of is None else row_of[valid])
+    return _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity)
+
+
+def _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity) -> Projection:
+    """Images keeping, in each pixel, the nearest of the points `valid` that fall into it."""
     h, w = geometry.H, geometry.W
-    beam, col, rng = geometry.project(p64[valid])
-    if ring is not None:
-        # Each ring goes to the beam nearest its median elevation in this scan.
-        ring_alt = _ring_altitudes(point_elevation_deg(p64[valid]), ring[valid],
-                                   int(ring.max()) + 1)
-        beam = nearest_beam(geometry.beam_altitude_deg, ring_alt)[ring[valid]]
     pixel = beam * w + np.rint(col).astype(np.int64) % w
-    # Nearest return wins: sort by pixel, then range; keep the first of each pixel.
-    order = np.lexsort((rng, pixel))
-    first = np.r_[True, pixel[order][1:] != pixel[order][:-1]]
-    win = order[first]
+    win = _nearest_in_each_pixel(pixel, rng, h * w)
     point_index = np.full(h * w, -1, dtype=np.int64)
     range_image = np.zeros(h * w, dtype=np.float32)
     xyz_image = np.zeros((h * w, 3), dtype=np.float32)
@@ -190,6 +333,23 @@ def project_unorganized(
     if intensity is not None:
         projection.signal = projection.gather(np.asarray(intensity, dtype=np.float32))
     return projection
+
+
+def _nearest_in_each_pixel(pixel: np.ndarray, rng: np.ndarray, pixels: int) -> np.ndarray:
+    """Indices of the nearest point of each occupied pixel (ties: the first in the cloud).
+
+    Most pixels hold one point: only the shared ones are sorted, by pixel then range (a
+    full lexsort of ~100k points costs more than the rest of the projection).
+    """
+    counts = np.bincount(pixel, minlength=pixels)
+    shared = counts[pixel] > 1
+    alone = np.flatnonzero(~shared)
+    if alone.size == len(pixel):
+        return alone
+    contested = np.flatnonzero(shared)
+    order = contested[np.lexsort((rng[contested], pixel[contested]))]
+    first = np.r_[True, pixel[order][1:] != pixel[order][:-1]]
+    return np.concatenate([alone, order[first]])
 
 
 def _ring_altitudes(elevation: np.ndarray, ring: np.ndarray, h: int) -> np.ndarray:

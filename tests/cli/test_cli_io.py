@@ -28,7 +28,7 @@ def one_sentence_error(capsys, argv):
 def test_info_on_a_cloud_folder(capsys):
     assert main(["info", str(shared_path("spinning/hilti"))]) == 0
     out = capsys.readouterr().out
-    assert "32 x 1984" in out and "scans:" in out and " 30\n" in out
+    assert "32 x 2048" in out and "scans:" in out and " 30\n" in out
     assert "present range; absent signal, near_ir, reflectivity" in out
     assert "ground truth:  30 poses" in out
 
@@ -50,7 +50,7 @@ def test_view_writes_the_four_labelled_channels(tmp_path, capsys):
                  "--out", str(out)]) == 0
     image = cv2.imread(str(out), cv2.IMREAD_GRAYSCALE)
     # 64 rows repeated twice to 128 per panel, plus a 22-pixel label band, four times
-    assert image.shape == (4 * (22 + 128), 1984)
+    assert image.shape == (4 * (22 + 128), 2048)
     panels = [image[i * 150 + 22 : (i + 1) * 150] for i in range(4)]
     range_panel, signal_panel, near_ir_panel, reflectivity_panel = panels
     assert range_panel.std() > 20 and signal_panel.std() > 20
@@ -98,5 +98,5 @@ def test_info_json_is_the_readers_description(capsys):
 
     assert main(["info", str(shared_path("spinning/nuscenes")), "--json"]) == 0
     facts = json.loads(capsys.readouterr().out)
-    assert facts["scans"] == 39 and facts["shape"] == [32, 1024]
+    assert facts["scans"] == 39 and facts["shape"] == [32, 1088]
     assert facts["channels_absent"] == ["signal", "near_ir", "reflectivity"]

@@ -18,6 +18,14 @@ from lidarenh.io.clouds.lzf import (
     lzf_decompress_vectorised,
 )
 from lidarenh.io.clouds.pcd import write_pcd
+from lidarenh.sensor.projection import point_rows
+from lidarenh.sensor.rings import (
+    ELEVATION,
+    FIRING_BY_FIRING,
+    RING_BY_RING,
+    ring_order,
+    scan_tilt_deg,
+)
 from tests.conftest import shared_path
 
 CLOUD_DTYPE = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("intensity", "<f4"),
@@ -287,21 +295,32 @@ def test_folder_errors_are_one_sentence(tmp_path):
 
 
 # --- real unorganized scans -------------------------------------------------------------------
+def cloud_rows(frame):
+    """(N,) row of every point of the frame's cloud, found again from the cloud alone."""
+    xyz = np.stack([frame.points[n] for n in "xyz"], axis=-1).astype(np.float64)
+    valid = np.isfinite(xyz).all(axis=1) & (np.abs(xyz).sum(axis=1) > 0)
+    return point_rows(frame.geometry, xyz, valid)
+
+
 def assert_exact_round_trip(frame):
-    """Each kept pixel's point projects back to that pixel with the frame's geometry."""
+    """Each kept pixel's point projects back to that pixel with the frame's geometry and the
+    rows found again from the cloud (ring field, firing order or levelled elevations)."""
     rows, cols = np.nonzero(frame.point_index >= 0)
     index = frame.point_index[rows, cols]
+    assert len(np.unique(index)) == len(index)  # no point on two pixels
     xyz = np.stack([frame.points[n][index] for n in "xyz"], axis=-1).astype(np.float64)
-    r, c, rng = frame.geometry.project(xyz)
+    found = cloud_rows(frame)
+    r, c, rng = frame.geometry.project(xyz, rows=None if found is None else found[index])
     np.testing.assert_array_equal(r, rows)
     np.testing.assert_array_equal(np.rint(c).astype(np.int64) % frame.geometry.W, cols)
     np.testing.assert_array_equal(frame.xyz[rows, cols], xyz.astype(np.float32))
     np.testing.assert_allclose(frame.range[rows, cols], rng, rtol=1e-6)
 
 
-# HDL-32E at 20 Hz fires ~1080 times a turn, Hesai XT32 at 10 Hz 2000 times.
+# HDL-32E at 20 Hz fires 1084 times a turn, Hesai XT32 at 10 Hz 2000 times: the smallest
+# multiple of 64 that gives every firing its own column.
 @pytest.mark.parametrize("name, scans, beams, columns",
-                         [("nuscenes", 39, 32, 1024), ("hilti", 30, 32, 1984)])
+                         [("nuscenes", 39, 32, 1088), ("hilti", 30, 32, 2048)])
 def test_real_spinning_folders_round_trip(name, scans, beams, columns):
     rec = open_cloud_folder(shared_path(f"spinning/{name}"))
     assert len(rec) == scans and len(rec.ground_truth) == scans
@@ -338,3 +357,133 @@ def test_kitti_raw_gives_range_and_signal_from_intensity():
                                   frame.points["intensity"][frame.point_index[valid]])
     assert frame.signal[valid].std() > 0.05
     assert np.percentile(frame.range[valid], 90) > 15
+
+
+# --- ring recovery on the real recordings (issue 11) -------------------------------------------
+def kept_share(frame, distinct: bool = False) -> float:
+    """Share of the frame's valid points (or of the distinct ones) on a pixel of their own."""
+    xyz = np.stack([frame.points[n] for n in "xyz"], axis=-1)
+    valid = np.isfinite(xyz).all(axis=1) & (np.abs(xyz).sum(axis=1) > 0)
+    count = len(np.unique(xyz[valid], axis=0)) if distinct else valid.sum()
+    return (frame.point_index >= 0).sum() / count
+
+
+def row_medians(frame, levelled: bool = False) -> np.ndarray:
+    """Median elevation (deg) of each row's points farther than 5 m (rows with >= 20 such)."""
+    hit = (frame.point_index >= 0) & (frame.range > 5.0)
+    rows = np.nonzero(hit)[0]
+    p = frame.xyz[hit].astype(np.float64)
+    elevation = np.degrees(np.arctan2(p[:, 2], np.hypot(p[:, 0], p[:, 1])))
+    if levelled:
+        xyz = np.stack([frame.points[n] for n in "xyz"], axis=-1).astype(np.float64)
+        valid = np.isfinite(xyz).all(axis=1) & (np.abs(xyz).sum(axis=1) > 0)
+        tilt = scan_tilt_deg(frame.geometry.beam_altitude_deg, xyz, valid)
+        elevation = elevation - tilt[frame.point_index[hit]]
+    return np.array([np.median(elevation[rows == r]) for r in range(frame.geometry.H)
+                     if (rows == r).sum() >= 20])
+
+
+def assert_one_ring_per_row(medians):
+    """Row medians in strict order, top first, no gap under half the median gap."""
+    gaps = -np.diff(medians)
+    assert np.all(gaps > 0)
+    assert gaps.min() >= 0.5 * np.median(gaps)
+
+
+@pytest.fixture(scope="module")
+def balm():
+    return open_cloud_folder(shared_path("real/balm-os0-64-70scans"))
+
+
+def test_balm_has_64_elevation_rings_at_2048_columns_and_2_hz(balm):
+    g = balm.geometry
+    assert (g.H, g.W, g.rows_from) == (64, 2048, ELEVATION)
+    assert g.frequency_hz == 2.0  # keyframes 0.5 s apart, from the file-name stamps
+    # 64 rings over ~90 deg, about 1.4 deg apart
+    assert 88 < np.ptp(g.beam_altitude_deg) < 92
+    assert 1.3 < np.median(-np.diff(g.beam_altitude_deg)) < 1.5
+
+
+@pytest.mark.parametrize("scan", [0, 36, 58])  # still; turning hand-held (worst before fix)
+def test_balm_scans_keep_their_points_exactly(balm, scan):
+    frame = balm[scan].validate()
+    assert kept_share(frame) >= 0.95
+    assert_exact_round_trip(frame)
+    # the levelled rows stay one ring each, in order
+    assert np.all(np.diff(row_medians(frame, levelled=True)) < 0)
+
+
+def test_balm_still_scan_rows_are_one_ring_each(balm):
+    frame = balm[0]
+    assert kept_share(frame) >= 0.97
+    assert_one_ring_per_row(row_medians(frame))
+
+
+@pytest.mark.slow
+def test_balm_every_scan_keeps_95_percent_median_97(balm):
+    shares = np.array([kept_share(frame) for frame in balm])
+    assert shares.min() >= 0.95 and np.median(shares) >= 0.97
+
+
+def test_balm_info_says_2_hz_rows_and_points_kept(balm, capsys):
+    from lidarenh.cli.info import summary
+
+    lines = dict(summary(balm, balm.describe()))
+    assert "2 Hz" in lines["image"] and lines["scan rate"] == "2 Hz (from the scan stamps)"
+    assert lines["stamps"] == "from the file names"
+    assert lines["rows from"] == ELEVATION
+    assert "% of the valid points" in lines["points kept"]
+
+
+def test_kitti_raw_rows_are_its_64_lasers_in_firing_order():
+    rec = open_cloud_folder(shared_path("spinning/kitti-raw-intensity"))
+    g = rec.geometry
+    assert (g.H, g.W, g.rows_from) == (64, 2048, RING_BY_RING)
+    for scan in (0, 21):
+        frame = rec[scan].validate()
+        assert kept_share(frame) >= 0.92
+        assert_exact_round_trip(frame)
+        # row k holds the k-th laser of the file: pieces between azimuth returns to the start
+        order = ring_order(np.stack([frame.points[n] for n in "xyz"], axis=-1))
+        assert order.method == RING_BY_RING and order.count == 64
+        assert np.all(np.diff(order.rows[order.rows >= 0]) >= 0)  # rows climb through the file
+        assert_one_ring_per_row(order.altitude_deg)
+
+
+def test_nuscenes_rows_are_its_32_lasers_firing_by_firing():
+    rec = open_cloud_folder(shared_path("spinning/nuscenes"))
+    g = rec.geometry
+    assert (g.H, g.rows_from) == (32, FIRING_BY_FIRING)
+    frame = rec[10].validate()
+    # point i is laser i % 32, elevations climbing through the firing: row 31 - i % 32
+    rows = cloud_rows(frame)
+    np.testing.assert_array_equal(rows, 31 - np.arange(len(rows)) % 32)
+    # ~10 % of a sweep's points are exact copies of another: of the distinct ones >= 90 %
+    assert kept_share(frame, distinct=True) >= 0.90
+
+
+def test_hilti_rows_are_its_32_rings():
+    rec = open_cloud_folder(shared_path("spinning/hilti"))
+    assert (rec.geometry.H, rec.geometry.rows_from) == (32, ELEVATION)
+    frame = rec[29].validate()  # a moving scan: every ring sees something
+    assert_one_ring_per_row(row_medians(frame))
+    assert kept_share(frame) >= 0.99
+
+
+def test_a_cloud_without_rings_is_one_sentence_and_exit_2(tmp_path, capsys):
+    from lidarenh.cli import main
+
+    rng = np.random.default_rng(0)
+    folder = tmp_path / "scattered"
+    folder.mkdir()
+    for i in range(3):
+        pts = np.zeros(20000, dtype=[("x", "<f4"), ("y", "<f4"), ("z", "<f4")])
+        v = rng.normal(size=(20000, 3))
+        v *= rng.uniform(1, 30, (20000, 1)) / np.linalg.norm(v, axis=1, keepdims=True)
+        pts["x"], pts["y"], pts["z"] = v.T
+        write_pcd(folder / f"{i}.pcd", rng.permutation(pts))
+    with pytest.raises(LidarEnhError, match="expected rings"):
+        open_cloud_folder(folder)
+    assert main(["info", str(folder)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "scattered: expected rings" in err and len(err.splitlines()) == 1

@@ -50,7 +50,8 @@ def test_fitted_beams_match_a_non_uniform_sensor():
     p = project_unorganized(xyz, rows=32, columns=COLUMNS)
     np.testing.assert_allclose(p.geometry.beam_altitude_deg, ALTITUDES, atol=1e-3)
     assert p.geometry.H == 32 and p.geometry.W == COLUMNS
-    assert not p.geometry.is_staggered and np.all(p.geometry.beam_azimuth_deg == 0)
+    # points fired exactly at column centres: the fitted per-ring phases are ~0
+    assert not p.geometry.is_staggered and np.abs(p.geometry.beam_azimuth_deg).max() < 1e-6
     # every point is alone in its ray's pixel, at its true beam and column
     assert (p.point_index >= 0).sum() == len(xyz)
     np.testing.assert_array_equal(p.point_index[beam, col], np.arange(len(xyz)))
@@ -102,12 +103,14 @@ def test_collisions_keep_the_nearest_return():
 
 def test_invalid_points_get_no_pixel_and_intensity_becomes_signal():
     xyz, beam, col = synthetic_scan()
-    xyz[:5] = np.nan
-    xyz[5:10] = 0.0
+    # mid-ring (the first valid point marks where the rings of a ring-by-ring cloud start)
+    bad = slice(400, 410)
+    xyz[400:405] = np.nan
+    xyz[405:410] = 0.0
     intensity = np.arange(len(xyz), dtype=np.float32)
     p = project_unorganized(xyz, rows=32, columns=COLUMNS, intensity=intensity)
-    assert set(p.point_index[beam[:10], col[:10]].tolist()) == {-1}
-    assert np.all(p.range[beam[:10], col[:10]] == 0)
+    assert set(p.point_index[beam[bad], col[bad]].tolist()) == {-1}
+    assert np.all(p.range[beam[bad], col[bad]] == 0)
     valid = p.point_index >= 0
     np.testing.assert_array_equal(p.signal[valid], intensity[p.point_index[valid]])
     assert np.all(p.signal[~valid] == 0) and np.isfinite(p.range).all()

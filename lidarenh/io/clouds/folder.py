@@ -55,6 +55,8 @@ POSE_NAMES = ("poses", "poses.txt", "poses_kitti.txt", "groundtruth.txt", "groun
 class CloudFolderRecording:
     """Scans of a folder of point cloud files, as lidar images with a shared geometry."""
 
+    rate_source = "given"  # where geometry.frequency_hz came from, for `lidarenh info`
+
     def __init__(self, path: Path, files: list[Path], geometry: SensorGeometry,
                  stamps_ns: np.ndarray, stamps_source: str,
                  ground_truth: Trajectory | None = None, poses_source: str = ""):
@@ -91,6 +93,17 @@ class CloudFolderRecording:
             self._fields = read_cloud(self.files[0]).dtype.names
         return self._fields
 
+    def points_kept(self, scans: int = 3) -> str:
+        """Share of valid points on a pixel of their own, on scans spread over the folder."""
+        shares = []
+        for i in np.unique(np.linspace(0, len(self) - 1, min(scans, len(self))).round()):
+            frame = self[int(i)]
+            xyz = np.stack([frame.points[n] for n in "xyz"], axis=-1)
+            valid = np.isfinite(xyz).all(axis=1) & (np.abs(xyz).sum(axis=1) > 0)
+            shares.append(100.0 * (frame.point_index >= 0).sum() / max(1, valid.sum()))
+        return (f"{min(shares):.1f}-{max(shares):.1f} % of the valid points on a pixel of "
+                f"their own ({len(shares)} scans spread over the folder)")
+
     def describe(self) -> dict:
         """Facts for ``lidarenh info``."""
         names = self.fields()
@@ -111,7 +124,10 @@ class CloudFolderRecording:
             "channels_present": present,
             "channels_absent": [c for c in CHANNELS if c not in present],
             "stagger": "none (spherical projection: zero shift per row)",
+            "rows_from": self.geometry.rows_from,
+            "points_kept": self.points_kept(),
             "stamps": self.stamps_source,
+            "scan_rate": f"{self.geometry.frequency_hz:g} Hz ({self.rate_source})",
             "ground_truth": None if gt is None else f"{self.poses_source} ({len(gt)} poses)",
             "topics": None,
         }
@@ -123,9 +139,9 @@ def open_cloud_folder(
     poses: str | Path | bool | None = None,
     rows: int | None = None,
     columns: int | None = None,
-    frequency_hz: float = 10.0,
+    frequency_hz: float | None = None,
     gt_tolerance_s: float = 0.05,
-    fit_scans: int = 8,
+    fit_scans: int = 12,
 ) -> CloudFolderRecording:
     """Open a folder of point cloud files (or one cloud file) as a recording.
 
@@ -135,7 +151,8 @@ def open_cloud_folder(
         poses: ground-truth side file or per-scan pose folder; None looks beside the clouds
             (``POSE_NAMES`` in the folder and one level up); False means no ground truth.
         rows, columns: image size; None = estimated from the data.
-        frequency_hz: scan rate for nominal stamps and column timestamps.
+        frequency_hz: scan rate for nominal stamps and column timestamps; None = from the
+            scan stamps when the files have them (BALM keyframes: 2 Hz), else 10 Hz.
         gt_tolerance_s: how far a scan stamp may be from a stamped pose file's span.
         fit_scans: how many scans, spread over the folder, the beam fit uses.
 
@@ -147,15 +164,10 @@ def open_cloud_folder(
     if not path.exists():
         raise fail(path, "a folder of point clouds or a cloud file", "no such path")
     cloud_dir, files = find_cloud_files(path)
-    stamps, stamps_source = _scan_stamps(cloud_dir, files, frequency_hz)
-    pick = np.unique(np.linspace(0, len(files) - 1, min(fit_scans, len(files))).round())
-    sample = [read_cloud(files[int(i)]) for i in pick]
-    ring_name = find_field(sample[0].dtype.names, RING_FIELDS)
-    ring = None
-    if ring_name is not None and all(ring_name in s.dtype.names for s in sample):
-        ring = [s[ring_name] for s in sample]
-    xyz = [cloud_xyz(s, files[int(i)]) for s, i in zip(sample, pick, strict=True)]
-    geometry = fit_geometry(xyz, ring=ring, rows=rows, columns=columns, frequency_hz=frequency_hz)
+    stamps, stamps_source = _scan_stamps(cloud_dir, files, frequency_hz or 10.0)
+    frequency_hz, rate_source = _scan_rate(stamps, stamps_source, frequency_hz)
+    geometry = fit_folder_geometry(path, files, rows=rows, columns=columns,
+                                   frequency_hz=frequency_hz, fit_scans=fit_scans)
     if poses is False:
         pose_path = None
     else:
@@ -166,8 +178,39 @@ def open_cloud_folder(
                                              frequency_hz)
         if matched is not stamps:
             stamps, stamps_source = matched, f"from the stamps of {pose_path.name}"
-    return CloudFolderRecording(path, files, geometry, stamps, stamps_source, ground_truth,
-                                str(pose_path or ""))
+    rec = CloudFolderRecording(path, files, geometry, stamps, stamps_source, ground_truth,
+                               str(pose_path or ""))
+    rec.rate_source = rate_source
+    return rec
+
+
+def fit_folder_geometry(path: Path, files: list[Path], *, rows: int | None,
+                        columns: int | None, frequency_hz: float,
+                        fit_scans: int) -> SensorGeometry:
+    """One geometry for the folder, its rings found on `fit_scans` scans spread over it
+    (ring field, else firing order, else elevation rings that recur over the scans)."""
+    pick = np.unique(np.linspace(0, len(files) - 1, min(fit_scans, len(files))).round())
+    sample = [read_cloud(files[int(i)]) for i in pick]
+    ring_name = find_field(sample[0].dtype.names, RING_FIELDS)
+    ring = None
+    if ring_name is not None and all(ring_name in s.dtype.names for s in sample):
+        ring = [s[ring_name] for s in sample]
+    xyz = [cloud_xyz(s, files[int(i)]) for s, i in zip(sample, pick, strict=True)]
+    return fit_geometry(xyz, ring=ring, rows=rows, columns=columns, frequency_hz=frequency_hz,
+                        where=str(path))
+
+
+def _scan_rate(stamps: np.ndarray, stamps_source: str,
+               given_hz: float | None) -> tuple[float, str]:
+    """(scans per second, where it came from): given, else the median stamp gap, else 10."""
+    if given_hz is not None:
+        return float(given_hz), "given"
+    if stamps_source.startswith("nominal") or len(stamps) < 2:
+        return 10.0, "nominal, the scans carry no stamps"
+    gap_s = float(np.median(np.diff(stamps))) * 1e-9
+    if gap_s <= 0:
+        return 10.0, "nominal, the stamps do not advance"
+    return round(1.0 / gap_s, 2), "from the scan stamps"
 
 
 def find_cloud_files(path: Path) -> tuple[Path, list[Path]]:

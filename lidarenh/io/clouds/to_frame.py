@@ -17,6 +17,7 @@ import numpy as np
 from lidarenh.errors import LidarEnhError
 from lidarenh.io.frame import LidarFrame
 from lidarenh.sensor.geometry import SensorGeometry
+from lidarenh.sensor.projection import project_unorganized
 
 # channel -> candidate field names, first match wins
 CHANNEL_FIELDS = {
@@ -192,22 +193,20 @@ def unorganized_frame(
     Returns:
         LidarFrame with ``point_index`` into `cloud`; channels gathered through it.
     """
-    from lidarenh.sensor.projection import project_unorganized
-
     flat = np.ascontiguousarray(cloud).reshape(-1)
     xyz = cloud_xyz(flat, source)
     keep = returns_mask(xyz, range_field_m(flat))
-    kept = np.flatnonzero(keep)
-    if kept.size == 0:
+    if not keep.any():
         raise LidarEnhError(f"{source or 'cloud'}: scan {index} has no valid point")
     names = flat.dtype.names or ()
     ring_name = find_field(names, RING_FIELDS)
-    ring = None if ring_name is None else flat[ring_name][kept].astype(np.int64)
-    proj = project_unorganized(
-        xyz[kept].astype(np.float64), ring=ring, rows=rows, columns=columns, geometry=geometry
-    )
-    hit = proj.point_index >= 0
-    point_index = np.where(hit, kept[np.where(hit, proj.point_index, 0)], -1).astype(np.int64)
+    ring = None if ring_name is None else flat[ring_name].astype(np.int64)
+    # Every point stays in place (non-returns as NaN): the file order can say the rings.
+    points = np.where(keep[:, None], xyz, np.float32(np.nan)).astype(np.float64)
+    proj = project_unorganized(points, ring=ring, rows=rows, columns=columns,
+                               geometry=geometry, where=source or "cloud")
+    point_index = proj.point_index
+    hit = point_index >= 0
     safe = np.where(hit, point_index, 0)
     channels = {}
     for channel, name in channel_fields(names).items():

@@ -1,0 +1,139 @@
+"""How well unorganized clouds become lidar images: per scan rows, points kept and ring purity.
+
+For every scan of each recording (a folder of clouds, or anything `lidarenh info` opens):
+
+* rows and how they were found (ring field, firing order, elevation rings);
+* points kept: valid points on a pixel of their own (the rest lost a collision), percent of
+  all valid points and of the distinct ones (exact copies of a point counted once);
+* ring order: the median elevations of the rows, from points farther than 5 m, must fall in
+  strict order with no gap under half the median gap (one ring per row); printed as the
+  smallest gap over the median gap, from the plain elevations and, for elevation rings, from
+  the elevations with the scan's tilt removed (the rings in the sensor's own frame: a scan
+  taken while a hand-held sensor turns has tilted rings, see
+  :func:`lidarenh.sensor.rings.scan_tilt_deg`);
+* ring spread per row: the interquartile range of each row's elevations (far points), deg,
+  median and largest over the rows (a row holding two rings spreads over a ring gap);
+* row fill: share of a row's columns with a point, median and smallest over the rows.
+
+    python eval/projection_quality.py RECORDING... [--scans N] [--columns W]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from lidarenh.sensor.rings import ELEVATION, scan_tilt_deg
+
+FAR_M = 5.0
+MIN_ROW_POINTS = 20  # a row median from fewer far points is noise, not a ring
+
+
+def scan_quality(frame) -> dict:
+    """Figures of one LidarFrame made from an unorganized cloud."""
+    xyz = np.stack([np.asarray(frame.points[n], dtype=np.float64) for n in "xyz"], axis=-1)
+    valid = np.isfinite(xyz).all(axis=1) & (np.abs(xyz).sum(axis=1) > 0)
+    hit = frame.point_index >= 0
+    kept = 100.0 * hit.sum() / max(1, valid.sum())
+    # exact copies of a point (nuScenes sweeps hold ~10 %) can never have pixels of their own
+    distinct = len(np.unique(xyz[valid], axis=0))
+    kept_distinct = 100.0 * hit.sum() / max(1, distinct)
+    far = hit & (frame.range > FAR_M)
+    rows = np.nonzero(far)[0]
+    p = frame.xyz[far].astype(np.float64)
+    elevation = np.degrees(np.arctan2(p[:, 2], np.hypot(p[:, 0], p[:, 1])))
+    tilt = np.zeros(len(xyz))
+    if frame.geometry.rows_from == ELEVATION:
+        tilt = scan_tilt_deg(frame.geometry.beam_altitude_deg, xyz, valid)
+    raw = row_order(rows, elevation, frame.point_index.shape[0])
+    level = row_order(rows, elevation - tilt[frame.point_index[far]], frame.point_index.shape[0])
+    fill = hit.mean(axis=1)
+    return {
+        "rows": frame.point_index.shape[0],
+        "kept": kept,
+        "kept_distinct": kept_distinct,
+        "ordered": raw[0],
+        "gap_ratio": raw[1],
+        "level_ordered": level[0],
+        "level_gap_ratio": level[1],
+        "spread_median": float(np.median(level[2])) if level[2] else float("nan"),
+        "spread_max": float(np.max(level[2])) if level[2] else float("nan"),
+        "fill_median": float(np.median(fill)),
+        "fill_min": float(fill.min()),
+    }
+
+
+def row_order(rows: np.ndarray, elevation: np.ndarray, count: int):
+    """(strictly ordered?, smallest gap / median gap, per-row IQR list) of row medians."""
+    median, spread = [], []
+    for r in range(count):
+        e = elevation[rows == r]
+        if e.size >= MIN_ROW_POINTS:
+            median.append(np.median(e))
+            spread.append(float(np.subtract(*np.percentile(e, [75, 25]))))
+    gaps = -np.diff(np.array(median))
+    ordered = bool(len(gaps) and np.all(gaps > 0))
+    ratio = float(gaps.min() / np.median(gaps)) if len(gaps) else 0.0
+    return ordered, ratio, spread
+
+
+def report(path: str, scans: int | None, columns: int | None) -> list[dict]:
+    """Print one line per scan of the recording at `path`; returns the figures."""
+    from lidarenh.io.sources import open_recording
+
+    options = {} if columns is None else {"columns": columns}
+    rec = open_recording(path, **options)
+    geo = rec.geometry
+    picks = range(len(rec)) if scans is None else np.unique(
+        np.linspace(0, len(rec) - 1, min(scans, len(rec))).round().astype(int))
+    print(f"{path}: {geo.H} x {geo.W}, rows from {geo.rows_from or 'nearest beam'}, "
+          f"{geo.frequency_hz:g} Hz")
+    print(" scan  rows  kept%  distinct%  ordered  min/median gap  levelled: ordered  gap  "
+          "spread med/max deg  fill med/min")
+    figures = []
+    for i in picks:
+        q = scan_quality(rec[int(i)])
+        figures.append(q)
+        print(f"{int(i):5d} {q['rows']:5d} {q['kept']:6.2f} {q['kept_distinct']:9.2f}  "
+              f"{_yes(q['ordered']):7s}"
+              f"  {q['gap_ratio']:14.2f}  {_yes(q['level_ordered']):>16s}"
+              f" {q['level_gap_ratio']:5.2f}  {q['spread_median']:8.2f} / {q['spread_max']:5.2f}"
+              f"     {q['fill_median']:.2f} / {q['fill_min']:.2f}")
+    kept = np.array([q["kept"] for q in figures])
+    distinct = np.array([q["kept_distinct"] for q in figures])
+    print(f"summary: rows {geo.H} ({geo.rows_from}), kept median {np.median(kept):.2f} %, "
+          f"min {kept.min():.2f} % (of distinct points: median {np.median(distinct):.2f} %, "
+          f"min {distinct.min():.2f} %); plain elevations: rows in order on "
+          f"{sum(q['ordered'] for q in figures)} of {len(figures)} scans, smallest gap ratio "
+          f"{min(q['gap_ratio'] for q in figures):.2f}; levelled: in order on "
+          f"{sum(q['level_ordered'] for q in figures)}, smallest gap ratio "
+          f"{min(q['level_gap_ratio'] for q in figures):.2f}")
+    return figures
+
+
+def _yes(flag: bool) -> str:
+    return "yes" if flag else "NO"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("recordings", nargs="+")
+    parser.add_argument("--scans", type=int, default=None, help="scans spread over each "
+                        "recording (default: every scan)")
+    parser.add_argument("--columns", type=int, default=None, help="image width override")
+    args = parser.parse_args(argv)
+    from lidarenh.errors import LidarEnhError
+
+    try:
+        for path in args.recordings:
+            report(path, args.scans, args.columns)
+    except LidarEnhError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
