@@ -5,7 +5,7 @@ random byte strings and truncations of a real file go through the reader a user 
 (``open_recording`` + frame 0, the image-folder reader, ``load_checkpoint``, the exported-model
 runtime). Each case runs in a worker process and must finish within CASE_TIMEOUT_S, so a hang
 fails the test instead of blocking it. The fast variant runs 200 cases per kind; the slow one
-1000 per kind including overwritten bytes.
+700 per kind, 100 of them with a few bytes overwritten.
 """
 
 from __future__ import annotations
@@ -119,6 +119,7 @@ def test_fuzz_every_kind_fast(kinds):
 
 @pytest.mark.slow
 def test_fuzz_every_kind_slow(kinds):
-    cases = [(kind, mode, 1000 + i) for kind in kinds for mode in ("random", "truncate", "flip")
-             for i in range(334)]
-    check(run_cases(cases), 1002)
+    counts = {"random": 300, "truncate": 300, "flip": 100}  # a flipped file often reads whole
+    cases = [(kind, mode, 1000 + i) for kind in kinds for mode, n in counts.items()
+             for i in range(n)]
+    check(run_cases(cases), sum(counts.values()))

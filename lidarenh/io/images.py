@@ -256,7 +256,7 @@ def image_size(path: Path) -> tuple[int, int]:
     try:
         with Image.open(path) as im:
             mode, (w, h) = im.mode, im.size
-    except (OSError, UnidentifiedImageError):
+    except (OSError, UnidentifiedImageError, SyntaxError, ValueError):  # SyntaxError: a bad chunk
         raise fail(path, "a readable PNG image", "unreadable content") from None
     if mode not in ("L", "I;16", "I;16B", "I"):
         raise fail(path, "a single-channel 8- or 16-bit PNG", f"mode {mode}")
@@ -280,6 +280,6 @@ def read_image(path: Path) -> np.ndarray:
     try:
         with Image.open(path) as im:
             return np.asarray(im).astype(np.float32)
-    except (OSError, UnidentifiedImageError, ValueError, zlib.error) as exc:
-        # PIL: "image file is truncated", a broken zlib stream, a bad chunk
+    except (OSError, UnidentifiedImageError, SyntaxError, ValueError, zlib.error) as exc:
+        # PIL: "image file is truncated", a broken zlib stream, SyntaxError for a broken chunk
         raise fail(path, "a readable PNG image", " ".join(str(exc).split())[:80]) from None
