@@ -13,17 +13,69 @@ training chroma the "mean colour" baseline predicts everywhere.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import torch
 
-from lidarenh.data.datamodule import LidarImageDataModule
+from lidarenh.data.datamodule import LidarImageDataModule, default_store_dir
 from lidarenh.data.datasets import ScanCrops
 from lidarenh.data.store import PreparedStore, ScanRef
 from lidarenh.errors import LidarEnhError
-from lidarenh.preprocess.colour import CHANNEL_NAMES, ColourSpec, PseudoColour, pseudo_colour
+from lidarenh.preprocess.colour import (
+    CHANNEL_NAMES,
+    ColourSpec,
+    PseudoColour,
+    luminance_image,
+    pseudo_colour,
+    resolve_spec,
+)
 
 CACHE_SCANS = 512  # targets kept per worker (~1.5 MB each at 128 x 1024)
+
+
+@dataclass(frozen=True)
+class LuminanceAugment:
+    """Training-time changes of the network input L only (the target stays as it is).
+
+    A sensor of another gain, exposure or noise level shows the same scene with another L;
+    drawing these per crop teaches the colorizer not to read colour from L's absolute level.
+
+    Attributes:
+        gain: (low, high) range of a factor on L (uniform), clipped to [0, 1] after.
+        gamma: (low, high) range of an exponent on L (log-uniform).
+        noise: (low, high) range of the standard deviation of Gaussian noise added to L.
+        fallback_rate: share of crops whose L is the spec's fallback luminance channel
+            (reflectivity) instead of signal, as for a low-bandwidth profile without signal.
+    """
+
+    gain: tuple[float, float] = (0.7, 1.3)
+    gamma: tuple[float, float] = (0.7, 1.4)
+    noise: tuple[float, float] = (0.0, 0.04)
+    fallback_rate: float = 0.0
+
+    def apply(self, luminance: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        """(h, w, 1) float32 L in [0, 1] -> augmented copy (0 where `mask` is False)."""
+        draw = torch.rand(4).numpy()  # torch's RNG: seeded per DataLoader worker
+        gain = self.gain[0] + draw[0] * (self.gain[1] - self.gain[0])
+        lo, hi = np.log(self.gamma[0]), np.log(self.gamma[1])
+        gamma = float(np.exp(lo + draw[1] * (hi - lo)))
+        sigma = self.noise[0] + draw[2] * (self.noise[1] - self.noise[0])
+        noise = sigma * torch.randn(luminance.shape).numpy()
+        out = np.clip(np.clip(luminance * gain, 0.0, 1.0) ** gamma + noise, 0.0, 1.0)
+        return (out * mask).astype(np.float32)
+
+
+def luminance_augment(value: LuminanceAugment | dict | bool | None) -> LuminanceAugment | None:
+    """A LuminanceAugment from YAML (a mapping, true for the defaults, false / null for none)."""
+    if value is None or value is False:
+        return None
+    if value is True:
+        return LuminanceAugment()
+    if isinstance(value, LuminanceAugment):
+        return value
+    return LuminanceAugment(**{k: tuple(v) if isinstance(v, list) else v
+                               for k, v in dict(value).items()})
 
 
 class ColourPairs(ScanCrops):
@@ -38,6 +90,7 @@ class ColourPairs(ScanCrops):
     Args:
         spec: colour spec name or :class:`ColourSpec` (see lidarenh.preprocess.colour).
         multiple: full scans are trimmed to this (row, column) multiple.
+        augment: training-time changes of L (:class:`LuminanceAugment`); None for none.
         Others: see :class:`lidarenh.data.datasets.ScanCrops`.
     """
 
@@ -52,11 +105,14 @@ class ColourPairs(ScanCrops):
         repeats: int = 1,
         multiple: tuple[int, int] = (1, 1),
         min_crop_valid: float = 0.05,
+        augment: LuminanceAugment | None = None,
     ) -> None:
         super().__init__(stores, scans, crop=crop, flip=flip, repeats=repeats,
                          multiple=multiple, min_crop_valid=min_crop_valid)
         self.spec = spec
+        self.augment = augment
         self._cache: dict[tuple[int, ScanRef], PseudoColour] = {}
+        self._fallback: dict[tuple[int, ScanRef], np.ndarray | None] = {}
         for s, rec_id in sorted({(s, ref.recording) for s, ref in self.scans}):
             rec = self.stores[s].recording(rec_id)
             for needed in ("near_ir", "reflectivity"):
@@ -80,15 +136,41 @@ class ColourPairs(ScanCrops):
             self._cache[key] = pseudo_colour(channels, self.spec)
         return self._cache[key]
 
+    def fallback_luminance(self, s: int, ref: ScanRef) -> np.ndarray | None:
+        """(H, W, 1) L of the spec's fallback channel for a scan that has signal (cached);
+        None when the scan already uses it or the spec has none."""
+        key = (s, ref)
+        if key not in self._fallback:
+            spec = resolve_spec(self.spec)
+            store, pc = self.stores[s], self.target(s, ref)
+            lum = None
+            if spec.fallback_luminance and pc.luminance_channel != spec.fallback_luminance:
+                image = np.asarray(store.image(ref, spec.fallback_luminance), np.float32)
+                lum = luminance_image(image, pc.valid.numpy(), spec)[..., None]
+            self._fallback[key] = lum
+        return self._fallback[key]
+
+    def input_luminance(self, s: int, ref: ScanRef, pc: PseudoColour) -> np.ndarray:
+        """(H, W, 1) float32 L of a full scan: the target's, or (training, sometimes) the
+        fallback channel's."""
+        aug = self.augment
+        if aug is not None and aug.fallback_rate > 0 and bool(torch.rand(()) < aug.fallback_rate):
+            fallback = self.fallback_luminance(s, ref)
+            if fallback is not None:
+                return fallback
+        return pc.luminance.numpy().transpose(1, 2, 0)
+
     def __getitem__(self, item: int) -> dict:
         s, ref = self.scans[item % len(self.scans)]
         pc = self.target(s, ref)
         images = {
-            "luminance": pc.luminance.numpy().transpose(1, 2, 0),  # (H, W, 1)
+            "luminance": self.input_luminance(s, ref, pc),  # (H, W, 1)
             "chroma": pc.chroma.numpy().transpose(1, 2, 0),  # (H, W, 2)
             "mask": pc.valid.numpy()[..., None],  # (H, W, 1)
         }
         images = self.place(images, images["mask"][..., 0])
+        if self.augment is not None:
+            images["luminance"] = self.augment.apply(images["luminance"], images["mask"])
         out = {k: torch.from_numpy(np.ascontiguousarray(v.transpose(2, 0, 1)))
                for k, v in images.items()}
         rec = self.stores[s].recording(ref.recording)
@@ -110,6 +192,12 @@ class ColourDataModule(LidarImageDataModule):
             the OS0 lab scans are ~75 % empty, so mostly-empty crops would dominate them.
         source_weights: training draws per scan of a named recording (see
             :class:`LidarImageDataModule`).
+        simulations: more simulated sequences besides `simulate`, one mapping each (same keys:
+            ``scene``, ``scans``, ``sensor``, ``seed``, ``out``), for variety of scenes,
+            lighting and sensor models; each is simulated once and is one more recording
+            (named e.g. ``forest-6scans-sensoros1-64``, usable in `holdout`).
+        augment: training-time gain / gamma / noise / fallback-luminance changes of L, a
+            :class:`LuminanceAugment` mapping (``true`` = its defaults); none by default.
         Others: see :class:`LidarImageDataModule` (channel, scale, degradation are unused).
     """
 
@@ -129,6 +217,8 @@ class ColourDataModule(LidarImageDataModule):
         multiple: tuple[int, int] = (1, 1),
         min_crop_valid: float = 0.3,
         source_weights: dict[str, int] | None = None,
+        simulations: list[dict] | None = None,
+        augment: dict | bool | None = None,
     ) -> None:
         super().__init__(
             sources=sources, channel="range", scale=2, degradation="area", crop=crop,
@@ -139,7 +229,18 @@ class ColourDataModule(LidarImageDataModule):
         self.spec = spec
         self.multiple = (int(multiple[0]), int(multiple[1]))
         self.min_crop_valid = min_crop_valid
+        self.simulations = [dict(s) for s in simulations or []]
+        self.augment = luminance_augment(augment)
+        if store_dir is None and self.simulations:  # the cache key must see them too
+            self.store_dir = default_store_dir(self.sources, [simulate, self.simulations])
         self._mean_chroma: torch.Tensor | None = None
+
+    def _recording_sources(self) -> list[str]:
+        """Recordings, `simulate`'s sequence and every one of `simulations` (simulated once)."""
+        return [*super()._recording_sources(), *(str(self._simulated(s)) for s in self.simulations)]
+
+    def _has_recordings(self) -> bool:
+        return bool(self.simulations) or super()._has_recordings()
 
     def make_dataset(self, split: str) -> ColourPairs:
         return ColourPairs(
@@ -149,6 +250,7 @@ class ColourDataModule(LidarImageDataModule):
             **self.crop_options(split),
             multiple=self.multiple,
             min_crop_valid=self.min_crop_valid,
+            augment=self.augment if split == "train" else None,
         )
 
     @property
@@ -169,4 +271,4 @@ class ColourDataModule(LidarImageDataModule):
         return self._mean_chroma
 
 
-__all__ = ["ColourDataModule", "ColourPairs"]
+__all__ = ["ColourDataModule", "ColourPairs", "LuminanceAugment"]

@@ -147,13 +147,14 @@ class LidarImageDataModule(L.LightningDataModule):
     def _has_recordings(self) -> bool:
         return bool(self.simulate) or any(not (Path(s) / MANIFEST).is_file() for s in self.sources)
 
-    def _simulated(self) -> Path:
-        """Path of the simulated sequence, simulating it first when it is not there.
+    def _simulated(self, simulate: dict | None = None) -> Path:
+        """Path of the simulated sequence (`simulate`, default the ``simulate`` argument),
+        simulating it first when it is not there.
 
         simulate_sequence writes to a staging sibling and renames at the end, so a killed run
         never leaves a half-written sequence that would pass for complete here.
         """
-        sim = dict(self.simulate or {})
+        sim = dict(simulate or self.simulate or {})
         scene, scans = sim.pop("scene", "road"), int(sim.pop("scans", 20))
         suffix = ".bag" if sim.get("layout") == "tiers" else ""
         name = "-".join([scene, f"{scans}scans", *(f"{k}{sim[k]}" for k in sorted(sim))])

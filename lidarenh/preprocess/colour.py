@@ -5,13 +5,23 @@ itself defines. A target has the luminance the network sees (the signal image af
 paper's preprocessing) and a chroma made from near-IR (Ouster's ambient channel) and
 reflectivity, so colour carries information that signal alone shows only indirectly.
 
-Two specs, chosen by name (``spec: lab`` / ``spec: rgb`` in YAML) or as a :class:`ColourSpec`:
+Specs, chosen by name (``spec: lab2`` / ``lab`` / ``rgb`` in YAML) or as a :class:`ColourSpec`:
 
-- ``"lab"``: CIE Lab with L = preprocessed luminance channel, a = near-IR contrast,
-  b = reflectivity contrast. "Contrast" is the robust z-score of log(1 + x) over the scan's
-  valid pixels (median and 1.4826 x MAD), squashed as ``chroma * tanh(z / softness)``, so a
-  pixel brighter than the scan's typical near-IR is red, darker is green; more reflective than
-  typical is yellow, less is blue.
+- ``"lab2"`` (spec version 2, the default of new configs): made to be comparable across
+  sensors and scenes. L is the luminance channel as the sampler sees it (``exposure:
+  paper``: the paper's 8-bit scaling + CLAHE + gamma; or ``exposure: auto``: a percentile gain
+  and gamma of the kind ouster-sdk's AutoExposure applies). a / b are near-IR / reflectivity
+  normalised per scan by PERCENTILES: a pixel's a is its near-IR percentile within the scan
+  (0 % -> -chroma, 50 % -> 0, 100 % -> +chroma), b likewise for reflectivity. A sunny street
+  and a dark lab then span the same colour range with the same distribution (uniform, mean
+  grey), whatever the sensor's gain or the scene's light.
+
+- ``"lab"`` (version 1, the spec of older checkpoints, still loadable): CIE Lab with
+  L = preprocessed luminance channel, a = near-IR contrast, b = reflectivity contrast.
+  "Contrast" is the robust z-score of log(1 + x) over the scan's valid pixels (median and
+  1.4826 x MAD), squashed as ``chroma * tanh(z / softness)``, so a pixel brighter than the
+  scan's typical near-IR is red, darker is green; more reflective than typical is yellow,
+  less is blue.
 - ``"rgb"``: a false-colour composite R = luminance channel, G = near-IR, B = reflectivity
   (each preprocessed like signal); its Lab chroma is the target, its luminance is replaced by
   the input luminance so that every spec predicts chroma for the given L.
@@ -39,6 +49,8 @@ from lidarenh.preprocess.paper import DEFAULT_GAMMA, P_THRESH, preprocess_signal
 
 AB_UNIT = 128.0  # chroma tensors hold Lab a, b divided by this (Lab a, b lie in [-128, 127])
 CHANNEL_NAMES = ("signal", "near_ir", "reflectivity")
+EXPOSURES = ("paper", "auto")
+NORMALISATIONS = ("mad", "rank")
 
 
 @dataclass(frozen=True)
@@ -55,6 +67,15 @@ class ColourSpec:
         softness: "lab" only: z-score that gives tanh(1) = 76 % of the peak chroma.
         p_thresh: the paper's CLAHE threshold for the preprocessing of every channel.
         gamma: the paper's gamma for the preprocessing of every channel.
+        version: 1 (older checkpoints) or 2; a checkpoint's spec dict without the keys below
+            is a version-1 spec and rebuilds exactly as it was trained.
+        exposure: how L is made: "paper" (:func:`preprocess_signal`) or "auto" (percentile
+            gain to [0, 1] then ``x ** auto_gamma``, see :func:`auto_exposure`).
+        normalise: "lab" only: "mad" (version 1: robust z-score, tanh) or "rank"
+            (version 2: each pixel's percentile within the scan, see :func:`rank_contrast`).
+        percentiles: "auto" exposure: the (low, high) percentiles of the valid pixels that
+            map to 0 and 1.
+        auto_gamma: "auto" exposure's gamma (0.5 = square root, as ouster-sdk shows near-IR).
     """
 
     kind: str = "lab"
@@ -64,10 +85,25 @@ class ColourSpec:
     softness: float = 2.0
     p_thresh: int = P_THRESH
     gamma: float = DEFAULT_GAMMA
+    version: int = 1
+    exposure: str = "paper"
+    normalise: str = "mad"
+    percentiles: tuple[float, float] = (2.0, 98.0)
+    auto_gamma: float = 0.5
 
     def __post_init__(self) -> None:
         if self.kind not in ("lab", "rgb"):
             raise ValueError(f"ColourSpec.kind: expected 'lab' or 'rgb', found {self.kind!r}")
+        if self.exposure not in EXPOSURES or self.normalise not in NORMALISATIONS:
+            raise ValueError(
+                f"ColourSpec: expected exposure in {EXPOSURES} and normalise in "
+                f"{NORMALISATIONS}, found {self.exposure!r} and {self.normalise!r}"
+            )
+        lo, hi = (float(v) for v in self.percentiles)
+        if not 0.0 <= lo < hi <= 100.0:
+            raise ValueError(f"ColourSpec.percentiles: expected 0 <= low < high <= 100, "
+                             f"found {self.percentiles}")
+        object.__setattr__(self, "percentiles", (lo, hi))  # YAML / checkpoints give lists
         for name in (self.luminance, self.fallback_luminance):
             if name is not None and name not in CHANNEL_NAMES:
                 raise ValueError(
@@ -78,7 +114,30 @@ class ColourSpec:
 SPECS: dict[str, ColourSpec] = {
     "lab": ColourSpec(kind="lab"),
     "rgb": ColourSpec(kind="rgb"),
+    "lab2": ColourSpec(kind="lab", version=2, normalise="rank"),
+    "lab2-auto": ColourSpec(kind="lab", version=2, normalise="rank", exposure="auto"),
 }
+
+
+def describe_spec(spec: str | ColourSpec) -> str:
+    """One paragraph saying how the spec makes L and the target (stored in checkpoints)."""
+    spec = resolve_spec(spec)
+    if spec.exposure == "paper":
+        lum = (f"L = {spec.luminance} (else {spec.fallback_luminance}) after the paper's "
+               f"preprocessing (99th-percentile 8-bit scale, CLAHE, gamma {spec.gamma}, "
+               f"p_thresh {spec.p_thresh})")
+    else:
+        lum = (f"L = {spec.luminance} (else {spec.fallback_luminance}) auto-exposed: "
+               f"percentiles {spec.percentiles} -> [0, 1], then ** {spec.auto_gamma}")
+    if spec.kind == "rgb":
+        chroma = "chroma of the composite R = L channel, G = near-IR, B = reflectivity"
+    elif spec.normalise == "mad":
+        chroma = (f"a / b = {spec.chroma} tanh(z / {spec.softness}), z = robust z-score "
+                  f"(median, 1.4826 MAD) of log(1 + near-IR / reflectivity) over the scan")
+    else:
+        chroma = (f"a / b = each pixel's percentile rank of near-IR / reflectivity within "
+                  f"the scan, 0..100 % -> -{spec.chroma} .. +{spec.chroma} Lab (linear)")
+    return f"colour spec version {spec.version}: {lum}; {chroma}."
 
 
 @dataclass
@@ -139,6 +198,69 @@ def robust_contrast(image: np.ndarray, valid: np.ndarray) -> np.ndarray:
     return np.where(valid, z, 0.0).astype(np.float32)
 
 
+def rank_contrast(image: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Each valid pixel's percentile rank within the scan, mapped to [-1, 1].
+
+    The darkest valid pixel is -1, the brightest +1, the median 0; equal values share their
+    mean rank. Whatever the sensor's gain, the scene's light or the channel's units, every
+    scan's values then have the same (uniform) distribution: only the ORDER of pixels is kept.
+
+    Args:
+        image: (H, W) float, sensor units.
+        valid: (H, W) bool.
+
+    Returns:
+        (H, W) float32 in [-1, 1], 0 where invalid (and everywhere for a flat channel).
+    """
+    out = np.zeros(image.shape, np.float32)
+    values = image[valid].astype(np.float64)
+    if values.size < 2 or values.max() - values.min() <= 0:
+        return out
+    unique, inverse, counts = np.unique(values, return_inverse=True, return_counts=True)
+    # mean 0-based rank of each distinct value: the ranks it spans, averaged
+    mean_rank = np.cumsum(counts) - 0.5 * (counts + 1)
+    out[valid] = (2.0 * mean_rank[inverse] / (values.size - 1) - 1.0).astype(np.float32)
+    return out
+
+
+def auto_exposure(image: np.ndarray, valid: np.ndarray, percentiles: tuple[float, float],
+                  gamma: float) -> np.ndarray:
+    """Percentile gain and gamma, as a viewer's auto-exposure shows an intensity image.
+
+    Args:
+        image: (H, W) float, non-negative sensor units.
+        valid: (H, W) bool.
+        percentiles: (low, high) percentiles of the valid pixels that map to 0 and 1.
+        gamma: exponent applied after the gain (0.5 brightens dark pixels).
+
+    Returns:
+        (H, W) float32 in [0, 1], 0 where invalid.
+    """
+    values = np.maximum(image.astype(np.float32), 0.0)
+    if not valid.any():
+        return np.zeros_like(values)
+    lo, hi = np.percentile(values[valid], percentiles)
+    scaled = np.clip((values - lo) / max(float(hi - lo), 1e-6), 0.0, 1.0) ** gamma
+    return np.where(valid, scaled, 0.0).astype(np.float32)
+
+
+def luminance_image(image: np.ndarray, valid: np.ndarray, spec: str | ColourSpec) -> np.ndarray:
+    """The network input L of a luminance channel under `spec`.
+
+    Args:
+        image: (H, W) float32 sensor units (signal photons, or the fallback channel).
+        valid: (H, W) bool, pixels with a return.
+
+    Returns:
+        (H, W) float32 in [0, 1] (L / 100), 0 where invalid.
+    """
+    spec = resolve_spec(spec)
+    if spec.exposure == "auto":
+        return auto_exposure(image, valid, spec.percentiles, spec.auto_gamma)
+    prep = preprocess_signal(image, valid, p_thresh=spec.p_thresh, gamma=spec.gamma)
+    return prep.astype(np.float32) / 255.0
+
+
 def _channels(source) -> tuple[dict[str, np.ndarray], np.ndarray | None, str]:
     """(channel images present, range or None, source name) of a LidarFrame or a mapping."""
     if isinstance(source, Mapping):
@@ -186,12 +308,11 @@ def pseudo_colour(frame_or_channels, spec: str | ColourSpec = "lab") -> PseudoCo
     lum = channels[lum_name]
     valid = rng > 0 if rng is not None else lum > 0
     prep = {"p_thresh": spec.p_thresh, "gamma": spec.gamma}
-    luminance = preprocess_signal(lum, valid, **prep).astype(np.float32) / 255.0
+    luminance = luminance_image(lum, valid, spec)
 
     if spec.kind == "lab":
-        a = spec.chroma * np.tanh(robust_contrast(channels["near_ir"], valid) / spec.softness)
-        b = spec.chroma * np.tanh(robust_contrast(channels["reflectivity"], valid) / spec.softness)
-        chroma = torch.from_numpy(np.stack([a, b]).astype(np.float32) / AB_UNIT)
+        ab = [lab_contrast(channels[c], valid, spec) for c in ("near_ir", "reflectivity")]
+        chroma = torch.from_numpy(np.stack(ab).astype(np.float32) / AB_UNIT)
     else:
         order = (lum_name, "near_ir", "reflectivity")  # R, G, B
         composite = np.stack([preprocess_signal(channels[c], valid, **prep) for c in order])
@@ -204,6 +325,13 @@ def pseudo_colour(frame_or_channels, spec: str | ColourSpec = "lab") -> PseudoCo
         valid=valid_t,
         luminance_channel=lum_name,
     )
+
+
+def lab_contrast(image: np.ndarray, valid: np.ndarray, spec: ColourSpec) -> np.ndarray:
+    """(H, W) float32 Lab a or b (Lab units) of one channel under a "lab" spec."""
+    if spec.normalise == "rank":
+        return spec.chroma * rank_contrast(image, valid)
+    return spec.chroma * np.tanh(robust_contrast(image, valid) / spec.softness)
 
 
 def colourfulness(rgb: torch.Tensor, valid: torch.Tensor | None = None) -> torch.Tensor:

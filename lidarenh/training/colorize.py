@@ -42,7 +42,13 @@ from torchmetrics import MeanMetric
 
 from lidarenh.checkpoint import inference_spec, load_weights
 from lidarenh.errors import ConfigError
-from lidarenh.preprocess.colour import colourfulness, compose_rgb, resolve_spec
+from lidarenh.preprocess.colour import (
+    ColourSpec,
+    colourfulness,
+    compose_rgb,
+    describe_spec,
+    resolve_spec,
+)
 from lidarenh.training.colour_metrics import chroma_l1, chroma_roughness, noise_roughness
 from lidarenh.training.metrics import compute_over_ranks
 
@@ -314,11 +320,14 @@ class ColorizeModule(L.LightningModule):
     # -- checkpoint --------------------------------------------------------------------------
     def on_save_checkpoint(self, checkpoint: dict) -> None:
         """Add the inference facts (lidarenh.checkpoint): `lidarenh colorize` needs no more."""
+        spec = self.spec or asdict(resolve_spec("lab"))
         checkpoint["lidarenh"] = inference_spec(
             "colorize",
             self.net,
             "net.",
-            spec=self.spec or asdict(resolve_spec("lab")),
+            spec=spec,
+            # how L and the target are made, in words: a reader of the checkpoint needs no code
+            spec_doc=describe_spec(ColourSpec(**spec)),
             mean_chroma=[float(v) for v in self.mean_chroma],
             phases=[asdict(p) for p in self.phases],
         )
