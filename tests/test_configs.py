@@ -18,7 +18,8 @@ from tests.conftest import ROOT, load_script
 CONFIGS = ROOT / "configs"
 ALL = sorted(CONFIGS.rglob("*.yaml"))
 IDS = [str(p.relative_to(CONFIGS)) for p in ALL]
-SCRIPTS = ("train/sr.py", "train/colorize.py", "eval/odometry.py")
+SCRIPTS = ("train/sr.py", "train/colorize.py", "eval/odometry.py", "eval/colorize_holdout.py")
+CONFIG_FLAGS = ("--config", "--leave-one-out")  # eval/colorize_holdout.py reads a model list
 
 
 def documented_command(config: Path) -> tuple[str, list[Path]]:
@@ -34,7 +35,7 @@ def documented_command(config: Path) -> tuple[str, list[Path]]:
     for command in re.findall(r"python (\S+\.py) (.*?)(?=python |$)", text):
         script, rest = command
         argv = rest.split()  # config paths hold no spaces; prose around them may hold quotes
-        stack = [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--config"]
+        stack = [argv[i + 1] for i, a in enumerate(argv[:-1]) if a in CONFIG_FLAGS]
         if name in stack:
             assert script in SCRIPTS, f"{name}: unknown script {script}"
             return script, [ROOT / c for c in stack]
@@ -88,6 +89,10 @@ def load_eval_config(stack: list[Path]):
 def test_config_parses_as_its_header_runs_it(config, capsys):
     script, stack = documented_command(config)
     assert all(path.is_file() for path in stack), stack
+    if script == "eval/colorize_holdout.py":  # a list of recordings and their checkpoints
+        entries = yaml.safe_load(stack[-1].read_text())["recordings"]
+        assert entries and all({"recording", "checkpoint"} <= set(e) for e in entries)
+        return
     if script == "eval/odometry.py":
         init = load_eval_config(stack)
         assert init.recordings and all(spec.path for spec in init.recordings)
