@@ -1,10 +1,17 @@
-"""Benchmark: reading a bag into LidarFrames vs a plain rosbags deserialize loop.
+"""Benchmark: reading recordings into LidarFrames vs the plain read any user pays.
 
-Both sides read the same PointCloud2 messages of the same bag in the same run; the baseline
-only deserializes them (what any rosbags user pays), the reader also builds the destaggered
-images, xyz, point_index and timestamps. The ratio says what the frames cost on top.
+1. A bag: both sides read the same PointCloud2 messages in the same run; the baseline only
+   deserializes them (what any rosbags user pays), the reader also builds the destaggered
+   images, xyz, point_index and timestamps.
+2. The BALM folder of 70 unorganized PCDs: the baseline parses each header and reads the
+   binary body with numpy into (N, 3) xyz and (N,) intensity; the reader also finds every
+   point's ring (levelled elevation rings), projects it and builds the images. The folder is
+   opened (rings fitted) once, outside the timing, as a training loop would. The projection
+   must not cost more than 3x the plain read.
 
-    python eval/bench_io.py [BAG] [--repeat N]
+The ratios say what the frames cost on top (time ratio: frames / plain).
+
+    python eval/bench_io.py [BAG] [--clouds FOLDER] [--repeat N]
 """
 
 from __future__ import annotations
@@ -15,6 +22,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 CITY = ROOT / ".." / "shared" / "data" / "bags" / "os1-128-city-3scans.bag"
+BALM = ROOT / ".." / "shared" / "data" / "real" / "balm-os0-64-70scans"
+PCD_TYPES = {"F": "f", "U": "u", "I": "i"}
 
 
 def plain_rosbags(path: Path, topic: str) -> int:
@@ -38,6 +47,36 @@ def lidarenh_frames(path: Path) -> int:
         return sum(1 for _ in rec)
 
 
+def plain_pcd(path: Path):
+    """A binary PCD read the plain numpy way: (N, 3) float32 xyz and (N,) intensity."""
+    import numpy as np
+
+    blob = path.read_bytes()
+    end = blob.index(b"DATA binary\n") + len(b"DATA binary\n")
+    header = dict(line.split(" ", 1) for line in blob[:end].decode().splitlines()
+                  if line and not line.startswith("#"))
+    fields, sizes, types = (header[k].split() for k in ("FIELDS", "SIZE", "TYPE"))
+    dtype = np.dtype([(f, f"<{PCD_TYPES[t]}{s}") for f, s, t in zip(fields, sizes, types,
+                                                                     strict=True)])
+    points = np.frombuffer(blob, dtype=dtype, offset=end, count=int(header["POINTS"]))
+    return np.stack([points["x"], points["y"], points["z"]], axis=-1), points["intensity"].copy()
+
+
+def bench_cloud_folder(folder: Path, repeat: int) -> None:
+    """Frames of a cloud folder against plain numpy PCD reads of the same files."""
+    from lidarenh.io.clouds.folder import open_cloud_folder
+
+    rec = open_cloud_folder(folder)
+    files = rec.files
+    plain = best_rate(lambda: sum(1 for f in files if plain_pcd(f)[0].size), repeat)
+    frames = best_rate(lambda: sum(1 for _ in rec), repeat)
+    g = rec.geometry
+    print(f"clouds: {folder.name}  scans: {len(rec)}  image: {g.H}x{g.W}  rows: {g.rows_from}")
+    print(f"plain numpy PCD read (xyz, intensity) : {plain:8.1f} scans/s")
+    print(f"lidarenh LidarFrames (folder open)    : {frames:8.1f} frames/s  "
+          f"time ratio {plain / frames:.2f} (limit 3)")
+
+
 def best_rate(fn, repeat: int) -> float:
     """Frames per second of the fastest of `repeat` runs (least disturbed by other jobs)."""
     best = float("inf")
@@ -51,6 +90,8 @@ def best_rate(fn, repeat: int) -> float:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("bag", nargs="?", type=Path, default=CITY)
+    parser.add_argument("--clouds", type=Path, default=BALM,
+                        help="folder of unorganized clouds (default: the BALM sequence)")
     parser.add_argument("--repeat", type=int, default=5, help="runs per side; the best counts")
     args = parser.parse_args(argv)
 
@@ -68,6 +109,7 @@ def main(argv: list[str] | None = None) -> int:
           f"ratio {ours / baseline:.2f}")
     print(f"lidarenh LidarFrames (bag open)   : {iterate:8.1f} frames/s  "
           f"ratio {iterate / baseline:.2f}")
+    bench_cloud_folder(args.clouds, args.repeat)
     return 0
 
 

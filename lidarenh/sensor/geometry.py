@@ -191,6 +191,8 @@ class SensorGeometry:
             ranges (N,) float64 the range the sensor would report for the point.
         """
         p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        if rows is not None and self._plain_spherical():
+            return self._project_known_rows(p, np.asarray(rows, dtype=np.int64))
         rot, t = self.lidar_to_sensor[:3, :3], self.lidar_to_sensor[:3, 3]
         pl = (p - t) @ rot  # lidar frame: R^T (p - t)
         bx, bz = self.beam_to_lidar[0, 3], self.beam_to_lidar[2, 3]
@@ -217,6 +219,22 @@ class SensorGeometry:
         mcol = np.mod((2.0 * np.pi - theta_e) * self.W / (2.0 * np.pi), self.W)
         cols = np.mod(mcol + self.pixel_shift_by_row[rows], self.W)
         return rows, cols, ranges
+
+    def _plain_spherical(self) -> bool:
+        """No transforms, no beam-origin offset, no stagger: rays from the origin."""
+        if "plain" not in self._cache:
+            self._cache["plain"] = np.array(
+                np.array_equal(self.lidar_to_sensor, np.eye(4))
+                and np.array_equal(self.beam_to_lidar, np.eye(4))
+                and not self.pixel_shift_by_row.any())
+        return bool(self._cache["plain"])
+
+    def _project_known_rows(self, p: np.ndarray, rows: np.ndarray):
+        """:meth:`project` of a plain spherical geometry with rows given: the same arithmetic
+        without the identity transforms and zero offsets (bit-identical, a third the cost)."""
+        theta_e = np.arctan2(p[:, 1], p[:, 0]) + np.deg2rad(self.beam_azimuth_deg)[rows]
+        mcol = np.mod((2.0 * np.pi - theta_e) * self.W / (2.0 * np.pi), self.W)
+        return rows, mcol, np.linalg.norm(p, axis=1)
 
     # --- constructors ----------------------------------------------------------------------
     @classmethod

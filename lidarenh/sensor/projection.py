@@ -295,9 +295,14 @@ def project_unorganized(
     if xyz.ndim != 2 or xyz.shape[1] != 3:
         raise LidarEnhError(f"expected points of shape (N, 3), found {xyz.shape}")
     p64 = xyz.astype(np.float64)
-    norm = np.linalg.norm(p64, axis=1)
-    returns = np.isfinite(norm) & (norm > 0)
-    valid = np.flatnonzero(returns & (norm > min_range))
+    x, y, z = p64[:, 0], p64[:, 1], p64[:, 2]
+    # isfinite(x + y + z) is one pass instead of three; a NaN or inf anywhere propagates
+    returns = np.isfinite(x + y + z) & ((x != 0) | (y != 0) | (z != 0))
+    if min_range > 0:
+        returns_beyond = returns & (np.linalg.norm(p64, axis=1) > min_range)
+    else:
+        returns_beyond = returns
+    valid = np.flatnonzero(returns_beyond)
     if valid.size == 0:
         raise LidarEnhError(f"cloud of {len(xyz)} points has no valid point beyond {min_range} m")
     if ring is not None:
@@ -318,12 +323,13 @@ def _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity) -> Proje
     h, w = geometry.H, geometry.W
     pixel = beam * w + np.rint(col).astype(np.int64) % w
     win = _nearest_in_each_pixel(pixel, rng, h * w)
+    target, source = pixel[win], valid[win]
     point_index = np.full(h * w, -1, dtype=np.int64)
     range_image = np.zeros(h * w, dtype=np.float32)
     xyz_image = np.zeros((h * w, 3), dtype=np.float32)
-    point_index[pixel[win]] = valid[win]
-    range_image[pixel[win]] = rng[win]
-    xyz_image[pixel[win]] = xyz[valid[win]]
+    point_index[target] = source
+    range_image[target] = rng[win]
+    xyz_image[target] = xyz[source]
     projection = Projection(
         range=range_image.reshape(h, w),
         xyz=xyz_image.reshape(h, w, 3),

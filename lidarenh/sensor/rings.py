@@ -152,6 +152,7 @@ TILT_SECTORS = 32
 TILT_ITERATIONS = 2
 TILT_MIN_RANGE_M = 2.0  # nearer points are smeared by any offset of the cloud's origin
 MIN_SECTOR_POINTS = 20  # fewer points in a sector: no range term fitted there
+TILT_FIT_POINTS = 16000  # far points the fit uses (a statistic: more only costs time)
 
 
 def elevation_rows(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> np.ndarray:
@@ -162,57 +163,88 @@ def elevation_rows(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray)
         altitude_deg: (H,) ring elevations of the recording, degrees, descending.
         xyz: (N, 3) points, metres; valid: (N,) bool returns.
     """
-    elevation, _ = elevation_azimuth(xyz)
-    rows = np.full(len(elevation), -1, dtype=np.int64)
-    delta = scan_tilt_deg(altitude_deg, xyz, valid)
-    rows[valid] = nearest_beam(altitude_deg, elevation[valid] - delta[valid])
+    rows = np.full(len(valid), -1, dtype=np.int64)
+    index = np.flatnonzero(valid)
+    elevation, azimuth, ranges = _angles(xyz, index)
+    delta = _tilt(np.asarray(altitude_deg, dtype=np.float64), elevation, azimuth, ranges)
+    rows[index] = nearest_ring(altitude_deg, elevation - delta)
     return rows
 
 
 def scan_tilt_deg(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    """(N,) float64 elevation offset (deg) of each point from its ring, from the scan's motion.
+    """(N,) float32 elevation offset (deg) of each point from its ring, from the scan's motion.
 
     A scan taken while the sensor moves (hand-held, deskewed afterwards) has rings that are
     not cones about the cloud's origin: a turn tilts them, by up to a ring gap in some
     directions (the same ``a(azimuth)`` for every ring, to first order), and a shift of the
     origin moves near points more than far ones (``b(azimuth) / range``). Both are measured in
-    `TILT_SECTORS` azimuth sectors: first the tilt alone, as the circular mean of the far
-    points' offsets from their nearest ring (on the circle of one ring gap, so a point nearer
-    the next ring pulls the right way), interpolated between sector centres and refined
-    `TILT_ITERATIONS` times; then ``a + b / range`` per sector by least squares on what is
-    left. A scan seen from one still origin gets ~0. Invalid points get 0.
+    `TILT_SECTORS` azimuth sectors on up to `TILT_FIT_POINTS` far points: first the tilt
+    alone, as the circular mean of the offsets from the nearest ring (on the circle of one
+    ring gap, so a point nearer the next ring pulls the right way), interpolated between
+    sector centres and refined `TILT_ITERATIONS` times; then ``a + b / range`` per sector by
+    least squares on what is left. A scan seen from one still origin gets ~0. Invalid points
+    get 0.
     """
-    altitude = np.asarray(altitude_deg, dtype=np.float64)
-    elevation, azimuth = elevation_azimuth(xyz)
-    delta = np.zeros(len(elevation))
+    delta = np.zeros(len(valid), dtype=np.float32)
     index = np.flatnonzero(valid)
-    if len(altitude) < 3 or index.size < 10 * TILT_SECTORS:
-        return delta
-    e, az = elevation[index], azimuth[index]
-    gap = float(np.median(np.abs(np.diff(altitude))))
-    ranges = np.linalg.norm(np.asarray(xyz, dtype=np.float64)[index], axis=1)
-    sector = np.minimum(((az + np.pi) / (2 * np.pi) * TILT_SECTORS).astype(np.int64),
-                        TILT_SECTORS - 1)
-    far = ranges > TILT_MIN_RANGE_M
-    centres = (np.arange(TILT_SECTORS) + 0.5) * 2 * np.pi / TILT_SECTORS - np.pi
-    shift = np.zeros(index.size)
-    for _ in range(TILT_ITERATIONS):
-        corrected = e[far] - shift[far]
-        offset = corrected - altitude[nearest_beam(altitude, corrected)]
-        turn = np.exp(2j * np.pi * offset / gap)
-        sums = (np.bincount(sector[far], weights=turn.real, minlength=TILT_SECTORS)
-                + 1j * np.bincount(sector[far], weights=turn.imag, minlength=TILT_SECTORS))
-        step = np.where(np.abs(sums) > 0, np.angle(sums) / (2 * np.pi) * gap, 0.0)
-        shift += np.interp(az, centres, step, period=2 * np.pi)
-    delta[index] = shift + _offset_by_inverse_range(altitude, e - shift, ranges, sector)
+    elevation, azimuth, ranges = _angles(xyz, index)
+    delta[index] = _tilt(np.asarray(altitude_deg, dtype=np.float64), elevation, azimuth, ranges)
     return delta
 
 
-def _offset_by_inverse_range(altitude, elevation, ranges, sector) -> np.ndarray:
-    """(N,) ``a[s] + b[s] / range``: per-sector least-squares fit of the offsets from the
-    nearest ring (points already levelled, so offsets are within half a gap)."""
-    offset = elevation - altitude[nearest_beam(altitude, elevation)]
-    x = 1.0 / np.maximum(ranges, 0.5)  # nearer than half a metre: treated as half a metre
+def _angles(xyz: np.ndarray, index: np.ndarray):
+    """float32 elevation (deg), azimuth (rad) and range (m) of the points `index`."""
+    p = np.asarray(xyz)[index].astype(np.float32)
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    horizontal = np.hypot(x, y)
+    elevation = np.degrees(np.arctan2(z, horizontal))
+    return elevation, np.arctan2(y, x), np.sqrt(horizontal * horizontal + z * z)
+
+
+def _tilt(altitude, elevation, azimuth, ranges) -> np.ndarray:
+    """(N,) float32 offset of each point's ring (see :func:`scan_tilt_deg`)."""
+    if len(altitude) < 3 or elevation.size < 10 * TILT_SECTORS:
+        return np.zeros(elevation.size, dtype=np.float32)
+    gap = float(np.median(np.abs(np.diff(altitude))))
+    # position on the circle of sector centres: sector k's centre at k + 0.5
+    place = (azimuth + np.float32(np.pi)) * np.float32(TILT_SECTORS / (2 * np.pi))
+    sector = np.minimum(place.astype(np.int64), TILT_SECTORS - 1)
+    far = np.flatnonzero(ranges > TILT_MIN_RANGE_M)
+    fit = far[:: max(1, far.size // TILT_FIT_POINTS)]  # evenly through the file: all azimuths
+    e, sec, between = elevation[fit].astype(np.float64), sector[fit], _between_centres(place[fit])
+    steps = np.zeros(TILT_SECTORS)  # the tilt at the sector centres
+    for _ in range(TILT_ITERATIONS):
+        levelled = e - _on_circle(steps, *between)
+        offset = levelled - altitude[nearest_ring(altitude, levelled)]
+        turn = np.exp(2j * np.pi * offset / gap)
+        sums = (np.bincount(sec, weights=turn.real, minlength=TILT_SECTORS)
+                + 1j * np.bincount(sec, weights=turn.imag, minlength=TILT_SECTORS))
+        steps += np.where(np.abs(sums) > 0, np.angle(sums) / (2 * np.pi) * gap, 0.0)
+    a, b = _offset_by_inverse_range(altitude, e - _on_circle(steps, *between), ranges[fit], sec)
+    tilt = _on_circle(steps.astype(np.float32), *_between_centres(place))
+    inverse = 1.0 / np.maximum(ranges, np.float32(0.5))  # nearer than 0.5 m: as 0.5 m
+    return tilt + a.astype(np.float32)[sector] + b.astype(np.float32)[sector] * inverse
+
+
+def _between_centres(place: np.ndarray):
+    """The two sector centres either side of each place and the weight of the second."""
+    t = place - np.float32(0.5)
+    below = np.floor(t)
+    weight = t - below
+    first = below.astype(np.int64) % TILT_SECTORS
+    return first, (first + 1) % TILT_SECTORS, weight
+
+
+def _on_circle(values, first, second, weight) -> np.ndarray:
+    """Linear interpolation between sector-centre `values`, periodic in azimuth."""
+    return values[first] + (values[second] - values[first]) * weight
+
+
+def _offset_by_inverse_range(altitude, elevation, ranges, sector):
+    """Per-sector (a, b) of the least-squares fit ``offset = a + b / range`` of the offsets
+    from the nearest ring (points already levelled, so offsets are within half a gap)."""
+    offset = elevation - altitude[nearest_ring(altitude, elevation)]
+    x = 1.0 / np.maximum(ranges.astype(np.float64), 0.5)
     n = np.bincount(sector, minlength=TILT_SECTORS).astype(np.float64)
     sx, sy = (np.bincount(sector, w, TILT_SECTORS) for w in (x, offset))
     sxx, sxy = (np.bincount(sector, w, TILT_SECTORS) for w in (x * x, x * offset))
@@ -220,4 +252,30 @@ def _offset_by_inverse_range(altitude, elevation, ranges, sector) -> np.ndarray:
     fit = (n >= MIN_SECTOR_POINTS) & (det > 1e-12 * np.maximum(n * sxx, 1e-300))
     b = np.where(fit, (n * sxy - sx * sy) / np.where(fit, det, 1.0), 0.0)
     a = np.where(fit, (sy - b * sx) / np.maximum(n, 1.0), 0.0)
-    return a[sector] + b[sector] * x
+    return a, b
+
+
+_RING_TABLES: dict[bytes, tuple[float, np.ndarray]] = {}
+RING_TABLE_STEP_DEG = 0.002  # the lookup's resolution: rows differ from exact nearest only
+# for points within a thousandth of a degree of the midpoint between two rings
+
+
+def nearest_ring(altitude_deg: np.ndarray, elevation_deg: np.ndarray) -> np.ndarray:
+    """(N,) int64 index of the ring nearest each elevation, by a lookup table.
+
+    :func:`lidarenh.sensor.beams.nearest_beam` by binary search costs more than the rest of
+    a scan's rows; a table of the nearest ring every `RING_TABLE_STEP_DEG` (built once per
+    ring set) answers in one gather.
+    """
+    altitude = np.asarray(altitude_deg, dtype=np.float64)
+    key = altitude.tobytes()
+    if key not in _RING_TABLES:
+        if len(_RING_TABLES) > 64:
+            _RING_TABLES.clear()
+        low = float(altitude.min()) - 5.0
+        centres = low + (np.arange(int((np.ptp(altitude) + 10.0) / RING_TABLE_STEP_DEG) + 1)
+                         + 0.5) * RING_TABLE_STEP_DEG
+        _RING_TABLES[key] = (low, nearest_beam(altitude, centres).astype(np.int16))
+    low, table = _RING_TABLES[key]
+    slot = ((np.asarray(elevation_deg) - low) * (1.0 / RING_TABLE_STEP_DEG)).astype(np.int64)
+    return table[np.clip(slot, 0, len(table) - 1)].astype(np.int64)

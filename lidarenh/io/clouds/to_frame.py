@@ -202,7 +202,8 @@ def unorganized_frame(
     ring_name = find_field(names, RING_FIELDS)
     ring = None if ring_name is None else flat[ring_name].astype(np.int64)
     # Every point stays in place (non-returns as NaN): the file order can say the rings.
-    points = np.where(keep[:, None], xyz, np.float32(np.nan)).astype(np.float64)
+    points = xyz
+    points[~keep] = np.nan  # xyz is this function's own copy
     proj = project_unorganized(points, ring=ring, rows=rows, columns=columns,
                                geometry=geometry, where=source or "cloud")
     point_index = proj.point_index
