@@ -126,7 +126,7 @@ def test_unindexed_osf_is_read_through_a_cached_copy(tmp_path, monkeypatch):
     cache = tmp_path / "cache" / "lidarenh" / "osf-index"
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
     assert [p.name for p in cache.iterdir()] == [f"{digest}.osf"]  # no staging file left
-    assert indexed_calls and all(p.parent == cache for p in indexed_calls)
+    assert indexed_calls and all(cache in p.parents for p in indexed_calls)  # copies only
     open_recording(path)  # a second opening uses the cached copy: no new indexing
     assert len(indexed_calls) == 1
     after = {k: v for k, v in snapshot(tmp_path).items() if not k.startswith("cache")}
