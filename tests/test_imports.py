@@ -35,7 +35,6 @@ IN_FLIGHT = {
     ("lidarenh.cli.upsample_clouds", "lidarenh.errors"),
     ("lidarenh.cli.upsample_clouds", "lidarenh.data.atomic"),
     ("lidarenh.cli.upsample_clouds", "lidarenh.io.upsampled"),
-    ("lidarenh.io.ouster.sdk", "lidarenh.io.ouster.osf_index"),
     ("lidarenh.nets.edge_sr", "lidarenh.sensor.upsampled"),
 }
 

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.errors import InputFileError, fail
+from lidarenh.io.ouster.osf_index import readable_osf
 from lidarenh.sensor.geometry import SensorGeometry
 
 
@@ -44,8 +45,6 @@ def open_frame_source(sdk, path: Path, metadata: Path | None):
     """A random-access, single-sensor ouster-sdk frame source for `path`; `path` is never
     written (a pcap is indexed in memory; an unindexed OSF is read through an indexed copy,
     see :mod:`lidarenh.io.ouster.osf_index`)."""
-    from lidarenh.io.ouster.osf_index import readable_osf
-
     pcap = path.suffix.lower() == ".pcap"
     options = {"meta": [str(metadata)]} if metadata is not None and pcap else {}
     try:
