@@ -18,8 +18,10 @@ Model (one 865 nm laser pulse per pixel, a photon-counting receiver):
   with the residual incidence dependence ``sqrt(cos i)`` and the signal's relative noise;
   retroreflectors map into 101-255. Integer, 0-255.
 * **Near-IR** (ambient light in the 865 nm band, measured at every pixel, return or not):
-  outdoors, the sun (Lambertian, no shadows) plus a diffuse sky term on surfaces, and a sky
-  radiance falling with elevation where the beam sees sky; indoors, dim lamps
+  outdoors, the sun (Lambertian) on surfaces that see it, nothing of it on surfaces in the
+  shade of another object (:func:`sun_shadow`: a ray from the hit point towards the sun),
+  plus a diffuse sky term on every surface, and a sky radiance falling with elevation where
+  the beam sees sky; indoors, dim lamps
   (inverse-square, cosine). Poisson photon noise plus Gaussian read noise. Integer counts.
 """
 
@@ -29,12 +31,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lidarenh.sim.primitives.raycast import cast_rays
+
 SIGNAL_GAIN = 30000.0  # photons from albedo 1 at 1 m, normal incidence
 S_MIN, S_SOFT = 3.0, 0.6  # detection threshold and softness, photons
 MIN_ALBEDO, MIN_COS = 0.03, 0.06
 RANGE_NOISE_M, RANGE_NOISE_PER_M, RANGE_NOISE_SNR = 0.005, 0.0004, 0.02
 READ_NOISE = 3.0  # near-IR read noise, counts
 MAX_RANGE_M = {"OS-0": 50.0, "OS-1": 120.0, "OS-2": 240.0}
+SHADOW_BIAS_M = 0.02  # shadow rays start this far off the surface, so it does not shade itself
 
 
 def max_range_for(model: str) -> float:
@@ -86,6 +91,7 @@ def render_channels(
     max_range: float,
     lighting: Lighting,
     rng: np.random.Generator,
+    shade: np.ndarray | None = None,
 ) -> Channels:
     """Apply the sensor model to ray hits.
 
@@ -96,6 +102,7 @@ def render_channels(
         max_range: rated range, metres.
         lighting: ambient light of the scene.
         rng: the sequence's random generator (noise).
+        shade: (H, W) bool, surfaces the sun does not reach (:func:`sun_shadow`); None: none.
     """
     hit = np.isfinite(hits.distance)
     r = np.where(hit, hits.distance + beam_origin_m, 1.0)
@@ -126,18 +133,52 @@ def render_channels(
     refl = np.where(retro, retro_value, diffuse) * rel
     reflectivity = np.where(detected, np.clip(np.round(refl), 0, 255), 0).astype(np.uint16)
 
-    ambient = _ambient(hits, directions, hit, lighting)
+    ambient = _ambient(hits, directions, hit, lighting, shade)
     counts = rng.poisson(ambient) + READ_NOISE * rng.standard_normal(hit.shape)
     near_ir = np.clip(np.round(counts), 0, 65535).astype(np.uint16)
     return Channels(range_mm, signal.astype(np.float32), reflectivity, near_ir)
 
 
-def _ambient(hits, directions: np.ndarray, hit: np.ndarray, light: Lighting) -> np.ndarray:
-    """Expected near-IR counts per pixel (before noise)."""
+class _EveryPrimitive:
+    """Culling that keeps every primitive (shadow rays start anywhere in the scene)."""
+
+    def window(self, center: np.ndarray, radius: float) -> tuple[slice, slice]:
+        return slice(None), slice(None)
+
+
+def sun_shadow(primitives: list, hits, lighting: Lighting) -> np.ndarray | None:
+    """Which hit surfaces face the sun but see it blocked by another object (shade).
+
+    Args:
+        primitives: the scene's primitives (as for cast_rays).
+        hits: the scan's :class:`~lidarenh.sim.primitives.raycast.Hits`.
+        lighting: the scene's light; indoors there is no sun and the answer is None.
+
+    Returns:
+        (H, W) bool, True in the shade; None indoors.
+    """
+    if not lighting.outdoor:
+        return None
+    sun = np.asarray(lighting.sun_direction, dtype=np.float64)
+    facing = np.isfinite(hits.distance) & (hits.normal @ sun > 0.0)
+    shade = np.zeros(hits.distance.shape, dtype=bool)
+    if facing.any():
+        origins = hits.point[facing] + SHADOW_BIAS_M * hits.normal[facing]  # (N, 3)
+        directions = np.ascontiguousarray(np.broadcast_to(sun, origins.shape))
+        towards_sun = cast_rays(primitives, origins[None], directions[None], _EveryPrimitive())
+        shade[facing] = np.isfinite(towards_sun.distance[0])
+    return shade
+
+
+def _ambient(hits, directions: np.ndarray, hit: np.ndarray, light: Lighting,
+             shade: np.ndarray | None = None) -> np.ndarray:
+    """Expected near-IR counts per pixel (before noise); `shade` removes the direct sun."""
     a = np.minimum(hits.albedo, 1.0)
     n = hits.normal
     if light.outdoor:
         sun = np.clip(n @ np.asarray(light.sun_direction), 0.0, None)
+        if shade is not None:
+            sun = np.where(shade, 0.0, sun)
         surface = a * (light.sun * sun + light.sky * (0.6 + 0.4 * n[..., 2]))
         elevation = np.clip(directions[..., 2], -1.0, 1.0)
         glow = np.clip(directions @ np.asarray(light.sun_direction), 0.0, None) ** 8

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lidarenh.sensor.geometry import SensorGeometry
-from lidarenh.sim.channels import max_range_for, render_channels
+from lidarenh.sim.channels import max_range_for, render_channels, sun_shadow
 from lidarenh.sim.primitives.raycast import Hits, ScanView, cast_rays
 from lidarenh.sim.scene import Scene
 
@@ -95,7 +95,9 @@ class ScanSimulator:
         g = self.geometry
         hits, directions, poses = self.hits(start_s)
         lighting = self.scene.lamps_near(poses[len(poses) // 2, :3, 3], self.max_range)
-        ch = render_channels(hits, directions, g.beam_origin_m, self.max_range, lighting, rng)
+        shade = sun_shadow(self.scene.primitives, hits, lighting)  # None indoors
+        ch = render_channels(hits, directions, g.beam_origin_m, self.max_range, lighting, rng,
+                             shade)
         range_m = ch.range_mm.astype(np.float64) / 1000.0
         return SimScan(
             range_mm=ch.range_mm,
