@@ -48,3 +48,17 @@ def test_other_value_errors_keep_their_traceback():
     with pytest.raises(ValueError, match="invalid literal"):
         with model_value_errors({"model": {"scale": 2}}):
             int("two")
+
+
+def test_bad_value_in_a_yaml_file_names_the_key(tmp_path, monkeypatch, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("model:\n  net:\n    init_args:\n      features: 30\n      groups: 4\n")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv("LIDARENH_DEBUG", raising=False)
+    argv = ["fit", "--config", TRAINER, "--config", SR, "--config", str(bad),
+            "--trainer.fast_dev_run=true"]
+    assert exit_status("train/sr.py", load_script("train/sr.py").cli_main, argv) == 2
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert last == ("train/sr.py: error: config key model.net.init_args.features (30): "
+                    "features (30) must be divisible by groups (4)")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml"]
