@@ -63,29 +63,15 @@ def evaluate_recording(
     enhancers = with_signal_channel(rec, enhancers)  # the recording's own signal image
     note_skipped(rec, enhancers, combos, prior_work)  # combinations that cannot run here
     gt_at = rec.pose_at if rec.ground_truth is not None else None
-    samples = sample_recording(  # kept points per (model, method), repeatability
-        rec.frames(),
-        enhancers,
-        combos,
-        prior_work,
-        sampling,
-        gt_at,
-        f"{rec.label} sample",
-        position,
-        rec.scans,
-    )
+    samples = sample_recording(rec.frames(), enhancers, combos, prior_work, sampling, gt_at,
+                               f"{rec.label} sample", position, rec.scans)  # kept points
     results = register_runs(samples.runs.values(), odometry)  # KISS-ICP per method
     results += register_baselines(rec, baselines, odometry, position)  # raw, voxel
     if out is not None:
         write_trajectories(out / safe_name(rec.label), samples.stamps_ns, results)  # TUM/KITTI
-    rows, plot = score_methods(  # evo APE/RPE, points, ms per frame
-        rec.label,
-        results,
-        samples.stamps_ns,
-        samples.raw_points,
-        rec.relative_ground_truth(samples.stamps_ns),
-        len(enhancers),
-    )
+    gt_rel = rec.relative_ground_truth(samples.stamps_ns)  # (N, 4, 4) from the first, or None
+    rows, plot = score_methods(rec.label, results, samples.stamps_ns, samples.raw_points,
+                               gt_rel, len(enhancers))  # evo APE/RPE, points, ms per frame
     return {
         "recording": rec.label,
         "path": spec.path,
