@@ -122,16 +122,59 @@ def estimate_geometry(
     """
     h, w = valid.shape
     notes: list[str] = []
-    shift = np.zeros(h, dtype=np.int64)
-    method = "point azimuths"
-    if not staggered:
-        if t is not None:
-            shift, method = stagger.pixel_shift_from_timestamps(t), "point times"
-        else:
-            method = "none (destaggered cloud without times: shift 0, azimuths absorb it)"
+    shift, method = _destaggered_shift(h, staggered, t)
     mcol = (np.arange(w)[None, :] - shift[:, None]) % w
+    frame = _model_frame(xyz, valid, mcol, notes)
+    fit = stagger.fit_beam_angles(xyz, valid, mcol, beam_to_lidar=frame.beam_to_lidar,
+                                  lidar_to_sensor=frame.lidar_to_sensor)
+    unseen = stagger.fill_unseen_beams(fit)
+    if unseen:
+        notes.append(f"{len(unseen)} beams had no returns in the first scan: their angles "
+                     "are interpolated from the others")
+    azimuth_shift = stagger.shift_from_azimuths(fit.beam_azimuth_deg, w)
+    if staggered:
+        shift, method = _staggered_shift(azimuth_shift, range_field, range_image, image_name,
+                                         notes)
+    geometry = SensorGeometry(
+        beam_altitude_deg=fit.beam_altitude_deg,
+        beam_azimuth_deg=fit.beam_azimuth_deg,
+        columns=w,
+        pixel_shift_by_row=shift,
+        beam_to_lidar=frame.beam_to_lidar,
+        lidar_to_sensor=frame.lidar_to_sensor,
+        frequency_hz=frequency_hz or _frequency_from_times(t, w) or 10.0,
+        model=frame.name,
+        source=f"estimated from the data (shift from {method}; model by beams and "
+               f"{frame.fov:.1f} deg field of view)",
+    )
+    return GeometryEstimate(geometry, staggered, method, azimuth_shift, fit.residual_columns, notes)
 
-    # Rough pass in the usual Ouster sensor frame -> field of view -> nominal model.
+
+@dataclass
+class _ModelFrame:
+    """The nominal model's beam origin and sensor frame the angles are fitted in."""
+
+    beam_to_lidar: np.ndarray
+    lidar_to_sensor: np.ndarray
+    name: str
+    fov: float
+
+
+def _destaggered_shift(h: int, staggered: bool, t: np.ndarray | None):
+    """(per-row shift, how it was found) before the angle fit: a destaggered cloud's from its
+    point times; a staggered cloud's columns are measurement columns (shift 0 for now)."""
+    if staggered:
+        return np.zeros(h, dtype=np.int64), "point azimuths"
+    if t is not None:
+        return stagger.pixel_shift_from_timestamps(t), "point times"
+    return (np.zeros(h, dtype=np.int64),
+            "none (destaggered cloud without times: shift 0, azimuths absorb it)")
+
+
+def _model_frame(xyz, valid, mcol, notes) -> _ModelFrame:
+    """Rough fit in the usual Ouster sensor frame -> field of view -> nominal model, whose
+    beam origin and lidar-to-sensor transform (height fitted to the data) the fit then uses."""
+    h, w = valid.shape
     ouster_frame = nominal_geometry("os1-128").lidar_to_sensor
     every = slice(None, None, 8)  # an eighth of the columns is plenty for a model choice
     rough = stagger.fit_beam_angles(xyz[:, every], valid[:, every], mcol[:, every],
@@ -139,49 +182,30 @@ def estimate_geometry(
     stagger.fill_unseen_beams(rough)
     fov = float(np.ptp(rough.beam_altitude_deg))
     model = choose_model(h, fov)
-    if model is not None:
-        nominal = nominal_geometry(model)
-        beam_to_lidar, lidar_to_sensor, name = (
-            nominal.beam_to_lidar, nominal.lidar_to_sensor, nominal.model
-        )
-        if abs(np.angle(np.exp(1j * np.deg2rad(rough.beam_azimuth_deg)).mean())) > np.pi / 2:
-            lidar_to_sensor = np.eye(4)  # points already in the lidar frame (azimuths ~180 off)
-            notes.append("the cloud is in the lidar frame (no lidar-to-sensor transform)")
-    else:
-        beam_to_lidar, lidar_to_sensor, name = np.eye(4), np.eye(4), f"{h}-beam lidar"
+    if model is None:
         notes.append(f"{h} beams over {fov:.1f} deg match no Ouster model: no beam offsets")
-    if model is not None:
-        lidar_to_sensor = _fit_height(xyz, valid, mcol, beam_to_lidar, lidar_to_sensor, notes)
-    fit = stagger.fit_beam_angles(
-        xyz, valid, mcol, beam_to_lidar=beam_to_lidar, lidar_to_sensor=lidar_to_sensor
-    )
-    unseen = stagger.fill_unseen_beams(fit)
-    if unseen:
-        notes.append(f"{len(unseen)} beams had no returns in the first scan: their angles "
-                     "are interpolated from the others")
-    azimuth_shift = stagger.shift_from_azimuths(fit.beam_azimuth_deg, w)
-    if staggered:
-        shift = azimuth_shift
-        if range_field is not None and range_image is not None:
-            from_image = stagger.pixel_shift_from_image(range_field, range_image)
-            if not np.array_equal(from_image % w, azimuth_shift % w):
-                notes.append(f"{image_name} and point azimuths disagree on the shift: "
-                             f"the image's is used")
-            shift, method = from_image, f"{image_name} vs range field"
-    rate = frequency_hz or _frequency_from_times(t, w) or 10.0
-    geometry = SensorGeometry(
-        beam_altitude_deg=fit.beam_altitude_deg,
-        beam_azimuth_deg=fit.beam_azimuth_deg,
-        columns=w,
-        pixel_shift_by_row=shift,
-        beam_to_lidar=beam_to_lidar,
-        lidar_to_sensor=lidar_to_sensor,
-        frequency_hz=rate,
-        model=name,
-        source=f"estimated from the data (shift from {method}; model by beams and "
-               f"{fov:.1f} deg field of view)",
-    )
-    return GeometryEstimate(geometry, staggered, method, azimuth_shift, fit.residual_columns, notes)
+        return _ModelFrame(np.eye(4), np.eye(4), f"{h}-beam lidar", fov)
+    nominal = nominal_geometry(model)
+    lidar_to_sensor = nominal.lidar_to_sensor
+    if abs(np.angle(np.exp(1j * np.deg2rad(rough.beam_azimuth_deg)).mean())) > np.pi / 2:
+        lidar_to_sensor = np.eye(4)  # points already in the lidar frame (azimuths ~180 off)
+        notes.append("the cloud is in the lidar frame (no lidar-to-sensor transform)")
+    lidar_to_sensor = _fit_height(xyz, valid, mcol, nominal.beam_to_lidar, lidar_to_sensor,
+                                  notes)
+    return _ModelFrame(nominal.beam_to_lidar, lidar_to_sensor, nominal.model, fov)
+
+
+def _staggered_shift(azimuth_shift, range_field, range_image, image_name, notes):
+    """A staggered cloud's shift: exactly from the driver's range image when there is one,
+    else the one the fitted azimuths imply."""
+    if range_field is None or range_image is None:
+        return azimuth_shift, "point azimuths"
+    w = range_image.shape[1]
+    from_image = stagger.pixel_shift_from_image(range_field, range_image)
+    if not np.array_equal(from_image % w, azimuth_shift % w):
+        notes.append(f"{image_name} and point azimuths disagree on the shift: the image's "
+                     "is used")
+    return from_image, f"{image_name} vs range field"
 
 
 def _fit_height(xyz, valid, mcol, beam_to_lidar, lidar_to_sensor, notes) -> np.ndarray:

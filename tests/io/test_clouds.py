@@ -10,7 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from lidarenh.errors import LidarEnhError
-from lidarenh.io.clouds.files import open_cloud_folder, read_cloud
+from lidarenh.io.clouds.files import read_cloud
+from lidarenh.io.clouds.folder import open_cloud_folder
 from lidarenh.io.clouds.lzf import (
     lzf_compress,
     lzf_decompress,

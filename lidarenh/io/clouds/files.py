@@ -1,9 +1,9 @@
-"""Single point-cloud files (.pcd, KITTI .bin, .ply) and folders of them.
+"""Single point-cloud files (.pcd, KITTI .bin, .ply).
 
 :func:`read_cloud` returns the file's points as a (N,) numpy structured array with the file's
 own field names (``x``, ``y``, ``z`` and whatever else it has, e.g. ``intensity``, ``ring``,
-``rgb``). :func:`open_cloud_folder` turns a folder of such files into a recording of lidar
-images (see :mod:`lidarenh.io.clouds.folder`).
+``rgb``). A folder of such files becomes a recording of lidar images in
+:mod:`lidarenh.io.clouds.folder`, which builds on this module (not the other way round).
 """
 
 from __future__ import annotations
@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.errors import LidarEnhError, fail
+from lidarenh.io.clouds.pcd import read_pcd
+from lidarenh.io.clouds.ply import read_ply
 
 CLOUD_SUFFIXES = (".pcd", ".bin", ".ply")
 KITTI_DTYPE = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("intensity", "<f4")])
@@ -39,12 +41,8 @@ def read_cloud(path: str | Path) -> np.ndarray:
         raise fail(path, "a point cloud file", "no such file")
     try:
         if suffix == ".pcd":
-            from lidarenh.io.clouds.pcd import read_pcd
-
             return read_pcd(path)
         if suffix == ".ply":
-            from lidarenh.io.clouds.ply import read_ply
-
             return read_ply(path)
         return read_kitti_bin(path)
     except OSError as exc:
@@ -71,18 +69,3 @@ def cloud_xyz(points: np.ndarray, where: str | Path = "cloud") -> np.ndarray:
             f"{where}: expected point fields x, y, z, found {', '.join(names) or 'no fields'}"
         )
     return np.stack([np.asarray(points[n], dtype=np.float64) for n in "xyz"], axis=-1)
-
-
-def open_cloud_folder(
-    path: str | Path,
-    *,
-    poses: str | Path | None = None,
-    rows: int | None = None,
-    columns: int | None = None,
-    **options,
-):
-    """Open a folder of point cloud files as a recording; see
-    :func:`lidarenh.io.clouds.folder.open_cloud_folder` for the options."""
-    from lidarenh.io.clouds.folder import open_cloud_folder as _open
-
-    return _open(path, poses=poses, rows=rows, columns=columns, **options)

@@ -101,45 +101,19 @@ def organized_frame(
         ``points`` is the source cloud, flattened, with its original fields (a view of the
         message's data, read-only when that is).
     """
-    h, w = geometry.H, geometry.W
-    if cloud.shape != (h, w):
-        raise LidarEnhError(
-            f"{source or 'cloud'}: expected an organized {h} x {w} cloud for this sensor, "
-            f"found {cloud.shape[0]} x {cloud.shape[1]}"
-        )
+    _check_organized(cloud, geometry, source)
     flat = np.ascontiguousarray(cloud).reshape(-1)  # a view unless rows were padded
-    names = cloud.dtype.names or ()
-    rows = np.arange(h)[:, None]
-    if staggered:
-        src = rows * w + geometry.measurement_columns()  # (H, W) source point of each pixel
-        flat_src = src.reshape(-1)
-
-        def field(name: str) -> np.ndarray:  # (H, W) destaggered values of one field
-            return flat[name][flat_src].reshape(h, w)
-    else:
-        src = rows * w + np.arange(w)[None, :]
-
-        def field(name: str) -> np.ndarray:
-            return flat[name].reshape(h, w)
-
-    missing = [n for n in "xyz" if n not in names]
-    if missing:
-        raise LidarEnhError(f"{source or 'cloud'}: expected a point cloud with x, y and z "
-                            f"fields, found fields {', '.join(names) or 'none'}")
-    xyz = np.empty((h, w, 3), dtype=np.float32)
-    for axis, name in enumerate("xyz"):
-        xyz[..., axis] = field(name)
-    rng = None
-    if "range" in names:
-        values = field("range")
-        rng = values * (1e-3 if values.dtype.kind in "iu" else 1.0)
+    src = organized_sources(geometry, staggered)
+    pixels = _PixelFields(flat, src, gather=staggered)
+    xyz = pixels.xyz()
+    rng = pixels.range_m()
     valid = returns_mask(xyz, rng)
     if rng is None:  # reported range = distance from the beam origin + origin offset
         rng = np.linalg.norm(xyz - geometry.ray_origins(), axis=-1) + geometry.beam_origin_m
     xyz[~valid] = 0.0
     channels = {
-        channel: None if name is None else field(name).astype(np.float32)
-        for channel, name in channel_fields(names).items()
+        channel: None if name is None else pixels.field(name).astype(np.float32)
+        for channel, name in channel_fields(flat.dtype.names or ()).items()
     }
     return LidarFrame(
         range=np.where(valid, rng, 0.0).astype(np.float32),
@@ -153,6 +127,54 @@ def organized_frame(
         points=flat,
         **channels,
     )
+
+
+def _check_organized(cloud: np.ndarray, geometry: SensorGeometry, source: str) -> None:
+    """Raise unless `cloud` is H x W for `geometry` and has x, y and z fields."""
+    h, w = geometry.H, geometry.W
+    where = source or "cloud"
+    if cloud.shape != (h, w):
+        raise LidarEnhError(f"{where}: expected an organized {h} x {w} cloud for this sensor, "
+                            f"found {cloud.shape[0]} x {cloud.shape[1]}")
+    names = cloud.dtype.names or ()
+    if any(n not in names for n in "xyz"):
+        raise LidarEnhError(f"{where}: expected a point cloud with x, y and z "
+                            f"fields, found fields {', '.join(names) or 'none'}")
+
+
+def organized_sources(geometry: SensorGeometry, staggered: bool) -> np.ndarray:
+    """(H, W) int64 index of the flat cloud point each destaggered pixel shows:
+    ``r*W + (c - shift[r]) % W`` for a staggered cloud, ``r*W + c`` for a destaggered one."""
+    rows = np.arange(geometry.H)[:, None] * geometry.W
+    if staggered:
+        return rows + geometry.measurement_columns()
+    return rows + np.arange(geometry.W)[None, :]
+
+
+class _PixelFields:
+    """Fields of a flat organized cloud as (H, W) destaggered images (pixel -> `src` point)."""
+
+    def __init__(self, flat: np.ndarray, src: np.ndarray, gather: bool):
+        # a destaggered cloud's pixels are its points in order: a reshape (a view), no gather
+        self.flat, self.src, self.shape, self.gather = flat, src, src.shape, gather
+
+    def field(self, name: str) -> np.ndarray:
+        values = self.flat[name]
+        return values[self.src] if self.gather else values.reshape(self.shape)
+
+    def xyz(self) -> np.ndarray:
+        """(H, W, 3) float32 metres."""
+        xyz = np.empty((*self.shape, 3), dtype=np.float32)
+        for axis, name in enumerate("xyz"):
+            xyz[..., axis] = self.field(name)
+        return xyz
+
+    def range_m(self) -> np.ndarray | None:
+        """(H, W) the cloud's `range` field in metres (integer fields are mm), or None."""
+        if "range" not in (self.flat.dtype.names or ()):
+            return None
+        values = self.field("range")
+        return values * (1e-3 if values.dtype.kind in "iu" else 1.0)
 
 
 def _organized_column_times(cloud: np.ndarray, geometry: SensorGeometry, staggered: bool):
