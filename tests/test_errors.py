@@ -38,10 +38,16 @@ def test_user_sentence_leaves_a_plain_error_alone():
     assert user_sentence(exc) == str(exc)
 
 
-def test_debug_env_reraises_with_traceback(monkeypatch):
+def test_debug_env_reraises_with_traceback(monkeypatch, capsys):
+    def run():
+        raise fail("scan.bag", "a ROS1 .bag file", "random bytes")
+
     monkeypatch.setenv("LIDARENH_DEBUG", "1")
     with pytest.raises(LidarEnhError, match="random bytes"):
-        exit_status("train/sr.py", iterate_in_worker)
+        exit_status("train/sr.py", run)
+    monkeypatch.setenv("LIDARENH_DEBUG", "0")  # 0 or empty: the sentence again
+    assert exit_status("train/sr.py", run) == 2
+    assert capsys.readouterr().err.count("\n") == 1
 
 
 def test_debug_env_reraises_in_lidarenh_cli(tmp_path, monkeypatch, capsys):
