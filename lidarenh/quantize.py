@@ -22,6 +22,7 @@ imports it only for an int8 export.
 from __future__ import annotations
 
 import math
+import re
 import shutil
 import tempfile
 from collections.abc import Callable, Iterator, Sequence
@@ -33,7 +34,8 @@ from onnxruntime.quantization import CalibrationDataReader, QuantFormat, QuantTy
 from onnxruntime.quantization.shape_inference import quant_pre_process
 
 from lidarenh.errors import ConfigError, LidarEnhError
-from lidarenh.io.frame import LidarFrame
+from lidarenh.io.frame import CHANNELS, LidarFrame
+from lidarenh.io.images import ImageFolder, parse_image_source
 from lidarenh.io.sources import open_recording
 from lidarenh.runtime import run_backend
 from lidarenh.sim import simulate_sequence
@@ -43,20 +45,24 @@ CALIBRATION_FRAMES = 8  # MinMax ranges settle within a few full 128 x 1024 scan
 MIN_PSNR_DB = 30.0  # int8 against float, normalised units: below this nothing is written
 
 
+
 @dataclass(frozen=True)
 class Int8Settings:
     """How ``lidarenh export --quantize int8`` quantizes (plain values, written to the card).
 
     Attributes:
-        calibrate_on: recording whose frames calibrate the activation ranges; None: the parity
-            recording, else the checkpoint's first readable training source, else simulated.
-        frames: how many calibration frames (evenly spread over the recording).
+        calibrate_on: recordings whose frames calibrate the activation ranges, each ``PATH``
+            or ``PATH:A-B`` (scans A..B only, e.g. a recording's training scans); several
+            when the model meets several sensors / signal scales (a range outside the
+            calibrated one is clipped). None: the parity recording, else the checkpoint's
+            first readable training source, else simulated scans.
+        frames: calibration frames per recording (evenly spread over its scans).
         quant_format: "qdq" or "qoperator".
         per_channel: per-output-channel weight scales.
         min_psnr_db: the least PSNR against the float model on the parity scan.
     """
 
-    calibrate_on: str | None = None
+    calibrate_on: tuple[str, ...] | None = None
     frames: int = CALIBRATION_FRAMES
     quant_format: str = "qdq"
     per_channel: bool = True
@@ -80,10 +86,14 @@ def quantize_export(model_path: Path, settings: Int8Settings,
         (parity, quantization): PSNR / MAE / max |diff| of the int8 graph against the float
         output, and the card's ``quantization`` entry (settings, calibration, sizes).
     """
-    source = settings.calibrate_on or check_on or first_readable_source(train_sources)
-    same = check_on is not None and str(source) == str(check_on)
-    frames, described = calibration_frames(source, settings.frames, scan if same else None)
-    inputs = calibration_inputs(frames, to_input)
+    sources = settings.calibrate_on or [check_on or first_readable_source(train_sources)]
+    inputs, described = [], []
+    for source in sources:
+        same = check_on is not None and str(source) == str(check_on)
+        frames, text = calibration_frames(source, settings.frames, scan if same else None)
+        inputs += calibration_inputs(frames, to_input)
+        described.append(text)
+    described = "; ".join(described)
     float_path = model_path.with_name("model_float.onnx")
     model_path.rename(float_path)
     try:
@@ -105,8 +115,9 @@ def quantize_export(model_path: Path, settings: Int8Settings,
 
 def calibration_frames(source: str | Path | None, count: int,
                        exclude: int | None = None) -> tuple[list[LidarFrame], str]:
-    """Up to `count` frames of `source`, evenly spread, skipping scan `exclude` (the parity
-    scan); `source` None: `count` simulated OS0-128 lab scans. Returns (frames, description)."""
+    """Up to `count` frames of `source` (``PATH`` or ``PATH:A-B``), evenly spread, skipping
+    scan `exclude` (the parity scan); `source` None: `count` simulated OS0-128 lab scans.
+    Returns (frames, description)."""
     if count < 1:
         raise ConfigError(f"calibration frames: expected at least 1, found {count}")
     if source is None:
@@ -119,10 +130,67 @@ def calibration_frames(source: str | Path | None, count: int,
             return frames, f"simulator lab-easy seed 1 scans 0-{count - 1}"
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
-    recording = open_recording(source)
-    pool = [i for i in range(len(recording)) if i != exclude] or list(range(len(recording)))
+    path, scans = _scan_range(str(source))
+    recording = open_calibration_source(path)
+    scans = scans or range(len(recording))
+    if not (0 <= scans[0] and scans[-1] < len(recording)):
+        raise ConfigError(f"{source}: expected scans within 0-{len(recording) - 1}")
+    pool = [i for i in scans if i != exclude] or list(scans)
     picked = sorted({pool[round(k)] for k in np.linspace(0, len(pool) - 1, min(count, len(pool)))})
     return [recording[i] for i in picked], f"{source} scans {','.join(map(str, picked))}"
+
+
+class ImageFrame:
+    """One image of a one-channel folder of lidar images (lidarenh.io.images), read the way
+    :func:`lidarenh.export.model_input` reads a LidarFrame: ``channel(name)``, ``valid``, and
+    the channel as an attribute (None for the others)."""
+
+    def __init__(self, image: np.ndarray, valid: np.ndarray, channel: str):
+        self.image, self.valid, self.name = image, valid, channel
+
+    def channel(self, name: str) -> np.ndarray:
+        if name != self.name:
+            raise LidarEnhError(f"calibration images: expected channel {name!r}, found "
+                                f"{self.name!r}")
+        return self.image
+
+    def __getattr__(self, name: str):
+        if name in CHANNELS:  # another channel: absent, as on a LidarFrame without it
+            return self.image if name == self.name else None
+        raise AttributeError(name)
+
+
+class ImageFrames:
+    """A one-channel image folder as a sequence of :class:`ImageFrame` (len, [i])."""
+
+    def __init__(self, folder: ImageFolder):
+        if len(folder.channels) != 1:
+            raise ConfigError(f"{folder.path}: expected one channel to calibrate on, found "
+                              f"{', '.join(folder.channels)}")
+        self.folder, self.name = folder, folder.channels[0]
+
+    def __len__(self) -> int:
+        return len(self.folder)
+
+    def __getitem__(self, index: int) -> ImageFrame:
+        return ImageFrame(*self.folder.image(index, self.name), self.name)
+
+
+def open_calibration_source(path: str):
+    """A recording, or a one-channel image folder (``DIR?channel=C&scale=S``) as frames."""
+    images = parse_image_source(path)
+    return open_recording(path) if images is None else ImageFrames(ImageFolder(images))
+
+
+def _scan_range(source: str) -> tuple[str, range | None]:
+    """``PATH:A-B`` -> (PATH, range(A, B + 1)); a plain path -> (path, None)."""
+    match = re.fullmatch(r"(.+):(\d+)-(\d+)", source)
+    if match is None or Path(source).exists():
+        return source, None
+    first, last = int(match[2]), int(match[3])
+    if last < first:
+        raise ConfigError(f"{source}: expected a scan range A-B with A <= B")
+    return match[1], range(first, last + 1)
 
 
 def first_readable_source(sources: Sequence | None) -> str | None:

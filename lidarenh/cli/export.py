@@ -28,10 +28,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--overwrite", action="store_true", help="replace an existing --out")
     parser.add_argument("--quantize", choices=("int8",), default=None,
                         help="int8 static quantization of the ONNX graph (onnxruntime)")
-    parser.add_argument("--calibrate-on", default=None, metavar="RECORDING",
-                        help="recording whose frames calibrate int8 activation ranges")
+    parser.add_argument("--calibrate-on", nargs="+", default=None, metavar="RECORDING",
+                        help="recordings (PATH or PATH:A-B, scans A..B) whose frames calibrate "
+                        "the int8 activation ranges; one per sensor / signal scale")
     parser.add_argument("--calibration-frames", type=int, default=8, metavar="N",
-                        help="calibration frames, evenly spread (default 8)")
+                        help="calibration frames per recording, evenly spread (default 8)")
     parser.add_argument("--quant-format", choices=("qdq", "qoperator"), default="qdq",
                         help="QDQ (default; faster on this CPU) or QOperator int8 graph")
     parser.add_argument("--min-psnr", type=float, default=30.0, metavar="DB",
@@ -65,5 +66,6 @@ def _int8(args: argparse.Namespace):
         return None
     from lidarenh.quantize import Int8Settings  # deferred: onnxruntime.quantization
 
-    return Int8Settings(calibrate_on=args.calibrate_on, frames=args.calibration_frames,
+    calibrate_on = tuple(args.calibrate_on) if args.calibrate_on else None
+    return Int8Settings(calibrate_on=calibrate_on, frames=args.calibration_frames,
                         quant_format=args.quant_format, min_psnr_db=args.min_psnr)

@@ -12,7 +12,7 @@ import pytest
 from lidarenh.errors import ConfigError, LidarEnhError
 from lidarenh.export import export_checkpoint, model_input
 from lidarenh.io.sources import open_recording
-from lidarenh.quantize import Int8Settings, int8_parity
+from lidarenh.quantize import Int8Settings, calibration_frames, int8_parity
 from lidarenh.runtime import load_exported, sha256_file
 from lidarenh.sampling.sampler import Sampler
 from tests.conftest import shared_path
@@ -107,3 +107,26 @@ def test_int8_needs_onnx(checkpoints, tmp_path):
     with pytest.raises(ConfigError, match="int8 quantization needs --format onnx"):
         export_checkpoint(checkpoints["sr"], "torchscript", tmp_path / "ts", int8=ONE_FRAME)
     assert not (tmp_path / "ts").exists()
+
+
+def test_calibration_frames_take_a_scan_range_and_skip_the_parity_scan():
+    lab = shared_path("bags/os0-128-lab-2scans")
+    frames, text = calibration_frames(f"{lab}:1-1", 8)
+    assert len(frames) == 1 and text.endswith("scans 1")
+    frames, text = calibration_frames(lab, 8, exclude=0)
+    assert len(frames) == 1 and text.endswith("scans 1")
+    with pytest.raises(ConfigError, match="expected scans within 0-1"):
+        calibration_frames(f"{lab}:0-5", 8)
+
+
+def test_a_one_channel_image_folder_calibrates_an_sr_model(float_exports):
+    """TIERS 8-bit signal PNGs: the frames make the same network input as scoring reads."""
+    tiers = shared_path("real/tiers-os0-128-signal-png")
+    frames, text = calibration_frames(f"{tiers}?channel=signal&scale=256:0-199", 3)
+    assert len(frames) == 3 and text.endswith("scans 0,100,199")
+    card = float_exports["sr"].card
+    x = model_input(frames[1], "sr", card)
+    image, valid = frames[1].channel("signal"), frames[1].valid
+    assert x.shape == (1, 1, *image.shape) and image.max() > 255  # sensor units, not 8 bit
+    assert (x[0, 0].numpy()[~valid] == 0).all() and (x[0, 0].numpy()[valid] > 0).any()
+    assert frames[1].range is None
