@@ -26,7 +26,7 @@ import numpy as np
 
 from lidarenh.sensor import stagger
 from lidarenh.sensor.geometry import SensorGeometry
-from lidarenh.sensor.models import FAMILIES, nominal_geometry
+from lidarenh.sensor.models import FAMILIES
 
 # Columns of a cloud whose beams lie further than this from their fitted azimuth (robust
 # spread, in columns) are not Ouster measurement columns.
@@ -135,11 +135,11 @@ def estimate_geometry(
     if staggered:
         shift, method = _staggered_shift(azimuth_shift, range_field, range_image, image_name,
                                          notes)
-    geometry = SensorGeometry(
-        beam_altitude_deg=fit.beam_altitude_deg,
-        beam_azimuth_deg=fit.beam_azimuth_deg,
-        columns=w,
-        pixel_shift_by_row=shift,
+    geometry = SensorGeometry.from_beams(
+        fit.beam_altitude_deg,
+        fit.beam_azimuth_deg,
+        w,
+        shift=shift,
         beam_to_lidar=frame.beam_to_lidar,
         lidar_to_sensor=frame.lidar_to_sensor,
         frequency_hz=frequency_hz or _frequency_from_times(t, w) or 10.0,
@@ -175,7 +175,7 @@ def _model_frame(xyz, valid, mcol, notes) -> _ModelFrame:
     """Rough fit in the usual Ouster sensor frame -> field of view -> nominal model, whose
     beam origin and lidar-to-sensor transform (height fitted to the data) the fit then uses."""
     h, w = valid.shape
-    ouster_frame = nominal_geometry("os1-128").lidar_to_sensor
+    ouster_frame = SensorGeometry.from_model("os1-128").lidar_to_sensor
     every = slice(None, None, 8)  # an eighth of the columns is plenty for a model choice
     rough = stagger.fit_beam_angles(xyz[:, every], valid[:, every], mcol[:, every],
                                     lidar_to_sensor=ouster_frame, columns=w)
@@ -185,7 +185,7 @@ def _model_frame(xyz, valid, mcol, notes) -> _ModelFrame:
     if model is None:
         notes.append(f"{h} beams over {fov:.1f} deg match no Ouster model: no beam offsets")
         return _ModelFrame(np.eye(4), np.eye(4), f"{h}-beam lidar", fov)
-    nominal = nominal_geometry(model)
+    nominal = SensorGeometry.from_model(model)
     lidar_to_sensor = nominal.lidar_to_sensor
     if abs(np.angle(np.exp(1j * np.deg2rad(rough.beam_azimuth_deg)).mean())) > np.pi / 2:
         lidar_to_sensor = np.eye(4)  # points already in the lidar frame (azimuths ~180 off)

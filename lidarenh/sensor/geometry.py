@@ -24,6 +24,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lidarenh.errors import LidarEnhError
+from lidarenh.sensor.models import nominal_fields
+from lidarenh.sensor.ouster_json import metadata_fields, shifts_from_azimuth
 
 
 @dataclass
@@ -238,24 +240,62 @@ class SensorGeometry:
 
     # --- constructors ----------------------------------------------------------------------
     @classmethod
+    def from_beams(
+        cls,
+        altitude_deg: np.ndarray,
+        azimuth_deg: np.ndarray | None,
+        columns: int,
+        *,
+        shift: np.ndarray | None = None,
+        beam_to_lidar: np.ndarray | None = None,
+        lidar_to_sensor: np.ndarray | None = None,
+        frequency_hz: float = 10.0,
+        model: str = "",
+        source: str = "",
+        column_window: tuple[int, int] | None = None,
+        rows_from: str = "",
+    ) -> SensorGeometry:
+        """The one way geometries are built from beam angles (metadata, model table, fits).
+
+        Args:
+            altitude_deg: (H,) beam elevations, degrees, row 0 = top.
+            azimuth_deg: (H,) beam azimuth offsets, degrees; None = zeros.
+            columns: W.
+            shift: (H,) destagger shift; None = the one that lines up beams pointing the same
+                way (:func:`lidarenh.sensor.ouster_json.shifts_from_azimuth`).
+            beam_to_lidar, lidar_to_sensor: (4, 4) metres; None = identity.
+        """
+        altitude = np.asarray(altitude_deg, dtype=np.float64).reshape(-1)
+        azimuth = np.zeros(len(altitude)) if azimuth_deg is None else azimuth_deg
+        return cls(
+            beam_altitude_deg=altitude,
+            beam_azimuth_deg=azimuth,
+            columns=columns,
+            pixel_shift_by_row=shifts_from_azimuth(azimuth, columns) if shift is None else shift,
+            beam_to_lidar=np.eye(4) if beam_to_lidar is None else beam_to_lidar,
+            lidar_to_sensor=np.eye(4) if lidar_to_sensor is None else lidar_to_sensor,
+            frequency_hz=frequency_hz,
+            model=model,
+            column_window=column_window,
+            source=source,
+            rows_from=rows_from,
+        )
+
+    @classmethod
     def from_metadata(cls, source: object) -> SensorGeometry:
         """Geometry from an Ouster metadata JSON (path, JSON text or parsed dict).
 
         Reads both the legacy flat format (firmware 2.x) and the current nested one
         (``sensor_info`` / ``beam_intrinsics`` / ``lidar_data_format``) without ouster-sdk.
         """
-        from lidarenh.sensor.metadata import parse_metadata
-
-        return parse_metadata(source)
+        return cls.from_beams(**metadata_fields(source))
 
     @classmethod
     def from_model(
         cls, name: str, columns: int = 1024, frequency_hz: float = 10.0
     ) -> SensorGeometry:
         """Nominal geometry of a built-in model, e.g. ``"os0-128"``, ``"OS-1-64"``, ``"os2-32"``."""
-        from lidarenh.sensor.models import nominal_geometry
-
-        return nominal_geometry(name, columns=columns, frequency_hz=frequency_hz)
+        return cls.from_beams(**nominal_fields(name, columns=columns, frequency_hz=frequency_hz))
 
     def to_dict(self) -> dict:
         """Plain-JSON description (for manifests and model cards)."""

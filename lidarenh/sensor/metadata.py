@@ -1,6 +1,7 @@
-"""Parse Ouster sensor metadata JSON without ouster-sdk.
+"""Parse Ouster sensor metadata JSON without ouster-sdk into a :class:`SensorGeometry`.
 
-Two layouts exist and both are read:
+Two layouts exist and both are read (:mod:`lidarenh.sensor.ouster_json`, which sits below
+the geometry and does the reading):
 
 * current, nested (firmware >= 2.4, ouster-sdk >= 0.8, OSF files, ouster-ros' ``/ouster/metadata``):
   ``beam_intrinsics``, ``lidar_intrinsics``, ``lidar_data_format``, ``config_params``,
@@ -18,140 +19,16 @@ point the same way), which is within a column of those on Gen1 units and right o
 
 from __future__ import annotations
 
-import json
-import re
-from pathlib import Path
-
-import numpy as np
-
-from lidarenh.errors import LidarEnhError, fail
 from lidarenh.sensor.geometry import SensorGeometry
-
-# ouster-sdk's defaults for fields old metadata lacks
-DEFAULT_LIDAR_TO_SENSOR_MM = [-1, 0, 0, 0, 0, -1, 0, 0, 0, 0, 1, 36.18, 0, 0, 0, 1]
-DEFAULT_BEAM_ORIGIN_MM = {"OS-0": 27.67, "OS-1": 15.806, "OS-2": 13.762}
-FALLBACK_BEAM_ORIGIN_MM = 12.163  # Gen1 OS-1, what ouster-sdk uses for an unknown product line
-
-
-def load_metadata_dict(source: object) -> tuple[dict, str]:
-    """Return (parsed JSON dict, a name for messages) from a path, JSON text or dict."""
-    if isinstance(source, dict):
-        return source, "metadata"
-    if isinstance(source, bytes):
-        source = source.decode("utf-8", errors="replace")
-    text, name = None, "metadata"
-    looks_like_json = isinstance(source, str) and source.lstrip().startswith("{")
-    if isinstance(source, Path) or (isinstance(source, str) and not looks_like_json):
-        path = Path(source)
-        name = str(path)
-        if not path.is_file():
-            raise fail(path, "an Ouster metadata JSON file", "no such file")
-        text = path.read_text(errors="replace")
-    elif isinstance(source, str):
-        text = source
-    else:
-        raise LidarEnhError(
-            f"expected Ouster metadata as a path, JSON text or dict, found {type(source).__name__}"
-        )
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise LidarEnhError(
-            f"{name}: expected Ouster metadata JSON, found invalid JSON "
-            f"({exc.msg} at line {exc.lineno})"
-        ) from None
-    if not isinstance(data, dict):
-        raise LidarEnhError(
-            f"{name}: expected a JSON object of Ouster metadata, found {type(data).__name__}"
-        )
-    return data, name
+from lidarenh.sensor.ouster_json import (  # noqa: F401 - this module's public names
+    DEFAULT_BEAM_ORIGIN_MM,
+    DEFAULT_LIDAR_TO_SENSOR_MM,
+    FALLBACK_BEAM_ORIGIN_MM,
+    load_metadata_dict,
+    shifts_from_azimuth,
+)
 
 
 def parse_metadata(source: object) -> SensorGeometry:
     """SensorGeometry from Ouster metadata; see :meth:`SensorGeometry.from_metadata`."""
-    data, where = load_metadata_dict(source)
-    if "beam_intrinsics" in data or "lidar_data_format" in data:
-        beams = data.get("beam_intrinsics", {})
-        fmt = data.get("lidar_data_format", {})
-        lidar = data.get("lidar_intrinsics", {})
-        info = data.get("sensor_info", {})
-        config = data.get("config_params", {})
-    else:  # legacy flat layout
-        beams = lidar = info = config = data
-        fmt = data.get("data_format", {})
-    try:
-        altitude = np.asarray(beams["beam_altitude_angles"], dtype=np.float64)
-        azimuth = np.asarray(beams["beam_azimuth_angles"], dtype=np.float64)
-    except KeyError as exc:
-        raise LidarEnhError(
-            f"{where}: expected Ouster metadata with {exc.args[0]}, found keys {sorted(data)[:8]}"
-        ) from None
-    except (TypeError, ValueError):
-        raise LidarEnhError(f"{where}: expected beam angles as lists of numbers") from None
-    columns, frequency = _columns_and_rate(config, fmt, where)
-    shift = fmt.get("pixel_shift_by_row")
-    if shift is None:
-        shift = shifts_from_azimuth(azimuth, columns)
-    model = str(info.get("prod_line", ""))
-    if "beam_to_lidar_transform" in beams:
-        beam_to_lidar = _mm_to_m(
-            _matrix(beams["beam_to_lidar_transform"], "beam_to_lidar_transform", where)
-        )
-    else:
-        beam_to_lidar = np.eye(4)
-        origin_mm = beams.get("lidar_origin_to_beam_origin_mm", _default_beam_origin_mm(model))
-        beam_to_lidar[0, 3] = float(origin_mm) * 1e-3
-    l2s = lidar.get("lidar_to_sensor_transform", DEFAULT_LIDAR_TO_SENSOR_MM)
-    window = fmt.get("column_window")
-    return SensorGeometry(
-        beam_altitude_deg=altitude,
-        beam_azimuth_deg=azimuth,
-        columns=columns,
-        pixel_shift_by_row=shift,
-        beam_to_lidar=beam_to_lidar,
-        lidar_to_sensor=_mm_to_m(_matrix(l2s, "lidar_to_sensor_transform", where)),
-        frequency_hz=frequency,
-        model=model,
-        column_window=(int(window[0]), int(window[1])) if window else None,
-        source=where,
-    )
-
-
-def shifts_from_azimuth(azimuth_deg: np.ndarray, columns: int) -> np.ndarray:
-    """(H,) int64 destagger shift that puts beams pointing the same way in one column.
-
-    Beam r fires at encoder angle minus azimuth[r], so it lags by azimuth[r] * W / 360 columns;
-    shifting rows by that amount (made non-negative) aligns them.
-    """
-    lag = np.asarray(azimuth_deg, dtype=np.float64) * columns / 360.0
-    return np.round(lag - lag.min()).astype(np.int64)
-
-
-def _columns_and_rate(config: dict, fmt: dict, where: str) -> tuple[int, float]:
-    """(columns per frame, rotation Hz) from the data format and/or ``lidar_mode``."""
-    mode = re.search(r"(\d+)x(\d+)", str(config.get("lidar_mode") or ""))
-    columns = fmt.get("columns_per_frame") or (int(mode.group(1)) if mode else None)
-    frequency = fmt.get("fps") or (int(mode.group(2)) if mode else 10)
-    if not columns:
-        raise LidarEnhError(
-            f"{where}: expected columns_per_frame or lidar_mode in the metadata, found neither"
-        )
-    return int(columns), float(frequency)
-
-
-def _default_beam_origin_mm(prod_line: str) -> float:
-    """ouster-sdk's beam-origin offset for a product line that metadata does not state."""
-    return DEFAULT_BEAM_ORIGIN_MM.get(prod_line[:4].upper(), FALLBACK_BEAM_ORIGIN_MM)
-
-
-def _matrix(values: object, name: str, where: str) -> np.ndarray:
-    m = np.asarray(values, dtype=np.float64).reshape(-1)
-    if m.size != 16:
-        raise LidarEnhError(f"{where}: expected {name} as 16 numbers, found {m.size}")
-    return m.reshape(4, 4)
-
-
-def _mm_to_m(t: np.ndarray) -> np.ndarray:
-    out = t.copy()
-    out[:3, 3] *= 1e-3
-    return out
+    return SensorGeometry.from_metadata(source)

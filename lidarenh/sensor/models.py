@@ -3,8 +3,11 @@
 Values are typical of Gen2 sensors as their metadata reports them: a uniform vertical field of
 view (OS0 90 deg, OS1 45 deg, OS2 22.5 deg), beam azimuth offsets repeating every four beams
 (about +/-4.2 and +/-1.4 deg on 128-beam units), the destagger shift that follows from them, the
-beam-origin offset of the family and the 36.18 mm lidar-to-sensor height. A real unit's
-metadata always wins over these.
+beam-origin offset of the family and Ouster's standard lidar-to-sensor transform, both from the
+metadata defaults of :mod:`lidarenh.sensor.ouster_json`. A real unit's metadata always wins.
+
+This module sits below :mod:`lidarenh.sensor.geometry`: :func:`nominal_fields` returns the
+keyword fields of ``SensorGeometry.from_beams``; ``SensorGeometry.from_model`` builds it.
 """
 
 from __future__ import annotations
@@ -14,8 +17,11 @@ import re
 import numpy as np
 
 from lidarenh.errors import LidarEnhError
-from lidarenh.sensor.geometry import SensorGeometry
-from lidarenh.sensor.metadata import DEFAULT_BEAM_ORIGIN_MM, shifts_from_azimuth
+from lidarenh.sensor.ouster_json import (
+    DEFAULT_BEAM_ORIGIN_MM,
+    beam_origin_transform,
+    default_lidar_to_sensor,
+)
 
 # family -> (vertical field of view in degrees, lidar origin to beam origin in mm); the beam
 # origins are the product-line defaults that metadata parsing also falls back to
@@ -42,8 +48,8 @@ def parse_model_name(name: str) -> tuple[str, int]:
     return f"os{m.group(1)}", int(m.group(2))
 
 
-def nominal_geometry(name: str, columns: int = 1024, frequency_hz: float = 10.0) -> SensorGeometry:
-    """Nominal :class:`SensorGeometry` of model `name` at `columns` x `frequency_hz`."""
+def nominal_fields(name: str, columns: int = 1024, frequency_hz: float = 10.0) -> dict:
+    """Fields (``SensorGeometry.from_beams`` keywords) of model `name` at the given mode."""
     family, beams = parse_model_name(name)
     if columns not in COLUMNS:
         raise LidarEnhError(f"sensor {name}: expected columns in {COLUMNS}, found {columns}")
@@ -53,21 +59,13 @@ def nominal_geometry(name: str, columns: int = 1024, frequency_hz: float = 10.0)
             f"found {frequency_hz} Hz"
         )
     fov, origin_mm = FAMILIES[family]
-    altitude = np.linspace(fov / 2, -fov / 2, beams)
-    azimuth = np.resize(np.asarray(AZIMUTH_PATTERN[beams]), beams)
-    shift = shifts_from_azimuth(azimuth, columns)
-    beam_to_lidar = np.eye(4)
-    beam_to_lidar[0, 3] = origin_mm * 1e-3
-    lidar_to_sensor = np.diag([-1.0, -1.0, 1.0, 1.0])
-    lidar_to_sensor[2, 3] = 0.03618
-    return SensorGeometry(
-        beam_altitude_deg=altitude,
-        beam_azimuth_deg=azimuth,
-        columns=columns,
-        pixel_shift_by_row=shift,
-        beam_to_lidar=beam_to_lidar,
-        lidar_to_sensor=lidar_to_sensor,
-        frequency_hz=frequency_hz,
-        model=f"OS-{family[2]}-{beams}",
-        source="model table",
-    )
+    return {
+        "altitude_deg": np.linspace(fov / 2, -fov / 2, beams),
+        "azimuth_deg": np.resize(np.asarray(AZIMUTH_PATTERN[beams]), beams),
+        "columns": columns,
+        "beam_to_lidar": beam_origin_transform(origin_mm),
+        "lidar_to_sensor": default_lidar_to_sensor(),
+        "frequency_hz": frequency_hz,
+        "model": f"OS-{family[2]}-{beams}",
+        "source": "model table",
+    }

@@ -82,16 +82,10 @@ def spherical_geometry(altitude_deg: np.ndarray, columns: int, source: str,
         azimuth_deg: (H,) per-ring azimuth phase, degrees; None = zeros.
         rows_from: how a point's row is found (:mod:`lidarenh.sensor.rings` method names).
     """
-    altitude_deg = np.asarray(altitude_deg, dtype=np.float64)
     h = len(altitude_deg)
-    return SensorGeometry(
-        beam_altitude_deg=altitude_deg,
-        beam_azimuth_deg=np.zeros(h) if azimuth_deg is None else azimuth_deg,
-        columns=columns,
-        pixel_shift_by_row=np.zeros(h, dtype=np.int64),
-        frequency_hz=frequency_hz,
-        model=model or f"spinning lidar, {h} beams",
-        source=source,
+    return SensorGeometry.from_beams(
+        altitude_deg, azimuth_deg, columns, shift=np.zeros(h, dtype=np.int64),
+        frequency_hz=frequency_hz, model=model or f"spinning lidar, {h} beams", source=source,
         rows_from=rows_from,
     )
 
