@@ -3,12 +3,21 @@
     python eval/bench_pipeline.py ../shared/data/ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap
     python eval/bench_pipeline.py /tmp/corridor --scans 30 --combo rng,sig --detector orb \
         [--sr ckpt_or_exported_folder ...] [--colorizer ckpt_or_exported_folder]
+    python eval/bench_pipeline.py outputs/sim/corridor20 --preset realtime \
+        --sr exported_fast_signal_sr [--colorizer exported_fast_colorizer]
 
 Stages (ms per frame, one thread, for torch and onnxruntime alike): preprocess (gamma /
-CLAHE), enhance (SR, colorization; only with models), detect, match (MNN), register (KISS-ICP
-on the sampled points, its voxelization off). Baselines measured in the same run on the same
-frames: KISS-ICP as shipped on all points (raw) and on the voxel sample (voxel). Printed as ms
-and as ratios to each.
+CLAHE of the native images), enhance (SR, colorization and the preprocessing of their outputs;
+only with models), detect, match (MNN against the previous frame, per image kind), register
+(KISS-ICP on the sampled points, its voxelization off). Baselines measured in the same run on
+the same frames: KISS-ICP as shipped on all points (raw) and on the voxel sample (voxel).
+Printed as ms and as ratios to each.
+
+``--preset realtime`` measures, in one run on one thread, KISS-ICP raw, the voxel baseline,
+rng_sig (native images, no model) and every built-in combination the given models can make;
+it prints the stage table of rng_sig and of the fastest combination that uses a model, and
+ends with the line ``realtime: comb_N enhance+detect+match+register X ms/frame, KISS-ICP raw
+Y ms/frame, ratio X/Y`` (X includes the native preprocessing).
 """
 
 from __future__ import annotations
@@ -17,124 +26,203 @@ import argparse
 import sys
 import time
 
+import numpy as np
 
-def main(argv: list[str] | None = None) -> int:
+STAGES = ("preprocess", "enhance", "detect", "match", "register")
+NATIVE = ("rng", "sig")
+REALTIME_MS = 100.0  # a 10 Hz sensor's frame period
+REALTIME_RATIO = 1.5  # the most a model comb may cost against KISS-ICP on every point
+
+
+def parse(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("recording")
     parser.add_argument("--scans", type=int, default=20)
     parser.add_argument("--combo", default="rng,sig", help="image kinds, comma-separated")
+    parser.add_argument("--preset", choices=("realtime",), default=None,
+                        help="realtime: rng_sig and every model combo, fastest one reported")
     parser.add_argument("--detector", default="orb")
     parser.add_argument("--max-keypoints", type=int, default=500)
     parser.add_argument("--weights", default=None)
     parser.add_argument("--sr", nargs="*", default=[])
     parser.add_argument("--colorizer", default=None)
     parser.add_argument("--signal-channel", default="signal")
-    args = parser.parse_args(argv)
+    return parser.parse_args(argv)
 
-    import numpy as np
-    import torch
 
+def load(args):
+    """(frames, enhancer, detector, combos to measure); LidarEnhError for bad input."""
     from lidarenh.errors import LidarEnhError
     from lidarenh.io.sources import open_recording
-    from lidarenh.odometry.kiss import run_kiss_icp
-    from lidarenh.odometry.pipeline import (
-        ModelSpec,
-        OdometrySettings,
-        SamplingSettings,
-        build_enhancer,
-        voxel_sample,
-    )
-    from lidarenh.sampling.combos import Combination
+    from lidarenh.odometry.pipeline import ModelSpec, SamplingSettings, build_enhancer
+    from lidarenh.sampling.combos import Combination, paper_combos
     from lidarenh.sampling.keypoints import make_detector
-    from lidarenh.sampling.matching import match_features
-    from lidarenh.sampling.sampler import native_pixels, pixel_point_indices, points_of
 
-    torch.set_num_threads(1)
-    try:
-        rec = open_recording(args.recording)
-        combo = Combination("bench", tuple(args.combo.split(",")))
-        sampling = SamplingSettings(
-            args.detector, args.max_keypoints, args.weights, signal_channel=args.signal_channel
-        )
-        enhancer = build_enhancer(ModelSpec("bench", args.sr, args.colorizer), sampling, threads=1)
-        detector = make_detector(
-            args.detector, max_keypoints=args.max_keypoints, weights=args.weights
-        )
-        n = min(len(rec), args.scans)
-        frames = [rec[i] for i in range(n)]
-        missing = set(combo.images) - enhancer.available(frames[0])
-        if missing:
+    rec = open_recording(args.recording)
+    sampling = SamplingSettings(
+        args.detector, args.max_keypoints, args.weights, signal_channel=args.signal_channel
+    )
+    enhancer = build_enhancer(ModelSpec("bench", args.sr, args.colorizer), sampling, threads=1)
+    detector = make_detector(args.detector, max_keypoints=args.max_keypoints, weights=args.weights)
+    frames = [rec[i] for i in range(min(len(rec), args.scans))]
+    can = enhancer.available(frames[0])
+    if args.preset == "realtime":
+        combos = [c for c in paper_combos() if set(c.images) <= can
+                  and (c.name == "rng_sig" or c.needs_sr or c.needs_colour)]
+        if not any(c.needs_sr or c.needs_colour for c in combos):
             raise LidarEnhError(
-                f"{args.recording}: combo {args.combo} needs {sorted(missing)}, "
-                "which this recording / these models cannot make"
+                f"{args.recording}: --preset realtime expected models (--sr / --colorizer) that "
+                f"make a combination's images, found images {sorted(can)} only"
             )
-    except LidarEnhError as exc:
-        print(f"bench_pipeline: error: {exc}", file=sys.stderr)
-        return 2
-    odo = OdometrySettings()
-    stage = dict.fromkeys(("preprocess", "enhance", "detect", "match"), 0.0)
-    sampled, raw, voxel, prev = [], [], [], {}
+        return frames, enhancer, detector, combos
+    combo = Combination("bench", tuple(args.combo.split(",")))
+    missing = set(combo.images) - can
+    if missing:
+        raise LidarEnhError(
+            f"{args.recording}: combo {args.combo} needs {sorted(missing)}, "
+            "which this recording / these models cannot make"
+        )
+    return frames, enhancer, detector, [combo]
+
+
+def image_pass(frames, enhancer, detector, kinds):
+    """Make, detect and track every image kind of every frame once.
+
+    Returns per frame a dict: ``seconds`` (image kind -> seconds to make it, Enhancer.seconds),
+    ``detect`` / ``match`` (kind -> seconds) and ``points`` (kind -> point indices kept).
+    """
+    from lidarenh.sampling.matching import match_features
+    from lidarenh.sampling.sampler import native_pixels, pixel_point_indices
+
+    enhancer(frames[0], kinds)  # warm-up: first-call allocations are not a frame's cost
+    prev, out = {}, []
     for frame in frames:
-        t0 = time.perf_counter()
-        base = enhancer(frame, [k for k in combo.images if k in ("rng", "sig")])
-        t1 = time.perf_counter()
-        if set(combo.images) <= set(base):
-            images, t2 = base, t1
-        else:  # the enhancer recomputes the base images: count only what comes on top
-            images = enhancer(frame, combo.images)
-            t2 = time.perf_counter() - (t1 - t0)
-        stage["preprocess"] += t1 - t0
-        stage["enhance"] += max(t2 - t1, 0.0)
-        idx = []
-        for kind in combo.images:
-            t3 = time.perf_counter()
+        images = enhancer(frame, kinds)
+        timing = {"seconds": dict(enhancer.seconds), "detect": {}, "match": {}, "points": {}}
+        for kind in kinds:
+            t0 = time.perf_counter()
             feats = detector({"image": images[kind]})
-            t4 = time.perf_counter()
+            t1 = time.perf_counter()
             if kind in prev:
-                pairs = match_features(prev[kind], feats)
-                kp = feats["keypoints"][pairs[:, 1]]
+                kp = feats["keypoints"][match_features(prev[kind], feats)[:, 1]]
             else:
                 kp = feats["keypoints"]
-            t5 = time.perf_counter()
-            stage["detect"] += t4 - t3
-            stage["match"] += t5 - t4
+            timing["detect"][kind] = t1 - t0
+            timing["match"][kind] = time.perf_counter() - t1
             prev[kind] = feats
             rows, cols = native_pixels(kp, images[kind].shape[:2], frame.shape)
-            idx.append(pixel_point_indices(frame, rows, cols))
-        sampled.append(points_of(frame, np.unique(np.concatenate(idx))))
-        all_idx = np.unique(frame.point_index[frame.point_index >= 0])
-        xyz, t = points_of(frame, all_idx)
+            timing["points"][kind] = pixel_point_indices(frame, rows, cols)
+        out.append(timing)
+    return out
+
+
+def images_needed(kinds) -> set[str]:
+    """`kinds` and the grey images they are made from (sig_2r_c -> sig_2r, sig_c -> sig)."""
+    from lidarenh.sampling.combos import IMAGE_KINDS
+
+    bases = {("rng" if IMAGE_KINDS[k][0] == "range" else "sig") + ("_2r" if IMAGE_KINDS[k][1]
+                                                                    else "") for k in kinds}
+    return set(kinds) | bases
+
+
+def combo_stages(frames, timings, combo, odo) -> tuple[dict, float]:
+    """(stage -> ms/frame with "total", mean sampled points per frame) of one combination:
+    each image it needs counted once, the native ones as preprocess, the rest as enhance."""
+    from lidarenh.sampling.sampler import points_of
+
+    stage = dict.fromkeys(STAGES[:-1], 0.0)
+    clouds = []
+    need = images_needed(combo.images)
+    for frame, timing in zip(frames, timings, strict=True):
+        seconds = timing["seconds"]
+        stage["preprocess"] += sum(seconds.get(k, 0.0) for k in need if k in NATIVE)
+        stage["enhance"] += sum(seconds.get(k, 0.0) for k in need if k not in NATIVE)
+        stage["detect"] += sum(timing["detect"][k] for k in combo.images)
+        stage["match"] += sum(timing["match"][k] for k in combo.images)
+        idx = np.unique(np.concatenate([timing["points"][k] for k in combo.images]))
+        clouds.append(points_of(frame, idx))
+    ms = {k: 1e3 * v / len(frames) for k, v in stage.items()}
+    ms["register"] = kiss_ms(clouds, odo, downsample=False)
+    ms["total"] = sum(ms.values())
+    return ms, float(np.mean([len(c[0]) for c in clouds]))
+
+
+def baselines(frames, odo) -> tuple[dict, dict]:
+    """({"raw", "voxel"} -> KISS-ICP ms/frame, the same -> mean points per frame)."""
+    from lidarenh.odometry.pipeline import voxel_sample
+    from lidarenh.sampling.sampler import points_of
+
+    raw, voxel = [], []
+    for frame in frames:
+        xyz, t = points_of(frame, np.unique(frame.point_index[frame.point_index >= 0]))
         raw.append((xyz, t))
         keep = voxel_sample(xyz, odo.voxel)
         voxel.append((xyz[keep], t[keep]))
+    ms = {"raw": kiss_ms(raw, odo, downsample=True), "voxel": kiss_ms(voxel, odo, False)}
+    count = {"raw": np.mean([len(c[0]) for c in raw]), "voxel": np.mean([len(c[0]) for c in voxel])}
+    return ms, count
 
-    def kiss_ms(clouds, downsample):
-        t = time.perf_counter()
-        run_kiss_icp(clouds, max_range=odo.max_range, voxel_size=odo.voxel, downsample=downsample,
-                     threads=odo.threads)
-        return 1e3 * (time.perf_counter() - t) / len(clouds)
 
-    register = kiss_ms(sampled, False)
-    raw_ms, voxel_ms = kiss_ms(raw, True), kiss_ms(voxel, False)
-    ms = {k: 1e3 * v / n for k, v in stage.items()} | {"register": register}
-    ms["total"] = sum(ms.values())
-    count = {
-        name: np.mean([len(c[0]) for c in clouds])
-        for name, clouds in (("sampled", sampled), ("voxel", voxel), ("raw", raw))
-    }
-    print(
-        f"{args.recording}: {n} frames, combo {args.combo}, detector {args.detector}; "
-        "points/frame: " + ", ".join(f"{k} {v:.0f}" for k, v in count.items())
-    )
-    print(
-        f"| stage | ms/frame | / KISS-ICP raw ({raw_ms:.1f} ms) "
-        f"| / KISS-ICP voxel ({voxel_ms:.1f} ms) |"
-    )
+def kiss_ms(clouds, odo, downsample: bool) -> float:
+    """KISS-ICP over `clouds` (one thread, as `odo` says), ms per frame."""
+    from lidarenh.odometry.kiss import run_kiss_icp
+
+    t = time.perf_counter()
+    run_kiss_icp(clouds, max_range=odo.max_range, voxel_size=odo.voxel, downsample=downsample,
+                 threads=odo.threads)
+    return 1e3 * (time.perf_counter() - t) / len(clouds)
+
+
+def print_table(name: str, ms: dict, base: dict) -> None:
+    raw_ms, voxel_ms = base["raw"], base["voxel"]
+    print(f"\n{name}:")
+    print(f"| stage | ms/frame | / KISS-ICP raw ({raw_ms:.1f} ms) "
+          f"| / KISS-ICP voxel ({voxel_ms:.1f} ms) |")
     print("|---|---|---|---|")
     for key, value in ms.items():
         print(f"| {key} | {value:.2f} | {value / raw_ms:.3f} | {value / voxel_ms:.3f} |")
     print(f"| KISS-ICP raw (as shipped) | {raw_ms:.2f} | 1.000 | {raw_ms / voxel_ms:.3f} |")
     print(f"| KISS-ICP voxel sample | {voxel_ms:.2f} | {voxel_ms / raw_ms:.3f} | 1.000 |")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(argv)
+    import torch
+
+    from lidarenh.errors import LidarEnhError
+    from lidarenh.odometry.pipeline import OdometrySettings
+
+    torch.set_num_threads(1)
+    try:
+        frames, enhancer, detector, combos = load(args)
+    except LidarEnhError as exc:
+        print(f"bench_pipeline: error: {exc}", file=sys.stderr)
+        return 2
+    odo = OdometrySettings(threads=1)
+    kinds = sorted({k for c in combos for k in c.images})
+    timings = image_pass(frames, enhancer, detector, kinds)
+    base_ms, count = baselines(frames, odo)
+    results = {c.name: combo_stages(frames, timings, c, odo) for c in combos}
+    h, w = frames[0].shape
+    print(f"{args.recording}: {len(frames)} frames {h}x{w}, detector {args.detector}, one "
+          "thread; points/frame: raw {raw:.0f}, voxel {voxel:.0f}".format(**count))
+    for c in combos:
+        ms, points = results[c.name]
+        print(f"  {c.name} ({','.join(c.images)}): total {ms['total']:.1f} ms/frame, "
+              f"{points:.0f} points/frame")
+    if args.preset != "realtime":
+        print_table(f"combo {args.combo}", results[combos[0].name][0], base_ms)
+        return 0
+    with_models = [c for c in combos if c.needs_sr or c.needs_colour]
+    fastest = min(with_models, key=lambda c: results[c.name][0]["total"])
+    print_table("rng_sig (no model)", results["rng_sig"][0], base_ms)
+    print_table(f"{fastest.name} (fastest with models)", results[fastest.name][0], base_ms)
+    total, raw = results[fastest.name][0]["total"], base_ms["raw"]
+    met = total <= REALTIME_MS and total / raw <= REALTIME_RATIO
+    print(f"\ntarget (<= {REALTIME_MS:.0f} ms/frame and <= {REALTIME_RATIO}x KISS-ICP raw): "
+          f"{'met' if met else 'NOT met'}")
+    print(f"realtime: {fastest.name} enhance+detect+match+register {total:.1f} ms/frame, "
+          f"KISS-ICP raw {raw:.1f} ms/frame, ratio {total / raw:.2f}")
     return 0
 
 
