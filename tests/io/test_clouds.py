@@ -422,8 +422,12 @@ def test_balm_still_scan_rows_are_one_ring_each(balm):
 
 @pytest.mark.slow
 def test_balm_every_scan_keeps_95_percent_median_97(balm):
-    shares = np.array([kept_share(frame) for frame in balm])
-    assert shares.min() >= 0.95 and np.median(shares) >= 0.97
+    shares, ordered = [], []
+    for frame in balm:
+        shares.append(kept_share(frame))
+        ordered.append(bool(np.all(np.diff(row_medians(frame, levelled=True)) < 0)))
+    assert min(shares) >= 0.95 and np.median(shares) >= 0.97
+    assert all(ordered)  # levelled rows in strict ring order on every scan
 
 
 def test_balm_info_says_2_hz_rows_and_points_kept(balm, capsys):
