@@ -10,7 +10,9 @@ for recordings without signal); the network predicts its chroma and
 - with ``--side-by-side``: ``<stem>_<scan>_panel.png``: input | prediction | target (the
   pseudo-colour target when the recording has near-IR and reflectivity, else input | prediction);
 
-plus ``colorize.json`` naming the checkpoint, spec and files.
+plus ``colorize.json`` naming the checkpoint, spec and files. The ``--out`` folder is built
+beside its name and swapped in when complete, replacing an earlier colorize output there (a
+folder of other files is refused); a killed run leaves the previous output as it was.
 """
 
 from __future__ import annotations
@@ -19,14 +21,19 @@ import argparse
 import json
 from pathlib import Path
 
+from lidarenh.data.atomic import AtomicOutput, check_replaceable
 from lidarenh.errors import ConfigError, fail
 from lidarenh.io.sources import open_recording
+
+MANIFEST = "colorize.json"  # marks a folder as a colorize output, which a rerun may replace
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("checkpoint", help="a colorization checkpoint (.ckpt) of train/colorize.py")
     parser.add_argument("input", help="a recording, or an SR output .npy / folder of .npy")
-    parser.add_argument("--out", required=True, help="output folder (created)")
+    parser.add_argument("--out", required=True,
+                        help="output folder (created; replaced whole when it holds an earlier "
+                             "colorize.json)")
     parser.add_argument("--scan", type=int, default=None, help="only this scan (0-based)")
     parser.add_argument("--side-by-side", action="store_true",
                         help="also write input | prediction | target panels")
@@ -62,62 +69,76 @@ def _images(args) -> list[tuple[str, dict]]:
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    # deferred: torch and kornia load when a checkpoint runs, not for --help
-    import torch
-
-    from lidarenh.checkpoint import load_checkpoint
-    from lidarenh.preprocess.colour import compose_rgb, pseudo_colour
-    from lidarenh.preprocess.paper import preprocess_signal
-    from lidarenh.training.colorize import colour_panel
+    from lidarenh.checkpoint import load_checkpoint  # deferred: torch, not for --help
 
     net, info, _ = load_checkpoint(args.checkpoint, expected_kind="colorize")
     spec = checkpoint_spec(info, args.checkpoint)
     images = _images(args)  # the input is checked before the output folder is made
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name, item in images:
-        target = None
-        if "frame" in item:
-            frame = item["frame"]
-            lum_name = spec.luminance if getattr(frame, spec.luminance) is not None \
-                else spec.fallback_luminance
-            if lum_name is None or getattr(frame, lum_name) is None:
-                frame.channel(spec.luminance)  # raises: names the file and the channels it has
-            valid = frame.valid
-            lum = preprocess_signal(frame.channel(lum_name), valid, p_thresh=spec.p_thresh,
-                                    gamma=spec.gamma)
-            if frame.near_ir is not None and frame.reflectivity is not None:
-                target = pseudo_colour(frame, spec)
-        else:
-            image = item["luminance"]
-            valid = image > 0
-            lum = preprocess_signal(image, valid, p_thresh=spec.p_thresh, gamma=spec.gamma)
-        x = torch.from_numpy(lum.astype(np.float32) / 255.0)[None, None]  # (1, 1, H, W)
-        mask = torch.from_numpy(valid)[None, None]
-        with torch.inference_mode():
-            chroma = net(x)
-        rgb = (compose_rgb(x, chroma) * mask)[0]  # (3, H, W)
-        _write_rgb(out / f"{name}_colour.png", rgb)
-        files = [f"{name}_colour.png"]
-        if args.side_by_side:
-            truth = target.chroma[None] if target is not None else None
-            panel = colour_panel(x, chroma, truth if truth is not None else chroma, mask)
-            if truth is None:
-                panel = panel[..., : 2 * x.shape[-1]]  # input | prediction only
-            _write_rgb(out / f"{name}_panel.png", panel)
-            files.append(f"{name}_panel.png")
-        written.extend(files)
-    (out / "colorize.json").write_text(json.dumps({
-        "checkpoint": str(Path(args.checkpoint).resolve()),
-        "input": str(Path(args.input).resolve()),
-        "spec": info.get("spec"),
-        "files": written,
-    }, indent=2))
+    check_replaceable(out, MANIFEST, "colorize output")
+    # the whole --out folder is built beside it and swapped in when complete: a killed run
+    # leaves the previous output as it was (lidarenh.data.atomic)
+    with AtomicOutput(out, overwrite=True, what="colorize output") as staged:
+        staged.mkdir()
+        written = []
+        for name, item in images:
+            written.extend(colour_image(net, spec, name, item, staged, args.side_by_side))
+        (staged / MANIFEST).write_text(json.dumps({
+            "checkpoint": str(Path(args.checkpoint).resolve()),
+            "input": str(Path(args.input).resolve()),
+            "spec": info.get("spec"),
+            "files": written,
+        }, indent=2))
     print(f"wrote {len(written)} colour image(s) to {out}")
     return 0
+
+
+def colour_image(net, spec, name: str, item: dict, out: Path, side_by_side: bool) -> list[str]:
+    """Colorize one scan or image (an item of :func:`_images`) into folder `out`.
+
+    Writes ``<name>_colour.png`` (8-bit sRGB, H x W, black = no return) and with
+    `side_by_side` ``<name>_panel.png``; returns their file names.
+    """
+    import numpy as np
+
+    # deferred: torch and kornia load when a checkpoint runs, not for --help
+    import torch
+
+    from lidarenh.preprocess.colour import compose_rgb, pseudo_colour
+    from lidarenh.preprocess.paper import preprocess_signal
+    from lidarenh.training.colorize import colour_panel
+
+    target = None
+    if "frame" in item:
+        frame = item["frame"]
+        lum_name = spec.luminance if getattr(frame, spec.luminance) is not None \
+            else spec.fallback_luminance
+        if lum_name is None or getattr(frame, lum_name) is None:
+            frame.channel(spec.luminance)  # raises: names the file and the channels it has
+        valid = frame.valid
+        lum = preprocess_signal(frame.channel(lum_name), valid, p_thresh=spec.p_thresh,
+                                gamma=spec.gamma)
+        if frame.near_ir is not None and frame.reflectivity is not None:
+            target = pseudo_colour(frame, spec)
+    else:
+        image = item["luminance"]
+        valid = image > 0
+        lum = preprocess_signal(image, valid, p_thresh=spec.p_thresh, gamma=spec.gamma)
+    x = torch.from_numpy(lum.astype(np.float32) / 255.0)[None, None]  # (1, 1, H, W)
+    mask = torch.from_numpy(valid)[None, None]
+    with torch.inference_mode():
+        chroma = net(x)
+    rgb = (compose_rgb(x, chroma) * mask)[0]  # (3, H, W)
+    _write_rgb(out / f"{name}_colour.png", rgb)
+    files = [f"{name}_colour.png"]
+    if side_by_side:
+        truth = target.chroma[None] if target is not None else None
+        panel = colour_panel(x, chroma, truth if truth is not None else chroma, mask)
+        if truth is None:
+            panel = panel[..., : 2 * x.shape[-1]]  # input | prediction only
+        _write_rgb(out / f"{name}_panel.png", panel)
+        files.append(f"{name}_panel.png")
+    return files
 
 
 def checkpoint_spec(info: dict, path: str):

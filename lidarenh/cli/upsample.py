@@ -11,6 +11,9 @@ context, seam-free), de-normalised and written as
   range image; 0 = no return), other channels in sensor units clipped to 0..65535;
 
 plus ``upsample.json`` saying which checkpoint, channel, scale and units produced them.
+The ``--out`` folder is built beside its name and swapped in when complete, replacing an
+earlier upsample output there (a folder of other files is refused); a killed run leaves the
+previous output as it was.
 
 ``--format pcd|npz|bag`` (range models) writes the super-resolved range as xyz points instead:
 new rows at interpolated beam elevations, new columns at interpolated azimuths, the sensor's
@@ -25,17 +28,21 @@ import argparse
 import json
 from pathlib import Path
 
+from lidarenh.data.atomic import AtomicOutput, check_replaceable
 from lidarenh.data.store import channel_valid
 from lidarenh.errors import ConfigError, fail
 from lidarenh.io.sources import open_recording
 
 RANGE_PNG_UNIT_M = 0.004  # metres per PNG count for range, like the Ouster range image
+MANIFEST = "upsample.json"  # marks a folder as an upsample output, which a rerun may replace
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("checkpoint", help="a super-resolution checkpoint (.ckpt) of train/sr.py")
     parser.add_argument("input", help="a recording open_recording reads (bag, pcap, osf, folder)")
-    parser.add_argument("--out", required=True, help="output folder (created)")
+    parser.add_argument("--out", required=True,
+                        help="output folder (created; replaced whole when it holds an earlier "
+                             "upsample.json)")
     parser.add_argument("--scan", type=int, default=None, help="only this scan (0-based)")
     parser.add_argument("--scale", type=int, default=None,
                         help="upsampling factor; must be one the checkpoint was trained for")
@@ -75,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
             f"{args.input}: expected a scan number in 0..{len(recording) - 1}, found {args.scan}"
         )
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    check_replaceable(out, MANIFEST, "upsample output")  # before any work
     stem = Path(args.input).name.split(".")[0]
     margin = DEFAULT_MARGIN if args.margin is None else args.margin
     multi = len(getattr(net, "scales", (scale,))) > 1  # a multi-scale net is told the factor
@@ -97,31 +104,42 @@ def run(args: argparse.Namespace) -> int:
         keep = valid.repeat_interleave(sy, 0).repeat_interleave(sx, 1)  # (sy H, sx W)
         return (norm.inverse(y[0, 0]).clamp_min(0) * keep).numpy().astype(np.float32)
 
-    if args.format != "npy":
-        from lidarenh.cli.upsample_clouds import write_clouds
+    # the whole --out folder is built beside it and swapped in when complete: a killed run
+    # leaves the previous output as it was (lidarenh.data.atomic)
+    with AtomicOutput(out, overwrite=True, what="upsample output") as staged:
+        staged.mkdir()
+        if args.format != "npy":
+            from lidarenh.cli.upsample_clouds import write_clouds
 
-        return write_clouds(args, recording, scans, super_resolve, (sy, sx), info)
-    written = []
-    for i in scans:
-        frame = recording[i]
-        sr = super_resolve(frame)
-        name = f"{stem}_{frame.index:05d}_{channel}_{tag}"
-        np.save(out / f"{name}.npy", sr)
-        write_png16(out / f"{name}.png", sr, channel)
-        written.append(name)
-    (out / "upsample.json").write_text(json.dumps({
+            return write_clouds(args, recording, scans, super_resolve, (sy, sx), info, staged)
+        written = []
+        for i in scans:
+            frame = recording[i]
+            sr = super_resolve(frame)
+            name = f"{stem}_{frame.index:05d}_{channel}_{tag}"
+            np.save(staged / f"{name}.npy", sr)
+            write_png16(staged / f"{name}.png", sr, channel)
+            written.append(name)
+        write_manifest(staged / MANIFEST, args, info, scale, (sy, sx), written)
+    print(f"wrote {len(written)} {tag} {channel} image(s) to {out}")
+    return 0
+
+
+def write_manifest(path: Path, args: argparse.Namespace, info: dict, scale: int,
+                   factors: tuple[int, int], written: list[str]) -> None:
+    """upsample.json of an image output: checkpoint, channel, scale, units, scan names."""
+    channel = info["channel"]
+    path.write_text(json.dumps({
         "checkpoint": str(Path(args.checkpoint).resolve()),
         "input": str(Path(args.input).resolve()),
         "channel": channel,
         "scale": scale,
-        "factors": [sy, sx],
+        "factors": list(factors),
         "normalization": info["normalization"],
         "npy_units": "metres" if channel == "range" else "sensor units",
         "png_units": f"{RANGE_PNG_UNIT_M} m" if channel == "range" else "sensor units",
         "scans": written,
     }, indent=2))
-    print(f"wrote {len(written)} {tag} {channel} image(s) to {out}")
-    return 0
 
 
 def check_tiling(args: argparse.Namespace) -> None:

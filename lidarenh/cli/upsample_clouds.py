@@ -3,8 +3,8 @@
 The part of :mod:`lidarenh.cli.upsample` that turns each super-resolved range image into xyz
 (lidarenh.sensor.upsampled) and writes it with lidarenh.io.upsampled:
 ``OUT/<stem>_range_<tag>_<format>/`` (a PCD folder, a folder of .npz files, or a ROS2 bag
-folder), built beside its final name and renamed onto it when complete, plus
-``OUT/upsample.json``.
+folder) plus ``OUT/upsample.json``, inside the OUT folder that lidarenh.cli.upsample builds
+beside its name and swaps in when complete.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ def write_clouds(
     super_resolve: Callable[[object], np.ndarray],
     factors: tuple[int, int],
     info: dict,
+    staged: Path,
 ) -> int:
     """Write the scans `scans` of `recording` in ``args.format``; returns the exit status 0.
 
@@ -34,6 +35,8 @@ def write_clouds(
         super_resolve: frame -> (sy H, sx W) float32 range in metres, 0 = no return.
         factors: (row, column) upsampling factors of the model.
         info: the checkpoint's ``"lidarenh"`` dict (degradation, normalization).
+        staged: where the ``args.out`` folder is being built (it is swapped onto
+            ``args.out`` after this returns; the paths reported name ``args.out``).
     """
     from lidarenh.data.atomic import AtomicOutput
     from lidarenh.io.upsampled import (
@@ -50,7 +53,7 @@ def write_clouds(
     degradation = info.get("degradation", "area")
     out = Path(args.out)
     stem = Path(args.input).name.split(".")[0]
-    final = out / f"{stem}_range_{tag}_{args.format}"
+    final = Path(staged) / f"{stem}_range_{tag}_{args.format}"
     truth = getattr(recording, "ground_truth", None)
     points, native_points = 0, 0
     scans = list(scans)
@@ -85,21 +88,22 @@ def write_clouds(
         finally:
             if writer is not None:
                 writer.__exit__(None, None, None)
-    (out / "upsample.json").write_text(json.dumps({
+    (Path(staged) / "upsample.json").write_text(json.dumps({
         "checkpoint": str(Path(args.checkpoint).resolve()),
         "input": str(Path(args.input).resolve()),
         "channel": "range",
         "factors": [sy, sx],
         "degradation": degradation,
         "format": args.format,
-        "output": str(final),
+        "output": str(out / final.name),
         "scans": scans,
         "points": points,
         "native_points": native_points,
         "ground_truth_poses": 0 if truth is None else len(truth),
     }, indent=2))
     ratio = points / max(native_points, 1)
-    print(f"wrote {len(scans)} {tag} range scan(s) as {args.format} to {final}: {points} points, "
+    print(f"wrote {len(scans)} {tag} range scan(s) as {args.format} to {out / final.name}: "
+          f"{points} points, "
           f"{ratio:.2f}x the {native_points} of the input")
     return 0
 

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.cli.info import add_source_arguments, open_from_args
+from lidarenh.data.atomic import AtomicOutput
 from lidarenh.errors import LidarEnhError
 from lidarenh.io.frame import CHANNELS, LidarFrame
 
@@ -46,8 +47,11 @@ def run(args: argparse.Namespace) -> int:
         raise LidarEnhError(f"{args.path}: expected a scan number in 0..{len(rec) - 1}, "
                             f"found {args.scan}")
     image = render_frame(rec[args.scan])
-    if not cv2.imwrite(str(out), image):
-        raise LidarEnhError(f"{out}: expected a writable .png path, found it cannot be written")
+    # written beside `out` and renamed onto it: a killed run leaves the previous PNG whole
+    with AtomicOutput(out, overwrite=True, what="PNG") as path:
+        if not cv2.imwrite(str(path), image):
+            raise LidarEnhError(f"{out}: expected a writable .png path, found it cannot be "
+                                "written")
     print(f"wrote {out} ({image.shape[1]} x {image.shape[0]}, scan {args.scan} of {len(rec)})")
     return 0
 

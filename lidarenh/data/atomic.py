@@ -80,6 +80,25 @@ def clean_stale(out: Path, keep_marker: str | None = None) -> None:
             remove(p)
 
 
+def check_replaceable(out: Path, marker: str, what: str) -> None:
+    """Raise ConfigError unless `out` is absent, an empty folder, or a folder holding `marker`.
+
+    For commands whose ``--out`` folder is replaced whole by each run (`marker`: the manifest
+    the command writes, e.g. ``upsample.json``): a rerun replaces its own output, never a file
+    or a folder of someone else's files that happens to be named.
+    """
+    out = Path(out)
+    clean_stale(out)  # an output left aside by a killed swap is put back first
+    if not (out.exists() or out.is_symlink()):
+        return
+    if not out.is_dir():
+        raise ConfigError(f"{out}: expected a folder for the {what}, found a file")
+    if (out / marker).is_file() or not any(out.iterdir()):
+        return
+    raise ConfigError(f"{out}: expected a new or empty folder or one holding a {marker} "
+                      f"(a previous {what}), found a folder of other files")
+
+
 def remove(path: Path) -> None:
     """Delete a file, link or folder tree; nothing when it is already gone."""
     path = Path(path)

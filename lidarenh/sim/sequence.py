@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import shutil
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
 
+from lidarenh.data.atomic import clean_stale, remove, staging_dir, swap_into_place
 from lidarenh.errors import ConfigError
 from lidarenh.io.bags.write import GT_NAME, LAYOUTS, BagWriter
 from lidarenh.io.trajectory import Trajectory, write_tum
@@ -53,6 +53,8 @@ def check_arguments(scene: str, scans: int, layout: str | None, out: Path, overw
         raise ConfigError(
             f"{out}: expected a folder name for the ROS2 ouster-ros layout, found a .bag file name"
         )
+    for p in (out, tum_path(out)):
+        clean_stale(p)  # leftovers of a killed run; an output it had moved aside comes back
     if not overwrite:
         for p in (out, tum_path(out)):
             if p.exists():
@@ -94,8 +96,9 @@ def simulate_sequence(
     Returns:
         `out`. Ground truth (sensor pose at each scan's first column) is in the bag on
         ``/vrpn_client_node/lidarenh_sim/pose`` and in the TUM file :func:`tum_path` (out).
-        Written to a temporary sibling first and renamed at the end, so an interrupted run
-        leaves nothing half-written at `out`.
+        Built in a ``NAME.tmp-<pid>-XXXX`` sibling and swapped in when complete
+        (lidarenh.data.atomic): a killed run leaves the previous `out` and TUM file as they
+        were, and the next run removes its leftovers.
     """
     out = Path(out)
     layout = layout_for(out, layout)
@@ -110,17 +113,17 @@ def simulate_sequence(
         frequency_hz=frequency_hz,
         workers=workers,
     )
-    staging = out.parent / f".{out.name}.partial"
-    if staging.exists():
-        shutil.rmtree(staging)
-    staging.mkdir(parents=True)
+    staging = staging_dir(out)  # NAME.tmp-<pid>-XXXX: the next run removes it after a kill
     try:
         bag, tum = staging / out.name, staging / tum_path(out).name
         write_sequence(stream, bag, tum, layout, geometry, scans, progress)
-        replace_outputs([(bag, out), (tum, tum_path(out))])
+        # each swap keeps the old output until the new one is whole; the bag goes last, so
+        # a bag at `out` (the training cache's test for a finished sequence) has its TUM file
+        swap_into_place(tum, tum_path(out))
+        swap_into_place(bag, out)
     finally:
         stream.close()  # stops the worker processes if writing failed or was interrupted
-        shutil.rmtree(staging, ignore_errors=True)
+        remove(staging)
     return out
 
 
@@ -144,13 +147,3 @@ def write_sequence(
             if progress is not None:
                 progress(i + 1, scans)
     write_tum(Trajectory(np.array(stamps), np.array(poses), GT_TOPIC), tum)
-
-
-def replace_outputs(moves: list[tuple[Path, Path]]) -> None:
-    """Rename each finished (source, destination), replacing a file or folder already there."""
-    for src, dst in moves:
-        if dst.is_dir():
-            shutil.rmtree(dst)
-        elif dst.exists():
-            dst.unlink()
-        src.rename(dst)
