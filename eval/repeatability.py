@@ -5,7 +5,8 @@
         --weights ../shared/weights/aliked-n16.pth --out results/repeatability
 
 Writes out/repeatability_detectors.md|csv (rows detector/image kind, columns recordings) and
-out/config.yaml. Options are the arguments of `evaluate_repeatability`.
+out/config.yaml, the folder built beside its name and swapped in when complete. Options are
+the arguments of `evaluate_repeatability`.
 """
 
 from __future__ import annotations
@@ -36,38 +37,31 @@ def evaluate_repeatability(
         models: ModelSpec sets for the enhanced kinds (default none: rng and sig only).
         weights: ALIKED weights file (needed for "aliked").
     """
-    import numpy as np
     import torch
-    import yaml
 
+    from lidarenh.data.atomic import check_replaceable
     from lidarenh.errors import LidarEnhError
     from lidarenh.io.sources import open_recording
     from lidarenh.odometry.pipeline import SamplingSettings, build_enhancer
     from lidarenh.odometry.repeatability import sequence_repeatability
-    from lidarenh.odometry.report import write_grid
     from lidarenh.sampling.combos import IMAGE_KINDS
     from lidarenh.sampling.keypoints import make_detector
 
     torch.set_num_threads(1)
+    check_replaceable(Path(out), "config.yaml", "repeatability results folder")  # before work
     specs = list(recordings)
     model_specs = list(models) if models else [ModelSpec()]
     sampling = SamplingSettings(signal_channel=signal_channel)
     enhancers = [(m.name, build_enhancer(m, sampling)) for m in model_specs]
-    out_dir = Path(out)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / "config.yaml").write_text(
-        yaml.safe_dump(
-            {
-                "recordings": [asdict(s) for s in specs],
-                "detectors": list(detectors),
-                "models": [asdict(m) for m in model_specs],
-                "max_keypoints": max_keypoints,
-                "weights": weights,
-                "threshold_px": threshold_px,
-                "signal_channel": signal_channel,
-            }
-        )
-    )
+    config = {
+        "recordings": [asdict(s) for s in specs],
+        "detectors": list(detectors),
+        "models": [asdict(m) for m in model_specs],
+        "max_keypoints": max_keypoints,
+        "weights": weights,
+        "threshold_px": threshold_px,
+        "signal_channel": signal_channel,
+    }
     table: dict[str, dict[str, float]] = {}
     for spec in specs:
         rec = open_recording(
@@ -95,17 +89,31 @@ def evaluate_repeatability(
                     + ", ".join(f"{k} {v:.3f}" for k, v in scores.items()),
                     flush=True,
                 )
-    labels = [s.label for s in specs]
-    grid = [(key, [row.get(label, float("nan")) for label in labels]) for key, row in table.items()]
-    text = write_grid(
-        out_dir, "repeatability_detectors",
-        f"{threshold_px:g} px repeatability (detector/model/image kind)",
-        "detector/model/image", labels, grid,
-        md_cell=lambda v: "-" if np.isnan(v) else f"{v:.3f}",
-        csv_cell=lambda v: v,
-    )
-    print(text)
+    print(write_results(Path(out), config, table, [s.label for s in specs]))
     return table
+
+
+def write_results(out: Path, config: dict, table: dict, labels: list[str]) -> str:
+    """out/config.yaml and out/repeatability_detectors.md|csv (rows detector/model/image kind,
+    columns recording `labels`), the folder built beside `out` and swapped in when complete
+    (a killed run leaves the previous results); returns the Markdown table."""
+    import numpy as np
+    import yaml
+
+    from lidarenh.data.atomic import AtomicOutput
+    from lidarenh.odometry.report import write_grid
+
+    grid = [(key, [row.get(label, float("nan")) for label in labels]) for key, row in table.items()]
+    with AtomicOutput(out, overwrite=True, what="repeatability results") as staged:
+        staged.mkdir()
+        (staged / "config.yaml").write_text(yaml.safe_dump(config))
+        return write_grid(
+            staged, "repeatability_detectors",
+            f"{config['threshold_px']:g} px repeatability (detector/model/image kind)",
+            "detector/model/image", labels, grid,
+            md_cell=lambda v: "-" if np.isnan(v) else f"{v:.3f}",
+            csv_cell=lambda v: v,
+        )
 
 
 def cli_main(args: list[str] | None = None) -> int:

@@ -18,6 +18,7 @@ from dataclasses import asdict
 from multiprocessing import get_context
 from pathlib import Path
 
+from lidarenh.data.atomic import AtomicOutput, check_replaceable
 from lidarenh.errors import ConfigError
 from lidarenh.io.frame import CHANNELS
 from lidarenh.odometry.detectors import detector_settings, evaluate_detectors
@@ -50,7 +51,9 @@ def evaluate_odometry(
 
     Args:
         recordings: recordings with (or without) ground truth.
-        out: results folder (created; existing files are overwritten).
+        out: results folder, built beside its name and swapped in when complete (a killed
+            run leaves the previous results); replaces an earlier results folder (one
+            holding config.yaml) whole; a folder of other files is refused.
         models: SR / colorization checkpoint sets; none = native images only.
         combos: names of built-in combinations, a mapping name -> image kinds or a YAML file
             of one (default: all built-in ones, lidarenh.sampling.combos).
@@ -92,12 +95,25 @@ def evaluate_odometry(
     # loaded here, so a checkpoint of the wrong kind stops the run (exit 2) before any work
     enhancers = [(model.name, build_enhancer(model, sampling, threads=1)) for model in models]
     out_dir = Path(out)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    _write_config(
-        out_dir, recordings, models, combo_list, baselines, prior_work, sampling, odometry, workers,
-        detectors,
-    )
-    rest = (combo_list, list(baselines), priors, samplings, odometry, out_dir)
+    check_replaceable(out_dir, "config.yaml", "odometry results folder")  # before any work
+    # the results folder is built beside `out` and swapped in when complete: a killed run
+    # leaves the previous results as they were (lidarenh.data.atomic)
+    with AtomicOutput(out_dir, overwrite=True, what="odometry results folder") as staged:
+        staged.mkdir()
+        _write_config(
+            staged, recordings, models, combo_list, baselines, prior_work, sampling, odometry,
+            workers, detectors, shown=out_dir,
+        )
+        rest = (combo_list, list(baselines), priors, samplings, odometry, staged)
+        results = _score_recordings(recordings, models, enhancers, rest, workers)
+        summary = write_results(results, staged)
+    print(f"results in {out_dir}")
+    return {**summary, "out": str(out_dir)}
+
+
+def _score_recordings(recordings, models, enhancers, rest: tuple, workers: int) -> list[dict]:
+    """evaluate_detectors on each recording, in `workers` processes when there are several;
+    `rest`: (combos, baselines, priors, samplings, odometry, folder written to)."""
     if workers > 1 and len(recordings) > 1:
         # networks with parametrizations (spectral norm) do not pickle: workers load the
         # checkpoints themselves from the model specs
@@ -105,12 +121,8 @@ def evaluate_odometry(
         with ProcessPoolExecutor(
             min(workers, len(recordings)), mp_context=get_context("spawn")
         ) as pool:
-            results = list(pool.map(_evaluate_one, args))
-    else:
-        results = [
-            evaluate_detectors(spec, enhancers, *rest, i) for i, spec in enumerate(recordings)
-        ]
-    return write_results(results, out_dir)
+            return list(pool.map(_evaluate_one, args))
+    return [evaluate_detectors(spec, enhancers, *rest, i) for i, spec in enumerate(recordings)]
 
 
 def _evaluate_one(args: tuple) -> dict:
@@ -153,19 +165,20 @@ def write_results(results: list[dict], out_dir: Path) -> dict:
     print("\n".join(texts))
     if notes:
         print("Notes:\n" + "\n".join(f"- {n}" for n in notes))
-    print(f"results in {out_dir}")
     return {"rows": rows, "notes": notes, "out": str(out_dir)}
 
 
 def _write_config(
     out_dir: Path, recordings, models, combos, baselines, prior_work, sampling, odometry, workers,
-    detectors=None,
+    detectors=None, shown: Path | None = None,
 ) -> None:
+    """out_dir/config.yaml: the resolved run; its ``out`` is `shown` (the final folder) when
+    out_dir is the staging folder being built."""
     import yaml
 
     config = {
         "recordings": [asdict(r) for r in recordings],
-        "out": str(out_dir),
+        "out": str(shown or out_dir),
         "models": [asdict(m) for m in models],
         "combos": {c.name: list(c.images) for c in combos},
         "baselines": list(baselines),

@@ -60,8 +60,9 @@ def test_ground_truth_that_does_not_overlap_the_scans_exits_2(tmp_path, capsys):
     pcap = shared_path(PCAP)
     tum = tmp_path / "late.tum"
     tum.write_text("".join(f"{1e9 + i} {i} 0 0 0 0 0 1\n" for i in range(3)))
-    rc = _cli()([f"--recordings=[{{path: {pcap}, ground_truth: {tum}}}]", f"--out={tmp_path}"])
-    assert rc == 2
+    out = tmp_path / "out"
+    rc = _cli()([f"--recordings=[{{path: {pcap}, ground_truth: {tum}}}]", f"--out={out}"])
+    assert rc == 2 and not out.exists()  # nothing half-written
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "error:" in err[0] and "Traceback" not in err[0]
 

@@ -15,6 +15,8 @@ import os
 import shutil
 from pathlib import Path
 
+from lidarenh.data.atomic import AtomicOutput
+
 INDEX_FOLDER = "osf-index"
 
 
@@ -41,14 +43,11 @@ def readable_osf(sdk, path: Path) -> Path:
     target = cache_folder() / f"{digest}.osf"
     if target.is_file():
         return target
-    target.parent.mkdir(parents=True, exist_ok=True)
-    staging = target.with_name(f".{digest}.{os.getpid()}.osf")
-    try:
+    # whole or absent: built beside `target` and renamed onto it; the next run removes what
+    # a killed one left (lidarenh.data.atomic)
+    with AtomicOutput(target, overwrite=True, what="indexed OSF copy") as staging:
         shutil.copyfile(path, staging)  # content only: a read-only mode is not copied
         sdk.open_source(str(staging), collate=False, sensor_idx=0, index=True).close()
-        os.replace(staging, target)  # whole or absent: a killed run leaves no half index
-    finally:
-        staging.unlink(missing_ok=True)
     return target
 
 
