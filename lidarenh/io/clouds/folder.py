@@ -94,15 +94,21 @@ class CloudFolderRecording:
         return self._fields
 
     def points_kept(self, scans: int = 3) -> str:
-        """Share of valid points on a pixel of their own, on scans spread over the folder."""
-        shares = []
+        """Share of valid points on a pixel of their own, on scans spread over the folder
+        (and of the distinct points, when some are exact copies of others)."""
+        shares, distinct = [], []
         for i in np.unique(np.linspace(0, len(self) - 1, min(scans, len(self))).round()):
             frame = self[int(i)]
             xyz = np.stack([frame.points[n] for n in "xyz"], axis=-1)
             valid = np.isfinite(xyz).all(axis=1) & (np.abs(xyz).sum(axis=1) > 0)
-            shares.append(100.0 * (frame.point_index >= 0).sum() / max(1, valid.sum()))
-        return (f"{min(shares):.1f}-{max(shares):.1f} % of the valid points on a pixel of "
+            kept = 100.0 * (frame.point_index >= 0).sum()
+            shares.append(kept / max(1, valid.sum()))
+            distinct.append(kept / max(1, len(np.unique(xyz[valid], axis=0))))
+        text = (f"{min(shares):.1f}-{max(shares):.1f} % of the valid points on a pixel of "
                 f"their own ({len(shares)} scans spread over the folder)")
+        if max(distinct) - max(shares) >= 0.05:  # nuScenes sweeps: ~10 % exact copies
+            text += f"; {min(distinct):.1f}-{max(distinct):.1f} % of the distinct points"
+        return text
 
     def describe(self) -> dict:
         """Facts for ``lidarenh info``."""
