@@ -20,6 +20,8 @@ import argparse
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 CITY = ROOT / ".." / "shared" / "data" / "bags" / "os1-128-city-3scans.bag"
 BALM = ROOT / ".." / "shared" / "data" / "real" / "balm-os0-64-70scans"
@@ -49,8 +51,6 @@ def lidarenh_frames(path: Path) -> int:
 
 def plain_pcd(path: Path):
     """A binary PCD read the plain numpy way: (N, 3) float32 xyz and (N,) intensity."""
-    import numpy as np
-
     blob = path.read_bytes()
     end = blob.index(b"DATA binary\n") + len(b"DATA binary\n")
     header = dict(line.split(" ", 1) for line in blob[:end].decode().splitlines()

@@ -21,10 +21,11 @@ For every scan of each recording (a folder of clouds, or anything `lidarenh info
 from __future__ import annotations
 
 import argparse
-import sys
 
 import numpy as np
 
+from lidarenh.errors import exit_status
+from lidarenh.io.sources import open_recording
 from lidarenh.sensor.rings import ELEVATION, scan_tilt_deg
 
 FAR_M = 5.0
@@ -81,8 +82,6 @@ def row_order(rows: np.ndarray, elevation: np.ndarray, count: int):
 
 def report(path: str, scans: int | None, columns: int | None) -> list[dict]:
     """Print one line per scan of the recording at `path`; returns the figures."""
-    from lidarenh.io.sources import open_recording
-
     options = {} if columns is None else {"columns": columns}
     rec = open_recording(path, **options)
     geo = rec.geometry
@@ -124,15 +123,12 @@ def main(argv: list[str] | None = None) -> int:
                         "recording (default: every scan)")
     parser.add_argument("--columns", type=int, default=None, help="image width override")
     args = parser.parse_args(argv)
-    from lidarenh.errors import LidarEnhError
+    return exit_status("projection_quality", _report_all, args)
 
-    try:
-        for path in args.recordings:
-            report(path, args.scans, args.columns)
-    except LidarEnhError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    return 0
+
+def _report_all(args: argparse.Namespace) -> None:
+    for path in args.recordings:
+        report(path, args.scans, args.columns)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,48 @@
+"""eval/projection_quality.py: per-scan rows, how found, points kept, ring order, spread and
+fill on real recordings; a recording it cannot open is one sentence and exit 2."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import pytest
+
+from tests.conftest import ROOT, shared_path
+
+
+def projection_quality():
+    spec = importlib.util.spec_from_file_location("projection_quality",
+                                                  ROOT / "eval" / "projection_quality.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.slow  # ~8 s on 2 shared cores: fits 12 KITTI scans of 120 k points
+def test_kitti_raw_lines_say_64_laser_rows_and_92_percent_kept(capsys):
+    module = projection_quality()
+    assert module.main([str(shared_path("spinning/kitti-raw-intensity")), "--scans", "2"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert "64 x 2048, rows from firing order, ring by ring" in lines[0]
+    scans = [line.split() for line in lines[2:4]]
+    assert [s[0] for s in scans] == ["0", "21"]
+    for s in scans:
+        assert s[1] == "64" and float(s[2]) >= 92.0 and s[4] == "yes"
+    assert lines[-1].startswith("summary: rows 64 (firing order, ring by ring)")
+
+
+def test_figures_of_one_frame_are_consistent():
+    from lidarenh.io.clouds.folder import open_cloud_folder
+
+    frame = open_cloud_folder(shared_path("spinning/hilti"))[29]
+    q = projection_quality().scan_quality(frame)
+    assert q["rows"] == 32 and q["ordered"] and q["level_ordered"]
+    assert q["gap_ratio"] > 0.9  # Hesai XT32: 1 deg apart, evenly
+    assert q["kept"] <= q["kept_distinct"] <= 100.0
+    assert 0.0 <= q["fill_min"] <= q["fill_median"] <= 1.0
+
+
+def test_a_missing_recording_is_one_sentence_and_exit_2(tmp_path, capsys):
+    assert projection_quality().main([str(tmp_path / "absent")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("projection_quality: error: ") and len(err.splitlines()) == 1
