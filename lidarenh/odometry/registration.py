@@ -129,7 +129,7 @@ def _baseline_clouds(
     read = 0.0  # decoding the recording is not the baseline's cost
     for i in progress(range(n), n, f"{recording.label} {which}", position):
         t = time.perf_counter()
-        frame = recording.source[i]
+        frame = recording.source[recording.start + i]
         t1 = time.perf_counter()
         cloud = baseline_cloud(frame, odometry, which)
         run.seconds += time.perf_counter() - t1

@@ -29,8 +29,9 @@ class OdometryRecording:
     spec: RecordingSpec
     source: object  # open_recording's result: len(), [i] -> LidarFrame, .ground_truth
     scans: int  # scans evaluated (spec.max_scans or all)
-    first: LidarFrame  # scan 0, for the channel and point-time checks
+    first: LidarFrame  # the first evaluated scan, for the channel and point-time checks
     notes: list[str] = field(default_factory=list)
+    start: int = 0  # index in `source` of the first evaluated scan (spec.first_scan)
 
     @property
     def label(self) -> str:
@@ -43,7 +44,7 @@ class OdometryRecording:
 
     def frames(self) -> Iterator[LidarFrame]:
         """The evaluated scans in order, decoded one at a time."""
-        return (self.source[i] for i in range(self.scans))
+        return (self.source[i] for i in range(self.start, self.start + self.scans))
 
     def pose_at(self, stamp_ns: int) -> np.ndarray:
         """Ground-truth pose (4, 4) at one scan stamp (the recording must have ground truth)."""
@@ -68,10 +69,15 @@ def open_for_odometry(spec: RecordingSpec, deskew: bool) -> OdometryRecording:
         gt_tolerance_s=spec.gt_tolerance_s,
         **spec.options,
     )
-    n = len(source) if spec.max_scans is None else min(len(source), spec.max_scans)
+    start = spec.first_scan
+    if not 0 <= start < len(source):
+        raise LidarEnhError(f"{spec.path}: expected first_scan in 0..{len(source) - 1}, "
+                            f"found {start}")
+    left = len(source) - start
+    n = left if spec.max_scans is None else min(left, spec.max_scans)
     if n < 2:
         raise LidarEnhError(f"{spec.path}: expected at least 2 scans for odometry, found {n}")
-    rec = OdometryRecording(spec, source, n, source[0])
+    rec = OdometryRecording(spec, source, n, source[start], start=start)
     if deskew and not has_point_times(rec.first):
         rec.notes.append(
             f"{rec.label}: the clouds carry no per-point time, so scans are not deskewed"
@@ -79,7 +85,8 @@ def open_for_odometry(spec: RecordingSpec, deskew: bool) -> OdometryRecording:
     if rec.ground_truth is None:
         rec.notes.append(f"{rec.label}: no ground truth, so odometry is reported without errors")
     else:
-        ground_truth_poses(source, spec, [rec.first.stamp_ns, source[n - 1].stamp_ns])
+        ground_truth_poses(source, spec, [rec.first.stamp_ns,
+                                           source[start + n - 1].stamp_ns])
     return rec
 
 

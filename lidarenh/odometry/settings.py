@@ -22,6 +22,8 @@ class RecordingSpec:
         name: column name in the tables (default: the file name).
         ground_truth: side file with poses (TUM, KITTI, ...) overriding the recording's own.
         max_scans: evaluate only the first scans (None = all).
+        first_scan: evaluate from this scan on (0 = the first), e.g. the scans a model held
+            out; ``max_scans`` then counts from here.
         gt_tolerance_s: largest gap between a scan stamp and the ground truth.
         signal_channel: frame channel used as the paper's signal image for this recording
             (None: ``sampling.signal_channel``), e.g. ``reflectivity`` for Ouster's
@@ -33,6 +35,7 @@ class RecordingSpec:
     name: str | None = None
     ground_truth: str | None = None
     max_scans: int | None = None
+    first_scan: int = 0
     gt_tolerance_s: float = 0.05
     signal_channel: str | None = None
     options: dict = field(default_factory=dict)
