@@ -1,0 +1,31 @@
+"""The committed reference colorizer: weights-only, spec version 2 documented in it, the scans
+it never saw listed, and it beats the mean colour on one of them (the real city bag)."""
+
+from __future__ import annotations
+
+import torch
+
+from tests.conftest import ROOT, load_script, shared_path
+
+REFERENCE = ROOT / "checkpoints" / "reference" / "colorize.ckpt"
+
+
+def test_reference_is_weights_only_and_documents_its_spec():
+    assert REFERENCE.stat().st_size < 10 * 2**20
+    ckpt = torch.load(REFERENCE, map_location="cpu", weights_only=True)
+    assert set(ckpt) == {"state_dict", "lidarenh"}
+    info = ckpt["lidarenh"]
+    assert info["kind"] == "colorize" and info["spec"]["version"] == 2
+    assert "version 2" in info["spec_doc"] and "rank" in info["spec_doc"]
+    assert "os1-128-city-3scans.bag" in info["held_out"]
+    assert (ROOT / info["trained_by"]).is_file()
+
+
+def test_reference_beats_the_mean_colour_on_a_recording_it_never_saw(capsys):
+    script = load_script("eval/colorize_holdout.py")
+    city = shared_path("bags/os1-128-city-3scans.bag")
+    assert script.main([str(REFERENCE), f"{city}:2"]) == 0
+    row = next(line for line in capsys.readouterr().out.splitlines()
+               if line.startswith("os1-128-city-3scans.bag:2"))
+    l1, grey, mean = (float(v) for v in row.split()[2:5])
+    assert l1 < 0.95 * mean and mean > 25  # rank chroma: the mean colour is grey, ~30 Lab off
