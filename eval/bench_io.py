@@ -68,22 +68,24 @@ def bench_cloud_folder(folder: Path, repeat: int) -> None:
 
     rec = open_cloud_folder(folder)
     files = rec.files
-    plain = best_rate(lambda: sum(1 for f in files if plain_pcd(f)[0].size), repeat)
-    frames = best_rate(lambda: sum(1 for _ in rec), repeat)
     g = rec.geometry
     print(f"clouds: {folder.name}  scans: {len(rec)}  image: {g.H}x{g.W}  rows: {g.rows_from}")
-    print(f"plain numpy PCD read (xyz, intensity) : {plain:8.1f} scans/s")
-    print(f"lidarenh LidarFrames (folder open)    : {frames:8.1f} frames/s  "
-          f"time ratio {plain / frames:.2f} (limit 3)")
+    # wall time, and CPU time (on a shared machine a long loop is preempted more often)
+    for clock, name in ((time.perf_counter, "wall"), (time.process_time, "cpu")):
+        plain = best_rate(lambda: sum(1 for f in files if plain_pcd(f)[0].size), repeat, clock)
+        frames = best_rate(lambda: sum(1 for _ in rec), repeat, clock)
+        print(f"plain numpy PCD read (xyz, intensity), {name:4s} : {plain:8.1f} scans/s")
+        print(f"lidarenh LidarFrames (folder open), {name:4s}    : {frames:8.1f} frames/s  "
+              f"time ratio {plain / frames:.2f} (limit 3)")
 
 
-def best_rate(fn, repeat: int) -> float:
+def best_rate(fn, repeat: int, clock=time.perf_counter) -> float:
     """Frames per second of the fastest of `repeat` runs (least disturbed by other jobs)."""
     best = float("inf")
     for _ in range(repeat):
-        start = time.perf_counter()
+        start = clock()
         frames = fn()
-        best = min(best, time.perf_counter() - start)
+        best = min(best, clock() - start)
     return frames / best
 
 

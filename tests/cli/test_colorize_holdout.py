@@ -67,6 +67,7 @@ def test_no_scan_left_exits_2(script, signal_only, capsys):
     assert "near_ir" in err  # the BALM cloud has signal but no near-IR or reflectivity
 
 
+@pytest.mark.slow  # four full scans through two models, with panels
 def test_leave_one_out_scores_each_recording_with_its_model(script, signal_only, tmp_path,
                                                           capsys):
     v2 = _checkpoint(tmp_path / "v2.ckpt", asdict(SPECS["lab2"]))
