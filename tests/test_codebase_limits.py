@@ -12,10 +12,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 MAX_FUNCTION_LINES = 80
 MAX_MODULE_LINES = 400
-# TEMPORARY (issue 17): estimate_geometry is another engineer's to split; write_clouds is new
-# in parallel work this round. The lead removes each entry once its function is short.
+# TEMPORARY: write_clouds is new in parallel work this round. The lead removes the entry once
+# the function is short.
 ALLOWED_LONG = {
-    "lidarenh/sensor/estimate.py:estimate_geometry",
     "lidarenh/cli/upsample_clouds.py:write_clouds",
 }
 

@@ -18,13 +18,9 @@ PACKAGE = ROOT / "lidarenh"
 # third-party packages worth deferring: each costs a noticeable import or is optional
 HEAVY = {"torch", "torchvision", "lightning", "kornia", "cv2", "onnxruntime", "ouster",
          "rosbags", "kiss_icp", "evo", "matplotlib", "open3d"}
-# TEMPORARY (issue 17): the sensor/ and io/clouds/ splits are another engineer's part of the
-# issue (sensor.geometry <-> metadata/models, io.clouds.files <-> folder <-> kitti). The lead
-# removes these once that work is in.
-ALLOWED_MODULES = {
-    "lidarenh.sensor.geometry", "lidarenh.sensor.metadata", "lidarenh.sensor.models",
-    "lidarenh.io.clouds.files", "lidarenh.io.clouds.folder", "lidarenh.io.clouds.kitti",
-}
+# modules exempt from the cycle checks: none left (the sensor/ and io/clouds/ cycles of issue
+# 17 are broken: metadata reading in sensor.ouster_json, KITTI calib in io.clouds.kitti_calib)
+ALLOWED_MODULES: set[str] = set()
 # TEMPORARY: deferred imports in code written in parallel this round (not yet reviewed
 # against this check); (importing module, imported module). Their authors or the lead fix
 # and remove them.

@@ -33,6 +33,7 @@ import numpy as np
 
 from lidarenh.errors import LidarEnhError, fail
 from lidarenh.io.clouds.files import CLOUD_SUFFIXES, cloud_xyz, read_cloud
+from lidarenh.io.clouds.kitti_calib import read_camera_pose_folder
 from lidarenh.io.clouds.to_frame import (
     RING_FIELDS,
     TIME_FIELDS,
@@ -329,8 +330,6 @@ def _match_poses(pose_path: Path, stamps: np.ndarray, stamps_source: str, tolera
                  frequency_hz: float) -> tuple[Trajectory, np.ndarray]:
     """Ground truth for the scans and the (possibly updated) scan stamps."""
     if pose_path.is_dir() and (pose_path / "calib.txt").is_file():
-        from lidarenh.io.clouds.kitti import read_camera_pose_folder
-
         # KITTI-style camera poses: moved into the lidar frame with the calib's Tr.
         trajectory = read_camera_pose_folder(pose_path)
     else:
