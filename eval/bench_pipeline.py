@@ -11,7 +11,9 @@ CLAHE of the native images), enhance (SR, colorization and the preprocessing of 
 only with models), detect, match (MNN against the previous frame, per image kind), register
 (KISS-ICP on the sampled points, its voxelization off). Baselines measured in the same run on
 the same frames: KISS-ICP as shipped on all points (raw) and on the voxel sample (voxel).
-Printed as ms and as ratios to each.
+Printed as ms and as ratios to each, by the wall clock and by this process's CPU clock (on a
+shared machine the wall clock also counts the waits for other processes; the CPU clock is what
+the work itself costs).
 
 ``--preset realtime`` measures, in one run on one thread, KISS-ICP raw, the voxel baseline,
 rng_sig (native images, no model) and every built-in combination the given models can make;
@@ -88,8 +90,9 @@ def load(args):
 def image_pass(frames, enhancer, detector, kinds):
     """Make, detect and track every image kind of every frame once.
 
-    Returns per frame a dict: ``seconds`` (image kind -> seconds to make it, Enhancer.seconds),
-    ``detect`` / ``match`` (kind -> seconds) and ``points`` (kind -> point indices kept).
+    Returns per frame a dict: ``seconds`` (image kind -> (wall, CPU) seconds to make it, from
+    Enhancer.seconds / cpu_seconds), ``detect`` / ``match`` (kind -> (wall, CPU) seconds) and
+    ``points`` (kind -> point indices kept).
     """
     from lidarenh.sampling.matching import match_features
     from lidarenh.sampling.sampler import native_pixels, pixel_point_indices
@@ -98,17 +101,18 @@ def image_pass(frames, enhancer, detector, kinds):
     prev, out = {}, []
     for frame in frames:
         images = enhancer(frame, kinds)
-        timing = {"seconds": dict(enhancer.seconds), "detect": {}, "match": {}, "points": {}}
+        timing = {"seconds": {k: (v, enhancer.cpu_seconds[k]) for k, v in
+                              enhancer.seconds.items()}, "detect": {}, "match": {}, "points": {}}
         for kind in kinds:
-            t0 = time.perf_counter()
+            t0 = clocks()
             feats = detector({"image": images[kind]})
-            t1 = time.perf_counter()
+            t1 = clocks()
             if kind in prev:
                 kp = feats["keypoints"][match_features(prev[kind], feats)[:, 1]]
             else:
                 kp = feats["keypoints"]
-            timing["detect"][kind] = t1 - t0
-            timing["match"][kind] = time.perf_counter() - t1
+            timing["detect"][kind] = since(t0, t1)
+            timing["match"][kind] = since(t1)
             prev[kind] = feats
             rows, cols = native_pixels(kp, images[kind].shape[:2], frame.shape)
             timing["points"][kind] = pixel_point_indices(frame, rows, cols)
@@ -125,18 +129,30 @@ def images_needed(kinds) -> set[str]:
     return set(kinds) | bases
 
 
+def clocks() -> np.ndarray:
+    """(wall, this process's CPU) seconds now: on a shared machine the CPU clock is what the
+    work costs without its waits for other processes."""
+    return np.array([time.perf_counter(), time.process_time()])
+
+
+def since(start: np.ndarray, end: np.ndarray | None = None) -> np.ndarray:
+    """(wall, CPU) seconds from `start` to `end` (default: now)."""
+    return (clocks() if end is None else end) - start
+
+
 def combo_stages(frames, timings, combo, odo) -> tuple[dict, float]:
-    """(stage -> ms/frame with "total", mean sampled points per frame) of one combination:
-    each image it needs counted once, the native ones as preprocess, the rest as enhance."""
+    """(stage -> (wall, CPU) ms/frame with "total", mean sampled points per frame) of one
+    combination: each image it needs counted once, native ones as preprocess, the rest as
+    enhance."""
     from lidarenh.sampling.sampler import points_of
 
-    stage = dict.fromkeys(STAGES[:-1], 0.0)
+    stage = {k: np.zeros(2) for k in STAGES[:-1]}
     clouds = []
     need = images_needed(combo.images)
     for frame, timing in zip(frames, timings, strict=True):
         seconds = timing["seconds"]
-        stage["preprocess"] += sum(seconds.get(k, 0.0) for k in need if k in NATIVE)
-        stage["enhance"] += sum(seconds.get(k, 0.0) for k in need if k not in NATIVE)
+        stage["preprocess"] += sum((np.array(seconds[k]) for k in need if k in NATIVE), 0.0)
+        stage["enhance"] += sum((np.array(seconds[k]) for k in need if k not in NATIVE), 0.0)
         stage["detect"] += sum(timing["detect"][k] for k in combo.images)
         stage["match"] += sum(timing["match"][k] for k in combo.images)
         idx = np.unique(np.concatenate([timing["points"][k] for k in combo.images]))
@@ -163,26 +179,27 @@ def baselines(frames, odo) -> tuple[dict, dict]:
     return ms, count
 
 
-def kiss_ms(clouds, odo, downsample: bool) -> float:
-    """KISS-ICP over `clouds` (one thread, as `odo` says), ms per frame."""
+def kiss_ms(clouds, odo, downsample: bool) -> np.ndarray:
+    """KISS-ICP over `clouds` (one thread, as `odo` says), (wall, CPU) ms per frame."""
     from lidarenh.odometry.kiss import run_kiss_icp
 
-    t = time.perf_counter()
+    t = clocks()
     run_kiss_icp(clouds, max_range=odo.max_range, voxel_size=odo.voxel, downsample=downsample,
                  threads=odo.threads)
-    return 1e3 * (time.perf_counter() - t) / len(clouds)
+    return 1e3 * since(t) / len(clouds)
 
 
 def print_table(name: str, ms: dict, base: dict) -> None:
-    raw_ms, voxel_ms = base["raw"], base["voxel"]
+    """Stage table: wall ms, CPU ms, and each as a ratio to KISS-ICP raw / voxel."""
+    raw, voxel = base["raw"], base["voxel"]
     print(f"\n{name}:")
-    print(f"| stage | ms/frame | / KISS-ICP raw ({raw_ms:.1f} ms) "
-          f"| / KISS-ICP voxel ({voxel_ms:.1f} ms) |")
-    print("|---|---|---|---|")
-    for key, value in ms.items():
-        print(f"| {key} | {value:.2f} | {value / raw_ms:.3f} | {value / voxel_ms:.3f} |")
-    print(f"| KISS-ICP raw (as shipped) | {raw_ms:.2f} | 1.000 | {raw_ms / voxel_ms:.3f} |")
-    print(f"| KISS-ICP voxel sample | {voxel_ms:.2f} | {voxel_ms / raw_ms:.3f} | 1.000 |")
+    print(f"| stage | ms/frame | CPU ms/frame | / KISS-ICP raw ({raw[0]:.1f} ms, CPU "
+          f"{raw[1]:.1f}) | CPU / raw CPU | / KISS-ICP voxel ({voxel[0]:.1f} ms) |")
+    print("|---|---|---|---|---|---|")
+    rows = {**ms, "KISS-ICP raw (as shipped)": raw, "KISS-ICP voxel sample": voxel}
+    for key, (wall, cpu) in rows.items():
+        print(f"| {key} | {wall:.2f} | {cpu:.2f} | {wall / raw[0]:.3f} | {cpu / raw[1]:.3f} "
+              f"| {wall / voxel[0]:.3f} |")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -208,22 +225,31 @@ def main(argv: list[str] | None = None) -> int:
           "thread; points/frame: raw {raw:.0f}, voxel {voxel:.0f}".format(**count))
     for c in combos:
         ms, points = results[c.name]
-        print(f"  {c.name} ({','.join(c.images)}): total {ms['total']:.1f} ms/frame, "
-              f"{points:.0f} points/frame")
+        print(f"  {c.name} ({','.join(c.images)}): total {ms['total'][0]:.1f} ms/frame "
+              f"(CPU {ms['total'][1]:.1f}), {points:.0f} points/frame")
     if args.preset != "realtime":
         print_table(f"combo {args.combo}", results[combos[0].name][0], base_ms)
         return 0
+    report_realtime(combos, {name: ms for name, (ms, _) in results.items()}, base_ms)
+    return 0
+
+
+def report_realtime(combos, results: dict, base: dict) -> None:
+    """Tables of rng_sig and the fastest (wall clock) model combo, the target, the closing
+    ``realtime:`` line (wall clock, as the target is stated) and its CPU-clock twin."""
     with_models = [c for c in combos if c.needs_sr or c.needs_colour]
-    fastest = min(with_models, key=lambda c: results[c.name][0]["total"])
-    print_table("rng_sig (no model)", results["rng_sig"][0], base_ms)
-    print_table(f"{fastest.name} (fastest with models)", results[fastest.name][0], base_ms)
-    total, raw = results[fastest.name][0]["total"], base_ms["raw"]
+    fastest = min(with_models, key=lambda c: results[c.name]["total"][0])
+    print_table("rng_sig (no model)", results["rng_sig"], base)
+    print_table(f"{fastest.name} (fastest with models)", results[fastest.name], base)
+    (total, total_cpu), (raw, raw_cpu) = results[fastest.name]["total"], base["raw"]
     met = total <= REALTIME_MS and total / raw <= REALTIME_RATIO
+    met_cpu = total_cpu <= REALTIME_MS and total_cpu / raw_cpu <= REALTIME_RATIO
     print(f"\ntarget (<= {REALTIME_MS:.0f} ms/frame and <= {REALTIME_RATIO}x KISS-ICP raw): "
-          f"{'met' if met else 'NOT met'}")
+          f"{'met' if met else 'NOT met'} (wall clock), {'met' if met_cpu else 'NOT met'} (CPU)")
+    print(f"realtime (CPU time): {fastest.name} {total_cpu:.1f} ms/frame, KISS-ICP raw "
+          f"{raw_cpu:.1f} ms/frame, ratio {total_cpu / raw_cpu:.2f}")
     print(f"realtime: {fastest.name} enhance+detect+match+register {total:.1f} ms/frame, "
           f"KISS-ICP raw {raw:.1f} ms/frame, ratio {total / raw:.2f}")
-    return 0
 
 
 if __name__ == "__main__":

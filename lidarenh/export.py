@@ -46,7 +46,13 @@ from lidarenh.io.frame import LidarFrame
 from lidarenh.io.sources import open_recording
 from lidarenh.nets.colorizer import remove_spectral_norm
 from lidarenh.preprocess.normalize import normalize
-from lidarenh.runtime import CARD_FORMAT, MODEL_FILES, run_backend, sha256_file
+from lidarenh.runtime import (
+    CARD_FORMAT,
+    MODEL_FILES,
+    fastest_optimization,
+    run_backend,
+    sha256_file,
+)
 from lidarenh.sim import simulate_sequence
 
 if TYPE_CHECKING:
@@ -279,6 +285,9 @@ def export_checkpoint(
         card["parity"] = {**parity, "input": parity_source, "input_shape": list(x.shape)}
         if quantization is not None:
             card["quantization"] = quantization
+        if fmt == "onnx":  # the runtime opens the graph at the level measured fastest here
+            level, cpu_ms = fastest_optimization(model_path, x.numpy())
+            card["onnxruntime"] = {"graph_optimization": level, "cpu_ms_one_thread": cpu_ms}
         (staging / "model.json").write_text(json.dumps(card, indent=2) + "\n")
     return ExportResult(out=out, card=card)
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import time
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +28,9 @@ from lidarenh.errors import fail
 
 CARD_FORMAT = "lidarenh-exported/1"
 MODEL_FILES = {"onnx": "model.onnx", "torchscript": "model.pt"}
+# onnxruntime graph optimisation levels a card may ask for ("all" adds the NCHWc layout
+# transforms: faster for wide layers, slower for the few-channel layers of a sensor-rate model)
+ORT_LEVELS = ("basic", "extended", "all")
 
 
 def sha256_file(path: Path) -> str:
@@ -84,10 +88,12 @@ class Backend:
     """One exported graph: ``(B, C, H, W) float32 -> float32`` numpy in, numpy out.
 
     `threads`: onnxruntime intra-op threads (None: its default, all cores); TorchScript uses
-    torch's global setting (``torch.set_num_threads``).
+    torch's global setting (``torch.set_num_threads``). `optimization`: onnxruntime graph
+    optimisation level, one of :data:`ORT_LEVELS` (the card's ``onnxruntime`` entry).
     """
 
-    def __init__(self, backend: str, path: Path, threads: int | None = None):
+    def __init__(self, backend: str, path: Path, threads: int | None = None,
+                 optimization: str = "all"):
         self.backend, self.path = backend, Path(path)
         try:
             if backend == "onnx":
@@ -97,6 +103,9 @@ class Backend:
                 options.log_severity_level = 3
                 if threads:
                     options.intra_op_num_threads = int(threads)
+                level = {"basic": "ORT_ENABLE_BASIC", "extended": "ORT_ENABLE_EXTENDED"}
+                options.graph_optimization_level = getattr(
+                    ort.GraphOptimizationLevel, level.get(optimization, "ORT_ENABLE_ALL"))
                 self._session = ort.InferenceSession(
                     str(path), options, providers=["CPUExecutionProvider"]
                 )
@@ -121,6 +130,23 @@ class Backend:
             return self._module(torch.from_numpy(x)).numpy()
 
 
+def fastest_optimization(path: Path, x: np.ndarray, repeat: int = 2) -> tuple[str, dict]:
+    """The onnxruntime optimisation level ("extended" or "all") that runs the ONNX graph at
+    `path` fastest on `x` with one thread (best of `repeat` after a warm-up, this process's CPU
+    clock, so other processes on a shared machine do not decide it), and the CPU ms of each."""
+    ms = {}
+    for level in ("extended", "all"):
+        graph = Backend("onnx", path, threads=1, optimization=level)
+        graph(x)
+        best = float("inf")
+        for _ in range(repeat):
+            t = time.process_time()
+            graph(x)
+            best = min(best, 1e3 * (time.process_time() - t))
+        ms[level] = round(best, 2)
+    return min(ms, key=ms.get), ms
+
+
 def run_backend(backend: str, path: Path, x: np.ndarray) -> np.ndarray:
     """Load `path` with `backend` and run it once on `x` (used by the export parity check)."""
     return Backend(backend, path)(x)
@@ -141,7 +167,11 @@ class ExportedModel:
                        f"{self.card['sha256'][:12]}...)", "a file with another checksum")
         self.kind: str = self.card["kind"]
         self.multiple = int(self.card.get("pad_multiple") or 1)
-        self.graph = Backend(self.card["backend"], model_path, threads)
+        level = (self.card.get("onnxruntime") or {}).get("graph_optimization", "all")
+        if level not in ORT_LEVELS:
+            raise fail(self.folder / "model.json", "an onnxruntime graph_optimization of "
+                       f"{', '.join(ORT_LEVELS)}", repr(level))
+        self.graph = Backend(self.card["backend"], model_path, threads, level)
         self._check_shapes(model_path)
 
     def _check_shapes(self, model_path: Path) -> None:

@@ -5,15 +5,15 @@
 #       --config configs/sr/sr_signal_reference.yaml --config configs/sr/fast_nano_x2_signal.yaml
 # Held-out quality next to the full model: eval/sr_quality.py on the BALM / TIERS test scans.
 trainer:
-  max_epochs: 6
+  max_epochs: 10
   max_time: "00:00:09:00"     # fits beside other training jobs on 2 shared cores
-  check_val_every_n_epoch: 6  # validate once, at the end
+  check_val_every_n_epoch: 10 # validate once, at the end
   logger:
     class_path: lightning.pytorch.loggers.TensorBoardLogger
     init_args:
       save_dir: checkpoints
       name: sr
-      version: fast_nano_x2_signal_e6
+      version: fast_nano_x2_signal_e10
 model:
   net:
     class_path: lidarenh.nets.fast_sr.FastSR
@@ -30,6 +30,6 @@ model:
   scheduler:
     class_path: torch.optim.lr_scheduler.CosineAnnealingLR
     init_args:
-      T_max: 6                # = trainer.max_epochs
+      T_max: 10               # = trainer.max_epochs
 data:
   num_workers: 0

@@ -113,6 +113,9 @@ class Enhancer:
     # image -> seconds the latest call spent making it (a base image: SR + preprocessing; a
     # colour image: the colorizer on its base); see cost()
     seconds: dict[str, float] = field(default_factory=dict, repr=False, compare=False)
+    # the same in this process's CPU seconds (time.process_time): on a shared machine, what
+    # the work costs without the waits for other processes (eval/bench_pipeline.py)
+    cpu_seconds: dict[str, float] = field(default_factory=dict, repr=False, compare=False)
 
     def available(self, frame: LidarFrame) -> set[str]:
         """Image kinds this enhancer can make for `frame`."""
@@ -144,12 +147,12 @@ class Enhancer:
         wanted = [k for k in kinds if k in can]
         raw = {"range": frame.range, "signal": getattr(frame, self.signal_channel)}
         out: dict[str, np.ndarray] = {}
-        self.seconds = {}
+        self.seconds, self.cpu_seconds = {}, {}
         for kind in sorted(wanted, key=lambda k: IMAGE_KINDS[k][1:]):  # base images first
             channel, sr, colour = IMAGE_KINDS[kind]
             base = _base(kind)
             if base not in out:
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 image, valid = raw[channel], frame.valid
                 if sr:
                     model = self.super_resolvers[channel]
@@ -157,10 +160,12 @@ class Enhancer:
                     valid = np.repeat(np.repeat(valid, model.scale, 0), model.scale, 1)
                 out[base] = self._prep(channel, image, valid)
                 self.seconds[base] = time.perf_counter() - t0
+                self.cpu_seconds[base] = time.process_time() - c0
             if colour:
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 out[kind] = self.colorizer(out[base])
                 self.seconds[kind] = time.perf_counter() - t0
+                self.cpu_seconds[kind] = time.process_time() - c0
         return {k: out[k] for k in wanted}
 
     def cost(self, kinds) -> float:

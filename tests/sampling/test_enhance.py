@@ -101,7 +101,8 @@ def test_cost_charges_a_method_only_for_the_images_it_uses(monkeypatch):
     import lidarenh.sampling.enhance as enhance
 
     clock = SimpleNamespace(now=0.0)
-    monkeypatch.setattr(enhance, "time", SimpleNamespace(perf_counter=lambda: clock.now))
+    monkeypatch.setattr(enhance, "time", SimpleNamespace(perf_counter=lambda: clock.now,
+                                                        process_time=lambda: clock.now))
 
     class SlowSR:
         scale, channel = 2, "signal"
