@@ -10,7 +10,10 @@ the NEAREST of the points that fall into it, and ``point_index[r, c]`` says whic
 
 The pixel of a point is, by construction, ``projection.geometry.project(point, rows=row)``
 with ``row`` its ring (:func:`point_rows`): for elevation rings that is the nearest beam,
-i.e. plain ``project(point)``. The geometry has zero stagger and identity transforms.
+i.e. plain ``project(point)``. A cloud kept firing by firing has its firings as columns
+instead (:func:`point_columns`, as a Velodyne driver organizes a scan): the azimuth of its
+near points, not seen from the sensor's origin, would send lasers of one firing far apart.
+The geometry has zero stagger and identity transforms.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from lidarenh.sensor.rings import (
     ORDER_METHODS,
     elevation_azimuth,
     elevation_rows,
+    firing_columns,
     ring_order,
     scan_tilt_deg,
 )
@@ -133,7 +137,10 @@ def fit_geometry(
         columns = estimate_columns(azimuths[0], picked[0])
     phase = ring_phases_deg(np.concatenate(azimuths), np.concatenate(picked), len(altitude),
                             columns)
-    return spherical_geometry(altitude, columns, f"rows from the {rows_from}", frequency_hz,
+    source = f"rows from the {rows_from}"
+    if rows_from == ring_methods.FIRING_BY_FIRING:
+        source += ", one column per firing"
+    return spherical_geometry(altitude, columns, source, frequency_hz,
                               azimuth_deg=phase, rows_from=rows_from)
 
 
@@ -309,7 +316,31 @@ def project_unorganized(
         geometry = fit_geometry(p64, ring=ring, rows=rows, columns=columns, where=where)
     row_of = point_rows(geometry, p64, returns, ring, where)
     beam, col, rng = geometry.project(p64[valid], rows=None if row_of is None else row_of[valid])
+    firing_col = point_columns(geometry, p64, returns)
+    if firing_col is not None:
+        col = firing_col[valid]
     return _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity)
+
+
+def point_columns(geometry: SensorGeometry, xyz: np.ndarray,
+                  valid: np.ndarray) -> np.ndarray | None:
+    """(N,) float64 column of each point when the columns are firings, else None (azimuth).
+
+    A cloud kept firing by firing (Velodyne drivers, the nuScenes sweeps) says more than the
+    azimuth: firing k of the scan is column ``c0 + k`` (``c0 - k`` for a counter-clockwise
+    sensor), as a Velodyne driver organizes a scan, with ``c0`` the circular mean over the
+    points farther than 2 m of their azimuth column minus their firing's step. Each laser of
+    a firing then has a pixel of its own even where the sweep holds exact copies of another
+    laser's point in the same firing (~10 % of a nuScenes sweep) or points seen from another
+    origin; a scan of up to W firings puts every point on a distinct pixel.
+
+    Args:
+        xyz: (N, 3) points in file order, metres (N a multiple of ``geometry.H``).
+        valid: (N,) bool returns.
+    """
+    if geometry.rows_from != ring_methods.FIRING_BY_FIRING or len(xyz) % geometry.H:
+        return None
+    return firing_columns(xyz, valid, geometry.H, geometry.W)
 
 
 def _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity) -> Projection:

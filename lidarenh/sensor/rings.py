@@ -147,6 +147,47 @@ def _ordered_rings(method, index, laser, count, elevation, n) -> RingOrder | Non
     return RingOrder(method, rows, count, altitude)
 
 
+# firing columns: the fit of column against firing uses points farther than this (near ones
+# are the most displaced by the sweep's motion and the cloud's origin) and ignores residuals
+# over this many columns (points far off their firing's azimuth)
+FIRING_FIT_MIN_M = 5.0
+FIRING_FIT_WINDOW = 30.0
+
+
+def firing_columns(xyz: np.ndarray, valid: np.ndarray, size: int, w: int) -> np.ndarray:
+    """(N,) float64 column (whole numbers in [0, w)) of each point of a cloud kept firing by
+    firing: ``rint(c0 + s k)`` for the point's firing k = index // `size`.
+
+    ``s`` (columns per firing, at least 1 in size, its sign the sense of turning) and ``c0``
+    are fitted to the azimuth columns of the points farther than `FIRING_FIT_MIN_M`: a
+    circular mean for ``c0``, then least squares on the residuals under `FIRING_FIT_WINDOW`
+    columns, three times. Firings are thus on distinct columns (up to w firings a scan).
+
+    Args:
+        xyz: (N, 3) points in file order, metres; valid: (N,) bool returns.
+        size: lasers per firing; w: image width.
+    """
+    firing = np.arange(len(xyz)) // size
+    far = np.flatnonzero(valid & (np.hypot(xyz[:, 0], xyz[:, 1]) > FIRING_FIT_MIN_M))
+    if far.size < 2:
+        far = np.flatnonzero(valid)
+    azimuth = np.arctan2(xyz[far, 1], xyz[far, 0])
+    column = np.mod(-azimuth * w / (2 * np.pi), w)
+    k = firing[far].astype(np.float64)
+    # columns per firing: +-1 to start with (azimuth falling: columns climb with firings)
+    slope = 1.0 if np.median(np.diff(np.unwrap(azimuth))) <= 0 else -1.0
+    for _ in range(3):
+        turn = np.exp(2j * np.pi * (column - slope * k) / w)
+        start = np.angle(turn.sum()) / (2 * np.pi) * w
+        residual = np.mod(column - start - slope * k + w / 2, w) - w / 2
+        near = np.abs(residual) < FIRING_FIT_WINDOW
+        if near.sum() > 10 and np.ptp(k[near]) > 0:
+            slope += np.polyfit(k[near], residual[near], 1)[0]
+    # at least a column a firing, so that no two firings share one
+    slope = np.copysign(max(abs(slope), 1.0), slope)
+    return np.mod(np.rint(start + slope * firing), w)
+
+
 # Elevation rows: the scan's own tilt, as an elevation offset that varies with azimuth.
 TILT_SECTORS = 32
 TILT_ITERATIONS = 2

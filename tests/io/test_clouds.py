@@ -19,7 +19,7 @@ from lidarenh.io.clouds.lzf import (
     lzf_decompress_vectorised,
 )
 from lidarenh.io.clouds.pcd import write_pcd
-from lidarenh.sensor.projection import point_rows
+from lidarenh.sensor.projection import point_columns, point_rows
 from lidarenh.sensor.rings import (
     ELEVATION,
     FIRING_BY_FIRING,
@@ -305,7 +305,8 @@ def cloud_rows(frame):
 
 def assert_exact_round_trip(frame):
     """Each kept pixel's point projects back to that pixel with the frame's geometry and the
-    rows found again from the cloud (ring field, firing order or levelled elevations)."""
+    rows found again from the cloud (ring field, firing order or levelled elevations); the
+    columns of a cloud kept firing by firing are its firings, found again from the cloud."""
     rows, cols = np.nonzero(frame.point_index >= 0)
     index = frame.point_index[rows, cols]
     assert len(np.unique(index)) == len(index)  # no point on two pixels
@@ -313,6 +314,11 @@ def assert_exact_round_trip(frame):
     found = cloud_rows(frame)
     r, c, rng = frame.geometry.project(xyz, rows=None if found is None else found[index])
     np.testing.assert_array_equal(r, rows)
+    cloud = np.stack([frame.points[n] for n in "xyz"], axis=-1).astype(np.float64)
+    returns = np.isfinite(cloud).all(axis=1) & (np.abs(cloud).sum(axis=1) > 0)
+    firing_col = point_columns(frame.geometry, cloud, returns)
+    if firing_col is not None:
+        c = firing_col[index]
     np.testing.assert_array_equal(np.rint(c).astype(np.int64) % frame.geometry.W, cols)
     np.testing.assert_array_equal(frame.xyz[rows, cols], xyz.astype(np.float32))
     np.testing.assert_allclose(frame.range[rows, cols], rng, rtol=1e-6)
@@ -463,8 +469,18 @@ def test_nuscenes_rows_are_its_32_lasers_firing_by_firing():
     # point i is laser i % 32, elevations climbing through the firing: row 31 - i % 32
     rows = cloud_rows(frame)
     np.testing.assert_array_equal(rows, 31 - np.arange(len(rows)) % 32)
-    # ~10 % of a sweep's points are exact copies of another: of the distinct ones >= 90 %
-    assert kept_share(frame, distinct=True) >= 0.90
+    # columns are firings: the points of a firing share a column, the next firing the next
+    # one, so the ~10 % exact copies of another laser's point in a firing keep pixels too
+    _, cols = np.nonzero(frame.point_index >= 0)
+    firing = frame.point_index[frame.point_index >= 0] // 32
+    assert len(np.unique(np.stack([firing, cols]), axis=1)[0]) == len(np.unique(firing))
+    assert kept_share(frame) >= 0.90
+
+
+@pytest.mark.slow
+def test_nuscenes_keeps_90_percent_of_all_points_on_every_scan():
+    shares = [kept_share(frame) for frame in open_cloud_folder(shared_path("spinning/nuscenes"))]
+    assert len(shares) == 39 and min(shares) >= 0.90
 
 
 def test_hilti_rows_are_its_32_rings():
