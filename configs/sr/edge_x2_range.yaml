@@ -1,9 +1,8 @@
 # 2x edge-keeping range SR (lidarenh.nets.edge_sr.EdgeSR): every output depth is a softmax-
-# weighted choice among the valid LR depths of a 3x3 window (plus a gated correction of at most
-# 1 % of the depth): no overshoot, holes never pull depths to 0, and L1 training makes it pick
-# one surface at an edge rather than a point in between.
+# weighted choice among the valid LR depths of a 3x3 window: no overshoot, holes never pull
+# depths to 0, and L1 training makes it pick one surface at an edge rather than a point between.
 # The reference model checkpoints/reference/sr-range-x2.ckpt is this run's last.ckpt, stripped
-# to weights (eval/strip_checkpoint.py). Stack after the trainer defaults:
+# to weights (train/reference_checkpoint.py). Stack after the trainer defaults:
 #   python train/sr.py fit --config configs/trainer/default.yaml --config configs/sr/edge_x2_range.yaml
 #
 # Scans this model NEVER trains on (data.holdout; the validation loader sees all three):
@@ -28,7 +27,9 @@ model:
     init_args:
       features: 32
       window: [3, 3]
-      residual: 0.01
+      residual: 0.0           # pure convex combination: the 1 % gated correction changed
+                              # nothing on the validation scan (MAE 0.3527 vs 0.3533 m) but
+                              # bent planes (simulated wall: 2.1 cm vs 1.2 cm off the plane)
       degradation: area       # = data.degradation: where new pixels sit (bilinear prior)
   optimizer:
     class_path: torch.optim.AdamW
