@@ -1,0 +1,36 @@
+# The price in accuracy of the sensor-rate models (issue 15): the same combinations with the
+# fast FastSR "nano" models and with the full reference models, on BALM's held-out scans 60-69,
+# simulated hall and corridor. ORB, one KISS-ICP thread.
+#   python eval/odometry.py --config configs/eval/fast_models.yaml
+# Inputs first (git-ignored outputs/):
+#   lidarenh simulate --scene hall --scans 20 --out outputs/sim/hall20
+#   lidarenh simulate --scene corridor --scans 20 --out outputs/sim/corridor20
+#   python train/sr.py fit --config configs/trainer/default.yaml \
+#       --config configs/sr/sr_signal_reference.yaml --config configs/sr/fast_nano_x2_signal.yaml \
+#       --model.net.init_args.blocks 1 --trainer.logger.init_args.version fast_nano1_x2_signal_e10
+#   python train/sr.py fit --config configs/trainer/default.yaml \
+#       --config configs/sr/edge_x2_range_carn.yaml --config configs/sr/fast_nano_x2_range.yaml
+#   lidarenh export checkpoints/sr/fast_nano1_x2_signal_e10/checkpoints/last.ckpt --format onnx \
+#       --out outputs/fast/nano1_signal
+#   lidarenh export checkpoints/sr/fast_nano_x2_range/checkpoints/last.ckpt --format onnx \
+#       --out outputs/fast/range_nano
+recordings:
+  - {path: ../shared/data/real/balm-os0-64-70scans, name: balm, first_scan: 60}
+  - {path: outputs/sim/hall20, name: hall}
+  - {path: outputs/sim/corridor20, name: corridor}
+out: results/odometry/fast_models
+combos: [rng_sig, comb_0, rng_rng2r]   # built-in ones by name (lidarenh/sampling/combos.py)
+baselines: [raw, voxel]
+prior_work: []
+models:
+  - {name: fast, sr: [outputs/fast/nano1_signal, outputs/fast/range_nano]}
+  - {name: full, sr: [checkpoints/reference/sr-signal-x2.ckpt, checkpoints/reference/sr-range-x2.ckpt]}
+sampling:
+  detector: orb
+  max_keypoints: 500
+  signal_channel: signal
+odometry:
+  max_range: 100.0
+  deskew: true
+  threads: 1
+workers: 1
