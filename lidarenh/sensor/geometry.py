@@ -232,11 +232,28 @@ class SensorGeometry:
         return bool(self._cache["plain"])
 
     def _project_known_rows(self, p: np.ndarray, rows: np.ndarray):
-        """:meth:`project` of a plain spherical geometry with rows given: the same arithmetic
-        without the identity transforms and zero offsets (bit-identical, a third the cost)."""
-        theta_e = np.arctan2(p[:, 1], p[:, 0]) + np.deg2rad(self.beam_azimuth_deg)[rows]
-        mcol = np.mod((2.0 * np.pi - theta_e) * self.W / (2.0 * np.pi), self.W)
-        return rows, mcol, np.linalg.norm(p, axis=1)
+        """:meth:`project` of a plain spherical geometry with rows given, in float32 (the
+        precision of the points of every cloud file): the arithmetic of the unorganized
+        projection (:meth:`plain_columns`), so its pixels are found again exactly."""
+        p32 = np.asarray(p, dtype=np.float32)
+        x, y, z = p32[:, 0], p32[:, 1], p32[:, 2]
+        cols = self.plain_columns(np.arctan2(y, x), rows)
+        return rows, cols.astype(np.float64), np.sqrt(x * x + y * y + z * z).astype(np.float64)
+
+    def plain_columns(self, azimuth_rad: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """(N,) float32 destaggered column in [0, W) of points at `azimuth_rad` (float32, in
+        [-pi, pi]) on beams `rows` of a plain spherical geometry (no shift, no transforms):
+        ``((2 pi - azimuth - beam azimuth) W / 2 pi) mod W``, the mod as two compares (a
+        float mod costs more than the rest of a scan's columns)."""
+        if "phase32" not in self._cache:
+            self._cache["phase32"] = np.deg2rad(self.beam_azimuth_deg).astype(np.float32)
+        w = np.float32(self.W)
+        cols = (np.float32(np.pi) - azimuth_rad - self._cache["phase32"][rows])
+        cols *= np.float32(self.W / (2.0 * np.pi))
+        cols += np.float32(self.W / 2)
+        cols[cols >= w] -= w
+        cols[cols < 0] += w
+        return cols
 
     # --- constructors ----------------------------------------------------------------------
     @classmethod

@@ -37,8 +37,11 @@ from lidarenh.sensor.rings import (
     elevation_azimuth,
     elevation_rows,
     firing_columns,
+    point_angles,
+    ring_altitudes,
     ring_order,
-    scan_tilt_deg,
+    ring_sharpness,
+    rows_from_angles,
 )
 
 # Points within a quarter gap of their ring: ~0.5 for random elevations, >= 0.75 on every
@@ -156,7 +159,7 @@ def _rings_from_field(scans, rings, valids, rows):
         raise LidarEnhError(f"ring values must be >= 0, found {ring_all.min()}")
     beams = rows or int(ring_all.max()) + 1
     elevation = np.concatenate([e[v] for e, v in zip(elevations, valids, strict=True)])
-    altitude = np.sort(_ring_altitudes(elevation, ring_all, beams))[::-1]
+    altitude = np.sort(ring_altitudes(elevation, ring_all, beams))[::-1]
     scan_rows = [_ring_field_rows(altitude, e, r, v)
                  for e, r, v in zip(elevations, rings, valids, strict=True)]
     return altitude, scan_rows, ring_methods.RING_FIELD
@@ -216,24 +219,11 @@ def _rings_from_elevation(scans, valids, rows, where):
     return altitude, scan_rows
 
 
-def ring_sharpness(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> float:
-    """Share of a scan's valid points within a quarter ring gap of their nearest ring, once
-    levelled (:func:`lidarenh.sensor.rings.scan_tilt_deg`): ~1 for rings, 0.5 for random."""
-    elevation, _ = elevation_azimuth(xyz)
-    if not valid.any():
-        return 0.0
-    levelled = elevation[valid] - scan_tilt_deg(altitude_deg, xyz, valid)[valid]
-    offset = np.abs(levelled - altitude_deg[nearest_beam(altitude_deg, levelled)])
-    # one ring (a 2D scanner): "a quarter gap" is taken as half a degree
-    gap = float(np.median(np.abs(np.diff(altitude_deg)))) if len(altitude_deg) > 1 else 2.0
-    return float(np.mean(offset < 0.25 * gap))
-
-
 def _ring_field_rows(altitude, elevation, ring, valid) -> np.ndarray:
     """(N,) row of each point: its ring's beam, the one nearest the ring's median elevation."""
     rows = np.full(len(ring), -1, dtype=np.int64)
     if valid.any():
-        ring_alt = _ring_altitudes(elevation[valid], ring[valid], int(ring[valid].max()) + 1)
+        ring_alt = ring_altitudes(elevation[valid], ring[valid], int(ring[valid].max()) + 1)
         rows[valid] = nearest_beam(altitude, ring_alt)[ring[valid]]
     return rows
 
@@ -295,12 +285,11 @@ def project_unorganized(
     xyz = np.asarray(xyz)
     if xyz.ndim != 2 or xyz.shape[1] != 3:
         raise LidarEnhError(f"expected points of shape (N, 3), found {xyz.shape}")
-    p64 = xyz.astype(np.float64)
-    x, y, z = p64[:, 0], p64[:, 1], p64[:, 2]
+    x, y, z = xyz[:, 0], xyz[:, 1], xyz[:, 2]
     # isfinite(x + y + z) is one pass instead of three; a NaN or inf anywhere propagates
     returns = np.isfinite(x + y + z) & ((x != 0) | (y != 0) | (z != 0))
     if min_range > 0:
-        returns_beyond = returns & (np.linalg.norm(p64, axis=1) > min_range)
+        returns_beyond = returns & (np.linalg.norm(xyz, axis=1) > min_range)
     else:
         returns_beyond = returns
     valid = np.flatnonzero(returns_beyond)
@@ -313,7 +302,18 @@ def project_unorganized(
                 f"ring has {len(ring)} entries (min {ring.min()}), expected {len(xyz)} >= 0"
             )
     if geometry is None:
-        geometry = fit_geometry(p64, ring=ring, rows=rows, columns=columns, where=where)
+        geometry = fit_geometry(xyz, ring=ring, rows=rows, columns=columns, where=where)
+    if ring is None and geometry.rows_from == ring_methods.ELEVATION \
+            and geometry._plain_spherical():
+        # one float32 pass: the angles found once serve rows, columns and ranges alike
+        p32 = np.asarray(xyz, dtype=np.float32)
+        if valid.size < len(p32):
+            p32 = np.take(p32, valid, axis=0)
+        elevation, azimuth, rng = point_angles(p32)
+        beam = rows_from_angles(geometry.beam_altitude_deg, elevation, azimuth, rng)
+        col = geometry.plain_columns(azimuth, beam)
+        return _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity)
+    p64 = xyz.astype(np.float64)
     row_of = point_rows(geometry, p64, returns, ring, where)
     beam, col, rng = geometry.project(p64[valid], rows=None if row_of is None else row_of[valid])
     firing_col = point_columns(geometry, p64, returns)
@@ -351,10 +351,13 @@ def _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity) -> Proje
     target, source = pixel[win], valid[win]
     point_index = np.full(h * w, -1, dtype=np.int64)
     range_image = np.zeros(h * w, dtype=np.float32)
-    xyz_image = np.zeros((h * w, 3), dtype=np.float32)
     point_index[target] = source
     range_image[target] = rng[win]
-    xyz_image[target] = xyz[source]
+    # xyz by a gather of whole points (np.take), not a scatter of (N, 3) rows: a third the cost
+    empty = point_index < 0
+    xyz_image = np.take(np.asarray(xyz, dtype=np.float32), np.where(empty, 0, point_index),
+                        axis=0)
+    xyz_image[empty] = 0.0
     projection = Projection(
         range=range_image.reshape(h, w),
         xyz=xyz_image.reshape(h, w, 3),
@@ -378,21 +381,9 @@ def _nearest_in_each_pixel(pixel: np.ndarray, rng: np.ndarray, pixels: int) -> n
     if alone.size == len(pixel):
         return alone
     contested = np.flatnonzero(shared)
-    order = contested[np.lexsort((rng[contested], pixel[contested]))]
+    # pixel, then range as a fraction below 1: one stable sort (ties stay in cloud order)
+    near = rng[contested].astype(np.float64)
+    key = pixel[contested] + near / (2.0 * near.max() + 1.0)
+    order = contested[np.argsort(key, kind="stable")]
     first = np.r_[True, pixel[order][1:] != pixel[order][:-1]]
     return np.concatenate([alone, order[first]])
-
-
-def _ring_altitudes(elevation: np.ndarray, ring: np.ndarray, h: int) -> np.ndarray:
-    """(h,) median elevation (deg) of each ring's points; rings without points interpolated."""
-    if ring.max() >= h:
-        raise LidarEnhError(f"ring values reach {ring.max()} but the sensor has {h} beams")
-    order = np.argsort(ring, kind="stable")
-    rings, starts = np.unique(ring[order], return_index=True)
-    groups = np.split(elevation[order], starts[1:])
-    altitude = np.full(h, np.nan)
-    altitude[rings] = [np.median(g) for g in groups]
-    if len(rings) == 1:
-        # One ring only: any spacing will do; 1 deg keeps rows distinct.
-        return altitude[rings[0]] + rings[0] - np.arange(h, dtype=np.float64)
-    return np.interp(np.arange(h), rings, altitude[rings])

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lidarenh.errors import LidarEnhError
 from lidarenh.sensor.beams import nearest_beam
 
 RING_BY_RING = "firing order, ring by ring"
@@ -193,7 +194,8 @@ TILT_SECTORS = 32
 TILT_ITERATIONS = 2
 TILT_MIN_RANGE_M = 2.0  # nearer points are smeared by any offset of the cloud's origin
 MIN_SECTOR_POINTS = 20  # fewer points in a sector: no range term fitted there
-TILT_FIT_POINTS = 16000  # far points the fit uses (a statistic: more only costs time)
+TILT_FIT_POINTS = 8000  # far points the fit uses (a statistic: more only costs time)
+TILT_TABLE_BINS = 4096  # the tilt is applied from a table of this many azimuth bins
 
 
 def elevation_rows(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> np.ndarray:
@@ -206,10 +208,17 @@ def elevation_rows(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray)
     """
     rows = np.full(len(valid), -1, dtype=np.int64)
     index = np.flatnonzero(valid)
-    elevation, azimuth, ranges = _angles(xyz, index)
-    delta = _tilt(np.asarray(altitude_deg, dtype=np.float64), elevation, azimuth, ranges)
-    rows[index] = nearest_ring(altitude_deg, elevation - delta)
+    rows[index] = rows_from_angles(altitude_deg, *_angles(xyz, index))
     return rows
+
+
+def rows_from_angles(altitude_deg: np.ndarray, elevation_deg: np.ndarray,
+                     azimuth_rad: np.ndarray, ranges_m: np.ndarray) -> np.ndarray:
+    """(N,) int64 row of each valid point of a scan from its float32 angles and range (as
+    :func:`point_angles` gives them): the ring nearest its levelled elevation."""
+    delta = _tilt(np.asarray(altitude_deg, dtype=np.float64), elevation_deg, azimuth_rad,
+                  ranges_m)
+    return nearest_ring(altitude_deg, elevation_deg - delta)
 
 
 def scan_tilt_deg(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> np.ndarray:
@@ -235,11 +244,18 @@ def scan_tilt_deg(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) 
 
 def _angles(xyz: np.ndarray, index: np.ndarray):
     """float32 elevation (deg), azimuth (rad) and range (m) of the points `index`."""
-    p = np.asarray(xyz)[index].astype(np.float32)
-    x, y, z = p[:, 0], p[:, 1], p[:, 2]
-    horizontal = np.hypot(x, y)
-    elevation = np.degrees(np.arctan2(z, horizontal))
-    return elevation, np.arctan2(y, x), np.sqrt(horizontal * horizontal + z * z)
+    return point_angles(np.asarray(xyz)[index].astype(np.float32))
+
+
+def point_angles(p: np.ndarray):
+    """(N,) float32 elevation (deg), azimuth (rad) and range (m) of (N, 3) float32 points."""
+    x, y, z = (np.ascontiguousarray(p[:, axis]) for axis in range(3))
+    squared = x * x + y * y
+    horizontal = np.sqrt(squared)
+    elevation = np.arctan2(z, horizontal)
+    elevation *= np.float32(180.0 / np.pi)
+    squared += z * z
+    return elevation, np.arctan2(y, x), np.sqrt(squared)
 
 
 def _tilt(altitude, elevation, azimuth, ranges) -> np.ndarray:
@@ -249,10 +265,10 @@ def _tilt(altitude, elevation, azimuth, ranges) -> np.ndarray:
     gap = float(np.median(np.abs(np.diff(altitude))))
     # position on the circle of sector centres: sector k's centre at k + 0.5
     place = (azimuth + np.float32(np.pi)) * np.float32(TILT_SECTORS / (2 * np.pi))
-    sector = np.minimum(place.astype(np.int64), TILT_SECTORS - 1)
     far = np.flatnonzero(ranges > TILT_MIN_RANGE_M)
     fit = far[:: max(1, far.size // TILT_FIT_POINTS)]  # evenly through the file: all azimuths
-    e, sec, between = elevation[fit].astype(np.float64), sector[fit], _between_centres(place[fit])
+    sec = np.minimum(place[fit].astype(np.int64), TILT_SECTORS - 1)
+    e, between = elevation[fit].astype(np.float64), _between_centres(place[fit])
     steps = np.zeros(TILT_SECTORS)  # the tilt at the sector centres
     for _ in range(TILT_ITERATIONS):
         levelled = e - _on_circle(steps, *between)
@@ -262,9 +278,20 @@ def _tilt(altitude, elevation, azimuth, ranges) -> np.ndarray:
                 + 1j * np.bincount(sec, weights=turn.imag, minlength=TILT_SECTORS))
         steps += np.where(np.abs(sums) > 0, np.angle(sums) / (2 * np.pi) * gap, 0.0)
     a, b = _offset_by_inverse_range(altitude, e - _on_circle(steps, *between), ranges[fit], sec)
-    tilt = _on_circle(steps.astype(np.float32), *_between_centres(place))
-    inverse = 1.0 / np.maximum(ranges, np.float32(0.5))  # nearer than 0.5 m: as 0.5 m
-    return tilt + a.astype(np.float32)[sector] + b.astype(np.float32)[sector] * inverse
+    # a + b / range by a table over azimuth: the tilt moves < 0.01 deg within a bin
+    centre = (np.arange(TILT_TABLE_BINS, dtype=np.float32) + np.float32(0.5)) * np.float32(
+        TILT_SECTORS / TILT_TABLE_BINS)
+    bin_sector = np.minimum(centre.astype(np.int64), TILT_SECTORS - 1)
+    offset = (_on_circle(steps, *_between_centres(centre)) + a[bin_sector]).astype(np.float32)
+    slope = b[bin_sector].astype(np.float32)
+    slot = np.minimum((place * np.float32(TILT_TABLE_BINS / TILT_SECTORS)).astype(np.int32),
+                      TILT_TABLE_BINS - 1)
+    inverse = np.maximum(ranges, np.float32(0.5))  # nearer than 0.5 m: as 0.5 m
+    np.reciprocal(inverse, out=inverse)
+    delta = slope[slot]
+    delta *= inverse
+    delta += offset[slot]
+    return delta
 
 
 def _between_centres(place: np.ndarray):
@@ -320,3 +347,31 @@ def nearest_ring(altitude_deg: np.ndarray, elevation_deg: np.ndarray) -> np.ndar
     low, table = _RING_TABLES[key]
     slot = ((np.asarray(elevation_deg) - low) * (1.0 / RING_TABLE_STEP_DEG)).astype(np.int64)
     return table[np.clip(slot, 0, len(table) - 1)].astype(np.int64)
+
+
+def ring_sharpness(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> float:
+    """Share of a scan's valid points within a quarter ring gap of their nearest ring, once
+    levelled (:func:`lidarenh.sensor.rings.scan_tilt_deg`): ~1 for rings, 0.5 for random."""
+    elevation, _ = elevation_azimuth(xyz)
+    if not valid.any():
+        return 0.0
+    levelled = elevation[valid] - scan_tilt_deg(altitude_deg, xyz, valid)[valid]
+    offset = np.abs(levelled - altitude_deg[nearest_ring(altitude_deg, levelled)])
+    # one ring (a 2D scanner): "a quarter gap" is taken as half a degree
+    gap = float(np.median(np.abs(np.diff(altitude_deg)))) if len(altitude_deg) > 1 else 2.0
+    return float(np.mean(offset < 0.25 * gap))
+
+
+def ring_altitudes(elevation: np.ndarray, ring: np.ndarray, h: int) -> np.ndarray:
+    """(h,) median elevation (deg) of each ring's points; rings without points interpolated."""
+    if ring.max() >= h:
+        raise LidarEnhError(f"ring values reach {ring.max()} but the sensor has {h} beams")
+    order = np.argsort(ring, kind="stable")
+    rings, starts = np.unique(ring[order], return_index=True)
+    groups = np.split(elevation[order], starts[1:])
+    altitude = np.full(h, np.nan)
+    altitude[rings] = [np.median(g) for g in groups]
+    if len(rings) == 1:
+        # One ring only: any spacing will do; 1 deg keeps rows distinct.
+        return altitude[rings[0]] + rings[0] - np.arange(h, dtype=np.float64)
+    return np.interp(np.arange(h), rings, altitude[rings])
