@@ -346,18 +346,19 @@ def point_columns(geometry: SensorGeometry, xyz: np.ndarray,
 def _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity) -> Projection:
     """Images keeping, in each pixel, the nearest of the points `valid` that fall into it."""
     h, w = geometry.H, geometry.W
-    pixel = beam * w + np.rint(col).astype(np.int64) % w
+    column = np.rint(col).astype(np.int64)
+    column[column >= w] -= w  # columns are in [0, W): only W itself wraps (an int % costs more)
+    pixel = beam * w + column
     win = _nearest_in_each_pixel(pixel, rng, h * w)
     target, source = pixel[win], valid[win]
     point_index = np.full(h * w, -1, dtype=np.int64)
     range_image = np.zeros(h * w, dtype=np.float32)
     point_index[target] = source
     range_image[target] = rng[win]
-    # xyz by a gather of whole points (np.take), not a scatter of (N, 3) rows: a third the cost
-    empty = point_index < 0
-    xyz_image = np.take(np.asarray(xyz, dtype=np.float32), np.where(empty, 0, point_index),
-                        axis=0)
-    xyz_image[empty] = 0.0
+    # xyz by a gather of whole points (np.take), not a scatter of (N, 3) rows: a third the
+    # cost; empty pixels take the zero point appended after the cloud's last
+    padded = np.concatenate([np.asarray(xyz, dtype=np.float32), np.zeros((1, 3), np.float32)])
+    xyz_image = np.take(padded, np.where(point_index < 0, len(xyz), point_index), axis=0)
     projection = Projection(
         range=range_image.reshape(h, w),
         xyz=xyz_image.reshape(h, w, 3),

@@ -343,10 +343,13 @@ def nearest_ring(altitude_deg: np.ndarray, elevation_deg: np.ndarray) -> np.ndar
         low = float(altitude.min()) - 5.0
         centres = low + (np.arange(int((np.ptp(altitude) + 10.0) / RING_TABLE_STEP_DEG) + 1)
                          + 0.5) * RING_TABLE_STEP_DEG
-        _RING_TABLES[key] = (low, nearest_beam(altitude, centres).astype(np.int16))
+        _RING_TABLES[key] = (low, nearest_beam(altitude, centres).astype(np.int64))
     low, table = _RING_TABLES[key]
-    slot = ((np.asarray(elevation_deg) - low) * (1.0 / RING_TABLE_STEP_DEG)).astype(np.int64)
-    return table[np.clip(slot, 0, len(table) - 1)].astype(np.int64)
+    slot = np.asarray(elevation_deg) - np.float32(low)
+    slot *= np.float32(1.0 / RING_TABLE_STEP_DEG)
+    # in place, then one gather: the table's ends hold elevations beyond it (fmax: NaN -> 0)
+    np.fmin(np.fmax(slot, 0, out=slot), len(table) - 1, out=slot)
+    return table[slot.astype(np.int32)]
 
 
 def ring_sharpness(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> float:

@@ -229,17 +229,16 @@ def unorganized_frame(
     proj = project_unorganized(points, ring=ring, rows=rows, columns=columns,
                                geometry=geometry, where=source or "cloud")
     point_index = proj.point_index
-    hit = point_index >= 0
-    safe = np.where(hit, point_index, 0)
+    # a channel by one gather; empty pixels take the 0 appended after the cloud's last point
+    safe = np.where(point_index >= 0, point_index, len(flat))
     channels = {}
     for channel, name in channel_fields(names).items():
-        channels[channel] = None if name is None else np.where(
-            hit, flat[name][safe].astype(np.float32), np.float32(0)
-        )
+        channels[channel] = None if name is None else np.take(
+            np.append(flat[name].astype(np.float32), np.float32(0)), safe)
     geo = proj.geometry
     return LidarFrame(
-        range=proj.range.astype(np.float32),
-        xyz=proj.xyz.astype(np.float32),
+        range=proj.range.astype(np.float32, copy=False),
+        xyz=proj.xyz.astype(np.float32, copy=False),
         point_index=point_index,
         timestamps=_unorganized_column_times(flat, point_index, geo),
         stamp_ns=int(stamp_ns),
