@@ -39,14 +39,6 @@ def write_clouds(
             ``args.out`` after this returns; the paths reported name ``args.out``).
     """
     from lidarenh.data.atomic import AtomicOutput
-    from lidarenh.io.upsampled import (
-        UpsampledBagWriter,
-        scan_points,
-        write_npz_scan,
-        write_pcd_scan,
-        write_truth_tum,
-    )
-    from lidarenh.sensor.upsampled import upsampled_geometry
 
     sy, sx = factors
     tag = f"x{sy}" if sy == sx else f"x{sy}x{sx}"
@@ -55,39 +47,11 @@ def write_clouds(
     stem = Path(args.input).name.split(".")[0]
     final = Path(staged) / f"{stem}_range_{tag}_{args.format}"
     truth = getattr(recording, "ground_truth", None)
-    points, native_points = 0, 0
     scans = list(scans)
     with AtomicOutput(final, overwrite=True, what="upsampled clouds") as target:
-        writer = None
-        if args.format == "bag":
-            first = recording[scans[0]]
-            writer = UpsampledBagWriter(
-                target, upsampled_geometry(first.geometry, factors, degradation)
-            ).__enter__()
-        else:
-            target.mkdir(parents=True)
-        try:
-            for i in scans:
-                frame = recording[i]
-                geometry = upsampled_geometry(frame.geometry, factors, degradation)
-                scan = scan_points(frame, super_resolve(frame), geometry, factors)
-                points += int(scan["valid"].sum())
-                native_points += int(frame.valid.sum())
-                if args.format == "pcd":
-                    write_pcd_scan(target, frame, scan)
-                elif args.format == "npz":
-                    pose = _pose_at(truth, frame.stamp_ns, recording)
-                    write_npz_scan(target / f"{stem}_{frame.index:05d}_range_{tag}.npz",
-                                   frame, scan, geometry, pose)
-                else:
-                    writer.write_frame(frame, scan)
-            if writer is not None:
-                writer.write_truth(truth)
-            elif args.format == "pcd":
-                write_truth_tum(target, truth)
-        finally:
-            if writer is not None:
-                writer.__exit__(None, None, None)
+        names = (stem, tag)
+        points, native_points = _write_scans(args.format, target, recording, scans,
+                                             super_resolve, factors, degradation, names)
     (Path(staged) / "upsample.json").write_text(json.dumps({
         "checkpoint": str(Path(args.checkpoint).resolve()),
         "input": str(Path(args.input).resolve()),
@@ -106,6 +70,55 @@ def write_clouds(
           f"{points} points, "
           f"{ratio:.2f}x the {native_points} of the input")
     return 0
+
+
+def _write_scans(fmt: str, target: Path, recording, scans: list[int],
+                 super_resolve: Callable[[object], np.ndarray], factors: tuple[int, int],
+                 degradation: str, names: tuple[str, str]) -> tuple[int, int]:
+    """Write every scan (and the ground truth) at `target`; returns (points, native points)."""
+    from lidarenh.io.upsampled import (
+        UpsampledBagWriter,
+        scan_points,
+        write_npz_scan,
+        write_pcd_scan,
+        write_truth_tum,
+    )
+    from lidarenh.sensor.upsampled import upsampled_geometry
+
+    stem, tag = names
+    truth = getattr(recording, "ground_truth", None)
+    points, native_points = 0, 0
+    writer = None
+    if fmt == "bag":
+        first = recording[scans[0]]
+        writer = UpsampledBagWriter(
+            target, upsampled_geometry(first.geometry, factors, degradation)
+        ).__enter__()
+    else:
+        target.mkdir(parents=True)
+    try:
+        for i in scans:
+            frame = recording[i]
+            geometry = upsampled_geometry(frame.geometry, factors, degradation)
+            scan = scan_points(frame, super_resolve(frame), geometry, factors)
+            points += int(scan["valid"].sum())
+            native_points += int(frame.valid.sum())
+            if fmt == "pcd":
+                write_pcd_scan(target, frame, scan)
+            elif fmt == "npz":
+                pose = _pose_at(truth, frame.stamp_ns, recording)
+                write_npz_scan(target / f"{stem}_{frame.index:05d}_range_{tag}.npz",
+                               frame, scan, geometry, pose)
+            else:
+                writer.write_frame(frame, scan)
+        if writer is not None:
+            writer.write_truth(truth)
+        elif fmt == "pcd":
+            write_truth_tum(target, truth)
+    finally:
+        if writer is not None:
+            writer.__exit__(None, None, None)
+    return points, native_points
 
 
 def _pose_at(truth, stamp_ns: int, recording) -> np.ndarray | None:
