@@ -105,11 +105,18 @@ def report(path: str, scans: int | None, columns: int | None) -> list[dict]:
     print(f"summary: rows {geo.H} ({geo.rows_from}), kept median {np.median(kept):.2f} %, "
           f"min {kept.min():.2f} % (of distinct points: median {np.median(distinct):.2f} %, "
           f"min {distinct.min():.2f} %); plain elevations: rows in order on "
-          f"{sum(q['ordered'] for q in figures)} of {len(figures)} scans, smallest gap ratio "
-          f"{min(q['gap_ratio'] for q in figures):.2f}; levelled: in order on "
-          f"{sum(q['level_ordered'] for q in figures)}, smallest gap ratio "
+          f"{sum(q['ordered'] for q in figures)} of {len(figures)} scans, one ring a row "
+          f"(no gap under half the median) on {_one_ring_each(figures, '')}, smallest gap "
+          f"ratio {min(q['gap_ratio'] for q in figures):.2f}; levelled: in order on "
+          f"{sum(q['level_ordered'] for q in figures)}, one ring a row on "
+          f"{_one_ring_each(figures, 'level_')}, smallest gap ratio "
           f"{min(q['level_gap_ratio'] for q in figures):.2f}")
     return figures
+
+
+def _one_ring_each(figures: list[dict], kind: str) -> int:
+    """Scans whose row medians are in strict order with no gap under half the median gap."""
+    return sum(q[f"{kind}ordered"] and q[f"{kind}gap_ratio"] >= 0.5 for q in figures)
 
 
 def _yes(flag: bool) -> str:

@@ -48,7 +48,8 @@ def cloud_xyz(cloud: np.ndarray, where: str) -> np.ndarray:
             f"{where}: expected a point cloud with x, y and z fields, found fields "
             f"{', '.join(names) or 'none'}"
         )
-    return np.stack([cloud["x"], cloud["y"], cloud["z"]], axis=-1).astype(np.float32)
+    return np.stack([cloud["x"], cloud["y"], cloud["z"]], axis=-1).astype(np.float32,
+                                                                          copy=False)
 
 
 def range_field_m(cloud: np.ndarray) -> np.ndarray | None:
@@ -225,7 +226,8 @@ def unorganized_frame(
     ring = None if ring_name is None else flat[ring_name].astype(np.int64)
     # Every point stays in place (non-returns as NaN): the file order can say the rings.
     points = xyz
-    points[~keep] = np.nan  # xyz is this function's own copy
+    if not keep.all():
+        points[~keep] = np.nan  # xyz is this function's own copy
     proj = project_unorganized(points, ring=ring, rows=rows, columns=columns,
                                geometry=geometry, where=source or "cloud")
     point_index = proj.point_index
