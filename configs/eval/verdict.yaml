@@ -1,8 +1,8 @@
 # The verdict (issue 13): camera-pretrained vs lidar-trained models, ORB and the paper's ALIKED.
 #   python eval/odometry.py --config configs/eval/verdict.yaml
 # Simulated sequences first (git-ignored outputs/, a few seconds each):
-#   lidarenh simulate --scene hall --scans 20 --out outputs/sim/hall20
-#   lidarenh simulate --scene corridor --scans 20 --out outputs/sim/corridor20
+#   lidarenh simulate --scene hall --scans 12 --out outputs/sim/verdict-hall12
+#   lidarenh simulate --scene corridor --scans 12 --out outputs/sim/verdict-corridor12
 # Model sets (nothing to train: every model is in the repository or in ../shared/weights):
 #   native         no model: rng and sig as the sensor gives them
 #   camera-carn-m  CARN-M pretrained on DIV2K camera photos (../shared/weights/carn_m-div2k.pth,
@@ -14,13 +14,16 @@
 # models side by side), rng_rng2r and rng_sig_sr (every SR image; lidar-trained only: the
 # camera model super-resolves signal only). No colorization: no camera-pretrained colorizer
 # exists here, and ALIKED on three colour planes of 2x images would triple the run.
-# Scans: BALM 60-69 (its last 10, held out by the reference signal SR model), the city bag's 3,
-# hall 20, corridor 20 (simulated). Cost on an idle machine with 2 CPU cores and workers: 2:
-# see README "The verdict" (CARN-M ONNX ~1.5 s and ALIKED-n16 ~1.3 s of one core per 2x frame).
+# Scans: BALM 64-69 (6 of the 10 scans the reference signal SR model held out as its test
+# scans), the city bag's 3 (the range model trained on its scan 0), hall and corridor 6 each
+# (simulated, 10 Hz). Few scans: ALIKED runs on every image of every model set, and a 2x image
+# costs ~1.3 s of one core (CARN-M ONNX ~1.5 s per frame); one process per recording
+# (workers: 4). Measured: 870 s (14.5 min) on 2 CPU cores shared with 7 other jobs
+# (load ~18-20); tables and answer in README "The verdict".
 recordings:
-  - {path: ../shared/data/real/balm-os0-64-70scans, name: balm, first_scan: 60}
-  - {path: outputs/sim/hall20, name: hall}
-  - {path: outputs/sim/corridor20, name: corridor}
+  - {path: ../shared/data/real/balm-os0-64-70scans, name: balm, first_scan: 64}
+  - {path: outputs/sim/verdict-hall12, name: hall, max_scans: 6}
+  - {path: outputs/sim/verdict-corridor12, name: corridor, max_scans: 6}
   # the low-bandwidth profile has no signal: reflectivity is the signal image
   - {path: ../shared/data/bags/os1-128-city-3scans.bag, name: city, signal_channel: reflectivity}
 out: results/odometry/verdict
@@ -34,6 +37,8 @@ prior_work: []
 models:
   - {name: native}
   - {name: camera-carn-m, sr: [checkpoints/reference/camera-carn-m-x2]}
+  - name: lidar-trained
+    sr: [checkpoints/reference/sr-range-x2.ckpt, checkpoints/reference/sr-signal-x2]
 sampling:
   detector: orb
   max_keypoints: 500
@@ -49,4 +54,4 @@ odometry:
   max_range: 100.0
   deskew: true
   threads: 1
-workers: 2
+workers: 4
