@@ -6,11 +6,11 @@
 # (rng_sig), the paper's comb_0..comb_6 with the shipped reference models, raw and voxel
 # KISS-ICP and the paper's prior work 4_7, 5_5, 7_5; ORB keypoints (500 per image plane).
 # Nothing to train first: the models are the reference checkpoints in checkpoints/reference/.
-# Measured: 1091 s (18 min) on 2 CPU cores shared with 7 other jobs (load ~18); tables in
-# README "Real data: BALM and city".
+# Measured on 2 CPU cores shared with other jobs: 319 s at load ~6-7, 1091 s at load ~18;
+# tables in README "Real data: BALM and city".
 # BALM scans 52-69 (9 s, 7 m): the reference signal SR model trained on BALM 0-51 and never
 # saw these; the colorizer never saw BALM (nor the city bag). The whole 70-scan sequence
-# without models (native, raw, voxel, prior work; 6 min):
+# without models (native, raw, voxel, prior work; 47 s on a quiet machine):
 #   python eval/odometry.py --config configs/eval/real.yaml --models '[{name: native}]' \
 #       --recordings '[{path: ../shared/data/real/balm-os0-64-70scans, name: balm}]' \
 #       --out results/odometry/real_balm70_native
