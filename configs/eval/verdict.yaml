@@ -27,11 +27,7 @@ recordings:
   # the low-bandwidth profile has no signal: reflectivity is the signal image
   - {path: ../shared/data/bags/os1-128-city-3scans.bag, name: city, signal_channel: reflectivity}
 out: results/odometry/verdict
-combos:
-  rng_sig: [rng, sig]
-  comb_0: [rng, sig, sig_2r]
-  rng_rng2r: [rng, rng_2r]
-  rng_sig_sr: [rng, rng_2r, sig, sig_2r]
+combos: [rng_sig, comb_0, rng_rng2r, rng_sig_sr]   # built-in (lidarenh/sampling/combos.py)
 baselines: [raw, voxel]
 prior_work: []
 models:

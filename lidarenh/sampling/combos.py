@@ -38,7 +38,7 @@ IMAGE_KINDS: dict[str, tuple[str, bool, bool]] = {
     "sig_2r_c": ("signal", True, True),
 }
 
-# The paper's Table "combinations"; EXTRA_COMBOS: native-only and range-only ones (no signal).
+# The paper's Table "combinations"; EXTRA_COMBOS: native-only, range-only and SR-only ones.
 PAPER_COMBOS: dict[str, tuple[str, ...]] = {
     "comb_0": ("rng", "sig", "sig_2r"),
     "comb_1": ("rng", "sig", "sig_c"),
@@ -52,6 +52,7 @@ EXTRA_COMBOS: dict[str, tuple[str, ...]] = {
     "rng_sig": ("rng", "sig"),  # native images only: what runs without any model
     "rng_only": ("rng",),
     "rng_rng2r": ("rng", "rng_2r"),
+    "rng_sig_sr": ("rng", "rng_2r", "sig", "sig_2r"),  # every native and SR image, no colour
 }
 
 

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from lidarenh.sim.channels import Lighting
+from lidarenh.sim.geometry import sim_geometry
 from lidarenh.sim.motion import LinePath, SensorMotion
 from lidarenh.sim.primitives.raycast import ScanView, cast_rays
 from lidarenh.sim.primitives.shapes import Box, Cylinder, Ellipsoid, HeightField, Plane, Room
 from lidarenh.sim.scan import ScanSimulator
 from lidarenh.sim.scene import Scene
-from lidarenh.sim.geometry import sim_geometry
 from lidarenh.sim.textures import Material
 
 GEOMETRY = sim_geometry("os0-128", 512, 10.0)

@@ -9,9 +9,9 @@ import pytest
 
 from lidarenh.errors import LidarEnhError
 from lidarenh.sim import SCENES, build_scene
+from lidarenh.sim.geometry import sim_geometry
 from lidarenh.sim.motion import LinePath, SensorMotion
 from lidarenh.sim.scan import ScanSimulator
-from lidarenh.sim.geometry import sim_geometry
 
 GEOMETRY = sim_geometry("os0-128", 512, 10.0)
 
