@@ -12,11 +12,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 MAX_FUNCTION_LINES = 80
 MAX_MODULE_LINES = 400
-# TEMPORARY: write_clouds is new in parallel work this round. The lead removes the entry once
-# the function is short.
-ALLOWED_LONG = {
-    "lidarenh/cli/upsample_clouds.py:write_clouds",
-}
+# functions exempt from MAX_FUNCTION_LINES: none
+ALLOWED_LONG: set[str] = set()
 
 
 def long_functions(path: Path, limit: int) -> list[tuple[str, int]]:

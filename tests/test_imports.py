@@ -21,18 +21,8 @@ HEAVY = {"torch", "torchvision", "lightning", "kornia", "cv2", "onnxruntime", "o
 # modules exempt from the cycle checks: none left (the sensor/ and io/clouds/ cycles of issue
 # 17 are broken: metadata reading in sensor.ouster_json, KITTI calib in io.clouds.kitti_calib)
 ALLOWED_MODULES: set[str] = set()
-# TEMPORARY: deferred imports in code written in parallel this round (not yet reviewed
-# against this check); (importing module, imported module). Their authors or the lead fix
-# and remove them.
-IN_FLIGHT = {
-    ("lidarenh.data.store", "lidarenh.data.image_store"),
-    ("lidarenh.data.image_store", "lidarenh.data.fingerprint"),
-    ("lidarenh.cli.upsample", "lidarenh.cli.upsample_clouds"),
-    ("lidarenh.cli.upsample_clouds", "lidarenh.errors"),
-    ("lidarenh.cli.upsample_clouds", "lidarenh.data.atomic"),
-    ("lidarenh.cli.upsample_clouds", "lidarenh.io.upsampled"),
-    ("lidarenh.nets.edge_sr", "lidarenh.sensor.upsampled"),
-}
+# (importing module, imported module) pairs exempt from the deferred-import check: none
+IN_FLIGHT: set[tuple[str, str]] = set()
 
 
 def module_files() -> dict[str, Path]:

@@ -28,6 +28,7 @@ import argparse
 import json
 from pathlib import Path
 
+from lidarenh.cli.upsample_clouds import write_clouds
 from lidarenh.data.atomic import AtomicOutput, check_replaceable
 from lidarenh.data.store import channel_valid
 from lidarenh.errors import ConfigError, fail
@@ -109,8 +110,6 @@ def run(args: argparse.Namespace) -> int:
     with AtomicOutput(out, overwrite=True, what="upsample output") as staged:
         staged.mkdir()
         if args.format != "npy":
-            from lidarenh.cli.upsample_clouds import write_clouds
-
             return write_clouds(args, recording, scans, super_resolve, (sy, sx), info, staged)
         written = []
         for i in scans:

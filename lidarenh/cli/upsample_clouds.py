@@ -16,6 +16,16 @@ from pathlib import Path
 
 import numpy as np
 
+from lidarenh.data.atomic import AtomicOutput
+from lidarenh.errors import LidarEnhError
+from lidarenh.io.upsampled import (
+    UpsampledBagWriter,
+    scan_points,
+    write_npz_scan,
+    write_pcd_scan,
+    write_truth_tum,
+)
+
 
 def write_clouds(
     args: argparse.Namespace,
@@ -38,8 +48,6 @@ def write_clouds(
         staged: where the ``args.out`` folder is being built (it is swapped onto
             ``args.out`` after this returns; the paths reported name ``args.out``).
     """
-    from lidarenh.data.atomic import AtomicOutput
-
     sy, sx = factors
     tag = f"x{sy}" if sy == sx else f"x{sy}x{sx}"
     degradation = info.get("degradation", "area")
@@ -76,13 +84,6 @@ def _write_scans(fmt: str, target: Path, recording, scans: list[int],
                  super_resolve: Callable[[object], np.ndarray], factors: tuple[int, int],
                  degradation: str, names: tuple[str, str]) -> tuple[int, int]:
     """Write every scan (and the ground truth) at `target`; returns (points, native points)."""
-    from lidarenh.io.upsampled import (
-        UpsampledBagWriter,
-        scan_points,
-        write_npz_scan,
-        write_pcd_scan,
-        write_truth_tum,
-    )
     from lidarenh.sensor.upsampled import upsampled_geometry
 
     stem, tag = names
@@ -125,8 +126,6 @@ def _pose_at(truth, stamp_ns: int, recording) -> np.ndarray | None:
     """The ground-truth pose at a scan stamp (interpolated), or None without one in reach."""
     if truth is None or not len(truth):
         return None
-    from lidarenh.errors import LidarEnhError
-
     try:
         return truth.at([stamp_ns], getattr(recording, "gt_tolerance_s", 0.05))[0]
     except LidarEnhError:

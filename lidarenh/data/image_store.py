@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from lidarenh.data.fingerprint import fingerprint
 from lidarenh.data.manifest import StoredRecording
 from lidarenh.errors import fail
 from lidarenh.io.frame import CHANNELS
@@ -27,8 +28,6 @@ if TYPE_CHECKING:
 def image_source_entry(source: ImageSource) -> tuple[ImageSource, Path, dict]:
     """(source, resolved folder, fingerprint) for prepare_store; the fingerprint covers the
     declared channels and scales, so a new scale re-prepares the store."""
-    from lidarenh.data.fingerprint import fingerprint
-
     path = source.path.resolve()
     if not path.is_dir():
         raise fail(path, "a folder of lidar images (.png, .npy)", "no such folder")

@@ -29,6 +29,7 @@ import numpy as np
 from lidarenh import __version__
 from lidarenh.data.atomic import clean_stale, staging_dir, swap_into_place
 from lidarenh.data.fingerprint import fingerprint
+from lidarenh.data.image_store import image_source_entry, write_image_recording
 from lidarenh.data.manifest import MANIFEST, STORE_FORMAT, ScanRef, StoredRecording
 from lidarenh.data.split import Holdout, assign_split, check_names, parse_holdout
 from lidarenh.errors import LidarEnhError, fail
@@ -191,8 +192,6 @@ def _source_entry(source: str | Path | dict | Recording) -> tuple[object, Path, 
     if not isinstance(source, Recording):
         image = parse_image_source(source)  # a folder of lidar images, channels declared
         if image is not None:
-            from lidarenh.data.image_store import image_source_entry
-
             return image_source_entry(image)
         base, query = split_query(source)
         if query:  # reader options after the path, e.g. a KITTI dataset?seq=00
@@ -218,8 +217,6 @@ def _write_recording(
     root: Path, i: int, source: object, path: Path, fp: dict, bar: Progress
 ) -> StoredRecording:
     if isinstance(source, ImageSource):
-        from lidarenh.data.image_store import write_image_recording
-
         rec_id, _, names = _names(i, path)
         return write_image_recording(root / rec_id, rec_id, names, source, fp, bar)
     if isinstance(source, Recording):

@@ -35,6 +35,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from lidarenh.nets.carn import Cascade, ResidualUnit, conv_relu
+from lidarenh.sensor.upsampled import native_positions
 
 SCALES = (2, 3, 4)
 NEG = -1e4  # logit of an invalid candidate: softmax weight exp(-1e4) = 0 in float32
@@ -154,8 +155,6 @@ def bilinear_log_prior(
     ``max(0, 1 - |dy - i|) * max(0, 1 - |dx - j|)``, floored at `floor` so no candidate is
     ruled out for good.
     """
-    from lidarenh.sensor.upsampled import native_positions
-
     (sy, sx), (wr, wc) = factors, window
     dy = torch.from_numpy(native_positions(1, sy, degradation)).float()  # (sy,)
     dx = torch.from_numpy(native_positions(1, sx, degradation)).float()
