@@ -8,12 +8,7 @@ output is written and SIGKILLed there, then once more to completion.
 
 from __future__ import annotations
 
-import os
 import re
-import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +18,7 @@ from lidarenh.cli import main
 from lidarenh.errors import ConfigError
 from lidarenh.sim.sequence import tum_path
 from tests.conftest import load_script, shared_path
-from tests.data.test_atomic import ROOT, kill_mid_write
+from tests.data.test_atomic import ROOT, kill_at_marker, kill_mid_write
 
 LAB_BAG = "bags/os0-128-lab-2scans"  # ROS2, 2 scans of 128 x 1024, signal, no poses
 CITY_BAG = "bags/os1-128-city-3scans.bag"  # ROS1, 3 scans with ground-truth poses
@@ -101,21 +96,6 @@ def pausing(real):
     return call
 os.rename, os.replace = pausing(os.rename), pausing(os.replace)
 """
-
-
-def kill_at_marker(code: str, marker: Path) -> None:
-    """Run `code` in a child (argv[1] = `marker`); SIGKILL it once it has written `marker`."""
-    env = dict(os.environ, OMP_NUM_THREADS="1")
-    proc = subprocess.Popen([sys.executable, "-c", code, str(marker)], cwd=ROOT, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    deadline = time.monotonic() + 120
-    while not marker.exists():  # event-driven: waits for the child, not for a time
-        if proc.poll() is not None or time.monotonic() > deadline:
-            proc.kill()
-            pytest.fail(f"the child never paused: {proc.communicate()[0][-2000:]}")
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait(timeout=30)
 
 
 @pytest.mark.parametrize("name", LAYOUTS)
