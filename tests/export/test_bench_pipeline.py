@@ -33,7 +33,9 @@ def test_realtime_preset_ends_with_the_fastest_model_comb(exported, capsys):
     assert found, lines[-1]
     name, total, raw, ratio = found[1], *map(float, found.groups()[1:])
     assert name == "comb_0"  # the only built-in combo a signal SR model alone makes
-    assert ratio == pytest.approx(total / raw, abs=0.006)
+    # the ratio is printed from the unrounded times: allow for their 0.05 ms rounding each
+    rounding = ratio * (0.05 / raw + 0.05 / total) + 0.005
+    assert ratio == pytest.approx(total / raw, abs=rounding)
     totals = {m[1]: float(m[2]) for line in lines
               if (m := re.match(r"^  (\w+) \(.*\): total ([\d.]+) ms/frame", line))}
     assert set(totals) == {"rng_sig", "comb_0"} and totals["comb_0"] == pytest.approx(total,
