@@ -3,23 +3,18 @@ consistent with the table; a realtime run without models exits 2 in one sentence
 
 from __future__ import annotations
 
-import importlib.util
 import re
 
 import pytest
 
-from tests.conftest import ROOT, shared_path
+from tests.conftest import load_script, shared_path
 
 LINE = re.compile(r"^realtime: (comb_\d|rng_rng2r) enhance\+detect\+match\+register "
                   r"([\d.]+) ms/frame, KISS-ICP raw ([\d.]+) ms/frame, ratio ([\d.]+)$")
 
 
 def bench_pipeline():
-    spec = importlib.util.spec_from_file_location("bench_pipeline",
-                                                  ROOT / "eval" / "bench_pipeline.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("eval/bench_pipeline.py")
 
 
 @pytest.mark.slow

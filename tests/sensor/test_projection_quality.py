@@ -3,19 +3,13 @@ fill on real recordings; a recording it cannot open is one sentence and exit 2."
 
 from __future__ import annotations
 
-import importlib.util
-
 import pytest
 
-from tests.conftest import ROOT, shared_path
+from tests.conftest import load_script, shared_path
 
 
 def projection_quality():
-    spec = importlib.util.spec_from_file_location("projection_quality",
-                                                  ROOT / "eval" / "projection_quality.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("eval/projection_quality.py")
 
 
 @pytest.mark.slow  # ~8 s on 2 shared cores: fits 12 KITTI scans of 120 k points
