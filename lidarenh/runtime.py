@@ -16,7 +16,6 @@ sha256 must match the one the card records; a corrupt model file is refused in o
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import time
@@ -25,21 +24,13 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.errors import fail
+from lidarenh.io.paths import sha256_file
 
 CARD_FORMAT = "lidarenh-exported/1"
 MODEL_FILES = {"onnx": "model.onnx", "torchscript": "model.pt"}
 # onnxruntime graph optimisation levels a card may ask for ("all" adds the NCHWc layout
 # transforms: faster for wide layers, slower for the few-channel layers of a sensor-rate model)
 ORT_LEVELS = ("basic", "extended", "all")
-
-
-def sha256_file(path: Path) -> str:
-    """Hex sha256 of a file's bytes."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def read_card(folder: str | Path) -> dict:

@@ -1,13 +1,24 @@
-"""File-name ordering shared by the folder readers: 2.pcd before 10.pcd."""
+"""File names and contents shared by the readers: natural ordering (2.pcd before 10.pcd)
+and the sha256 of a file's bytes."""
 
 from __future__ import annotations
 
+import hashlib
 import re
 from pathlib import Path
 
 from lidarenh.errors import ConfigError
 
 _DIGITS = re.compile(r"(\d+)")
+
+
+def sha256_file(path: str | Path) -> str:
+    """Hex sha256 of a file's bytes, read in 1 MiB blocks."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 def natural_key(path: str | Path) -> tuple:

@@ -10,12 +10,12 @@ indexed, else an indexed copy in the cache, ``$XDG_CACHE_HOME/lidarenh/osf-index
 
 from __future__ import annotations
 
-import hashlib
 import os
 import shutil
 from pathlib import Path
 
 from lidarenh.data.atomic import AtomicOutput
+from lidarenh.io.paths import sha256_file
 
 INDEX_FOLDER = "osf-index"
 
@@ -39,7 +39,7 @@ def readable_osf(sdk, path: Path) -> Path:
     """`path` if it is indexed, else its indexed copy in :func:`cache_folder` (made once)."""
     if is_indexed(path):
         return path
-    digest = _sha256(path)
+    digest = sha256_file(path)
     target = cache_folder() / f"{digest}.osf"
     if target.is_file():
         return target
@@ -49,11 +49,3 @@ def readable_osf(sdk, path: Path) -> Path:
         shutil.copyfile(path, staging)  # content only: a read-only mode is not copied
         sdk.open_source(str(staging), collate=False, sensor_idx=0, index=True).close()
     return target
-
-
-def _sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
