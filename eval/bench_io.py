@@ -76,7 +76,8 @@ def bench_cloud_folder(folder: Path, repeat: int) -> None:
         frames = best_rate(lambda: sum(1 for _ in rec), repeat, clock)
         print(f"plain numpy PCD read (xyz, intensity), {name:4s} : {plain:8.1f} scans/s")
         print(f"lidarenh LidarFrames (folder open), {name:4s}    : {frames:8.1f} frames/s  "
-              f"time ratio {plain / frames:.2f} (limit 3)")
+              f"time ratio {plain / frames:.2f} (limit 3); the projection alone (frame minus "
+              f"plain read) {plain / frames - 1:.2f}x the read")
 
 
 def best_rate(fn, repeat: int, clock=time.perf_counter) -> float:

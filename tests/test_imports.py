@@ -17,7 +17,8 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "lidarenh"
 # third-party packages worth deferring: each costs a noticeable import or is optional
 HEAVY = {"torch", "torchvision", "lightning", "kornia", "cv2", "onnxruntime", "ouster",
-         "rosbags", "kiss_icp", "evo", "matplotlib", "open3d"}
+         "rosbags", "kiss_icp", "evo", "matplotlib", "open3d",
+         "numba"}
 # modules exempt from the cycle checks: none left (the sensor/ and io/clouds/ cycles of issue
 # 17 are broken: metadata reading in sensor.ouster_json, KITTI calib in io.clouds.kitti_calib)
 ALLOWED_MODULES: set[str] = set()

@@ -243,17 +243,14 @@ class SensorGeometry:
     def plain_columns(self, azimuth_rad: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """(N,) float32 destaggered column in [0, W) of points at `azimuth_rad` (float32, in
         [-pi, pi]) on beams `rows` of a plain spherical geometry (no shift, no transforms):
-        ``((2 pi - azimuth - beam azimuth) W / 2 pi) mod W``, the mod as two compares (a
-        float mod costs more than the rest of a scan's columns)."""
+        ``((2 pi - azimuth - beam azimuth) W / 2 pi) mod W`` (lidarenh.sensor.kernels)."""
+        from lidarenh.sensor import kernels
+
         if "phase32" not in self._cache:
             self._cache["phase32"] = np.deg2rad(self.beam_azimuth_deg).astype(np.float32)
-        w = np.float32(self.W)
-        cols = (np.float32(np.pi) - azimuth_rad - self._cache["phase32"][rows])
-        cols *= np.float32(self.W / (2.0 * np.pi))
-        cols += np.float32(self.W / 2)
-        cols[cols >= w] -= w
-        cols[cols < 0] += w
-        return cols
+        return kernels.plain_columns(np.asarray(azimuth_rad, dtype=np.float32),
+                                     np.asarray(rows, dtype=np.int64), self._cache["phase32"],
+                                     self.W)
 
     # --- constructors ----------------------------------------------------------------------
     @classmethod

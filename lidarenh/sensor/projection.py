@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lidarenh.errors import LidarEnhError
+from lidarenh.sensor import kernels
 from lidarenh.sensor import rings as ring_methods
 from lidarenh.sensor.beams import (
     estimate_columns,
@@ -263,6 +264,7 @@ def project_unorganized(
     intensity: np.ndarray | None = None,
     min_range: float = 0.0,
     where: str = "cloud",
+    returns: np.ndarray | None = None,
 ) -> Projection:
     """Project an unorganized cloud into a lidar image, keeping the nearest point per pixel.
 
@@ -278,6 +280,8 @@ def project_unorganized(
         intensity: (N,) per-point intensity -> ``Projection.signal``.
         min_range: metres; nearer points (ego-vehicle hits) are dropped.
         where: the file, for messages.
+        returns: (N,) bool, which points are returns, when the caller has found them already
+            (None: the finite points not at the origin).
 
     Returns:
         :class:`Projection`.
@@ -287,7 +291,8 @@ def project_unorganized(
         raise LidarEnhError(f"expected points of shape (N, 3), found {xyz.shape}")
     x, y, z = xyz[:, 0], xyz[:, 1], xyz[:, 2]
     # isfinite(x + y + z) is one pass instead of three; a NaN or inf anywhere propagates
-    returns = np.isfinite(x + y + z) & ((x != 0) | (y != 0) | (z != 0))
+    if returns is None:
+        returns = np.isfinite(x + y + z) & ((x != 0) | (y != 0) | (z != 0))
     if min_range > 0:
         returns_beyond = returns & (np.linalg.norm(xyz, axis=1) > min_range)
     else:
@@ -344,21 +349,13 @@ def point_columns(geometry: SensorGeometry, xyz: np.ndarray,
 
 
 def _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity) -> Projection:
-    """Images keeping, in each pixel, the nearest of the points `valid` that fall into it."""
+    """Images keeping, in each pixel, the nearest of the points `valid` that fall into it
+    (ties: the first in the cloud), by one compiled pass (lidarenh.sensor.kernels)."""
     h, w = geometry.H, geometry.W
-    column = np.rint(col).astype(np.int64)
-    column[column >= w] -= w  # columns are in [0, W): only W itself wraps (an int % costs more)
-    pixel = beam * w + column
-    win = _nearest_in_each_pixel(pixel, rng, h * w)
-    target, source = pixel[win], valid[win]
-    point_index = np.full(h * w, -1, dtype=np.int64)
-    range_image = np.zeros(h * w, dtype=np.float32)
-    point_index[target] = source
-    range_image[target] = rng[win]
-    # xyz by a gather of whole points (np.take), not a scatter of (N, 3) rows: a third the
-    # cost; empty pixels take the zero point appended after the cloud's last
-    padded = np.concatenate([np.asarray(xyz, dtype=np.float32), np.zeros((1, 3), np.float32)])
-    xyz_image = np.take(padded, np.where(point_index < 0, len(xyz), point_index), axis=0)
+    point_index, range_image, xyz_image = kernels.nearest_per_pixel(
+        np.asarray(beam, dtype=np.int64), np.asarray(col, dtype=np.float32),
+        np.asarray(rng, dtype=np.float32), np.asarray(valid, dtype=np.int64),
+        np.ascontiguousarray(xyz, dtype=np.float32), w, h * w)
     projection = Projection(
         range=range_image.reshape(h, w),
         xyz=xyz_image.reshape(h, w, 3),
@@ -368,23 +365,3 @@ def _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity) -> Proje
     if intensity is not None:
         projection.signal = projection.gather(np.asarray(intensity, dtype=np.float32))
     return projection
-
-
-def _nearest_in_each_pixel(pixel: np.ndarray, rng: np.ndarray, pixels: int) -> np.ndarray:
-    """Indices of the nearest point of each occupied pixel (ties: the first in the cloud).
-
-    Most pixels hold one point: only the shared ones are sorted, by pixel then range (a
-    full lexsort of ~100k points costs more than the rest of the projection).
-    """
-    counts = np.bincount(pixel, minlength=pixels)
-    shared = counts[pixel] > 1
-    alone = np.flatnonzero(~shared)
-    if alone.size == len(pixel):
-        return alone
-    contested = np.flatnonzero(shared)
-    # pixel, then range as a fraction below 1: one stable sort (ties stay in cloud order)
-    near = rng[contested].astype(np.float64)
-    key = pixel[contested] + near / (2.0 * near.max() + 1.0)
-    order = contested[np.argsort(key, kind="stable")]
-    first = np.r_[True, pixel[order][1:] != pixel[order][:-1]]
-    return np.concatenate([alone, order[first]])

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lidarenh.errors import LidarEnhError
+from lidarenh.sensor import kernels
 from lidarenh.sensor.beams import nearest_beam
 
 RING_BY_RING = "firing order, ring by ring"
@@ -218,7 +219,7 @@ def rows_from_angles(altitude_deg: np.ndarray, elevation_deg: np.ndarray,
     :func:`point_angles` gives them): the ring nearest its levelled elevation."""
     delta = _tilt(np.asarray(altitude_deg, dtype=np.float64), elevation_deg, azimuth_rad,
                   ranges_m)
-    return nearest_ring(altitude_deg, elevation_deg - delta)
+    return nearest_ring(altitude_deg, elevation_deg, delta)
 
 
 def scan_tilt_deg(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> np.ndarray:
@@ -252,7 +253,7 @@ def point_angles(p: np.ndarray):
     x, y, z = (np.ascontiguousarray(p[:, axis]) for axis in range(3))
     squared = x * x + y * y
     horizontal = np.sqrt(squared)
-    elevation = np.arctan2(z, horizontal)
+    elevation = np.arctan2(z, horizontal)  # numpy's SIMD arctan2 beats a compiled loop
     elevation *= np.float32(180.0 / np.pi)
     squared += z * z
     return elevation, np.arctan2(y, x), np.sqrt(squared)
@@ -263,35 +264,16 @@ def _tilt(altitude, elevation, azimuth, ranges) -> np.ndarray:
     if len(altitude) < 3 or elevation.size < 10 * TILT_SECTORS:
         return np.zeros(elevation.size, dtype=np.float32)
     gap = float(np.median(np.abs(np.diff(altitude))))
-    # position on the circle of sector centres: sector k's centre at k + 0.5
-    place = (azimuth + np.float32(np.pi)) * np.float32(TILT_SECTORS / (2 * np.pi))
     far = np.flatnonzero(ranges > TILT_MIN_RANGE_M)
     fit = far[:: max(1, far.size // TILT_FIT_POINTS)]  # evenly through the file: all azimuths
-    sec = np.minimum(place[fit].astype(np.int64), TILT_SECTORS - 1)
-    e, between = elevation[fit].astype(np.float64), _between_centres(place[fit])
-    steps = np.zeros(TILT_SECTORS)  # the tilt at the sector centres
-    for _ in range(TILT_ITERATIONS):
-        levelled = e - _on_circle(steps, *between)
-        offset = levelled - altitude[nearest_ring(altitude, levelled)]
-        turn = np.exp(2j * np.pi * offset / gap)
-        sums = (np.bincount(sec, weights=turn.real, minlength=TILT_SECTORS)
-                + 1j * np.bincount(sec, weights=turn.imag, minlength=TILT_SECTORS))
-        steps += np.where(np.abs(sums) > 0, np.angle(sums) / (2 * np.pi) * gap, 0.0)
-    a, b = _offset_by_inverse_range(altitude, e - _on_circle(steps, *between), ranges[fit], sec)
+    low, table = _ring_table(altitude)
+    steps, a, b = kernels.fit_tilt(elevation[fit], azimuth[fit], ranges[fit], altitude, gap,
+                                   low, 1.0 / RING_TABLE_STEP_DEG, table, TILT_SECTORS,
+                                   TILT_ITERATIONS, MIN_SECTOR_POINTS)
     # a + b / range by a table over azimuth: the tilt moves < 0.01 deg within a bin
-    centre = (np.arange(TILT_TABLE_BINS, dtype=np.float32) + np.float32(0.5)) * np.float32(
-        TILT_SECTORS / TILT_TABLE_BINS)
-    bin_sector = np.minimum(centre.astype(np.int64), TILT_SECTORS - 1)
-    offset = (_on_circle(steps, *_between_centres(centre)) + a[bin_sector]).astype(np.float32)
-    slope = b[bin_sector].astype(np.float32)
-    slot = np.minimum((place * np.float32(TILT_TABLE_BINS / TILT_SECTORS)).astype(np.int32),
-                      TILT_TABLE_BINS - 1)
-    inverse = np.maximum(ranges, np.float32(0.5))  # nearer than 0.5 m: as 0.5 m
-    np.reciprocal(inverse, out=inverse)
-    delta = slope[slot]
-    delta *= inverse
-    delta += offset[slot]
-    return delta
+    bin_sector, bin_between = _TABLE_BINS
+    offset = (_on_circle(steps, *bin_between) + a[bin_sector]).astype(np.float32)
+    return kernels.tilt(azimuth, ranges, offset, b[bin_sector].astype(np.float32))
 
 
 def _between_centres(place: np.ndarray):
@@ -303,24 +285,19 @@ def _between_centres(place: np.ndarray):
     return first, (first + 1) % TILT_SECTORS, weight
 
 
+def _table_bins():
+    """Sector and sector-centre interpolation of each tilt-table bin's centre (constant)."""
+    centre = (np.arange(TILT_TABLE_BINS, dtype=np.float32) + np.float32(0.5)) * np.float32(
+        TILT_SECTORS / TILT_TABLE_BINS)
+    return np.minimum(centre.astype(np.int64), TILT_SECTORS - 1), _between_centres(centre)
+
+
+_TABLE_BINS = _table_bins()
+
+
 def _on_circle(values, first, second, weight) -> np.ndarray:
     """Linear interpolation between sector-centre `values`, periodic in azimuth."""
     return values[first] + (values[second] - values[first]) * weight
-
-
-def _offset_by_inverse_range(altitude, elevation, ranges, sector):
-    """Per-sector (a, b) of the least-squares fit ``offset = a + b / range`` of the offsets
-    from the nearest ring (points already levelled, so offsets are within half a gap)."""
-    offset = elevation - altitude[nearest_ring(altitude, elevation)]
-    x = 1.0 / np.maximum(ranges.astype(np.float64), 0.5)
-    n = np.bincount(sector, minlength=TILT_SECTORS).astype(np.float64)
-    sx, sy = (np.bincount(sector, w, TILT_SECTORS) for w in (x, offset))
-    sxx, sxy = (np.bincount(sector, w, TILT_SECTORS) for w in (x * x, x * offset))
-    det = n * sxx - sx * sx
-    fit = (n >= MIN_SECTOR_POINTS) & (det > 1e-12 * np.maximum(n * sxx, 1e-300))
-    b = np.where(fit, (n * sxy - sx * sy) / np.where(fit, det, 1.0), 0.0)
-    a = np.where(fit, (sy - b * sx) / np.maximum(n, 1.0), 0.0)
-    return a, b
 
 
 _RING_TABLES: dict[bytes, tuple[float, np.ndarray]] = {}
@@ -328,13 +305,26 @@ RING_TABLE_STEP_DEG = 0.002  # the lookup's resolution: rows differ from exact n
 # for points within a thousandth of a degree of the midpoint between two rings
 
 
-def nearest_ring(altitude_deg: np.ndarray, elevation_deg: np.ndarray) -> np.ndarray:
-    """(N,) int64 index of the ring nearest each elevation, by a lookup table.
+def nearest_ring(altitude_deg: np.ndarray, elevation_deg: np.ndarray,
+                 delta: np.ndarray | None = None) -> np.ndarray:
+    """(N,) int64 index of the ring nearest each elevation (minus `delta`, deg, when given:
+    a scan's tilt), by a lookup table.
 
     :func:`lidarenh.sensor.beams.nearest_beam` by binary search costs more than the rest of
     a scan's rows; a table of the nearest ring every `RING_TABLE_STEP_DEG` (built once per
     ring set) answers in one gather.
     """
+    low, table = _ring_table(altitude_deg)
+    elevation = np.asarray(elevation_deg)
+    if delta is None:
+        delta = np.zeros(elevation.shape, dtype=elevation.dtype)
+    return kernels.ring_lookup(elevation.reshape(-1), np.asarray(delta).reshape(-1),
+                               low, 1.0 / RING_TABLE_STEP_DEG, table).reshape(elevation.shape)
+
+
+def _ring_table(altitude_deg: np.ndarray) -> tuple[float, np.ndarray]:
+    """(low, table): the nearest ring of elevation ``low + (k + 0.5) * RING_TABLE_STEP_DEG``
+    is ``table[k]``, for `altitude_deg` (built once per ring set)."""
     altitude = np.asarray(altitude_deg, dtype=np.float64)
     key = altitude.tobytes()
     if key not in _RING_TABLES:
@@ -344,12 +334,7 @@ def nearest_ring(altitude_deg: np.ndarray, elevation_deg: np.ndarray) -> np.ndar
         centres = low + (np.arange(int((np.ptp(altitude) + 10.0) / RING_TABLE_STEP_DEG) + 1)
                          + 0.5) * RING_TABLE_STEP_DEG
         _RING_TABLES[key] = (low, nearest_beam(altitude, centres).astype(np.int64))
-    low, table = _RING_TABLES[key]
-    slot = np.asarray(elevation_deg) - np.float32(low)
-    slot *= np.float32(1.0 / RING_TABLE_STEP_DEG)
-    # in place, then one gather: the table's ends hold elevations beyond it (fmax: NaN -> 0)
-    np.fmin(np.fmax(slot, 0, out=slot), len(table) - 1, out=slot)
-    return table[slot.astype(np.int32)]
+    return _RING_TABLES[key]
 
 
 def ring_sharpness(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> float:

@@ -8,6 +8,7 @@ Compressed data is LZF-compressed and stored field by field (all x, then all y, 
 
 from __future__ import annotations
 
+import os
 import struct
 from pathlib import Path
 
@@ -28,7 +29,7 @@ def read_pcd(path: str | Path) -> np.ndarray:
     DATA kind, truncated data or a corrupt compressed block.
     """
     path = Path(path)
-    blob = path.read_bytes()
+    blob = _read_writable(path)
     header, offset = _parse_header(path, blob)
     names, file_dtype = _file_dtype(path, header)
     count = _point_count(path, header)
@@ -40,12 +41,21 @@ def read_pcd(path: str | Path) -> np.ndarray:
         need = count * file_dtype.itemsize
         if len(body) < need:
             raise fail(path, f"{count} binary points ({need} bytes)", f"{len(body)} bytes")
-        points = np.frombuffer(body, dtype=file_dtype, count=count).copy()
+        # over the writable buffer read once: no copy (a fifth of a frame's cost)
+        points = np.frombuffer(blob, dtype=file_dtype, count=count, offset=offset)
     elif kind == "binary_compressed":
         points = _read_compressed(path, body, file_dtype, count)
     else:
         raise fail(path, "PCD DATA ascii, binary or binary_compressed", f"DATA {kind}")
     return _drop_padding(points, names)
+
+
+def _read_writable(path: Path) -> bytearray:
+    """The file's bytes, read once into a writable buffer."""
+    with path.open("rb") as file:
+        blob = bytearray(os.fstat(file.fileno()).st_size)
+        read = file.readinto(blob)
+    return blob if read == len(blob) else blob[:read]  # shrank while being read
 
 
 def write_pcd(path: str | Path, points: np.ndarray, data: str = "binary") -> Path:

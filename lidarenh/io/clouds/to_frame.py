@@ -229,7 +229,7 @@ def unorganized_frame(
     if not keep.all():
         points[~keep] = np.nan  # xyz is this function's own copy
     proj = project_unorganized(points, ring=ring, rows=rows, columns=columns,
-                               geometry=geometry, where=source or "cloud")
+                               geometry=geometry, where=source or "cloud", returns=keep)
     point_index = proj.point_index
     # a channel by one gather; empty pixels take the 0 appended after the cloud's last point
     safe = np.where(point_index >= 0, point_index, len(flat))

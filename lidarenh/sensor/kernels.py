@@ -1,0 +1,197 @@
+"""Compiled per-point loops of the spherical projection (numba): the gathers and scatters.
+
+The elevation-ring projection of an unorganized cloud does a handful of cheap steps per point:
+the angles (numpy's SIMD arctan2 is fastest there), then the scan's tilt from an azimuth table,
+the ring from an elevation table, the column, and the nearest point of each pixel. As numpy
+expressions the table steps are several passes over temporaries each, and the nearest-point
+step a sort; as loops compiled here each is one pass (``eval/bench_io.py`` measures the whole
+against a plain read). Arithmetic is IEEE float32 as in the numpy expressions they replace
+(no fast-math), so every path that projects a point finds the same pixel.
+
+Compiled on first use and cached beside this file (or in numba's user cache when the package
+is read-only), so later processes load the machine code in milliseconds.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+_JIT = dict(cache=True, nogil=True)
+F32 = np.float32
+PI = F32(np.pi)
+
+
+@numba.njit(**_JIT)
+def tilt(azimuth, ranges, offset, slope):
+    """(N,) float32 elevation offset (deg) ``offset[bin] + slope[bin] / max(range, 0.5)`` of
+    each point, ``bin`` its azimuth's among ``len(offset)`` equal bins from -pi."""
+    bins = offset.size
+    per_rad = F32(bins / (2 * np.pi))
+    out = np.empty(azimuth.size, np.float32)
+    for i in range(azimuth.size):
+        slot = min(int((azimuth[i] + PI) * per_rad), bins - 1)
+        out[i] = offset[slot] + slope[slot] / max(ranges[i], F32(0.5))
+    return out
+
+
+@numba.njit(**_JIT)
+def ring_lookup(elevation, delta, low, per_deg, table):
+    """(N,) int64 ring of each point: ``table[(elevation - delta - low) * per_deg]``, the
+    slot clamped to the table (NaN -> the first slot)."""
+    last = table.size - 1
+    out = np.empty(elevation.size, np.int64)
+    for i in range(elevation.size):
+        slot = (elevation[i] - delta[i] - low) * per_deg
+        out[i] = table[int(min(max(slot, F32(0)), F32(last)))] if slot == slot else table[0]
+    return out
+
+
+@numba.njit(**_JIT)
+def plain_columns(azimuth, rows, phase, w):
+    """(N,) float32 column in [0, W) of a plain spherical geometry:
+    ``((pi - azimuth - phase[row]) W / 2 pi + W / 2) mod W``."""
+    per_rad = F32(w / (2 * np.pi))
+    width, half = F32(w), F32(w / 2)
+    out = np.empty(azimuth.size, np.float32)
+    for i in range(azimuth.size):
+        col = (PI - azimuth[i] - phase[rows[i]]) * per_rad + half
+        if col >= width:
+            col -= width
+        if col < F32(0):
+            col += width
+        out[i] = col
+    return out
+
+
+@numba.njit(inline="always", **_JIT)
+def _rint(x):
+    """Nearest integer of x >= 0, halves to even (as np.rint), without a libm call."""
+    n = int(x + 0.5)  # floor for x + 0.5 >= 0
+    return n - 1 if (n - x == 0.5 and n % 2 == 1) else n
+
+
+@numba.njit(**_JIT)
+def nearest_per_pixel(rows, cols, ranges, source, xyz, w, pixels):
+    """The nearest point of each pixel (ties: the first), as flat images.
+
+    Args:
+        rows: (N,) int64 row; cols: (N,) float32 column, rounded to the nearest pixel
+            (W wraps to 0); ranges: (N,) float32 m; source: (N,) int64 index of each point in
+            the cloud `xyz` (M, 3) float32; w: image width; pixels: H * W.
+
+    Returns:
+        (pixels,) int64 point index (-1 = empty), (pixels,) float32 range and (pixels, 3)
+        float32 xyz (0 = empty).
+    """
+    winner = np.full(pixels, -1, np.int32)
+    for i in range(rows.size):
+        col = _rint(cols[i])
+        if col >= w:
+            col -= w
+        pixel = rows[i] * w + col
+        held = winner[pixel]
+        if held < 0 or ranges[i] < ranges[held]:
+            winner[pixel] = i
+    point_index = np.empty(pixels, np.int64)
+    image = np.empty(pixels, np.float32)
+    points = np.empty((pixels, 3), np.float32)
+    zero = F32(0)
+    for pixel in range(pixels):  # selects, not branches: half the pixels are empty
+        i = winner[pixel]
+        hit = i >= 0
+        j = source[max(i, 0)]
+        point_index[pixel] = j if hit else -1
+        image[pixel] = ranges[max(i, 0)] if hit else zero
+        for axis in range(3):
+            points[pixel, axis] = xyz[j, axis] if hit else zero
+    return point_index, image, points
+
+
+@numba.njit(**_JIT)
+def gather_values(values, point_index):
+    """(P,) float32 of the per-point `values` (N,) at `point_index` (P,); 0 where -1."""
+    out = np.zeros(point_index.size, np.float32)
+    for pixel in range(point_index.size):
+        i = point_index[pixel]
+        if i >= 0:
+            out[pixel] = values[i]
+    return out
+
+
+@numba.njit(inline="always", **_JIT)
+def _turn(u):
+    """cos and sin of 2 pi u, |u| <= ~0.6, from the half angle's Taylor polynomials
+    (error < 1e-4; a circular mean needs no more) and the double-angle formulas."""
+    h = np.pi * u
+    h2 = h * h
+    s = h * (1.0 + h2 * (-1 / 6 + h2 * (1 / 120 + h2 * (-1 / 5040 + h2 / 362880))))
+    c = 1.0 + h2 * (-0.5 + h2 * (1 / 24 + h2 * (-1 / 720 + h2 * (1 / 40320 - h2 / 3628800))))
+    return 1.0 - 2.0 * s * s, 2.0 * s * c
+
+
+@numba.njit(inline="always", **_JIT)
+def _between(place, sectors):
+    """The sector centres either side of `place` (centre k at k + 0.5) and the second's
+    weight, periodic in azimuth."""
+    t = place - 0.5
+    below = np.floor(t)
+    first = int(below) % sectors
+    return first, (first + 1) % sectors, t - below
+
+
+@numba.njit(**_JIT)
+def fit_tilt(elevation, azimuth, ranges, altitude, gap, low, per_deg, table, sectors,
+             iterations, min_points):
+    """The scan's tilt ``steps(azimuth) + a + b / range`` from far points (see
+    lidarenh.sensor.rings.scan_tilt_deg): `iterations` circular means of the offsets from the
+    nearest ring per sector (on the circle of one `gap`), then ``a + b / range`` per sector by
+    least squares on what is left (sectors with fewer than `min_points`: 0).
+
+    Args:
+        elevation, azimuth, ranges: (M,) the fit points (deg, rad, m).
+        altitude: (H,) float64 ring elevations (deg); low, per_deg, table: the nearest-ring
+            lookup (slot = (elevation - low) * per_deg).
+
+    Returns:
+        (sectors,) float64 each: steps at the sector centres, a, b.
+    """
+    m = elevation.size
+    first, second = np.empty(m, np.int64), np.empty(m, np.int64)
+    weight, sector = np.empty(m), np.empty(m, np.int64)
+    for j in range(m):  # where each point sits between sector centres, once
+        place = (azimuth[j] + np.pi) * (sectors / (2 * np.pi))
+        first[j], second[j], weight[j] = _between(place, sectors)
+        sector[j] = min(int(place), sectors - 1)
+    steps = np.zeros(sectors)
+    last, per_gap = table.size - 1, 1.0 / gap
+    for _ in range(iterations):
+        real, imag = np.zeros(sectors), np.zeros(sectors)
+        for j in range(m):
+            f, s = first[j], second[j]
+            levelled = elevation[j] - (steps[f] + (steps[s] - steps[f]) * weight[j])
+            ring = table[int(min(max((levelled - low) * per_deg, 0.0), last))]
+            c, si = _turn((levelled - altitude[ring]) * per_gap)
+            real[sector[j]] += c
+            imag[sector[j]] += si
+        for k in range(sectors):
+            steps[k] += np.arctan2(imag[k], real[k]) * (gap / (2 * np.pi))
+    sums = np.zeros((5, sectors))  # n, sum x, sum y, sum xx, sum xy with x = 1 / range
+    for j in range(m):
+        f, s, k = first[j], second[j], sector[j]
+        levelled = elevation[j] - (steps[f] + (steps[s] - steps[f]) * weight[j])
+        y = levelled - altitude[table[int(min(max((levelled - low) * per_deg, 0.0), last))]]
+        x = 1.0 / max(ranges[j], 0.5)
+        sums[0, k] += 1.0
+        sums[1, k] += x
+        sums[2, k] += y
+        sums[3, k] += x * x
+        sums[4, k] += x * y
+    a, b = np.zeros(sectors), np.zeros(sectors)
+    for k in range(sectors):
+        n, sx, sy, sxx, sxy = sums[0, k], sums[1, k], sums[2, k], sums[3, k], sums[4, k]
+        det = n * sxx - sx * sx
+        if n >= min_points and det > 1e-12 * max(n * sxx, 1e-300):
+            b[k] = (n * sxy - sx * sy) / det
+            a[k] = (sy - b[k] * sx) / n
+    return steps, a, b
