@@ -104,8 +104,7 @@ def colour_image(net, spec, name: str, item: dict, out: Path, side_by_side: bool
     # deferred: torch and kornia load when a checkpoint runs, not for --help
     import torch
 
-    from lidarenh.preprocess.colour import compose_rgb, pseudo_colour
-    from lidarenh.preprocess.paper import preprocess_signal
+    from lidarenh.preprocess.colour import compose_rgb, luminance_image, pseudo_colour
     from lidarenh.training.colorize import colour_panel
 
     target = None
@@ -116,15 +115,15 @@ def colour_image(net, spec, name: str, item: dict, out: Path, side_by_side: bool
         if lum_name is None or getattr(frame, lum_name) is None:
             frame.channel(spec.luminance)  # raises: names the file and the channels it has
         valid = frame.valid
-        lum = preprocess_signal(frame.channel(lum_name), valid, p_thresh=spec.p_thresh,
-                                gamma=spec.gamma)
+        # L as the checkpoint's spec makes it (paper preprocessing or auto-exposure)
+        lum = luminance_image(frame.channel(lum_name), valid, spec)
         if frame.near_ir is not None and frame.reflectivity is not None:
             target = pseudo_colour(frame, spec)
     else:
         image = item["luminance"]
         valid = image > 0
-        lum = preprocess_signal(image, valid, p_thresh=spec.p_thresh, gamma=spec.gamma)
-    x = torch.from_numpy(lum.astype(np.float32) / 255.0)[None, None]  # (1, 1, H, W)
+        lum = luminance_image(image, valid, spec)
+    x = torch.from_numpy(np.asarray(lum, dtype=np.float32))[None, None]  # (1, 1, H, W)
     mask = torch.from_numpy(valid)[None, None]
     with torch.inference_mode():
         chroma = net(x)

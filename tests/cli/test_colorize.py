@@ -79,3 +79,30 @@ def test_bad_input_is_one_sentence_and_exit_2(checkpoint, tmp_path, capsys):
         err = capsys.readouterr().err.strip()
         assert err.startswith("lidarenh colorize: error:") and "\n" not in err
         assert "Traceback" not in err
+
+
+def test_auto_exposure_checkpoint_gets_its_own_luminance(checkpoint, tmp_path):
+    """A checkpoint of an auto-exposure spec (lab2-auto) is fed L as that spec makes it, not
+    the paper's preprocessing: the written colours keep that L."""
+    import torch
+
+    from lidarenh.io.ouster.pcap_osf import open_ouster
+    from lidarenh.preprocess.colour import luminance_image
+
+    ckpt = torch.load(checkpoint, map_location="cpu", weights_only=False)
+    ckpt["lidarenh"]["spec"] = {"kind": "lab", "version": 2, "normalise": "rank",
+                                "exposure": "auto"}
+    auto_ckpt = tmp_path / "auto.ckpt"
+    torch.save(ckpt, auto_ckpt)
+    out = tmp_path / "out"
+    assert main(["colorize", str(auto_ckpt), str(shared_path(LAB)), "--out", str(out),
+                 "--scan", "1"]) == 0
+    bgr = cv2.imread(str(out / "OS-0-128_v3_00001_colour.png")).astype(np.float32) / 255
+    out_l = cv2.cvtColor(bgr, cv2.COLOR_BGR2LAB)[..., 0]  # 0..100
+    frame = open_ouster(shared_path(LAB))[1]
+    valid = frame.valid
+    auto = 100 * luminance_image(frame.signal, valid, "lab2-auto")
+    paper = 100 * luminance_image(frame.signal, valid, "lab2")
+    off_auto = np.abs(out_l - auto)[valid].mean()
+    off_paper = np.abs(out_l - paper)[valid].mean()
+    assert off_auto < 3.0 and off_paper > 3 * off_auto, (off_auto, off_paper)
