@@ -10,7 +10,7 @@ For every scan of each recording (a folder of clouds, or anything `lidarenh info
   smallest gap over the median gap, from the plain elevations and, for elevation rings, from
   the elevations with the scan's tilt removed (the rings in the sensor's own frame: a scan
   taken while a hand-held sensor turns has tilted rings, see
-  :func:`lidarenh.sensor.rings.scan_tilt_deg`);
+  :func:`lidarenh.sensor.tilt.scan_tilt_deg`);
 * ring spread per row: the interquartile range of each row's elevations (far points), deg,
   median and largest over the rows (a row holding two rings spreads over a ring gap);
 * row fill: share of a row's columns with a point, median and smallest over the rows.
@@ -26,7 +26,8 @@ import numpy as np
 
 from lidarenh.errors import exit_status
 from lidarenh.io.sources import open_recording
-from lidarenh.sensor.rings import ELEVATION, scan_tilt_deg
+from lidarenh.sensor.rings import ELEVATION
+from lidarenh.sensor.tilt import scan_tilt_deg
 
 FAR_M = 5.0
 MIN_ROW_POINTS = 20  # a row median from fewer far points is noise, not a ring

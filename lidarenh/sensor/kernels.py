@@ -144,7 +144,7 @@ def _between(place, sectors):
 def fit_tilt(elevation, azimuth, ranges, altitude, gap, low, per_deg, table, sectors,
              iterations, min_points):
     """The scan's tilt ``steps(azimuth) + a + b / range`` from far points (see
-    lidarenh.sensor.rings.scan_tilt_deg): `iterations` circular means of the offsets from the
+    lidarenh.sensor.tilt.scan_tilt_deg): `iterations` circular means of the offsets from the
     nearest ring per sector (on the circle of one `gap`), then ``a + b / range`` per sector by
     least squares on what is left (sectors with fewer than `min_points`: 0).
 

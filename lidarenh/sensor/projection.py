@@ -36,14 +36,11 @@ from lidarenh.sensor.geometry import SensorGeometry
 from lidarenh.sensor.rings import (
     ORDER_METHODS,
     elevation_azimuth,
-    elevation_rows,
     firing_columns,
-    point_angles,
     ring_altitudes,
     ring_order,
-    ring_sharpness,
-    rows_from_angles,
 )
+from lidarenh.sensor.tilt import elevation_rows, point_angles, ring_sharpness, rows_from_angles
 
 # Points within a quarter gap of their ring: ~0.5 for random elevations, >= 0.75 on every
 # real recording here (BALM's hand-held scans the lowest); below this there are no rings.

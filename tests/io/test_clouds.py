@@ -20,13 +20,8 @@ from lidarenh.io.clouds.lzf import (
 )
 from lidarenh.io.clouds.pcd import write_pcd
 from lidarenh.sensor.projection import point_columns, point_rows
-from lidarenh.sensor.rings import (
-    ELEVATION,
-    FIRING_BY_FIRING,
-    RING_BY_RING,
-    ring_order,
-    scan_tilt_deg,
-)
+from lidarenh.sensor.rings import ELEVATION, FIRING_BY_FIRING, RING_BY_RING, ring_order
+from lidarenh.sensor.tilt import scan_tilt_deg
 from tests.conftest import shared_path
 
 CLOUD_DTYPE = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("intensity", "<f4"),

@@ -1,0 +1,174 @@
+"""Elevation rings: the row of each point of a cloud without a ring field or a firing order.
+
+A point's row is the ring nearest its elevation once the scan's own tilt is removed: a scan
+taken while the sensor moves (hand-held, deskewed afterwards) has rings that are not cones
+about the cloud's origin (:func:`scan_tilt_deg`). Rows are numbered as the recording's rings,
+0 = the highest.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lidarenh.sensor import kernels
+from lidarenh.sensor.beams import nearest_beam
+from lidarenh.sensor.rings import elevation_azimuth
+
+# The scan's own tilt, as an elevation offset that varies with azimuth.
+TILT_SECTORS = 32
+TILT_ITERATIONS = 2
+TILT_MIN_RANGE_M = 2.0  # nearer points are smeared by any offset of the cloud's origin
+MIN_SECTOR_POINTS = 20  # fewer points in a sector: no range term fitted there
+TILT_FIT_POINTS = 8000  # far points the fit uses (a statistic: more only costs time)
+TILT_TABLE_BINS = 4096  # the tilt is applied from a table of this many azimuth bins
+
+
+def elevation_rows(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """(N,) row of each point: the ring nearest its elevation after the scan's tilt is removed
+    (:func:`scan_tilt_deg`); -1 for invalid points.
+
+    Args:
+        altitude_deg: (H,) ring elevations of the recording, degrees, descending.
+        xyz: (N, 3) points, metres; valid: (N,) bool returns.
+    """
+    rows = np.full(len(valid), -1, dtype=np.int64)
+    index = np.flatnonzero(valid)
+    rows[index] = rows_from_angles(altitude_deg, *_angles(xyz, index))
+    return rows
+
+
+def rows_from_angles(altitude_deg: np.ndarray, elevation_deg: np.ndarray,
+                     azimuth_rad: np.ndarray, ranges_m: np.ndarray) -> np.ndarray:
+    """(N,) int64 row of each valid point of a scan from its float32 angles and range (as
+    :func:`point_angles` gives them): the ring nearest its levelled elevation."""
+    delta = _tilt(np.asarray(altitude_deg, dtype=np.float64), elevation_deg, azimuth_rad,
+                  ranges_m)
+    return nearest_ring(altitude_deg, elevation_deg, delta)
+
+
+def scan_tilt_deg(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """(N,) float32 elevation offset (deg) of each point from its ring, from the scan's motion.
+
+    A scan taken while the sensor moves (hand-held, deskewed afterwards) has rings that are
+    not cones about the cloud's origin: a turn tilts them, by up to a ring gap in some
+    directions (the same ``a(azimuth)`` for every ring, to first order), and a shift of the
+    origin moves near points more than far ones (``b(azimuth) / range``). Both are measured in
+    `TILT_SECTORS` azimuth sectors on up to `TILT_FIT_POINTS` far points: first the tilt
+    alone, as the circular mean of the offsets from the nearest ring (on the circle of one
+    ring gap, so a point nearer the next ring pulls the right way), interpolated between
+    sector centres and refined `TILT_ITERATIONS` times; then ``a + b / range`` per sector by
+    least squares on what is left. A scan seen from one still origin gets ~0. Invalid points
+    get 0.
+    """
+    delta = np.zeros(len(valid), dtype=np.float32)
+    index = np.flatnonzero(valid)
+    elevation, azimuth, ranges = _angles(xyz, index)
+    delta[index] = _tilt(np.asarray(altitude_deg, dtype=np.float64), elevation, azimuth, ranges)
+    return delta
+
+
+def _angles(xyz: np.ndarray, index: np.ndarray):
+    """float32 elevation (deg), azimuth (rad) and range (m) of the points `index`."""
+    return point_angles(np.asarray(xyz)[index].astype(np.float32))
+
+
+def point_angles(p: np.ndarray):
+    """(N,) float32 elevation (deg), azimuth (rad) and range (m) of (N, 3) float32 points."""
+    x, y, z = (np.ascontiguousarray(p[:, axis]) for axis in range(3))
+    squared = x * x + y * y
+    horizontal = np.sqrt(squared)
+    elevation = np.arctan2(z, horizontal)  # numpy's SIMD arctan2 beats a compiled loop
+    elevation *= np.float32(180.0 / np.pi)
+    squared += z * z
+    return elevation, np.arctan2(y, x), np.sqrt(squared)
+
+
+def _tilt(altitude, elevation, azimuth, ranges) -> np.ndarray:
+    """(N,) float32 offset of each point's ring (see :func:`scan_tilt_deg`)."""
+    if len(altitude) < 3 or elevation.size < 10 * TILT_SECTORS:
+        return np.zeros(elevation.size, dtype=np.float32)
+    gap = float(np.median(np.abs(np.diff(altitude))))
+    far = np.flatnonzero(ranges > TILT_MIN_RANGE_M)
+    fit = far[:: max(1, far.size // TILT_FIT_POINTS)]  # evenly through the file: all azimuths
+    low, table = _ring_table(altitude)
+    steps, a, b = kernels.fit_tilt(elevation[fit], azimuth[fit], ranges[fit], altitude, gap,
+                                   low, 1.0 / RING_TABLE_STEP_DEG, table, TILT_SECTORS,
+                                   TILT_ITERATIONS, MIN_SECTOR_POINTS)
+    # a + b / range by a table over azimuth: the tilt moves < 0.01 deg within a bin
+    bin_sector, bin_between = _TABLE_BINS
+    offset = (_on_circle(steps, *bin_between) + a[bin_sector]).astype(np.float32)
+    return kernels.tilt(azimuth, ranges, offset, b[bin_sector].astype(np.float32))
+
+
+def _between_centres(place: np.ndarray):
+    """The two sector centres either side of each place and the weight of the second."""
+    t = place - np.float32(0.5)
+    below = np.floor(t)
+    weight = t - below
+    first = below.astype(np.int64) % TILT_SECTORS
+    return first, (first + 1) % TILT_SECTORS, weight
+
+
+def _table_bins():
+    """Sector and sector-centre interpolation of each tilt-table bin's centre (constant)."""
+    centre = (np.arange(TILT_TABLE_BINS, dtype=np.float32) + np.float32(0.5)) * np.float32(
+        TILT_SECTORS / TILT_TABLE_BINS)
+    return np.minimum(centre.astype(np.int64), TILT_SECTORS - 1), _between_centres(centre)
+
+
+_TABLE_BINS = _table_bins()
+
+
+def _on_circle(values, first, second, weight) -> np.ndarray:
+    """Linear interpolation between sector-centre `values`, periodic in azimuth."""
+    return values[first] + (values[second] - values[first]) * weight
+
+
+_RING_TABLES: dict[bytes, tuple[float, np.ndarray]] = {}
+RING_TABLE_STEP_DEG = 0.002  # the lookup's resolution: rows differ from exact nearest only
+# for points within a thousandth of a degree of the midpoint between two rings
+
+
+def nearest_ring(altitude_deg: np.ndarray, elevation_deg: np.ndarray,
+                 delta: np.ndarray | None = None) -> np.ndarray:
+    """(N,) int64 index of the ring nearest each elevation (minus `delta`, deg, when given:
+    a scan's tilt), by a lookup table.
+
+    :func:`lidarenh.sensor.beams.nearest_beam` by binary search costs more than the rest of
+    a scan's rows; a table of the nearest ring every `RING_TABLE_STEP_DEG` (built once per
+    ring set) answers in one gather.
+    """
+    low, table = _ring_table(altitude_deg)
+    elevation = np.asarray(elevation_deg)
+    if delta is None:
+        delta = np.zeros(elevation.shape, dtype=elevation.dtype)
+    return kernels.ring_lookup(elevation.reshape(-1), np.asarray(delta).reshape(-1),
+                               low, 1.0 / RING_TABLE_STEP_DEG, table).reshape(elevation.shape)
+
+
+def _ring_table(altitude_deg: np.ndarray) -> tuple[float, np.ndarray]:
+    """(low, table): the nearest ring of elevation ``low + (k + 0.5) * RING_TABLE_STEP_DEG``
+    is ``table[k]``, for `altitude_deg` (built once per ring set)."""
+    altitude = np.asarray(altitude_deg, dtype=np.float64)
+    key = altitude.tobytes()
+    if key not in _RING_TABLES:
+        if len(_RING_TABLES) > 64:
+            _RING_TABLES.clear()
+        low = float(altitude.min()) - 5.0
+        centres = low + (np.arange(int((np.ptp(altitude) + 10.0) / RING_TABLE_STEP_DEG) + 1)
+                         + 0.5) * RING_TABLE_STEP_DEG
+        _RING_TABLES[key] = (low, nearest_beam(altitude, centres).astype(np.int64))
+    return _RING_TABLES[key]
+
+
+def ring_sharpness(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> float:
+    """Share of a scan's valid points within a quarter ring gap of their nearest ring, once
+    levelled (:func:`lidarenh.sensor.tilt.scan_tilt_deg`): ~1 for rings, 0.5 for random."""
+    elevation, _ = elevation_azimuth(xyz)
+    if not valid.any():
+        return 0.0
+    levelled = elevation[valid] - scan_tilt_deg(altitude_deg, xyz, valid)[valid]
+    offset = np.abs(levelled - altitude_deg[nearest_ring(altitude_deg, levelled)])
+    # one ring (a 2D scanner): "a quarter gap" is taken as half a degree
+    gap = float(np.median(np.abs(np.diff(altitude_deg)))) if len(altitude_deg) > 1 else 2.0
+    return float(np.mean(offset < 0.25 * gap))
