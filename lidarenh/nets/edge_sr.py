@@ -12,6 +12,22 @@ blend); interpolation along one surface is still possible (weights split between
 similar depth). An optional bounded residual, ``gate * residual * tanh(r) * d`` (at most
 `residual` of the combined depth ``d``, e.g. 1 %), lets it bend a surface slightly.
 
+A convex combination cannot extrapolate along a surface (a new ray half a pixel beyond the
+last return of a slanted wall takes a neighbour's range) nor follow its slope beyond bilinear.
+With ``plane=True`` every HR pixel gets one more candidate: a plane in *inverse* range through
+the centre's depth, ``1/d = 1/d0 + b*dy + c*dx``, its slopes fitted (least squares, closed
+form) over the valid window candidates on the centre's surface (within ``plane_tolerance`` of
+its depth), evaluated at the HR pixel's native offset. 1/d is linear in the ray direction for a
+plane, and nearly linear in row/column offsets over a 3x3 window, so a plane is followed (and
+extrapolated to the window's border) where a blend of neighbours bends or stops. Where the fit
+is ill-posed (the centre and its same-surface neighbours collinear) the candidate is the centre
+depth, and it is clamped to
+``plane_tolerance`` of the centre depth, so it never joins another surface. Its logit is the
+head's channel that the bounded residual uses (so ``plane`` needs ``residual=0``), plus the
+prior ``log(plane_prior / (1 - plane_prior))``, a share ``plane_prior`` of the softmax at the
+start: the head keeps its shape, and a ``residual=0`` checkpoint (whose residual channel is
+zero: it never had a gradient) fine-tunes into a planar one with ``--model.init_from``.
+
 The logits start from a fixed prior, ``log`` of the bilinear (tent) weights of each candidate
 for the output pixel's position between native pixels (``degradation``: "area" block means put
 a native pixel at the centre of its new ones, "beams"/"both" decimation at the first), so an
@@ -29,6 +45,8 @@ output (B, 1, h * sy, w * sx) in the same units, where (sy, sx) = (scale, column
 """
 
 from __future__ import annotations
+
+import math
 
 import torch
 import torch.nn.functional as F
@@ -58,6 +76,12 @@ class EdgeSR(nn.Module):
             bilinear prior of the logits. None = no prior (uniform start).
         depth_floor: smallest positive input value treated as a return (normalised units);
             below it the pixel counts as no return.
+        plane: add the planar candidate (module docstring); False = the convex model, as
+            every checkpoint made before the option.
+        plane_tolerance: relative depth difference to the window centre within which a
+            candidate is on the centre's surface (and bound of the planar candidate's
+            departure from the centre depth).
+        plane_prior: softmax share of the planar candidate at the start (zero head), in (0, 1).
     """
 
     def __init__(
@@ -70,6 +94,9 @@ class EdgeSR(nn.Module):
         residual: float = 0.01,
         depth_floor: float = 1e-4,
         degradation: str | None = "area",
+        plane: bool = False,
+        plane_tolerance: float = 0.05,
+        plane_prior: float = 0.05,
     ):
         super().__init__()
         if in_channels != 1:
@@ -83,11 +110,22 @@ class EdgeSR(nn.Module):
             raise ValueError(f"window must be two odd sizes >= 1, got {window}")
         if not 0.0 <= residual < 1.0:
             raise ValueError(f"residual must be in [0, 1), got {residual}")
+        if plane and (residual > 0 or degradation is None):
+            raise ValueError("plane needs residual=0 and a degradation (where new pixels sit)")
+        if not (0.0 < plane_tolerance < 1.0 and 0.0 < plane_prior < 1.0):
+            raise ValueError(f"plane_tolerance and plane_prior must be in (0, 1), got "
+                             f"{plane_tolerance}, {plane_prior}")
         self.config = dict(
             in_channels=1, features=features, scale=scale, column_scale=column_scale,
             window=list(window), residual=float(residual), depth_floor=float(depth_floor),
             degradation=degradation,
         )
+        if plane:  # only then: a convex model's spec stays what older code can rebuild
+            self.config.update(plane=True, plane_tolerance=float(plane_tolerance),
+                               plane_prior=float(plane_prior))
+        self.plane = bool(plane)
+        self.plane_tolerance = float(plane_tolerance)
+        self.plane_logit = math.log(plane_prior / (1 - plane_prior))
         self.scale = scale
         self.scales = (scale,)
         self.factors = (scale, scale if column_scale is None else column_scale)
@@ -107,6 +145,16 @@ class EdgeSR(nn.Module):
         if degradation is not None:
             prior = bilinear_log_prior(self.factors, window, degradation)
         self.register_buffer("prior", prior, persistent=False)  # (K, sy, sx)
+        # window offsets of the candidates (row-major as F.unfold) and native offsets of the
+        # sub-pixels, for the planar fit; buffers that are not saved: state dicts unchanged
+        oy, ox = torch.meshgrid(torch.arange(window[0]).float() - window[0] // 2,
+                                torch.arange(window[1]).float() - window[1] // 2, indexing="ij")
+        self.register_buffer("offsets", torch.stack([oy, ox]).reshape(2, -1, 1, 1),
+                             persistent=False)  # (2, K, 1, 1)
+        sub = [torch.from_numpy(native_positions(1, f, degradation or "area")).float()
+               for f in self.factors]
+        self.register_buffer("sub_rows", sub[0], persistent=False)  # (sy,) native rows
+        self.register_buffer("sub_cols", sub[1], persistent=False)  # (sx,) native columns
 
     @staticmethod
     def _block(features: int) -> Cascade:
@@ -137,12 +185,75 @@ class EdgeSR(nn.Module):
         cand_valid = cand_valid.repeat_interleave(sy, 2).repeat_interleave(sx, 3)
         prior = self.prior.repeat(1, h, w)[None]  # (1, K, H, W): tiled over LR pixels
         logits = torch.where(cand_valid, head[:, :k] + prior, torch.full_like(head[:, :k], NEG))
+        if self.plane:
+            plane, centre_valid = self.plane_candidate(x, valid)  # (B, 1, H, W) each
+            cand = torch.cat([cand, plane], 1)
+            plane_logit = torch.where(centre_valid, head[:, k : k + 1] + self.plane_logit,
+                                      torch.full_like(plane, NEG))
+            logits = torch.cat([logits, plane_logit], 1)
         weights = torch.softmax(logits, dim=1)
         depth = (weights * cand).sum(1, keepdim=True)  # (B, 1, H, W), inside [min, max] of cand
         if self.residual > 0:
             gate = torch.sigmoid(head[:, k + 1 : k + 2])
             depth = depth * (1 + self.residual * gate * torch.tanh(head[:, k : k + 1]))
         return depth
+
+    def plane_candidate(
+        self, x: torch.Tensor, valid: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """The planar candidate of every HR pixel and whether its LR centre has a return.
+
+        x: (B, 1, h, w) range (0 = none), valid: (B, 1, h, w) bool -> (B, 1, h*sy, w*sx) range
+        in the units of x (0 where the centre has none), and bool. Fits the slopes of
+        1/d = 1/d0 + b*dy + c*dx (d0 the centre depth, dy, dx in native pixels from the centre)
+        over the window's returns within `plane_tolerance` of d0, evaluates it at each
+        sub-pixel's native offset, clamps it to that tolerance of d0; d0 where the fit is
+        ill-posed.
+        """
+        sy, sx = self.factors
+        cand = _windows(x, self.window)  # (B, K, h, w)
+        centre = x.clamp_min(self.depth_floor)
+        tol = self.plane_tolerance
+        same = (_windows(valid.to(x.dtype), self.window) > 0.5) & valid
+        same = same & ((cand - centre).abs() <= tol * centre)
+        # inverse range relative to the centre's: the plane goes through the centre's depth
+        # (a free intercept, the 3x3 mean, smoothed real surfaces: validation MAE of the
+        # candidate alone 0.314 m, through the centre 0.276 m)
+        du = torch.where(same, 1 / cand.clamp_min(self.depth_floor) - 1 / centre,
+                         torch.zeros_like(cand))
+        b, c = _slope_fit(du, same.to(x.dtype), self.offsets[0], self.offsets[1])
+        up = lambda t: t.repeat_interleave(sy, 2).repeat_interleave(sx, 3)  # noqa: E731
+        _, _, h, w = x.shape
+        dy = self.sub_rows.repeat(h).view(1, 1, h * sy, 1)
+        dx = self.sub_cols.repeat(w).view(1, 1, 1, w * sx)
+        centre, has = up(centre), up(valid)
+        ratio = 1 + centre * (up(b) * dy + up(c) * dx)  # centre / depth at the new ray
+        # clamped: never past the tolerance (nor through 1/d = 0)
+        plane = centre / ratio.clamp(1 / (1 + tol), 1 / (1 - tol))
+        return torch.where(has, plane, torch.zeros_like(plane)), has  # no return: 0 as holes
+
+
+def _slope_fit(
+    du: torch.Tensor, weight: torch.Tensor, oy: torch.Tensor, ox: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Least-squares slopes (b, c) of ``du = b*oy + c*ox`` over the K points of each window.
+
+    du, weight: (B, K, h, w), du the inverse range minus the centre's, weight 0 or 1 per
+    point; oy, ox: (K, 1, 1) offsets (whole pixels). Returns b, c (B, 1, h, w), 0 where the
+    fit is ill-posed. The 2x2 normal equations are solved by their adjugate (ONNX has no
+    batched solve); with 0/1 weights and whole-pixel offsets their determinant is a sum of
+    squared integers (Cauchy-Binet), 0 exactly when the points and the centre are collinear
+    (a slope along that line only changed the validation MAE by 0.0002 m, so there is none).
+    """
+    def total(t: torch.Tensor) -> torch.Tensor:
+        return (weight * t).sum(1, keepdim=True)
+
+    s_yy, s_xx, s_xy = total(oy * oy + 0 * du), total(ox * ox + 0 * du), total(oy * ox + 0 * du)
+    t_y, t_x = total(du * oy), total(du * ox)
+    det = s_yy * s_xx - s_xy * s_xy
+    ok = det > 0.5
+    inv = torch.where(ok, 1 / torch.where(ok, det, torch.ones_like(det)), torch.zeros_like(det))
+    return (s_xx * t_y - s_xy * t_x) * inv, (s_yy * t_x - s_xy * t_y) * inv
 
 
 def bilinear_log_prior(
