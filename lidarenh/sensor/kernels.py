@@ -195,3 +195,65 @@ def fit_tilt(elevation, azimuth, ranges, altitude, gap, low, per_deg, table, sec
             b[k] = (n * sxy - sx * sy) / det
             a[k] = (sy - b[k] * sx) / n
     return steps, a, b
+
+
+@numba.njit(**_JIT)
+def slopes(p):
+    """(N, 3) float32 points -> (N,) float32 x, y, elevation tangent z / sqrt(x^2 + y^2) and
+    range (m), in one pass (x and y contiguous for numpy's arctan2)."""
+    n = p.shape[0]
+    x, y = np.empty(n, np.float32), np.empty(n, np.float32)
+    slope, ranges = np.empty(n, np.float32), np.empty(n, np.float32)
+    for i in range(n):
+        px, py, pz = p[i, 0], p[i, 1], p[i, 2]
+        squared = px * px + py * py
+        x[i], y[i] = px, py
+        slope[i] = pz / np.sqrt(squared)  # +-inf straight up or down: the table's ends
+        ranges[i] = np.sqrt(squared + pz * pz)
+    return x, y, slope, ranges
+
+
+@numba.njit(**_JIT)
+def slope_rings(slope, azimuth, ranges, offset, gradient, low, per, table):
+    """(N,) int64 ring of each point by its levelled elevation tangent.
+
+    The tilt ``d = offset[bin] + gradient[bin] / max(range, 0.5)`` (deg; bin of the azimuth
+    among ``len(offset)`` from -pi) is removed as ``tan(e - d) = (t - tan d) / (1 + t tan d)``
+    (tan d by its Taylor series: |d| is a few degrees), then ``table[(tan(e - d) - low) *
+    per]``, the slot clamped to the table.
+    """
+    bins, last = offset.size, table.size - 1
+    per_rad = F32(bins / (2 * np.pi))
+    rad = F32(np.pi / 180)
+    out = np.empty(slope.size, np.int64)
+    for i in range(slope.size):
+        b = min(int((azimuth[i] + PI) * per_rad), bins - 1)
+        d = (offset[b] + gradient[b] / max(ranges[i], F32(0.5))) * rad
+        d2 = d * d
+        tan_d = d * (F32(1) + d2 * (F32(1 / 3) + d2 * F32(2 / 15)))
+        t = slope[i]
+        below = F32(1) + t * tan_d
+        if abs(t) == F32(np.inf) or below <= F32(0):  # straight up or down, or tilted past
+            out[i] = table[last] if t > F32(0) else table[0]
+            continue
+        slot = ((t - tan_d) / below - low) * per
+        out[i] = table[int(min(max(slot, 0.0), float(last)))]
+    return out
+
+
+@numba.njit(**_JIT)
+def cloud_points(x, y, z):
+    """(N,) x, y, z fields (any layout, e.g. views of a structured cloud) -> (N, 3) float32
+    points, NaN where a point is not a return, and the (N,) bool returns: finite and not at
+    the origin. One pass instead of a stack, a cast and four masks."""
+    n = x.size
+    points = np.empty((n, 3), np.float32)
+    returns = np.empty(n, np.bool_)
+    nan = F32(np.nan)
+    for i in range(n):
+        px, py, pz = F32(x[i]), F32(y[i]), F32(z[i])
+        hit = np.isfinite(px) and np.isfinite(py) and np.isfinite(pz) \
+            and (px != 0 or py != 0 or pz != 0)
+        returns[i] = hit
+        points[i, 0], points[i, 1], points[i, 2] = (px, py, pz) if hit else (nan, nan, nan)
+    return points, returns

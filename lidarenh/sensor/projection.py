@@ -40,7 +40,7 @@ from lidarenh.sensor.rings import (
     ring_altitudes,
     ring_order,
 )
-from lidarenh.sensor.tilt import elevation_rows, point_angles, ring_sharpness, rows_from_angles
+from lidarenh.sensor.tilt import elevation_rows, ring_sharpness, rows_of_points
 
 # Points within a quarter gap of their ring: ~0.5 for random elevations, >= 0.75 on every
 # real recording here (BALM's hand-held scans the lowest); below this there are no rings.
@@ -311,8 +311,7 @@ def project_unorganized(
         p32 = np.asarray(xyz, dtype=np.float32)
         if valid.size < len(p32):
             p32 = np.take(p32, valid, axis=0)
-        elevation, azimuth, rng = point_angles(p32)
-        beam = rows_from_angles(geometry.beam_altitude_deg, elevation, azimuth, rng)
+        beam, azimuth, rng = rows_of_points(geometry.beam_altitude_deg, p32)
         col = geometry.plain_columns(azimuth, beam)
         return _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity)
     p64 = xyz.astype(np.float64)

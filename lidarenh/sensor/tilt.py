@@ -33,17 +33,31 @@ def elevation_rows(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray)
     """
     rows = np.full(len(valid), -1, dtype=np.int64)
     index = np.flatnonzero(valid)
-    rows[index] = rows_from_angles(altitude_deg, *_angles(xyz, index))
+    rows[index] = rows_of_points(altitude_deg, np.asarray(xyz)[index].astype(np.float32))[0]
     return rows
 
 
-def rows_from_angles(altitude_deg: np.ndarray, elevation_deg: np.ndarray,
-                     azimuth_rad: np.ndarray, ranges_m: np.ndarray) -> np.ndarray:
-    """(N,) int64 row of each valid point of a scan from its float32 angles and range (as
-    :func:`point_angles` gives them): the ring nearest its levelled elevation."""
-    delta = _tilt(np.asarray(altitude_deg, dtype=np.float64), elevation_deg, azimuth_rad,
-                  ranges_m)
-    return nearest_ring(altitude_deg, elevation_deg, delta)
+def rows_of_points(altitude_deg: np.ndarray, p: np.ndarray):
+    """Row, azimuth and range of valid points: the ring nearest each levelled elevation.
+
+    Args:
+        altitude_deg: (H,) ring elevations (deg), descending.
+        p: (N, 3) float32 points (returns only), metres.
+
+    Returns:
+        (N,) int64 rows, (N,) float32 azimuth (rad, counter-clockwise from +x) and range (m).
+
+    The ring is looked up by the elevation's tangent ``z / sqrt(x^2 + y^2)`` (one division,
+    no arctangent per point), levelled by the scan's tilt ``d`` as ``tan(e - d) =
+    (tan e - tan d) / (1 + tan e tan d)``; the tilt is fitted on far points' elevations.
+    """
+    altitude = np.asarray(altitude_deg, dtype=np.float64)
+    x, y, slope, ranges = kernels.slopes(np.ascontiguousarray(p, dtype=np.float32))
+    azimuth = np.arctan2(y, x)  # numpy's SIMD arctan2 beats a compiled loop
+    offset, gradient = _tilt_tables(altitude, slope, azimuth, ranges, tangents=True)
+    low, per, table = _slope_table(altitude)
+    rows = kernels.slope_rings(slope, azimuth, ranges, offset, gradient, low, per, table)
+    return rows, azimuth, ranges
 
 
 def scan_tilt_deg(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> np.ndarray:
@@ -85,19 +99,28 @@ def point_angles(p: np.ndarray):
 
 def _tilt(altitude, elevation, azimuth, ranges) -> np.ndarray:
     """(N,) float32 offset of each point's ring (see :func:`scan_tilt_deg`)."""
+    return kernels.tilt(azimuth, ranges, *_tilt_tables(altitude, elevation, azimuth, ranges))
+
+
+def _tilt_tables(altitude, elevation, azimuth, ranges, tangents: bool = False):
+    """The scan's tilt ``offset[bin] + gradient[bin] / range`` (deg) as two (TILT_TABLE_BINS,)
+    float32 tables over azimuth (bin k from -pi + k 2 pi / bins); zeros when the scan or the
+    ring set is too small to fit. `elevation` is in degrees, or tangents when `tangents`."""
+    zeros = np.zeros(TILT_TABLE_BINS, dtype=np.float32)
     if len(altitude) < 3 or elevation.size < 10 * TILT_SECTORS:
-        return np.zeros(elevation.size, dtype=np.float32)
+        return zeros, zeros
     gap = float(np.median(np.abs(np.diff(altitude))))
     far = np.flatnonzero(ranges > TILT_MIN_RANGE_M)
     fit = far[:: max(1, far.size // TILT_FIT_POINTS)]  # evenly through the file: all azimuths
+    e = np.degrees(np.arctan(elevation[fit])) if tangents else elevation[fit]
     low, table = _ring_table(altitude)
-    steps, a, b = kernels.fit_tilt(elevation[fit], azimuth[fit], ranges[fit], altitude, gap,
-                                   low, 1.0 / RING_TABLE_STEP_DEG, table, TILT_SECTORS,
+    steps, a, b = kernels.fit_tilt(e, azimuth[fit], ranges[fit], altitude, gap, low,
+                                   1.0 / RING_TABLE_STEP_DEG, table, TILT_SECTORS,
                                    TILT_ITERATIONS, MIN_SECTOR_POINTS)
     # a + b / range by a table over azimuth: the tilt moves < 0.01 deg within a bin
     bin_sector, bin_between = _TABLE_BINS
     offset = (_on_circle(steps, *bin_between) + a[bin_sector]).astype(np.float32)
-    return kernels.tilt(azimuth, ranges, offset, b[bin_sector].astype(np.float32))
+    return offset, b[bin_sector].astype(np.float32)
 
 
 def _between_centres(place: np.ndarray):
@@ -159,6 +182,29 @@ def _ring_table(altitude_deg: np.ndarray) -> tuple[float, np.ndarray]:
                          + 0.5) * RING_TABLE_STEP_DEG
         _RING_TABLES[key] = (low, nearest_beam(altitude, centres).astype(np.int64))
     return _RING_TABLES[key]
+
+
+_SLOPE_TABLES: dict[bytes, tuple[float, float, np.ndarray]] = {}
+STEEPEST_DEG = 85.0  # the slope table's end: points steeper than this take its last rows
+
+
+def _slope_table(altitude_deg: np.ndarray) -> tuple[float, float, np.ndarray]:
+    """(low, per, table): the nearest ring of the elevation whose tangent is
+    ``low + (k + 0.5) / per`` is ``table[k]`` (int32), one entry every
+    ``tan(RING_TABLE_STEP_DEG)``: at most that step in elevation anywhere (d tan e >= d e)."""
+    altitude = np.asarray(altitude_deg, dtype=np.float64)
+    key = altitude.tobytes()
+    if key not in _SLOPE_TABLES:
+        if len(_SLOPE_TABLES) > 64:
+            _SLOPE_TABLES.clear()
+        bottom = max(float(altitude.min()) - 5.0, -STEEPEST_DEG)
+        top = min(float(altitude.max()) + 5.0, STEEPEST_DEG)
+        low, step = np.tan(np.radians(bottom)), np.radians(RING_TABLE_STEP_DEG)
+        count = int((np.tan(np.radians(top)) - low) / step) + 1
+        centres = np.degrees(np.arctan(low + (np.arange(count) + 0.5) * step))
+        _SLOPE_TABLES[key] = (float(low), 1.0 / step,
+                              nearest_beam(altitude, centres).astype(np.int32))
+    return _SLOPE_TABLES[key]
 
 
 def ring_sharpness(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> float:

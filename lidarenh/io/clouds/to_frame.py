@@ -16,6 +16,7 @@ import numpy as np
 
 from lidarenh.errors import LidarEnhError
 from lidarenh.io.frame import LidarFrame
+from lidarenh.sensor import kernels
 from lidarenh.sensor.geometry import SensorGeometry
 from lidarenh.sensor.projection import project_unorganized
 
@@ -39,15 +40,19 @@ def channel_fields(names: tuple[str, ...]) -> dict[str, str | None]:
     return {channel: find_field(names, options) for channel, options in CHANNEL_FIELDS.items()}
 
 
-def cloud_xyz(cloud: np.ndarray, where: str) -> np.ndarray:
-    """(..., 3) float32 x, y, z of a structured cloud; raises when a coordinate is missing."""
+def require_xyz(cloud: np.ndarray, where: str) -> None:
+    """Raise unless the structured cloud has x, y and z fields."""
     names = cloud.dtype.names or ()
-    missing = [n for n in "xyz" if n not in names]
-    if missing:
+    if any(n not in names for n in "xyz"):
         raise LidarEnhError(
             f"{where}: expected a point cloud with x, y and z fields, found fields "
             f"{', '.join(names) or 'none'}"
         )
+
+
+def cloud_xyz(cloud: np.ndarray, where: str) -> np.ndarray:
+    """(..., 3) float32 x, y, z of a structured cloud; raises when a coordinate is missing."""
+    require_xyz(cloud, where)
     return np.stack([cloud["x"], cloud["y"], cloud["z"]], axis=-1).astype(np.float32,
                                                                           copy=False)
 
@@ -217,26 +222,26 @@ def unorganized_frame(
         LidarFrame with ``point_index`` into `cloud`; channels gathered through it.
     """
     flat = np.ascontiguousarray(cloud).reshape(-1)
-    xyz = cloud_xyz(flat, source)
-    keep = returns_mask(xyz, range_field_m(flat))
+    require_xyz(flat, source)
+    # Every point stays in place (non-returns as NaN): the file order can say the rings.
+    points, keep = kernels.cloud_points(flat["x"], flat["y"], flat["z"])
+    range_m = range_field_m(flat)
+    if range_m is not None:
+        points[~(range_m > 0)] = np.nan
+        keep &= range_m > 0
     if not keep.any():
         raise LidarEnhError(f"{source or 'cloud'}: scan {index} has no valid point")
     names = flat.dtype.names or ()
     ring_name = find_field(names, RING_FIELDS)
     ring = None if ring_name is None else flat[ring_name].astype(np.int64)
-    # Every point stays in place (non-returns as NaN): the file order can say the rings.
-    points = xyz
-    if not keep.all():
-        points[~keep] = np.nan  # xyz is this function's own copy
     proj = project_unorganized(points, ring=ring, rows=rows, columns=columns,
                                geometry=geometry, where=source or "cloud", returns=keep)
     point_index = proj.point_index
-    # a channel by one gather; empty pixels take the 0 appended after the cloud's last point
-    safe = np.where(point_index >= 0, point_index, len(flat))
+    # a channel by one gather of its field (0 where a pixel has no point)
     channels = {}
     for channel, name in channel_fields(names).items():
-        channels[channel] = None if name is None else np.take(
-            np.append(flat[name].astype(np.float32), np.float32(0)), safe)
+        channels[channel] = None if name is None else kernels.gather_values(
+            flat[name], point_index.reshape(-1)).reshape(point_index.shape)
     geo = proj.geometry
     return LidarFrame(
         range=proj.range.astype(np.float32, copy=False),
