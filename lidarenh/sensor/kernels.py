@@ -17,7 +17,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-_JIT = dict(cache=True, nogil=True)
+_JIT = dict(cache=True, nogil=True, error_model="numpy")  # x / 0 = inf, as numpy
 F32 = np.float32
 PI = F32(np.pi)
 
@@ -36,14 +36,14 @@ def tilt(azimuth, ranges, offset, slope):
 
 
 @numba.njit(**_JIT)
-def ring_lookup(elevation, delta, low, per_deg, table):
-    """(N,) int64 ring of each point: ``table[(elevation - delta - low) * per_deg]``, the
-    slot clamped to the table (NaN -> the first slot)."""
+def ring_lookup(elevation, low, per_deg, table):
+    """(N,) int64 ring of each elevation: ``table[(elevation - low) * per_deg]``, the slot
+    clamped to the table (NaN -> the first slot)."""
     last = table.size - 1
     out = np.empty(elevation.size, np.int64)
     for i in range(elevation.size):
-        slot = (elevation[i] - delta[i] - low) * per_deg
-        out[i] = table[int(min(max(slot, F32(0)), F32(last)))] if slot == slot else table[0]
+        slot = (elevation[i] - low) * per_deg
+        out[i] = table[int(min(max(slot, 0.0), float(last)))] if slot == slot else table[0]
     return out
 
 
@@ -141,6 +141,39 @@ def _between(place, sectors):
 
 
 @numba.njit(**_JIT)
+def _unwrap(steps, have, gap):
+    """Unwrap per-sector tilts measured modulo one ring `gap` (in place).
+
+    A circular mean only knows the tilt to within a gap, and a sensor rolled by more than half
+    a gap puts some sectors' points nearer the next ring. The tilt is smooth in azimuth (a
+    roll or pitch is a sinusoid of it), so each sector is taken within half a gap of the one
+    before, around the circle from the first sector with points; the whole is then shifted
+    by whole gaps to a mean nearest 0 (rings are fitted over the recording, so a scan is
+    level on average). Sectors without points get the circular interpolation of their
+    neighbours."""
+    sectors = steps.size
+    filled = np.flatnonzero(have)
+    if filled.size < 2:
+        return
+    for i in range(1, filled.size):
+        step = steps[filled[i]] - steps[filled[i - 1]]
+        steps[filled[i]] = steps[filled[i - 1]] + step - gap * np.round(step / gap)
+    shift = gap * np.round(np.mean(steps[filled]) / gap)
+    for k in filled:
+        steps[k] -= shift
+    for k in range(sectors):
+        if have[k]:
+            continue
+        before, after = k - 1, k + 1  # the nearest sectors with points, circularly
+        while not have[before % sectors]:
+            before -= 1
+        while not have[after % sectors]:
+            after += 1
+        w = (k - before) / (after - before)
+        steps[k] = steps[before % sectors] * (1 - w) + steps[after % sectors] * w
+
+
+@numba.njit(**_JIT)
 def fit_tilt(elevation, azimuth, ranges, altitude, gap, low, per_deg, table, sectors,
              iterations, min_points):
     """The scan's tilt ``steps(azimuth) + a + b / range`` from far points (see
@@ -165,7 +198,10 @@ def fit_tilt(elevation, azimuth, ranges, altitude, gap, low, per_deg, table, sec
         sector[j] = min(int(place), sectors - 1)
     steps = np.zeros(sectors)
     last, per_gap = table.size - 1, 1.0 / gap
-    for _ in range(iterations):
+    have = np.zeros(sectors, np.bool_)
+    for j in range(m):
+        have[sector[j]] = True
+    for iteration in range(iterations):
         real, imag = np.zeros(sectors), np.zeros(sectors)
         for j in range(m):
             f, s = first[j], second[j]
@@ -176,6 +212,8 @@ def fit_tilt(elevation, azimuth, ranges, altitude, gap, low, per_deg, table, sec
             imag[sector[j]] += si
         for k in range(sectors):
             steps[k] += np.arctan2(imag[k], real[k]) * (gap / (2 * np.pi))
+        if iteration == 0:
+            _unwrap(steps, have, gap)
     sums = np.zeros((5, sectors))  # n, sum x, sum y, sum xx, sum xy with x = 1 / range
     for j in range(m):
         f, s, k = first[j], second[j], sector[j]

@@ -152,10 +152,8 @@ RING_TABLE_STEP_DEG = 0.002  # the lookup's resolution: rows differ from exact n
 # for points within a thousandth of a degree of the midpoint between two rings
 
 
-def nearest_ring(altitude_deg: np.ndarray, elevation_deg: np.ndarray,
-                 delta: np.ndarray | None = None) -> np.ndarray:
-    """(N,) int64 index of the ring nearest each elevation (minus `delta`, deg, when given:
-    a scan's tilt), by a lookup table.
+def nearest_ring(altitude_deg: np.ndarray, elevation_deg: np.ndarray) -> np.ndarray:
+    """(N,) int64 index of the ring nearest each elevation (deg), by a lookup table.
 
     :func:`lidarenh.sensor.beams.nearest_beam` by binary search costs more than the rest of
     a scan's rows; a table of the nearest ring every `RING_TABLE_STEP_DEG` (built once per
@@ -163,10 +161,8 @@ def nearest_ring(altitude_deg: np.ndarray, elevation_deg: np.ndarray,
     """
     low, table = _ring_table(altitude_deg)
     elevation = np.asarray(elevation_deg)
-    if delta is None:
-        delta = np.zeros(elevation.shape, dtype=elevation.dtype)
-    return kernels.ring_lookup(elevation.reshape(-1), np.asarray(delta).reshape(-1),
-                               low, 1.0 / RING_TABLE_STEP_DEG, table).reshape(elevation.shape)
+    return kernels.ring_lookup(elevation.reshape(-1), low, 1.0 / RING_TABLE_STEP_DEG,
+                               table).reshape(elevation.shape)
 
 
 def _ring_table(altitude_deg: np.ndarray) -> tuple[float, np.ndarray]:
