@@ -6,8 +6,8 @@
 
 In one run it measures, for CARN (64 features), CARN-M (64 features, groups 4), the range
 models of configs/sr/edge_x2_range*.yaml (``carn32``: CARN, 32 features, bicubic skip;
-``edge``: EdgeSR, 32 features, 3x3 candidates) and bicubic interpolation (the baseline every
-ratio is against):
+``edge``: EdgeSR, 32 features, 3x3 candidates and the planar one) and bicubic interpolation
+(the baseline every ratio is against):
 
 - training: samples/s of forward + masked L1 + backward + AdamW step on batches of HR crops
   (default 8 x 64 x 256, LR 32 x 128), eager vs channels_last vs torch.compile;
@@ -39,7 +39,9 @@ def build(name: str):
         "carn": lambda: CARN(features=64),
         "carn_m": lambda: CARNM(features=64, groups=4),
         "carn32": lambda: CARN(features=32, skip="bicubic"),
-        "edge": lambda: EdgeSR(features=32),
+        # as checkpoints/reference/sr-range-x2.ckpt (configs/sr/edge_x2_range_plane.yaml)
+        "edge": lambda: EdgeSR(features=32, residual=0.0, plane=True, plane_tolerance=0.1,
+                               plane_prior=0.3),
     }[name]()
 
 

@@ -1,8 +1,9 @@
 # 2x edge-keeping range SR (lidarenh.nets.edge_sr.EdgeSR): every output depth is a softmax-
 # weighted choice among the valid LR depths of a 3x3 window: no overshoot, holes never pull
 # depths to 0, and L1 training makes it pick one surface at an edge rather than a point between.
-# The reference model checkpoints/reference/sr-range-x2.ckpt is this run's last.ckpt, stripped
-# to weights (train/reference_checkpoint.py). Stack after the trainer defaults:
+# Stage 1 of the reference model checkpoints/reference/sr-range-x2.ckpt: configs/sr/
+# edge_x2_range_plane.yaml fine-tunes this run's last.ckpt with the planar candidate on (the
+# reference until then was this run's last.ckpt itself). Stack after the trainer defaults:
 #   python train/sr.py fit --config configs/trainer/default.yaml --config configs/sr/edge_x2_range.yaml
 #
 # Scans this model NEVER trains on (data.holdout; the validation loader sees all three):

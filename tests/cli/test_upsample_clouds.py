@@ -67,14 +67,15 @@ def test_simulated_wall_stays_planar(tmp_path):
     inside = np.repeat(np.repeat(inside, 2, 0), 2, 1)
     assert inside.sum() > 0.9 * valid.sum()
     assert off[inside].max() < 0.01
-    # on the wall's silhouette a new ray half a native pixel outside the last one can only take
-    # a neighbour's range (a convex combination cannot extrapolate): about 1.2 cm at 6-9 m
-    assert off[valid].max() < 0.015
+    # on the wall's silhouette a new ray half a native pixel outside the last one: the planar
+    # candidate extends the wall there (a convex combination of neighbours could only repeat
+    # a neighbour's range: 1.2 cm off at 6-9 m with the convex reference); measured 2.6 mm
+    assert off[valid].max() < 0.01
     # the PCD output holds the same points and opens as a recording of twice the rows/columns
     assert main(["upsample", str(REFERENCE_X2), str(bag), "--out", str(out),
                  "--format", "pcd"]) == 0
     cloud = read_pcd(next((out / "wall_range_x2_pcd").glob("*.pcd")))
-    assert len(cloud) == valid.sum() and np.abs(cloud["x"] - WALL_X_M).max() < 0.015
+    assert len(cloud) == valid.sum() and np.abs(cloud["x"] - WALL_X_M).max() < 0.01
     assert open_recording(out / "wall_range_x2_pcd")[0].valid.sum() > 0.97 * len(cloud)
 
 

@@ -14,7 +14,7 @@ from lidarenh.data.split import parse_holdout
 
 ROOT = Path(__file__).resolve().parents[2]
 REFERENCES = {
-    "sr-range-x2.ckpt": ("configs/sr/edge_x2_range.yaml", (2, 2)),
+    "sr-range-x2.ckpt": ("configs/sr/edge_x2_range_plane.yaml", (2, 2)),
     "sr-range-beams-x4.ckpt": ("configs/sr/edge_beams_x4_range.yaml", (4, 1)),
 }
 TEST_SCANS = {"os1-128-city-3scans.bag": [2], "os0-128-lab-2scans": [1]}
