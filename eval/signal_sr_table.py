@@ -1,7 +1,7 @@
 """Signal x2 SR on held-out real images: lidar-trained vs camera-pretrained vs interpolation.
 
     python eval/signal_sr_table.py [--model checkpoints/reference/sr-signal-x2.ckpt]
-        [--camera ../shared/weights/carn_m-div2k.pth]
+        [--camera ../shared/weights/carn_m-div2k.pth] [--sets test|validation]
 
 Scores, with eval/sr_quality.py's ``score_scan`` (HR = the real image, LR = its area x2
 degradation, every method on the same LR): the lidar-trained reference model, the
@@ -12,6 +12,10 @@ lidarenh's signal units (log1p, 8192 photons = 1; both checkpoints share them, c
 photon counts. Pooled as sr_quality pools: mean PSNR/SSIM over images, pixel-weighted MAE.
 Prints one markdown table (method | set | PSNR | SSIM | MAE) and the reference model's gain
 over the better of bicubic and nearest.
+
+``--sets validation`` scores the same way the validation part of the hold-out
+(``VALIDATION_SETS``: TIERS 200-224, BALM 52-57, lab-bag scan 1), the scans every setting is
+chosen on; the test sets are scored once, for the model chosen there.
 """
 
 from __future__ import annotations
@@ -36,6 +40,12 @@ TEST_SETS = {  # set name -> sr_quality items; = the test part of the config's d
     "TIERS 250-299": [f"{TIERS}:{i}" for i in range(250, 300)],
     "BALM 60-69": [f"{BALM}:{i}" for i in range(60, 70)],
 }
+VALIDATION_SETS = {  # = the validation part of data.holdout: choose settings on these only
+    "TIERS 200-224": [f"{TIERS}:{i}" for i in range(200, 225)],
+    "BALM 52-57": [f"{BALM}:{i}" for i in range(52, 58)],
+    "lab 1": [f"{DATA}/bags/os0-128-lab-2scans:1"],
+}
+SETS = {"test": TEST_SETS, "validation": VALIDATION_SETS}
 METHODS = ("reference (lidar-trained)", "CARN-M (camera, DIV2K)", "bicubic", "nearest")
 
 
@@ -103,11 +113,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--model", type=Path, default=REFERENCE)
     parser.add_argument("--camera", type=Path, default=CAMERA,
                         help="the camera-pretrained weights; 'none' leaves CARN-M out")
+    parser.add_argument("--sets", choices=tuple(SETS), default="test",
+                        help="the held-out test scans (default) or the validation scans")
     args = parser.parse_args(argv)
     torch.set_num_threads(min(2, torch.get_num_threads()))
     try:
         camera = None if str(args.camera) == "none" else args.camera
-        text, numbers = table(score_sets(args.model, camera, TEST_SETS))
+        text, numbers = table(score_sets(args.model, camera, SETS[args.sets]))
     except LidarEnhError as exc:
         print(f"signal_sr_table: error: {exc}", file=sys.stderr)
         return 2

@@ -5,7 +5,9 @@ picks it by ``class_path``/``init_args``. Batches are the dicts of
 :class:`lidarenh.data.datamodule.LidarImageDataModule`: ``lr`` (B, 1, h, w), ``hr``
 (B, 1, h*s, w*s) float32 in normalised units, ``lr_mask``/``hr_mask`` bool, True = valid.
 
-Training minimises masked L1 (+ ``edge_loss_weight`` x masked gradient L1). Each validation
+Training minimises a masked pixel loss (``loss``: L1 by default, L2, or the mean log of each
+image's MSE, i.e. minus the mean PSNR that sr_quality reports) + ``edge_loss_weight`` x masked
+gradient L1. Each validation
 (and test) measures the network AND bicubic and nearest upsampling of the same LR images:
 masked PSNR and SSIM in normalised units, and MAE in sensor units (metres for range). Keys:
 ``val/psnr``, ``val/psnr_bicubic``, ``val/psnr_nearest``, ``val/psnr_gain_vs_bicubic``,
@@ -47,6 +49,7 @@ from lidarenh.training.metrics import (
 )
 
 BASELINES = ("bicubic", "nearest")  # interpolations measured beside the network
+LOSSES = ("l1", "l2", "log_l2")  # the pixel losses SRModule(loss=...) trains with
 STAGES = ("val", "test")
 
 
@@ -58,7 +61,9 @@ class SRModule(L.LightningModule):
         optimizer: builds the optimizer from the parameters (YAML: class_path torch.optim.AdamW).
         scheduler: optional; builds the LR scheduler from the optimizer.
         scheduler_interval: "epoch" or "step": when the scheduler steps.
-        edge_loss_weight: weight of the masked gradient (edge) L1 added to the pixel L1.
+        edge_loss_weight: weight of the masked gradient (edge) L1 added to the pixel loss.
+        loss: the pixel loss, one of LOSSES (see pixel_loss); "l2" and "log_l2" fine-tune for
+            PSNR, an L2 metric.
         channel: lidar channel the model enhances ("range", "signal", "near_ir", "reflectivity").
         scale: upsampling factor (linked from the datamodule by train/sr.py).
         normalization: the channel's normalisation constants (ChannelNorm.to_dict()); linked
@@ -76,6 +81,7 @@ class SRModule(L.LightningModule):
         scheduler: LRSchedulerCallable | None = None,
         scheduler_interval: str = "epoch",
         edge_loss_weight: float = 0.0,
+        loss: str = "l1",
         channel: str = "range",
         scale: int = 2,
         normalization: dict | None = None,
@@ -88,6 +94,8 @@ class SRModule(L.LightningModule):
             raise ConfigError(
                 f"scheduler_interval must be 'epoch' or 'step', not {scheduler_interval!r}"
             )
+        if loss not in LOSSES:
+            raise ConfigError(f"loss must be one of {LOSSES}, not {loss!r}")
         net_scales = getattr(net, "scales", (scale,))
         if scale not in net_scales:
             raise ConfigError(f"the network upsamples by {tuple(net_scales)}, the data by {scale}")
@@ -149,14 +157,14 @@ class SRModule(L.LightningModule):
         self._check_batch(batch)
         sr = self(batch["lr"])
         hr, mask = batch["hr"], batch["hr_mask"]
-        l1 = masked_l1(sr, hr, mask)
-        loss = l1
+        pixel = pixel_loss(self.hparams.loss, sr, hr, mask)
+        loss = pixel
         size = hr.shape[0]
         if self.hparams.edge_loss_weight > 0:
             edge = masked_gradient_l1(sr, hr, mask)
             loss = loss + self.hparams.edge_loss_weight * edge
             self.log("train/edge_l1", edge, batch_size=size)
-        self.log("train/l1", l1, batch_size=size)
+        self.log(f"train/{self.hparams.loss}", pixel, batch_size=size)
         self.log("train/loss", loss, prog_bar=True, batch_size=size)
         return loss
 
@@ -296,6 +304,26 @@ class SRModule(L.LightningModule):
             degradation=self.hparams.degradation,
             data=_plain(dict(getattr(dm, "hparams", {}) or {})),
         )
+
+
+def pixel_loss(kind: str, pred: torch.Tensor, target: torch.Tensor,
+               mask: torch.Tensor) -> torch.Tensor:
+    """Scalar loss of (B, 1, H, W) predictions over the valid pixels (mask (B, 1, H, W) bool).
+
+    "l1": mean |error| over the batch's valid pixels; "l2": mean squared error over them;
+    "log_l2": mean over the images of log10(that image's MSE + 1e-6), = -(mean PSNR) / 10 for
+    a data range of 1, so an image with small residuals counts as much as a noisy one (the
+    pooled PSNR of eval/sr_quality.py is such a mean; images without valid pixels are skipped).
+    """
+    if kind == "l1":
+        return masked_l1(pred, target, mask)
+    valid = mask.expand_as(pred).to(pred.dtype)
+    squared = (pred - target) ** 2 * valid
+    if kind == "l2":
+        return squared.sum() / valid.sum().clamp_min(1)
+    count = valid.flatten(1).sum(1)  # (B,)
+    mse = squared.flatten(1).sum(1)[count > 0] / count[count > 0]
+    return torch.log10(mse + 1e-6).mean() if mse.numel() else pred.sum() * 0
 
 
 def _plain(value):
