@@ -3,8 +3,13 @@
 # OS0-128 lab bag) besides a few simulated scans, in lidarenh's signal units (log1p, 8192).
 #   python train/sr.py fit --config configs/trainer/default.yaml \
 #       --config configs/sr/sr_signal_reference.yaml
-#   python train/reference_checkpoint.py checkpoints/sr/sr_signal_reference/checkpoints/last.ckpt \
-#       checkpoints/reference/sr-signal-x2.ckpt --config configs/sr/sr_signal_reference.yaml
+# This is stage 1 of 3: sr_signal_reference_stage2.yaml, then _stage3.yaml, continue it (stacked
+# after this file, see their headers), and the shipped file is stage 3's last.ckpt:
+#   python train/reference_checkpoint.py \
+#       checkpoints/sr/sr_signal_reference_stage3/checkpoints/last.ckpt \
+#       checkpoints/reference/sr-signal-x2.ckpt --config configs/sr/sr_signal_reference_stage3.yaml
+#   lidarenh export checkpoints/reference/sr-signal-x2.ckpt --format onnx \
+#       --out checkpoints/reference/sr-signal-x2 --overwrite
 # The model never saw the scans of data.holdout (they are the validation split):
 #   TEST (scored in README, never used to choose anything): TIERS images 250-299 (a contiguous
 #     block at the end of the recording) and BALM scans 60-69 (its last 10);

@@ -12,11 +12,13 @@ import torch
 import yaml
 
 from lidarenh.checkpoint import load_checkpoint
+from lidarenh.data.split import parse_holdout
+from lidarenh.io.paths import split_query
 from tests.conftest import ROOT, WEIGHTS, load_script, shared_path
 
 CKPT = ROOT / "checkpoints" / "reference" / "sr-signal-x2.ckpt"
 EXPORTED = ROOT / "checkpoints" / "reference" / "sr-signal-x2"
-CONFIG = ROOT / "configs" / "sr" / "sr_signal_reference_stage2.yaml"  # stage 2 of 2
+CONFIG = ROOT / "configs" / "sr" / "sr_signal_reference_stage3.yaml"  # stage 3 of 3
 TIERS = "real/tiers-os0-128-signal-png"
 LAB = "bags/os0-128-lab-2scans"
 
@@ -39,6 +41,29 @@ def test_reference_is_weights_only_small_and_names_its_config():
     assert kind == "sr" and not net.training
     weights = sum(v.numel() for v in ckpt["state_dict"].values())
     assert weights == sum(p.numel() for p in net.parameters())
+
+
+def test_validation_and_test_sets_are_disjoint_parts_of_the_hold_out():
+    """eval/signal_sr_table.py's validation sets (where settings are chosen) and test sets
+    (README's table) are scans every stage's config holds out, and never the same scans."""
+    script = load_script("eval/signal_sr_table.py")
+    held = parse_holdout(yaml.safe_load(CONFIG.read_text())["data"]["holdout"])
+    for stage in sorted(CONFIG.parent.glob("sr_signal_reference*.yaml")):
+        holdout = yaml.safe_load(stage.read_text()).get("data", {}).get("holdout")
+        assert parse_holdout(holdout) == held, stage  # every stage restates the same hold-out
+
+    def scans(sets: dict) -> set[tuple[str, int]]:
+        out = set()
+        for items in sets.values():
+            for item in items:
+                path, _, index = item.rpartition(":")
+                out.add((split_query(path)[0].name, int(index)))
+        return out
+
+    validation, test = scans(script.VALIDATION_SETS), scans(script.TEST_SETS)
+    assert len(validation) == 32 and len(test) == 60 and not validation & test
+    for name, index in validation | test:
+        assert index in held[name], (name, index)
 
 
 def test_committed_onnx_export_is_this_checkpoint():
@@ -79,7 +104,8 @@ def test_sr_quality_and_upsample_take_it(tmp_path, capsys):
 def test_readme_quality_table_on_held_out_real_signal():
     """README's table: on the held-out TIERS block and BALM scans (each set and pooled) the
     reference beats the better of bicubic and nearest and the camera-pretrained CARN-M, by the
-    margins README states (issue 13 asks +1.0 dB pooled; this model measures +0.79)."""
+    margins README states: +1.0 dB pooled over the better interpolation (issue 13; this model
+    measures +1.10), and above the camera-pretrained CARN-M on every set."""
     shared_path(TIERS), shared_path("real/balm-os0-64-70scans")
     camera = shared_path("carn_m-div2k.pth", WEIGHTS)
     script = load_script("eval/signal_sr_table.py")
@@ -90,6 +116,8 @@ def test_readme_quality_table_on_held_out_real_signal():
         assert ref > max(by_method["bicubic"][0], by_method["nearest"][0]) + 0.3, text
         assert ref > camera_psnr + 2.0, text
     ref = numbers["pooled"][script.METHODS[0]][0]
+    pooled = numbers["pooled"]
+    assert ref >= max(pooled["bicubic"][0], pooled["nearest"][0]) + 1.0, text
     readme = (ROOT / "README.md").read_text()  # README shows the numbers this run measures
     row = next(line for line in readme.splitlines()
                if line.startswith(f"| {script.METHODS[0]} | pooled |"))
