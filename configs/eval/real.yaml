@@ -6,7 +6,8 @@
 # (rng_sig), the paper's comb_0..comb_6 with the shipped reference models, raw and voxel
 # KISS-ICP and the paper's prior work 4_7, 5_5, 7_5; ORB keypoints (500 per image plane).
 # Nothing to train first: the models are the reference checkpoints in checkpoints/reference/.
-# Measured on 2 CPU cores shared with other jobs: 319 s at load ~6-7, 1091 s at load ~18;
+# Measured on 2 CPU cores: 118 s with nothing else running, 319 s at load ~6-7, 1091 s at
+# load ~18;
 # tables in README "Real data: BALM and city".
 # BALM scans 52-69 (9 s, 7 m): the reference signal SR model trained on BALM 0-51 and never
 # saw these; the colorizer never saw BALM (nor the city bag). The whole 70-scan sequence

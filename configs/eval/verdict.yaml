@@ -18,8 +18,8 @@
 # scans), the city bag's 3 (the range model trained on its scan 0), hall and corridor 6 each
 # (simulated, 10 Hz). Few scans: ALIKED runs on every image of every model set, and a 2x image
 # costs ~1.3 s of one core (CARN-M ONNX ~1.5 s per frame); one process per recording
-# (workers: 4). Measured on 2 CPU cores shared with other jobs: 309 s at load ~6-7, 870 s
-# (14.5 min) at load ~18-20; tables and answer in README "The verdict".
+# (workers: 4). Measured on 2 CPU cores: 281 s with nothing else running, 309 s at load
+# ~6-7, 870 s (14.5 min) at load ~18-20; tables and answer in README "The verdict".
 recordings:
   - {path: ../shared/data/real/balm-os0-64-70scans, name: balm, first_scan: 64}
   - {path: outputs/sim/verdict-hall12, name: hall, max_scans: 6}
