@@ -119,3 +119,25 @@ def test_short_data_raises():
                           row_step=12, data=bytes(20))
     with pytest.raises(LidarEnhError, match="expected at least 24 bytes"):
         cloud_to_array(msg)
+
+
+def test_big_endian_unorganized_cloud_gives_the_same_frame():
+    """A big-endian PointCloud2's fields reach the compiled projection loops in native order."""
+    from lidarenh.io.clouds.to_frame import unorganized_frame
+
+    rng = np.random.default_rng(3)
+    n = 4096
+    elevation = np.radians(np.repeat(np.linspace(15, -15, 16), n // 16))
+    azimuth = np.tile(np.linspace(-np.pi, np.pi, n // 16, endpoint=False), 16)
+    distance = rng.uniform(2, 20, n)
+    little = np.zeros(n, dtype=[("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("intensity", "<f4")])
+    little["x"] = distance * np.cos(elevation) * np.cos(azimuth)
+    little["y"] = distance * np.cos(elevation) * np.sin(azimuth)
+    little["z"] = distance * np.sin(elevation)
+    little["intensity"] = rng.uniform(0, 500, n)
+    big = little.astype([(name, ">f4") for name in little.dtype.names])
+    a = unorganized_frame(little, columns=256, stamp_ns=0)
+    b = unorganized_frame(big, columns=256, stamp_ns=0)
+    assert (a.point_index >= 0).mean() > 0.9
+    assert np.array_equal(a.point_index, b.point_index)
+    assert np.array_equal(a.signal, b.signal) and np.array_equal(a.xyz, b.xyz)

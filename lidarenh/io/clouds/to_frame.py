@@ -57,6 +57,12 @@ def cloud_xyz(cloud: np.ndarray, where: str) -> np.ndarray:
                                                                           copy=False)
 
 
+def native(values: np.ndarray) -> np.ndarray:
+    """`values` in the machine's byte order (a big-endian PointCloud2's fields are not; the
+    compiled loops take native arrays only)."""
+    return values if values.dtype.isnative else values.astype(values.dtype.newbyteorder("="))
+
+
 def range_field_m(cloud: np.ndarray) -> np.ndarray | None:
     """The cloud's ``range`` field in metres (integer fields are mm, as Ouster writes them)."""
     if "range" not in (cloud.dtype.names or ()):
@@ -224,7 +230,7 @@ def unorganized_frame(
     flat = np.ascontiguousarray(cloud).reshape(-1)
     require_xyz(flat, source)
     # Every point stays in place (non-returns as NaN): the file order can say the rings.
-    points, keep = kernels.cloud_points(flat["x"], flat["y"], flat["z"])
+    points, keep = kernels.cloud_points(*(native(flat[n]) for n in "xyz"))
     range_m = range_field_m(flat)
     if range_m is not None:
         points[~(range_m > 0)] = np.nan
@@ -241,7 +247,7 @@ def unorganized_frame(
     channels = {}
     for channel, name in channel_fields(names).items():
         channels[channel] = None if name is None else kernels.gather_values(
-            flat[name], point_index.reshape(-1)).reshape(point_index.shape)
+            native(flat[name]), point_index.reshape(-1)).reshape(point_index.shape)
     geo = proj.geometry
     return LidarFrame(
         range=proj.range.astype(np.float32, copy=False),
