@@ -2,7 +2,8 @@
 
 The elevation-ring projection of an unorganized cloud does a handful of cheap steps per point:
 the angles (numpy's SIMD arctan2 is fastest there), then the scan's tilt from an azimuth table,
-the ring from an elevation table, the column, and the nearest point of each pixel. As numpy
+the ring from a table of the elevation's tangent, the column, and the nearest point of each
+pixel; and the tilt fit itself, on a few thousand far points. As numpy
 expressions the table steps are several passes over temporaries each, and the nearest-point
 step a sort; as loops compiled here each is one pass (``eval/bench_io.py`` measures the whole
 against a plain read). Arithmetic is IEEE float32 as in the numpy expressions they replace
@@ -76,7 +77,7 @@ def nearest_per_pixel(rows, cols, ranges, source, xyz, w, pixels):
     """The nearest point of each pixel (ties: the first), as flat images.
 
     Args:
-        rows: (N,) int64 row; cols: (N,) float32 column, rounded to the nearest pixel
+        rows: (N,) int64 row; cols: (N,) float column, rounded to the nearest pixel
             (W wraps to 0); ranges: (N,) float32 m; source: (N,) int64 index of each point in
             the cloud `xyz` (M, 3) float32; w: image width; pixels: H * W.
 

@@ -349,7 +349,7 @@ def _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity) -> Proje
     (ties: the first in the cloud), by one compiled pass (lidarenh.sensor.kernels)."""
     h, w = geometry.H, geometry.W
     point_index, range_image, xyz_image = kernels.nearest_per_pixel(
-        np.asarray(beam, dtype=np.int64), np.asarray(col, dtype=np.float32),
+        np.asarray(beam, dtype=np.int64), np.asarray(col),  # float32 or float64 columns
         np.asarray(rng, dtype=np.float32), np.asarray(valid, dtype=np.int64),
         np.ascontiguousarray(xyz, dtype=np.float32), w, h * w)
     projection = Projection(
