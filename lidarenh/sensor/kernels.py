@@ -142,6 +142,22 @@ def _between(place, sectors):
 
 
 @numba.njit(**_JIT)
+def tilt_table(steps, a, b, bins):
+    """The tilt ``steps(azimuth) + a + b / range`` as two (bins,) float32 tables over azimuth
+    (bin k centred at -pi + (k + 0.5) 2 pi / bins): offset = the steps interpolated between
+    sector centres plus the bin's sector's `a`, gradient = its `b`."""
+    sectors = steps.size
+    offset, gradient = np.empty(bins, np.float32), np.empty(bins, np.float32)
+    for k in range(bins):
+        place = (k + 0.5) * (sectors / bins)
+        f, s, w = _between(place, sectors)
+        sector = min(int(place), sectors - 1)
+        offset[k] = steps[f] + (steps[s] - steps[f]) * w + a[sector]
+        gradient[k] = b[sector]
+    return offset, gradient
+
+
+@numba.njit(**_JIT)
 def _unwrap(steps, have, gap):
     """Unwrap per-sector tilts measured modulo one ring `gap` (in place).
 

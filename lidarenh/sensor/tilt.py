@@ -118,33 +118,7 @@ def _tilt_tables(altitude, elevation, azimuth, ranges, tangents: bool = False):
                                    1.0 / RING_TABLE_STEP_DEG, table, TILT_SECTORS,
                                    TILT_ITERATIONS, MIN_SECTOR_POINTS)
     # a + b / range by a table over azimuth: the tilt moves < 0.01 deg within a bin
-    bin_sector, bin_between = _TABLE_BINS
-    offset = (_on_circle(steps, *bin_between) + a[bin_sector]).astype(np.float32)
-    return offset, b[bin_sector].astype(np.float32)
-
-
-def _between_centres(place: np.ndarray):
-    """The two sector centres either side of each place and the weight of the second."""
-    t = place - np.float32(0.5)
-    below = np.floor(t)
-    weight = t - below
-    first = below.astype(np.int64) % TILT_SECTORS
-    return first, (first + 1) % TILT_SECTORS, weight
-
-
-def _table_bins():
-    """Sector and sector-centre interpolation of each tilt-table bin's centre (constant)."""
-    centre = (np.arange(TILT_TABLE_BINS, dtype=np.float32) + np.float32(0.5)) * np.float32(
-        TILT_SECTORS / TILT_TABLE_BINS)
-    return np.minimum(centre.astype(np.int64), TILT_SECTORS - 1), _between_centres(centre)
-
-
-_TABLE_BINS = _table_bins()
-
-
-def _on_circle(values, first, second, weight) -> np.ndarray:
-    """Linear interpolation between sector-centre `values`, periodic in azimuth."""
-    return values[first] + (values[second] - values[first]) * weight
+    return kernels.tilt_table(steps, a, b, TILT_TABLE_BINS)
 
 
 _RING_TABLES: dict[bytes, tuple[float, np.ndarray]] = {}
