@@ -68,10 +68,8 @@ class Projection:
     def gather(self, values: np.ndarray) -> np.ndarray:
         """(H, W) float32 image of a per-point value (N,), 0 where a pixel has no point."""
         values = np.asarray(values).reshape(-1)
-        valid = self.point_index >= 0
-        out = np.zeros(self.point_index.shape, dtype=np.float32)
-        out[valid] = values[self.point_index[valid]]
-        return out
+        return kernels.gather_values(values, self.point_index.reshape(-1)).reshape(
+            self.point_index.shape)
 
 
 def spherical_geometry(altitude_deg: np.ndarray, columns: int, source: str,

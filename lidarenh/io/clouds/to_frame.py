@@ -233,8 +233,9 @@ def unorganized_frame(
     points, keep = kernels.cloud_points(*(native(flat[n]) for n in "xyz"))
     range_m = range_field_m(flat)
     if range_m is not None:
-        points[~(range_m > 0)] = np.nan
-        keep &= range_m > 0
+        measured = range_m > 0
+        points[~measured] = np.nan
+        keep &= measured
     if not keep.any():
         raise LidarEnhError(f"{source or 'cloud'}: scan {index} has no valid point")
     names = flat.dtype.names or ()
@@ -246,8 +247,7 @@ def unorganized_frame(
     # a channel by one gather of its field (0 where a pixel has no point)
     channels = {}
     for channel, name in channel_fields(names).items():
-        channels[channel] = None if name is None else kernels.gather_values(
-            native(flat[name]), point_index.reshape(-1)).reshape(point_index.shape)
+        channels[channel] = None if name is None else proj.gather(native(flat[name]))
     geo = proj.geometry
     return LidarFrame(
         range=proj.range.astype(np.float32, copy=False),
