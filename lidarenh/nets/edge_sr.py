@@ -178,15 +178,16 @@ class EdgeSR(nn.Module):
         sy, sx = self.factors
         k = self.window[0] * self.window[1]
         b, _, h, w = x.shape
-        cand = _windows(x, self.window)  # (B, K, h, w)
-        cand_valid = _windows(valid.to(x.dtype), self.window) > 0.5
+        lr_cand = _windows(x, self.window)  # (B, K, h, w)
+        lr_valid = _windows(valid.to(x.dtype), self.window) > 0.5
         head = _to_high_res(head, k + 2, sy, sx)  # (B, K+2, H, W)
-        cand = cand.repeat_interleave(sy, 2).repeat_interleave(sx, 3)  # (B, K, H, W)
-        cand_valid = cand_valid.repeat_interleave(sy, 2).repeat_interleave(sx, 3)
+        cand = lr_cand.repeat_interleave(sy, 2).repeat_interleave(sx, 3)  # (B, K, H, W)
+        cand_valid = lr_valid.repeat_interleave(sy, 2).repeat_interleave(sx, 3)
         prior = self.prior.repeat(1, h, w)[None]  # (1, K, H, W): tiled over LR pixels
         logits = torch.where(cand_valid, head[:, :k] + prior, torch.full_like(head[:, :k], NEG))
         if self.plane:
-            plane, centre_valid = self.plane_candidate(x, valid)  # (B, 1, H, W) each
+            # (B, 1, H, W) each, from the same LR windows
+            plane, centre_valid = self.plane_candidate(x, valid, lr_cand, lr_valid)
             cand = torch.cat([cand, plane], 1)
             plane_logit = torch.where(centre_valid, head[:, k : k + 1] + self.plane_logit,
                                       torch.full_like(plane, NEG))
@@ -199,11 +200,12 @@ class EdgeSR(nn.Module):
         return depth
 
     def plane_candidate(
-        self, x: torch.Tensor, valid: torch.Tensor
+        self, x: torch.Tensor, valid: torch.Tensor, cand: torch.Tensor, cand_valid: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """The planar candidate of every HR pixel and whether its LR centre has a return.
 
-        x: (B, 1, h, w) range (0 = none), valid: (B, 1, h, w) bool -> (B, 1, h*sy, w*sx) range
+        x: (B, 1, h, w) range (0 = none), valid: (B, 1, h, w) bool, cand / cand_valid: their
+        (B, K, h, w) windows (as combine makes them) -> (B, 1, h*sy, w*sx) range
         in the units of x (0 where the centre has none), and bool. Fits the slopes of
         1/d = 1/d0 + b*dy + c*dx (d0 the centre depth, dy, dx in native pixels from the centre)
         over the window's returns within `plane_tolerance` of d0, evaluates it at each
@@ -211,10 +213,9 @@ class EdgeSR(nn.Module):
         ill-posed.
         """
         sy, sx = self.factors
-        cand = _windows(x, self.window)  # (B, K, h, w)
         centre = x.clamp_min(self.depth_floor)
         tol = self.plane_tolerance
-        same = (_windows(valid.to(x.dtype), self.window) > 0.5) & valid
+        same = cand_valid & valid
         same = same & ((cand - centre).abs() <= tol * centre)
         # inverse range relative to the centre's: the plane goes through the centre's depth
         # (a free intercept, the 3x3 mean, smoothed real surfaces: validation MAE of the
