@@ -32,6 +32,11 @@ def masked_mae(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> 
     return _per_image_mean((pred - target).abs(), mask)
 
 
+def masked_mse(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """(B,) mean squared error of each image over its valid pixels (NaN where none are)."""
+    return _per_image_mean((pred - target).square(), mask)
+
+
 def masked_psnr(
     pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor, data_range: float = 1.0
 ) -> torch.Tensor:
@@ -40,7 +45,7 @@ def masked_psnr(
     ``10 log10(data_range^2 / MSE)``; the MSE is floored at 1e-10 so identical images give a
     large finite number rather than inf.
     """
-    mse = _per_image_mean((pred - target).square(), mask)
+    mse = masked_mse(pred, target, mask)
     return 10.0 * torch.log10(data_range**2 / mse.clamp_min(1e-10))
 
 

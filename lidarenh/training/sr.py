@@ -44,6 +44,7 @@ from lidarenh.training.metrics import (
     masked_gradient_l1,
     masked_l1,
     masked_mae,
+    masked_mse,
     masked_psnr,
     masked_ssim,
 )
@@ -317,12 +318,11 @@ def pixel_loss(kind: str, pred: torch.Tensor, target: torch.Tensor,
     """
     if kind == "l1":
         return masked_l1(pred, target, mask)
-    valid = mask.expand_as(pred).to(pred.dtype)
-    squared = (pred - target) ** 2 * valid
     if kind == "l2":
-        return squared.sum() / valid.sum().clamp_min(1)
-    count = valid.flatten(1).sum(1)  # (B,)
-    mse = squared.flatten(1).sum(1)[count > 0] / count[count > 0]
+        valid = mask.expand_as(pred).to(pred.dtype)
+        return ((pred - target) ** 2 * valid).sum() / valid.sum().clamp_min(1)
+    mse = masked_mse(pred, target, mask)
+    mse = mse[~torch.isnan(mse)]  # images without a valid pixel
     return torch.log10(mse + 1e-6).mean() if mse.numel() else pred.sum() * 0
 
 
