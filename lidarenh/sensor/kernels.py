@@ -191,6 +191,23 @@ def _unwrap(steps, have, gap):
 
 
 @numba.njit(**_JIT)
+def _ring_offsets(elevation, steps, first, second, weight, altitude, low, per_deg, table):
+    """(M,) float64 offset (deg) of each fit point's levelled elevation from its nearest ring,
+    the tilt ``steps`` interpolated between the sector centres `first` and `second`."""
+    m, last = elevation.size, table.size - 1
+    levelled = np.empty(m)
+    for j in range(m):
+        f, s = first[j], second[j]
+        levelled[j] = elevation[j] - (steps[f] + (steps[s] - steps[f]) * weight[j])
+    slot = np.empty(m, np.int32)
+    for j in range(m):
+        slot[j] = np.int32(min(max((levelled[j] - low) * per_deg, 0.0), float(last)))
+    for j in range(m):
+        levelled[j] -= altitude[table[slot[j]]]
+    return levelled
+
+
+@numba.njit(**_JIT)
 def fit_tilt(elevation, azimuth, ranges, altitude, gap, low, per_deg, table, sectors,
              iterations, min_points):
     """The scan's tilt ``steps(azimuth) + a + b / range`` from far points (see
@@ -214,28 +231,31 @@ def fit_tilt(elevation, azimuth, ranges, altitude, gap, low, per_deg, table, sec
         first[j], second[j], weight[j] = _between(place, sectors)
         sector[j] = min(int(place), sectors - 1)
     steps = np.zeros(sectors)
-    last, per_gap = table.size - 1, 1.0 / gap
+    per_gap = 1.0 / gap
     have = np.zeros(sectors, np.bool_)
     for j in range(m):
         have[sector[j]] = True
     for iteration in range(iterations):
+        turn = _ring_offsets(elevation, steps, first, second, weight, altitude, low, per_deg,
+                             table)
         real, imag = np.zeros(sectors), np.zeros(sectors)
+        for j in range(m):  # cos and sin of the offsets, several points per instruction
+            turn[j] *= per_gap
+        cosine, sine = np.empty(m), np.empty(m)
         for j in range(m):
-            f, s = first[j], second[j]
-            levelled = elevation[j] - (steps[f] + (steps[s] - steps[f]) * weight[j])
-            ring = table[int(min(max((levelled - low) * per_deg, 0.0), last))]
-            c, si = _turn((levelled - altitude[ring]) * per_gap)
-            real[sector[j]] += c
-            imag[sector[j]] += si
+            cosine[j], sine[j] = _turn(turn[j])
+        for j in range(m):
+            real[sector[j]] += cosine[j]
+            imag[sector[j]] += sine[j]
         for k in range(sectors):
             steps[k] += np.arctan2(imag[k], real[k]) * (gap / (2 * np.pi))
         if iteration == 0:
             _unwrap(steps, have, gap)
     sums = np.zeros((5, sectors))  # n, sum x, sum y, sum xx, sum xy with x = 1 / range
+    offsets = _ring_offsets(elevation, steps, first, second, weight, altitude, low, per_deg,
+                            table)
     for j in range(m):
-        f, s, k = first[j], second[j], sector[j]
-        levelled = elevation[j] - (steps[f] + (steps[s] - steps[f]) * weight[j])
-        y = levelled - altitude[table[int(min(max((levelled - low) * per_deg, 0.0), last))]]
+        k, y = sector[j], offsets[j]
         x = 1.0 / max(ranges[j], 0.5)
         sums[0, k] += 1.0
         sums[1, k] += x
@@ -255,17 +275,38 @@ def fit_tilt(elevation, azimuth, ranges, altitude, gap, low, per_deg, table, sec
 @numba.njit(**_JIT)
 def slopes(p):
     """(N, 3) float32 points -> (N,) float32 x, y, elevation tangent z / sqrt(x^2 + y^2) and
-    range (m), in one pass (x and y contiguous for numpy's arctan2)."""
+    range (m) (x and y contiguous for numpy's arctan2). The points are first split into
+    contiguous x, y, z so that the arithmetic runs several points per instruction."""
     n = p.shape[0]
-    x, y = np.empty(n, np.float32), np.empty(n, np.float32)
+    x, y, z = np.empty(n, np.float32), np.empty(n, np.float32), np.empty(n, np.float32)
+    for i in range(n):
+        x[i], y[i], z[i] = p[i, 0], p[i, 1], p[i, 2]
     slope, ranges = np.empty(n, np.float32), np.empty(n, np.float32)
     for i in range(n):
-        px, py, pz = p[i, 0], p[i, 1], p[i, 2]
-        squared = px * px + py * py
-        x[i], y[i] = px, py
-        slope[i] = pz / np.sqrt(squared)  # +-inf straight up or down: the table's ends
-        ranges[i] = np.sqrt(squared + pz * pz)
+        squared = x[i] * x[i] + y[i] * y[i]
+        slope[i] = z[i] / np.sqrt(squared)  # +-inf straight up or down: the table's ends
+        ranges[i] = np.sqrt(squared + z[i] * z[i])
     return x, y, slope, ranges
+
+
+@numba.njit(**_JIT)
+def every_kth_beyond(ranges, min_range, count):
+    """(M,) int64 index of every k-th point farther than `min_range` (NaN is not), k the
+    number of such points // `count` (at least 1): ``flatnonzero(ranges > min_range)[::k]``
+    without the full index array."""
+    n, beyond = ranges.size, 0
+    for i in range(n):
+        beyond += ranges[i] > min_range
+    step = max(1, beyond // count)
+    out = np.empty((beyond + step - 1) // step, np.int64)
+    seen, taken = 0, 0
+    for i in range(n):
+        if ranges[i] > min_range:
+            if seen % step == 0:
+                out[taken] = i
+                taken += 1
+            seen += 1
+    return out
 
 
 @numba.njit(**_JIT)
@@ -276,24 +317,42 @@ def slope_rings(slope, azimuth, ranges, offset, gradient, low, per, table):
     among ``len(offset)`` from -pi) is removed as ``tan(e - d) = (t - tan d) / (1 + t tan d)``
     (tan d by its Taylor series: |d| is a few degrees), then ``table[(tan(e - d) - low) *
     per]``, the slot clamped to the table.
+
+    Four loops instead of one: the table reads (gathers) keep a loop from being vectorized,
+    so the arithmetic between them runs in a loop of its own, several points per instruction
+    (~3x faster than one loop doing all).
     """
-    bins, last = offset.size, table.size - 1
+    n, bins = slope.size, offset.size
     per_rad = F32(bins / (2 * np.pi))
+    top = F32(bins - 1)
+    tilt = np.empty(n, np.float32)
+    for i in range(n):
+        b = np.int32(min(max((azimuth[i] + PI) * per_rad, F32(0)), top))
+        tilt[i] = offset[b] + gradient[b] / max(ranges[i], F32(0.5))
+    slot = _levelled_slots(slope, tilt, low, per, table.size - 1)
+    out = np.empty(n, np.int64)
+    for i in range(n):
+        out[i] = table[slot[i]]
+    return out
+
+
+@numba.njit(**_JIT)
+def _levelled_slots(slope, tilt, low, per, last):
+    """(N,) int32 slot of the ring table of each levelled tangent (see :func:`slope_rings`):
+    straight up or down, or tilted past the horizontal, the table's end on that side."""
     rad = F32(np.pi / 180)
-    out = np.empty(slope.size, np.int64)
+    slot = np.empty(slope.size, np.int32)
     for i in range(slope.size):
-        b = min(int((azimuth[i] + PI) * per_rad), bins - 1)
-        d = (offset[b] + gradient[b] / max(ranges[i], F32(0.5))) * rad
+        d = tilt[i] * rad
         d2 = d * d
         tan_d = d * (F32(1) + d2 * (F32(1 / 3) + d2 * F32(2 / 15)))
         t = slope[i]
         below = F32(1) + t * tan_d
-        if abs(t) == F32(np.inf) or below <= F32(0):  # straight up or down, or tilted past
-            out[i] = table[last] if t > F32(0) else table[0]
-            continue
-        slot = ((t - tan_d) / below - low) * per
-        out[i] = table[int(min(max(slot, 0.0), float(last)))]
-    return out
+        place = ((t - tan_d) / below - low) * per
+        place = min(max(place, 0.0), float(last))
+        end = abs(t) == F32(np.inf) or below <= F32(0)
+        slot[i] = (last if t > F32(0) else 0) if end else np.int32(place)
+    return slot
 
 
 @numba.njit(**_JIT)

@@ -109,11 +109,10 @@ def _tilt_tables(altitude, elevation, azimuth, ranges, tangents: bool = False):
     zeros = np.zeros(TILT_TABLE_BINS, dtype=np.float32)
     if len(altitude) < 3 or elevation.size < 10 * TILT_SECTORS:
         return zeros, zeros
-    gap = float(np.median(np.abs(np.diff(altitude))))
-    far = np.flatnonzero(ranges > TILT_MIN_RANGE_M)
-    fit = far[:: max(1, far.size // TILT_FIT_POINTS)]  # evenly through the file: all azimuths
+    # every k-th far point, evenly through the file: all azimuths
+    fit = kernels.every_kth_beyond(ranges, TILT_MIN_RANGE_M, TILT_FIT_POINTS)
     e = np.degrees(np.arctan(elevation[fit])) if tangents else elevation[fit]
-    low, table = _ring_table(altitude)
+    low, table, gap = _ring_table(altitude)
     steps, a, b = kernels.fit_tilt(e, azimuth[fit], ranges[fit], altitude, gap, low,
                                    1.0 / RING_TABLE_STEP_DEG, table, TILT_SECTORS,
                                    TILT_ITERATIONS, MIN_SECTOR_POINTS)
@@ -121,7 +120,7 @@ def _tilt_tables(altitude, elevation, azimuth, ranges, tangents: bool = False):
     return kernels.tilt_table(steps, a, b, TILT_TABLE_BINS)
 
 
-_RING_TABLES: dict[bytes, tuple[float, np.ndarray]] = {}
+_RING_TABLES: dict[bytes, tuple[float, np.ndarray, float]] = {}
 RING_TABLE_STEP_DEG = 0.002  # the lookup's resolution: rows differ from exact nearest only
 # for points within a thousandth of a degree of the midpoint between two rings
 
@@ -133,15 +132,16 @@ def nearest_ring(altitude_deg: np.ndarray, elevation_deg: np.ndarray) -> np.ndar
     a scan's rows; a table of the nearest ring every `RING_TABLE_STEP_DEG` (built once per
     ring set) answers in one gather.
     """
-    low, table = _ring_table(altitude_deg)
+    low, table, _ = _ring_table(altitude_deg)
     elevation = np.asarray(elevation_deg)
     return kernels.ring_lookup(elevation.reshape(-1), low, 1.0 / RING_TABLE_STEP_DEG,
                                table).reshape(elevation.shape)
 
 
-def _ring_table(altitude_deg: np.ndarray) -> tuple[float, np.ndarray]:
-    """(low, table): the nearest ring of elevation ``low + (k + 0.5) * RING_TABLE_STEP_DEG``
-    is ``table[k]``, for `altitude_deg` (built once per ring set)."""
+def _ring_table(altitude_deg: np.ndarray) -> tuple[float, np.ndarray, float]:
+    """(low, table, gap): the nearest ring of elevation ``low + (k + 0.5) *
+    RING_TABLE_STEP_DEG`` is ``table[k]``, and the median ring gap (deg), for `altitude_deg`
+    (built once per ring set)."""
     altitude = np.asarray(altitude_deg, dtype=np.float64)
     key = altitude.tobytes()
     if key not in _RING_TABLES:
@@ -150,7 +150,8 @@ def _ring_table(altitude_deg: np.ndarray) -> tuple[float, np.ndarray]:
         low = float(altitude.min()) - 5.0
         centres = low + (np.arange(int((np.ptp(altitude) + 10.0) / RING_TABLE_STEP_DEG) + 1)
                          + 0.5) * RING_TABLE_STEP_DEG
-        _RING_TABLES[key] = (low, nearest_beam(altitude, centres).astype(np.int64))
+        _RING_TABLES[key] = (low, nearest_beam(altitude, centres).astype(np.int64),
+                             float(np.median(np.abs(np.diff(altitude)))))
     return _RING_TABLES[key]
 
 
