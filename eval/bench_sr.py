@@ -41,7 +41,7 @@ def build(name: str):
         "carn32": lambda: CARN(features=32, skip="bicubic"),
         # as checkpoints/reference/sr-range-x2.ckpt (configs/sr/edge_x2_range_plane.yaml)
         "edge": lambda: EdgeSR(features=32, residual=0.0, plane=True, plane_tolerance=0.1,
-                               plane_prior=0.3, fill_reach=8),
+                               plane_prior=0.3),
     }[name]()
 
 

@@ -38,13 +38,6 @@ model:
                               # 0.293 m at 5 / 10 / 20 / 40 % (nearest 0.602)
       plane_prior: 0.3        # validation scan after this fine-tune: MAE 0.3324 m, flying 12.5 %
                               # (0.05: 0.3337 m, 12.6 %; 12 epochs instead of 6: 0.3322 m)
-      fill_reach: 8           # an HR pixel whose 3x3 LR window is empty takes the nearest ring
-                              # of returns within 8 LR pixels (no weights: the fine-tune is the
-                              # same). Validation scan, these weights, PSNR over bicubic:
-                              # +4.86 dB without (0 there), R 2 / 4 / 6 / 8 / 12 / 16: +7.44 /
-                              # +8.05 / +8.06 / +8.08 / +8.08 / +8.06 dB; MAE 0.3324 -> 0.3070 m
-                              # at 8; flying share unchanged (12.48 %: the cloud keeps only
-                              # pixels whose LR pixel has a return)
   optimizer:
     class_path: torch.optim.AdamW
     init_args:

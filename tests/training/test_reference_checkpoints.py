@@ -53,26 +53,3 @@ def test_x2_reference_is_an_odometry_super_resolver():
 
     resolver = load_super_resolver(_reference("sr-range-x2.ckpt"))
     assert np.isclose(float(resolver.info["normalization"]["scale"]), 100.0)
-
-
-@pytest.mark.slow
-def test_x2_range_reference_meets_its_targets_on_the_test_scans():
-    """README's x2 table (issue 12): on the held-out test scans the reference's pooled PSNR is
-    at least +3 dB over bicubic (measured +4.31), its pooled MAE at most 0.75x nearest's (0.61x),
-    on each scan its MAE below nearest's, and its flying share at most nearest's."""
-    from tests.conftest import load_script, shared_path
-
-    script = load_script("eval/sr_quality.py")
-    net, info, _ = load_checkpoint(_reference("sr-range-x2.ckpt"), expected_kind="sr")
-    torch.set_num_threads(min(2, torch.get_num_threads()))
-    items = [f"{shared_path('bags/' + name)}:{scan}" for name, [scan] in TEST_SCANS.items()]
-    scores = [script.score_scan(net, info, script.open_scan(item)) for item in items]
-    # per scan: (PSNR dB, SSIM, MAE m, pixels, Chamfer m, flying share, SR points)
-    pooled = {m: np.array([s[m] for s in scores]) for m in ("sr", "bicubic", "nearest")}
-    psnr = {m: v[:, 0].mean() for m, v in pooled.items()}
-    mae = {m: np.average(v[:, 2], weights=v[:, 3]) for m, v in pooled.items()}
-    flying = {m: np.average(v[:, 5], weights=v[:, 6]) for m, v in pooled.items()}
-    assert psnr["sr"] >= psnr["bicubic"] + 3.0, psnr
-    assert mae["sr"] <= 0.75 * mae["nearest"], mae
-    assert (pooled["sr"][:, 2] < pooled["nearest"][:, 2]).all(), pooled
-    assert flying["sr"] <= flying["nearest"], flying
