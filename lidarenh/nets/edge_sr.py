@@ -38,13 +38,7 @@ then saturates there (measured: 83 % of outputs equal nearest after one epoch).
 The logits come from a CARN trunk (entry conv, three cascading blocks, global cascade; see
 lidarenh.nets.carn) that reads log-range (an edge 2 m -> 4 m looks like one 20 m -> 40 m),
 the validity mask and the range itself. Invalid LR pixels (range 0) are never candidates; where
-the whole window is invalid the output is 0 (no return), or, with ``fill_reach`` R > 0, the mean
-of the valid LR depths on the nearest square ring (Chebyshev distance 1..R LR pixels) that has
-one: an isolated real return under an empty LR neighbourhood is far likelier to lie at its
-nearest neighbours' depth than at 0 (validation scan city 1: such pixels are 0.07 % of the
-scored ones and carried 59 % of the squared error; R = 8 left 6 %). Users never see these
-outputs (lidarenh upsample and the odometry enhancer keep only pixels whose input pixel has a
-return); they make the PSNR of isolated returns, which the self-supervised score counts.
+the whole window is invalid the output is 0 (no return).
 
 Input (B, 1, h, w) float32 range in normalised units (any positive linear unit, 0 = no return);
 output (B, 1, h * sy, w * sx) in the same units, where (sy, sx) = (scale, column_scale).
@@ -63,9 +57,6 @@ from lidarenh.sensor.upsampled import native_positions
 
 SCALES = (2, 3, 4)
 NEG = -1e4  # logit of an invalid candidate: softmax weight exp(-1e4) = 0 in float32
-# the ring fill reads at most this far: inside the circular margin of lidarenh.nets.tiled
-# (24 LR columns), so column tiles still give the whole scan's result
-MAX_FILL_REACH = 16
 
 
 class EdgeSR(nn.Module):
@@ -91,9 +82,6 @@ class EdgeSR(nn.Module):
             candidate is on the centre's surface (and bound of the planar candidate's
             departure from the centre depth).
         plane_prior: softmax share of the planar candidate at the start (zero head), in (0, 1).
-        fill_reach: for an HR pixel whose LR window has no return, the farthest ring (LR
-            pixels, Chebyshev) searched for the depths it takes (module docstring); 0 = the
-            output stays 0 there, as in every checkpoint made before the option.
     """
 
     def __init__(
@@ -109,7 +97,6 @@ class EdgeSR(nn.Module):
         plane: bool = False,
         plane_tolerance: float = 0.05,
         plane_prior: float = 0.05,
-        fill_reach: int = 0,
     ):
         super().__init__()
         if in_channels != 1:
@@ -128,8 +115,6 @@ class EdgeSR(nn.Module):
         if not (0.0 < plane_tolerance < 1.0 and 0.0 < plane_prior < 1.0):
             raise ValueError(f"plane_tolerance and plane_prior must be in (0, 1), got "
                              f"{plane_tolerance}, {plane_prior}")
-        if not 0 <= fill_reach <= MAX_FILL_REACH:
-            raise ValueError(f"fill_reach must be in 0..{MAX_FILL_REACH}, got {fill_reach}")
         self.config = dict(
             in_channels=1, features=features, scale=scale, column_scale=column_scale,
             window=list(window), residual=float(residual), depth_floor=float(depth_floor),
@@ -138,9 +123,6 @@ class EdgeSR(nn.Module):
         if plane:  # only then: a convex model's spec stays what older code can rebuild
             self.config.update(plane=True, plane_tolerance=float(plane_tolerance),
                                plane_prior=float(plane_prior))
-        if fill_reach:  # the same: only then in the spec
-            self.config.update(fill_reach=int(fill_reach))
-        self.fill_reach = int(fill_reach)
         self.plane = bool(plane)
         self.plane_tolerance = float(plane_tolerance)
         self.plane_logit = math.log(plane_prior / (1 - plane_prior))
@@ -159,19 +141,12 @@ class EdgeSR(nn.Module):
         self.head = nn.Conv2d(features, sy * sx * (candidates + 2), 3, padding=1)
         nn.init.zeros_(self.head.weight)  # start as the prior (or the mean of the window)
         nn.init.zeros_(self.head.bias)
-        self._register_constants(degradation, fill_reach)
-
-    def _register_constants(self, degradation: str | None, fill_reach: int) -> None:
-        """Fixed tensors of the forward pass, as buffers that are not saved (state dicts stay
-        as they were): the logits' prior, the planar fit's offsets, the ring fill's kernels."""
-        sy, sx = self.factors
-        window = self.window
-        prior = torch.zeros(window[0] * window[1], sy, sx)
+        prior = torch.zeros(candidates, sy, sx)
         if degradation is not None:
             prior = bilinear_log_prior(self.factors, window, degradation)
         self.register_buffer("prior", prior, persistent=False)  # (K, sy, sx)
         # window offsets of the candidates (row-major as F.unfold) and native offsets of the
-        # sub-pixels, for the planar fit
+        # sub-pixels, for the planar fit; buffers that are not saved: state dicts unchanged
         oy, ox = torch.meshgrid(torch.arange(window[0]).float() - window[0] // 2,
                                 torch.arange(window[1]).float() - window[1] // 2, indexing="ij")
         self.register_buffer("offsets", torch.stack([oy, ox]).reshape(2, -1, 1, 1),
@@ -180,7 +155,6 @@ class EdgeSR(nn.Module):
                for f in self.factors]
         self.register_buffer("sub_rows", sub[0], persistent=False)  # (sy,) native rows
         self.register_buffer("sub_cols", sub[1], persistent=False)  # (sx,) native columns
-        self.register_buffer("rings", square_rings(fill_reach), persistent=False)  # (R, 1, n, n)
 
     @staticmethod
     def _block(features: int) -> Cascade:
@@ -220,11 +194,6 @@ class EdgeSR(nn.Module):
             logits = torch.cat([logits, plane_logit], 1)
         weights = torch.softmax(logits, dim=1)
         depth = (weights * cand).sum(1, keepdim=True)  # (B, 1, H, W), inside [min, max] of cand
-        if self.fill_reach:  # where no candidate has a return (depth 0 there): the ring fill
-            empty = ~cand_valid.any(1, keepdim=True)  # (B, 1, H, W)
-            fill = self.ring_fill(x, valid)
-            depth = torch.where(empty, fill.repeat_interleave(sy, 2).repeat_interleave(sx, 3),
-                                depth)
         if self.residual > 0:
             gate = torch.sigmoid(head[:, k + 1 : k + 2])
             depth = depth * (1 + self.residual * gate * torch.tanh(head[:, k : k + 1]))
@@ -263,34 +232,6 @@ class EdgeSR(nn.Module):
         # clamped: never past the tolerance (nor through 1/d = 0)
         plane = centre / ratio.clamp(1 / (1 + tol), 1 / (1 - tol))
         return torch.where(has, plane, torch.zeros_like(plane)), has  # no return: 0 as holes
-
-    def ring_fill(self, x: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
-        """(B, 1, h, w) mean valid depth on each LR pixel's nearest ring with a return.
-
-        x: (B, 1, h, w) range, 0 where `valid` (bool, same shape) is False. Rings are the
-        pixels at Chebyshev distance r = 1..`fill_reach`; the result is 0 where none of them
-        has a return. Out-of-image pixels count as no return (columns wrap by the caller's
-        circular margin, lidarenh.nets.tiled).
-        """
-        reach = self.fill_reach
-        sums = F.conv2d(x, self.rings, padding=reach)  # (B, R, h, w) depth sum per ring
-        counts = F.conv2d(valid.to(x.dtype), self.rings, padding=reach)  # returns per ring
-        fill = torch.zeros_like(x)
-        for r in range(reach - 1, -1, -1):  # the nearest ring with a return written last
-            has = counts[:, r : r + 1] > 0.5
-            fill = torch.where(has, sums[:, r : r + 1] / counts[:, r : r + 1].clamp_min(1), fill)
-        return fill
-
-
-def square_rings(reach: int) -> torch.Tensor:
-    """(R, 1, 2R+1, 2R+1) float32 kernels: kernel r-1 is 1 at Chebyshev distance r, else 0."""
-    n = 2 * reach + 1
-    if reach == 0:
-        return torch.zeros(0, 1, n, n)
-    offsets = torch.arange(n) - reach
-    dist = torch.maximum(offsets[:, None].abs(), offsets[None, :].abs())  # (n, n)
-    rings = torch.stack([(dist == r).float() for r in range(1, reach + 1)])
-    return rings.reshape(reach, 1, n, n)
 
 
 def _slope_fit(

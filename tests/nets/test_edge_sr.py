@@ -214,64 +214,9 @@ def test_planar_model_exports_to_onnx_with_parity(tmp_path):
     from lidarenh.export import PARITY_TOLERANCE, export_checkpoint
     from tests.export.models import RANGE_NORM, save_checkpoint
 
-    # with the ring fill, as the reference model (its ring convolutions and choices export)
-    net = _randomised(EdgeSR(features=8, residual=0.0, plane=True, fill_reach=8), seed=4)
+    net = _randomised(EdgeSR(features=8, residual=0.0, plane=True), seed=4)
     info = inference_spec("sr", net, "net.", channel="range", scale=2, scales=[2],
                           factors=[2, 2], normalization=RANGE_NORM, degradation="area")
     ckpt = save_checkpoint(net, info, tmp_path / "planar.ckpt")
     result = export_checkpoint(ckpt, "onnx", tmp_path / "onnx")  # a simulated OS0-128 scan
     assert result.card["parity"]["max_abs_diff"] <= PARITY_TOLERANCE
-
-
-# -- the ring fill (fill_reach > 0) ---------------------------------------------------------
-
-
-def test_ring_fill_takes_the_nearest_ring_of_returns_where_the_window_is_empty():
-    lr = torch.zeros(1, 1, 20, 40)
-    lr[..., 5, 10], lr[..., 5, 14], lr[..., 5, 30] = 0.2, 0.4, 0.3
-    plain = _randomised(EdgeSR(features=8, residual=0.0), seed=5)
-    filled = EdgeSR(features=8, residual=0.0, fill_reach=8).eval()
-    filled.load_state_dict(plain.state_dict())  # no weights of its own
-    with torch.no_grad():
-        out, before = filled(lr)[0, 0], plain(lr)[0, 0]
-    lr_pixel = lambda r, c: out[2 * r : 2 * r + 2, 2 * c : 2 * c + 2]  # noqa: E731
-    torch.testing.assert_close(lr_pixel(5, 12), torch.full((2, 2), 0.3))  # 0.2, 0.4 at 2
-    torch.testing.assert_close(lr_pixel(5, 22), torch.full((2, 2), 0.35))  # 0.4, 0.3 at 8
-    torch.testing.assert_close(lr_pixel(13, 12), torch.full((2, 2), 0.3))  # rows count too
-    assert (lr_pixel(14, 22) == 0).all()  # nearest return 9 rings away: beyond the reach
-    window = F.max_pool2d((lr > 0).float(), 3, 1, padding=1)  # the 3x3 window has a return
-    near = window.repeat_interleave(2, 2).repeat_interleave(2, 3)[0, 0] > 0
-    assert torch.equal(out[near], before[near])  # the network's own outputs untouched
-    assert (before[~near] == 0).all() and (out[~near] > 0).sum() > 0.5 * (~near).sum()
-    with torch.no_grad():
-        torch.testing.assert_close(upsample_wrapped(filled, lr, 2, tile_columns=16),
-                                   upsample_wrapped(filled, lr, 2))
-    assert "fill_reach" not in net_spec(plain)["init_args"]  # older specs unchanged
-    again = build_net(net_spec(filled), "test").eval()
-    again.load_state_dict(filled.state_dict())
-    with torch.no_grad():
-        torch.testing.assert_close(again(lr)[0, 0], out)
-    with pytest.raises(ValueError, match="fill_reach"):
-        EdgeSR(fill_reach=17)
-
-
-def test_ring_fill_predicts_isolated_real_returns():
-    # a real OS1-128 scan degraded as in training: the rare HR returns whose 3x3 LR window
-    # is empty lie near their nearest rings' depth, not at 0 (the unfilled output)
-    from lidarenh.io.sources import open_recording
-    from lidarenh.preprocess.degrade import degrade
-    from tests.conftest import shared_path
-
-    frame = open_recording(shared_path("bags/os1-128-city-3scans.bag"))[0]
-    hr = torch.from_numpy(frame.range.copy())[None, None] / 100  # (1, 1, 128, 1024), 100 m
-    mask = hr > 0
-    lr, lr_mask = degrade(hr * mask, mask, 2, "area")
-    empty = F.max_pool2d(lr_mask.float(), 3, 1, padding=1) == 0
-    isolated = empty.repeat_interleave(2, 2).repeat_interleave(2, 3) & mask
-    assert 10 < isolated.sum() < 0.01 * mask.sum()
-    net = EdgeSR(features=8, residual=0.0, fill_reach=8).eval()
-    with torch.no_grad():
-        out = upsample_wrapped(net, lr, 2)
-    error = ((out - hr)[isolated] ** 2).sum()
-    # measured 0.19 of the squared error of the 0 the model wrote without the fill
-    assert error < 0.3 * (hr[isolated] ** 2).sum()
