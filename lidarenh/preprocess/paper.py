@@ -22,6 +22,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from lidarenh.preprocess import kernels
+
 P_THRESH = 240  # the paper's threshold on 8-bit signal values
 DEFAULT_GAMMA = 1.5  # not in the paper; > 1 brightens: out = 255 * (x / 255) ** (1 / gamma)
 DEFAULT_CLIP_LIMIT = 2.0  # OpenCV's CLAHE clip limit (not given in the paper)
@@ -51,8 +53,15 @@ def to_uint8(
     _check_image(image, "to_uint8")
     if image.dtype == np.uint8:
         return image.copy()
-    values = np.asarray(image, dtype=np.float32)
+    values = np.ascontiguousarray(image, dtype=np.float32)
     valid = values > 0 if valid is None else valid
+    fast = _to_uint8_compiled(values, valid, percentile)
+    return fast if fast is not None else _to_uint8_numpy(values, valid, percentile)
+
+
+def _to_uint8_numpy(values: np.ndarray, valid: np.ndarray, percentile: float) -> np.ndarray:
+    """to_uint8 as numpy expressions: the reference the compiled path reproduces, and the path
+    for what that one does not take (negative, infinite or NaN valid values, a non-bool mask)."""
     if not valid.any():
         return np.zeros(values.shape, np.uint8)
     scale = float(np.percentile(values[valid], percentile))
@@ -60,6 +69,61 @@ def to_uint8(
     out = np.clip(values * (255.0 / scale), 0.0, 255.0)
     out[~valid] = 0.0
     return np.rint(out).astype(np.uint8)
+
+
+def _to_uint8_compiled(values: np.ndarray, valid, percentile) -> np.ndarray | None:
+    """to_uint8 of C-contiguous float32 `values` in two compiled passes for the scale and one
+    for the pixels, bit-identical to :func:`_to_uint8_numpy`; None where it does not apply."""
+    if not (isinstance(valid, np.ndarray) and valid.dtype == bool
+            and valid.shape == values.shape):
+        return None
+    valid = np.ascontiguousarray(valid)
+    if not valid.any():
+        return np.zeros(values.shape, np.uint8)
+    found = valid_percentile(values, valid, percentile)
+    if found is None:
+        return None
+    scale, largest = found
+    scale = scale if scale > 0 else largest or 1.0
+    with np.errstate(over="ignore"):  # numpy's own path below warns, once, as it did
+        factor = np.float32(255.0 / scale)  # numpy casts the Python float so in values * f
+    if not np.isfinite(factor):  # a subnormal scale: numpy's 0 * inf = NaN case, left to it
+        return None
+    return kernels.scale_to_uint8(values.ravel(), valid.ravel(), factor).reshape(values.shape)
+
+
+def valid_percentile(
+    values: np.ndarray, valid: np.ndarray, percentile: float
+) -> tuple[float, float] | None:
+    """``(np.percentile(values[valid], percentile), values[valid].max())`` bit for bit
+    (numpy's default linear method, float32 interpolation as numpy does for a Python-number
+    percentile), by a compiled radix select instead of a copy and a partition.
+
+    Args:
+        values: (H, W) C-contiguous float32.
+        valid: (H, W) C-contiguous bool with at least one True.
+        percentile: a Python int or float in [0, 100].
+
+    Returns:
+        (percentile, largest) as Python floats, or None where numpy must decide: a valid value
+        that is negative (-0.0 included), infinite or NaN, or a percentile of another type.
+    """
+    if type(percentile) not in (int, float) or not 0 <= percentile <= 100:
+        return None
+    n = int(np.count_nonzero(valid))
+    index = (n - 1) * (percentile / 100)  # numpy's virtual index, in float64
+    below = int(np.floor(index))
+    ok, low, high, top, _ = kernels.order_statistics(
+        values.ravel().view(np.uint32), valid.ravel(), min(below, n - 1))
+    if not ok:
+        return None
+    a, b, largest = (np.uint32(x).view(np.float32) for x in (low, high, top))
+    if index >= n - 1:  # numpy takes the last order statistic
+        return float(largest), float(largest)
+    t = index - below
+    diff = b - a  # numpy's _lerp, in float32 (the Python-float weight is cast to float32)
+    value = b - diff * np.float32(1 - t) if t >= 0.5 else a + diff * np.float32(t)
+    return float(value), float(largest)
 
 
 def gamma_correct(image: np.ndarray, gamma: float = DEFAULT_GAMMA) -> np.ndarray:
@@ -75,11 +139,16 @@ def gamma_correct(image: np.ndarray, gamma: float = DEFAULT_GAMMA) -> np.ndarray
     _check_image(image, "gamma_correct")
     if image.dtype != np.uint8:
         raise ValueError(f"gamma_correct: expected a uint8 image, found {image.dtype}")
+    # cv2.LUT gives lut[image] ~10x faster than numpy's fancy indexing
+    return cv2.LUT(image, gamma_table(gamma))
+
+
+def gamma_table(gamma: float) -> np.ndarray:
+    """(256,) uint8 ``rint(255 (x / 255) ** (1 / gamma))`` of every 8-bit x: the gamma
+    transform as a lookup table (exact for 8-bit data, ~10x faster than a per-pixel power)."""
     if not gamma > 0:
         raise ValueError(f"gamma_correct: expected gamma > 0, found {gamma}")
-    # A lookup table is exact for 8-bit data and ~10x faster than a per-pixel power.
-    lut = np.rint(255.0 * (np.arange(256) / 255.0) ** (1.0 / gamma)).astype(np.uint8)
-    return lut[image]
+    return np.rint(255.0 * (np.arange(256) / 255.0) ** (1.0 / gamma)).astype(np.uint8)
 
 
 def clahe(
@@ -140,9 +209,13 @@ def preprocess_signal(
     """
     valid = np.asarray(signal) > 0 if valid is None else valid
     image = to_uint8(signal, valid, percentile=percentile)
-    bright = image >= p_thresh
-    dark = gamma_correct(clahe(image, clip_limit=clip_limit, tile_px=tile_px), gamma)
-    out = np.where(bright, image, dark)
+    equalized = clahe(image, clip_limit=clip_limit, tile_px=tile_px)
+    if isinstance(valid, np.ndarray) and valid.dtype == bool and valid.shape == image.shape:
+        # one compiled pass for gamma, the bright/dark choice and the mask below
+        out = kernels.keep_or_lut(image.ravel(), equalized.ravel(), gamma_table(gamma),
+                                  np.ascontiguousarray(valid).ravel(), float(p_thresh))
+        return out.reshape(image.shape)
+    out = np.where(image >= p_thresh, image, gamma_correct(equalized, gamma))
     # CLAHE lifts empty pixels too; a pixel without a return must stay black.
     out[~valid] = 0
     return out

@@ -13,14 +13,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from lidarenh.sampling.hamming import hamming_distances
+
 
 def descriptor_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(Na, Nb) float32 distances: Hamming bits for uint8 descriptors, else Euclidean."""
     if a.dtype == np.uint8:
-        bits_a = np.unpackbits(a, axis=1).astype(np.float32)  # (Na, 8 D) in {0, 1}
-        bits_b = np.unpackbits(b, axis=1).astype(np.float32)
-        # differing bits = |a| + |b| - 2 a.b
-        return bits_a.sum(1)[:, None] + bits_b.sum(1)[None, :] - 2.0 * bits_a @ bits_b.T
+        return hamming_distances(a, b)  # integers: the same float32 as unpacked bits' a.b
     fa, fb = a.astype(np.float32), b.astype(np.float32)
     sq = (fa * fa).sum(1)[:, None] + (fb * fb).sum(1)[None, :] - 2.0 * fa @ fb.T
     return np.sqrt(np.maximum(sq, 0.0))
