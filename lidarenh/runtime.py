@@ -229,10 +229,9 @@ class ExportedSuperResolver:
         x = _normalize(np.asarray(image, np.float32), self.norm) * valid  # (H, W)
         y = self.model(x[None, None].astype(np.float32))[0, 0]  # (sH, sW)
         y = np.maximum(_denormalize(y, self.norm), 0.0)
-        from lidarenh.preprocess.kernels import mask_nearest  # deferred: numba
-
-        # y * (valid repeated scale x scale), without building the repeated mask
-        return mask_nearest(np.ascontiguousarray(y, np.float32), valid, self.scale)
+        keep = np.repeat(np.repeat(valid, self.scale, 0), self.scale, 1)
+        # in place: y is this call's own array (x * 1 and x * 0 are exact, as before)
+        return np.multiply(y, keep, out=y).astype(np.float32, copy=False)
 
 
 class ExportedColorizer:

@@ -1,4 +1,4 @@
-"""Compiled per-pixel loops of the paper's preprocessing and the SR output masking (numba).
+"""Compiled per-pixel loops of the paper's 8-bit preprocessing (numba).
 
 Each replaces a chain of numpy passes with one or two passes and no temporaries, and gives the
 same bits as the numpy expression it replaces (eval/bench_pipeline.py measures the stages):
@@ -8,8 +8,7 @@ same bits as the numpy expression it replaces (eval/bench_pipeline.py measures t
   passes instead of np.percentile's copy and partition;
 - :func:`scale_to_uint8`: ``rint(clip(values * factor, 0, 255))``, 0 where invalid;
 - :func:`keep_or_lut`: the paper's "bright pixels kept, the rest CLAHE + gamma, empty pixels
-  black" selection;
-- :func:`mask_nearest`: an SR output times the nearest-upsampled validity, without building it.
+  black" selection.
 
 Arithmetic is IEEE float32 as in numpy (no fast-math). Compiled on first use and cached beside
 this file (or in numba's user cache when the package is read-only).
@@ -129,36 +128,4 @@ def keep_or_lut(image, other, lut, valid, threshold):
             out[i] = image[i]
         else:
             out[i] = lut[other[i]]
-    return out
-
-
-@numba.njit(**_JIT)
-def mask_nearest(image, valid, scale):
-    """(sH, sW) float32 ``image * valid`` upsampled by repeating each valid pixel scale x scale.
-
-    Args:
-        image: (sH, sW) float32 (an SR output); NaN and -0.0 multiply as numpy's
-            ``image * bool_mask`` does (x * 1.0 or x * 0.0).
-        valid: (H, W) bool, sH = scale H, sW = scale W.
-    """
-    if image.shape[0] != valid.shape[0] * scale or image.shape[1] != valid.shape[1] * scale:
-        raise ValueError("mask_nearest: the image is not the mask's shape times the scale")
-    out = np.empty(image.shape, np.float32)
-    for r in range(image.shape[0]):
-        row = valid[r // scale]
-        for c in range(image.shape[1]):
-            out[r, c] = image[r, c] * (F32(1.0) if row[c // scale] else F32(0.0))
-    return out
-
-
-@numba.njit(**_JIT)
-def repeat_nearest(valid, scale):
-    """(sH, sW) bool: each pixel of (H, W) bool `valid` repeated scale x scale (as two
-    np.repeat calls)."""
-    h, w = valid.shape
-    out = np.empty((h * scale, w * scale), np.bool_)
-    for r in range(h * scale):
-        row = valid[r // scale]
-        for c in range(w * scale):
-            out[r, c] = row[c // scale]
     return out

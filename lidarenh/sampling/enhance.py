@@ -25,7 +25,6 @@ import numpy as np
 
 from lidarenh.errors import fail
 from lidarenh.io.frame import LidarFrame
-from lidarenh.preprocess.kernels import repeat_nearest
 from lidarenh.preprocess.paper import preprocess_range, preprocess_signal
 from lidarenh.sampling.combos import IMAGE_KINDS
 
@@ -158,7 +157,7 @@ class Enhancer:
                 if sr:
                     model = self.super_resolvers[channel]
                     image = model(image, valid)
-                    valid = repeat_nearest(np.asarray(valid, bool), model.scale)
+                    valid = np.repeat(np.repeat(valid, model.scale, 0), model.scale, 1)
                 out[base] = self._prep(channel, image, valid)
                 self.seconds[base] = time.perf_counter() - t0
                 self.cpu_seconds[base] = time.process_time() - c0

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lidarenh.sampling.hamming import hamming_distances
+from lidarenh.sampling.match_kernels import hamming_distances, row_and_column_argmins
 
 
 def descriptor_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -71,8 +71,7 @@ def mnn_match(
 def mutual_best(cost: np.ndarray) -> np.ndarray:
     """(M, 2) int64 pairs (i, j) where j is i's least-cost column and i is j's least-cost row
     of the (Na, Nb) `cost` matrix, sorted by i."""
-    a_to_b = np.argmin(cost, axis=1)  # (Na,)
-    b_to_a = np.argmin(cost, axis=0)  # (Nb,)
+    a_to_b, b_to_a = row_and_column_argmins(cost)  # (Na,), (Nb,)
     ia = np.flatnonzero(b_to_a[a_to_b] == np.arange(cost.shape[0]))
     return np.stack([ia, a_to_b[ia]], axis=1).astype(np.int64)
 

@@ -167,21 +167,6 @@ def test_scale_to_uint8_rounds_like_numpy_at_halves():
                               np.rint(out).astype(np.uint8)), factor
 
 
-def test_mask_nearest_and_repeat_nearest_equal_numpy_repeat():
-    rng = np.random.default_rng(3)
-    valid = rng.random((13, 29)) > 0.4
-    for scale in (1, 2, 3):
-        image = rng.normal(size=(13 * scale, 29 * scale)).astype(np.float32)
-        image.ravel()[:4] = (np.nan, -0.0, np.inf, -np.inf)
-        keep = np.repeat(np.repeat(valid, scale, 0), scale, 1)
-        assert np.array_equal(kernels.repeat_nearest(valid, scale), keep)
-        expected = (image * keep).astype(np.float32)  # NaN * 0 = NaN, -0.0 * 1 = -0.0
-        assert np.array_equal(kernels.mask_nearest(image, valid, scale).view(np.uint32),
-                              expected.view(np.uint32))
-    with pytest.raises(ValueError, match="shape"):
-        kernels.mask_nearest(np.zeros((26, 57), np.float32), valid, 2)
-
-
 def test_keep_or_lut_is_the_bright_dark_choice():
     rng = np.random.default_rng(4)
     image, other = (rng.integers(0, 256, 5000).astype(np.uint8) for _ in range(2))

@@ -1,6 +1,6 @@
-"""The compiled Hamming distances are the unpacked-bits formula's float32, on ORB descriptors
-of real BALM scans and on random ones of other lengths; matches on real frames are unchanged;
-the exported SR output mask is the repeated-validity product."""
+"""The compiled matching loops give numpy's results: Hamming distances the unpacked-bits
+formula's float32 on ORB descriptors of real BALM scans and on random ones of other lengths,
+argmins numpy's first minimum (ties, NaN); matches on real frames are unchanged."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from lidarenh.preprocess.paper import preprocess_signal
-from lidarenh.sampling.hamming import hamming_distances
+from lidarenh.sampling.match_kernels import hamming_distances, row_and_column_argmins
 from lidarenh.sampling.matching import descriptor_distances, match_features, mutual_best
-from tests.conftest import ROOT, shared_path
+from tests.conftest import shared_path
 
 
 def unpacked_distances(a, b):
@@ -72,19 +72,19 @@ def test_matches_of_real_frames_are_the_unpacked_formulas(balm_features, monkeyp
         assert len(f) > 50 and np.array_equal(f, e)
 
 
-def test_exported_sr_output_is_masked_by_the_repeated_validity():
-    from lidarenh.io.sources import open_recording
-    from lidarenh.runtime import ExportedSuperResolver, _denormalize, _normalize
-
-    folder = ROOT / "checkpoints" / "reference" / "sr-signal-x2"
-    if not (folder / "model.json").is_file():
-        pytest.skip("no exported reference signal SR model")
-    frame = open_recording(shared_path("real/balm-os0-64-70scans"))[5]
-    sr = ExportedSuperResolver(folder, threads=1)
-    image, valid = frame.signal[:32, :256], frame.valid[:32, :256]  # a crop: a quick run
-    x = _normalize(image, sr.norm) * valid
-    y = np.maximum(_denormalize(sr.model(x[None, None].astype(np.float32))[0, 0], sr.norm), 0.0)
-    keep = np.repeat(np.repeat(valid, 2, 0), 2, 1)
-    expected = (y * keep).astype(np.float32)  # the formula before the compiled mask
-    found = sr(image, valid)
-    assert 0 < (found > 0).mean() < 1 and np.array_equal(found, expected)
+def test_argmins_are_numpys_first_minimum(balm_features):
+    rng = np.random.default_rng(11)
+    costs = [descriptor_distances(p["descriptors"], c["descriptors"])  # integer ties
+             for p, c in zip(balm_features[:-1], balm_features[1:], strict=True)]
+    costs += [rng.integers(0, 3, (n, m)).astype(np.float32) for n, m in ((1, 1), (1, 9),
+                                                                         (9, 1), (30, 40))]
+    costs += [np.zeros((5, 4), np.float32), rng.normal(size=(20, 7)),
+              -np.abs(rng.normal(size=(6, 6))).astype(np.float32) * 0.0]  # -0.0 and 0.0 tie
+    with_nan = rng.normal(size=(12, 10)).astype(np.float32)
+    with_nan[3, 4] = with_nan[7, 1] = np.nan
+    for cost in costs + [with_nan, with_nan.T, costs[0][::2, 1::3]]:
+        rows, cols = row_and_column_argmins(cost)
+        assert np.array_equal(rows, np.argmin(cost, axis=1)), cost.shape
+        assert np.array_equal(cols, np.argmin(cost, axis=0)), cost.shape
+    with pytest.raises(ValueError):
+        row_and_column_argmins(np.zeros((0, 3), np.float32))
