@@ -118,14 +118,12 @@ def keep_or_lut(image, other, lut, valid, threshold):
         image, other: (N,) uint8 (the 8-bit image and its CLAHE).
         lut: (256,) uint8 lookup table (the gamma transform).
         valid: (N,) bool.
-        threshold: float64 (the paper's p_thresh).
+        threshold: int64; for a real p_thresh, ceil(p_thresh) gives the same choice on
+            integers (an integer compare: the loop has no int-to-float conversion).
     """
     out = np.empty(image.size, np.uint8)
     for i in range(image.size):
-        if not valid[i]:
-            out[i] = 0
-        elif image[i] >= threshold:
-            out[i] = image[i]
-        else:
-            out[i] = lut[other[i]]
+        x = image[i]
+        kept = x if np.int64(x) >= threshold else lut[other[i]]  # selects, no branch
+        out[i] = kept if valid[i] else np.uint8(0)
     return out

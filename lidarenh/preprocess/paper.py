@@ -19,6 +19,8 @@ All functions take numpy arrays and return new arrays; none modifies its input.
 
 from __future__ import annotations
 
+import math
+
 import cv2
 import numpy as np
 
@@ -210,10 +212,13 @@ def preprocess_signal(
     valid = np.asarray(signal) > 0 if valid is None else valid
     image = to_uint8(signal, valid, percentile=percentile)
     equalized = clahe(image, clip_limit=clip_limit, tile_px=tile_px)
-    if isinstance(valid, np.ndarray) and valid.dtype == bool and valid.shape == image.shape:
-        # one compiled pass for gamma, the bright/dark choice and the mask below
+    if (isinstance(valid, np.ndarray) and valid.dtype == bool and valid.shape == image.shape
+            and np.isfinite(p_thresh)):
+        # one compiled pass for gamma, the bright/dark choice and the mask below; on 8-bit
+        # values x >= p_thresh is x >= ceil(p_thresh)
+        threshold = min(max(math.ceil(p_thresh), 0), 256)
         out = kernels.keep_or_lut(image.ravel(), equalized.ravel(), gamma_table(gamma),
-                                  np.ascontiguousarray(valid).ravel(), float(p_thresh))
+                                  np.ascontiguousarray(valid).ravel(), threshold)
         return out.reshape(image.shape)
     out = np.where(image >= p_thresh, image, gamma_correct(equalized, gamma))
     # CLAHE lifts empty pixels too; a pixel without a return must stay black.

@@ -132,8 +132,9 @@ class Enhancer:
                 out.add(kind)
         return out
 
-    def _prep(self, channel: str, image: np.ndarray, valid: np.ndarray) -> np.ndarray:
-        """The paper's preprocessing; `valid` (pixels with a return) stay the only lit ones."""
+    def _prep(self, channel: str, image: np.ndarray, valid: np.ndarray | None) -> np.ndarray:
+        """The paper's preprocessing; `valid` (pixels with a return) stay the only lit ones
+        (range lights its pixels > 0 and takes no mask)."""
         opts = dict(self.preprocess)
         if channel == "range":
             for key in ("p_thresh", "clip_limit", "tile_px"):
@@ -157,7 +158,9 @@ class Enhancer:
                 if sr:
                     model = self.super_resolvers[channel]
                     image = model(image, valid)
-                    valid = np.repeat(np.repeat(valid, model.scale, 0), model.scale, 1)
+                    # the range preprocessing takes its pixels from the image (> 0): no mask
+                    valid = None if channel == "range" else np.repeat(
+                        np.repeat(valid, model.scale, 0), model.scale, 1)
                 out[base] = self._prep(channel, image, valid)
                 self.seconds[base] = time.perf_counter() - t0
                 self.cpu_seconds[base] = time.process_time() - c0

@@ -172,8 +172,12 @@ def test_keep_or_lut_is_the_bright_dark_choice():
     image, other = (rng.integers(0, 256, 5000).astype(np.uint8) for _ in range(2))
     lut = rng.integers(0, 256, 256).astype(np.uint8)
     valid = rng.random(5000) > 0.2
-    for threshold in (240.0, 0.0, 255.0, 300.0, -1.0, 239.5):
+    for threshold in (240, 0, 255, 256, 1):
         expected = np.where(image >= threshold, image, lut[other])
         expected[~valid] = 0
         assert np.array_equal(kernels.keep_or_lut(image, other, lut, valid, threshold),
                               expected), threshold
+    signal = np.float32(rng.random((40, 64)) * 100)
+    for p_thresh in (240, 239.5, 0, -3.5, 255, 255.5, 300, np.float64(17.2), np.nan, np.inf):
+        assert np.array_equal(preprocess_signal(signal, p_thresh=p_thresh),
+                              old_preprocess_signal(signal, p_thresh=p_thresh)), p_thresh
