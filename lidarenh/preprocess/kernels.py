@@ -3,9 +3,10 @@
 Each replaces a chain of numpy passes with one or two passes and no temporaries, and gives the
 same bits as the numpy expression it replaces (eval/bench_pipeline.py measures the stages):
 
-- :func:`order_statistics`: the k-th and (k+1)-th smallest valid value by a radix select over
-  the float32 bit patterns (for non-negative floats the bit pattern orders as the value), in two
-  passes instead of np.percentile's copy and partition;
+- :func:`select_pair`: the k-th and (k+1)-th smallest valid value, in one pass where a sample
+  brackets them, else by :func:`order_statistics`, a radix select over the float32 bit patterns
+  (for non-negative floats the bit pattern orders as the value) in two passes, instead of
+  np.percentile's copy and partition;
 - :func:`scale_to_uint8`: ``rint(clip(values * factor, 0, 255))``, 0 where invalid;
 - :func:`keep_or_lut`: the paper's "bright pixels kept, the rest CLAHE + gamma, empty pixels
   black" selection.
@@ -24,6 +25,7 @@ F32 = np.float32
 HIGH_BINS = 1 << 16  # the radix select's first pass: the top 16 bits of a float32
 NOT_FINITE = np.uint32(0x7F800000)  # bit patterns at or above it are inf or NaN (sign clear)
 SIGN = np.uint32(0x80000000)
+SAMPLE = 4096  # select_pair's sample: sorting it costs little beside a pass over the image
 
 
 @numba.njit(**_JIT)
@@ -127,3 +129,44 @@ def keep_or_lut(image, other, lut, valid, threshold):
         kept = x if np.int64(x) >= threshold else lut[other[i]]  # selects, no branch
         out[i] = kept if valid[i] else np.uint8(0)
     return out
+
+
+@numba.njit(**_JIT)
+def _window(bits, valid, low, high):
+    """One pass: (False when a valid value is negative, infinite or NaN, the number of valid
+    values whose bits are below `low`, the valid bit patterns in [low, high], the largest)."""
+    window = np.empty(bits.size, np.uint32)
+    below, m, top, bad = 0, 0, np.uint32(0), False
+    for i in range(bits.size):
+        if valid[i]:
+            b = bits[i]
+            bad |= b >= NOT_FINITE  # sign-bit patterns are above it too
+            top = max(top, b)
+            below += b < low
+            window[m] = b  # kept only when in the window: m moves on then (no branch)
+            m += (b >= low) & (b <= high)
+    return not bad, below, window[:m], top
+
+
+def select_pair(bits: np.ndarray, valid: np.ndarray, k: int, n: int) -> tuple:
+    """:func:`order_statistics` (same arguments and result, `n` the number of valid values),
+    mostly in one pass: a strided sample of about SAMPLE values brackets ranks k and k + 1 by
+    a wide margin (8 standard deviations of a sample rank), one pass counts the values below
+    the bracket and keeps those inside, and a partition of those few finds the two. Where the
+    bracket misses (a sample unlike the image), :func:`order_statistics` decides."""
+    k1 = min(k + 1, n - 1)
+    step = (bits.size // SAMPLE) | 1  # odd: the sample does not fall on the same columns
+    sample = np.sort(bits[::step][valid[::step]]) if step > 1 else bits[:0]
+    if sample.size >= 64:
+        p = k / max(n - 1, 1)
+        centre, margin = p * (sample.size - 1), 4 * np.sqrt(sample.size * p * (1 - p)) + 8
+        lo, hi = int(np.floor(centre - margin)), int(np.ceil(centre + margin))
+        low = sample[lo] if lo >= 0 else np.uint32(0)
+        high = sample[hi] if hi < sample.size else np.uint32(0xFFFFFFFF)
+        ok, below, window, top = _window(bits, valid, np.uint32(low), np.uint32(high))
+        if not ok:
+            return False, np.uint32(0), np.uint32(0), top, n
+        if below <= k and k1 < below + window.size:
+            window = np.partition(window, (k - below, k1 - below))
+            return True, window[k - below], window[k1 - below], top, n
+    return order_statistics(bits, valid, k)

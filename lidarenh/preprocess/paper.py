@@ -99,7 +99,7 @@ def valid_percentile(
 ) -> tuple[float, float] | None:
     """``(np.percentile(values[valid], percentile), values[valid].max())`` bit for bit
     (numpy's default linear method, float32 interpolation as numpy does for a Python-number
-    percentile), by a compiled radix select instead of a copy and a partition.
+    percentile), by a compiled select (kernels.select_pair) instead of a copy and a partition.
 
     Args:
         values: (H, W) C-contiguous float32.
@@ -115,8 +115,8 @@ def valid_percentile(
     n = int(np.count_nonzero(valid))
     index = (n - 1) * (percentile / 100)  # numpy's virtual index, in float64
     below = int(np.floor(index))
-    ok, low, high, top, _ = kernels.order_statistics(
-        values.ravel().view(np.uint32), valid.ravel(), min(below, n - 1))
+    ok, low, high, top, _ = kernels.select_pair(
+        values.ravel().view(np.uint32), valid.ravel(), min(below, n - 1), n)
     if not ok:
         return None
     a, b, largest = (np.uint32(x).view(np.float32) for x in (low, high, top))

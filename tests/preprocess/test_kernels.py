@@ -120,6 +120,27 @@ def test_valid_percentile_equals_numpy(balm_images):
             assert found == (float(np.percentile(x[v], q)), float(x[v].max())), (name, q)
 
 
+def test_select_pair_is_the_sorted_order(balm_images):
+    """Both selects, on real images and on one whose strided sample misses the ranks (the
+    sampled pixels hold the smallest value): the sample's bracket and the radix fallback."""
+    step = (128 * 4096 // kernels.SAMPLE) | 1
+    tricky = np.full(128 * 4096, 5.0, np.float32)
+    tricky[::step] = 1.0
+    tricky[7::11] = np.arange(tricky[7::11].size, dtype=np.float32)
+    cases = [(x, x > 0 if v is None else v) for _, x, v in balm_images[:6]]
+    cases.append((tricky.reshape(128, 4096), np.ones((128, 4096), bool)))
+    for image, valid in cases:
+        bits = np.ascontiguousarray(image, np.float32).ravel().view(np.uint32)
+        valid = np.ascontiguousarray(valid).ravel()
+        if (bits[valid] >= kernels.NOT_FINITE).any():
+            continue  # negative values: both decline (test_valid_percentile_declines_...)
+        truth, n = np.sort(bits[valid]), int(valid.sum())
+        for k in sorted({0, 1, n // 2, (99 * (n - 1)) // 100, n - 2, n - 1} - {-1}):
+            expected = (True, truth[k], truth[min(k + 1, n - 1)], truth[-1], n)
+            assert kernels.select_pair(bits, valid, k, n) == expected, k
+            assert kernels.order_statistics(bits, valid, k) == expected, k
+
+
 def test_valid_percentile_declines_what_numpy_must_decide():
     x = np.array([[1.0, 2.0, -3.0]], np.float32)
     ok = np.array([[True, True, False]])
