@@ -5,10 +5,14 @@
 #   eval/train_leave_one_out.sh [EXTRA TRAIN ARGS...]
 #   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models.yaml
 # Checkpoints: checkpoints/colorize/loo_<fold>/checkpoints/last.ckpt (what loo_models.yaml
-# lists). FOLDS=city,lab picks folds; CONFIG picks the training config.
+# lists). FOLDS=city,lab picks folds; CONFIG picks the training config, CONFIG2 an optional
+# config stacked on it, PREFIX the run names (default loo: checkpoints/colorize/PREFIX_<fold>).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 CONFIG=${CONFIG:-configs/colorize/leave_one_out.yaml}
+PREFIX=${PREFIX:-loo}
+STACKED=()
+if [[ -n "${CONFIG2:-}" ]]; then STACKED=(--config "$CONFIG2"); fi
 FOREST=forest-3scans-sensoros2-64
 declare -A HELD=(
   [city]=os1-128-city-3scans.bag
@@ -20,6 +24,6 @@ for fold in "${folds[@]}"; do
   held=${HELD[$fold]:?"unknown fold $fold (expected one of ${!HELD[*]})"}
   echo "== fold $fold: holding out $held and $FOREST ($(date -u +%H:%M:%S))"
   python train/colorize.py fit --config configs/trainer/default.yaml --config "$CONFIG" \
-    --data.holdout "[$held, $FOREST]" \
-    --trainer.logger.init_args.version "loo_$fold" "$@"
+    "${STACKED[@]}" --data.holdout "[$held, $FOREST]" \
+    --trainer.logger.init_args.version "${PREFIX}_$fold" "$@"
 done

@@ -41,6 +41,9 @@ class ColorizerConfig:
         attention_scale: decoder resolution divisor that gets the self-attention layer (8).
         spectral: spectral norm on decoder, attention and head convolutions (DeOldify's
             NormType.Spectral); False for an ablation.
+        rank_input: the network sees each pixel's rank within its image instead of its
+            luminance (:func:`luminance_ranks`): the same for any gain, gamma or exposure of
+            the sensor, so a sensor it never saw gives the input it was trained on.
     """
 
     widths: tuple[int, ...] = (16, 32, 64, 128)
@@ -50,6 +53,7 @@ class ColorizerConfig:
     out_channels: int = 2
     attention_scale: int = 8
     spectral: bool = True
+    rank_input: bool = False
 
 
 PRESETS: dict[str, ColorizerConfig] = {
@@ -179,16 +183,22 @@ class Colorizer(nn.Module):
         out_channels: int = 2,
         attention_scale: int = 8,
         spectral: bool = True,
+        rank_input: bool = False,
     ):
         super().__init__()
         cfg = ColorizerConfig(tuple(widths), tuple(blocks), stem, in_channels, out_channels,
-                              attention_scale, spectral)
+                              attention_scale, spectral, bool(rank_input))
+        if cfg.rank_input and cfg.in_channels != 1:
+            raise ValueError(f"Colorizer: rank_input takes one luminance channel, found "
+                             f"in_channels={cfg.in_channels}")
         if len(cfg.widths) != len(cfg.blocks) or len(cfg.widths) < 3:
             raise ValueError(
                 f"Colorizer: expected widths and blocks of equal length >= 3, found "
                 f"{cfg.widths} and {cfg.blocks}"
             )
         self.config = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(cfg).items()}
+        if not cfg.rank_input:  # a spec without the key rebuilds older checkpoints' networks
+            del self.config["rank_input"]
         sn = cfg.spectral
         self.stem = nn.Sequential(
             _conv(cfg.in_channels, cfg.stem), nn.BatchNorm2d(cfg.stem), nn.ReLU(inplace=True)
@@ -242,7 +252,7 @@ class Colorizer(nn.Module):
         h, w = luminance.shape[-2:]
         m = self.multiple
         ph, pw = (-h) % m, (-w) % m
-        x = luminance
+        x = luminance_ranks(luminance) if self.config.get("rank_input") else luminance
         if pw:  # azimuth wraps around, as many times as needed for an image narrower than m
             x = x[..., torch.arange(w + pw, device=x.device) % w]
         if ph:
@@ -260,6 +270,31 @@ class Colorizer(nn.Module):
     def lab(self, luminance: torch.Tensor) -> torch.Tensor:
         """(B, 1, H, W) luminance -> (B, 3, H, W) (L, a, b) / (100, 128, 128); L is the input."""
         return torch.cat([luminance, self(luminance)], dim=1)
+
+
+RANK_LEVELS = 256  # luminance is compared on the 8-bit levels the sampler's images have
+RANK_FLOOR = 1.0 / 64  # the lowest-ranked return stays apart from "no return" (0)
+
+
+def luminance_ranks(luminance: torch.Tensor) -> torch.Tensor:
+    """(B, 1, H, W) luminance in [0, 1] (0 = no return) -> each return's rank among the
+    returns of its image, mapped to [RANK_FLOOR, 1]; 0 stays 0.
+
+    Levels are the nearest of `RANK_LEVELS` (the 8-bit images of the sampler); pixels of one
+    level share their mean rank (as :func:`lidarenh.preprocess.colour.rank_contrast`). Any
+    increasing change of the luminance (a sensor's gain, gamma or exposure) gives the same
+    ranks. Built from a scatter-add, a cumulative sum and a gather, so it exports to ONNX.
+    """
+    b = luminance.shape[0]
+    levels = (luminance.clamp(0, 1) * (RANK_LEVELS - 1)).round().long().reshape(b, -1)
+    counts = torch.zeros(b, RANK_LEVELS, dtype=torch.float32, device=luminance.device)
+    counts = counts.scatter_add(1, levels, torch.ones_like(levels, dtype=torch.float32))
+    counts = counts * (torch.arange(RANK_LEVELS, device=luminance.device) > 0)  # 0: no return
+    returns = counts.sum(1, keepdim=True)
+    mean_rank = torch.cumsum(counts, 1) - 0.5 * (counts + 1)  # 0-based, ties averaged
+    share = mean_rank / torch.clamp(returns - 1, min=1)  # 0 (lowest) .. 1 (highest)
+    ranks = torch.gather(RANK_FLOOR + (1 - RANK_FLOOR) * share.clamp(0, 1), 1, levels)
+    return (ranks * (levels > 0)).reshape(luminance.shape)
 
 
 def has_spectral_norm(module: nn.Module) -> bool:

@@ -1,0 +1,17 @@
+# Stacked on configs/colorize/leave_one_out.yaml: the colorizer sees each pixel's rank within
+# its image instead of its luminance (Colorizer rank_input, lidarenh.nets.colorizer.
+# luminance_ranks). The lab2 target's b is the per-scan rank of reflectivity, and a sensor's
+# reflectivity ranks follow its signal ranks far more closely than any absolute signal level
+# carries over between sensors: on the real recordings, b = rank(L) with a = 0 and no network
+# at all already scores a chroma ratio of 0.77 (lab), 0.86 (OS0-32) and 0.54 (city), against
+# 0.96 / 1.00 / 0.92 for the luminance-input models.
+#   PREFIX=loo_rank CONFIG2=configs/colorize/rank_input.yaml eval/train_leave_one_out.sh
+#   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_rank.yaml
+model:
+  net:
+    class_path: lidarenh.nets.colorizer.Colorizer
+    init_args:
+      widths: [16, 32, 64, 128]
+      blocks: [1, 1, 2, 1]
+      stem: 16
+      rank_input: true
