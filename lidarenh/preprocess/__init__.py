@@ -1,8 +1,8 @@
 """Image preprocessing: per-channel normalisation, SR degradations, paper preprocessing, colour.
 
 The names below are imported from their submodule on first use (PEP 562), so that
-``lidarenh.preprocess.paper`` (numpy and OpenCV only, what an exported-model sampler needs)
-does not pull in torch and kornia through this package.
+``lidarenh.preprocess.paper`` (numpy, OpenCV and numba only, what an exported-model sampler
+needs) does not pull in torch and kornia through this package.
 """
 
 from __future__ import annotations
