@@ -1,11 +1,11 @@
-"""Compiled per-point loops of the spherical projection (numba): the gathers and scatters.
+"""Compiled per-point loops of the spherical projection (numba): the rings and columns.
 
 The elevation-ring projection of an unorganized cloud does a handful of cheap steps per point:
 the angles (numpy's SIMD arctan2 is fastest there), then the scan's tilt from an azimuth table,
-the ring from a table of the elevation's tangent, the column, and the nearest point of each
-pixel; and the tilt fit itself, on a few thousand far points. As numpy
-expressions the table steps are several passes over temporaries each, and the nearest-point
-step a sort; as loops compiled here each is one pass (``eval/bench_io.py`` measures the whole
+the ring from a table of the elevation's tangent and the column; and the tilt fit itself, on a
+few thousand far points. As numpy expressions the table steps are several passes over
+temporaries each; as loops compiled here each is one pass (the returns and the nearest point
+of each pixel: :mod:`lidarenh.sensor.pixel_kernels`; ``eval/bench_io.py`` measures the whole
 against a plain read). Arithmetic is IEEE float32 as in the numpy expressions they replace
 (no fast-math), so every path that projects a point finds the same pixel.
 
@@ -62,61 +62,6 @@ def plain_columns(azimuth, rows, phase, w):
         if col < F32(0):
             col += width
         out[i] = col
-    return out
-
-
-@numba.njit(inline="always", **_JIT)
-def _rint(x):
-    """Nearest integer of x >= 0, halves to even (as np.rint), without a libm call."""
-    n = int(x + 0.5)  # floor for x + 0.5 >= 0
-    return n - 1 if (n - x == 0.5 and n % 2 == 1) else n
-
-
-@numba.njit(**_JIT)
-def nearest_per_pixel(rows, cols, ranges, source, xyz, w, pixels):
-    """The nearest point of each pixel (ties: the first), as flat images.
-
-    Args:
-        rows: (N,) int64 row; cols: (N,) float column, rounded to the nearest pixel
-            (W wraps to 0); ranges: (N,) float32 m; source: (N,) int64 index of each point in
-            the cloud `xyz` (M, 3) float32; w: image width; pixels: H * W.
-
-    Returns:
-        (pixels,) int64 point index (-1 = empty), (pixels,) float32 range and (pixels, 3)
-        float32 xyz (0 = empty).
-    """
-    winner = np.full(pixels, -1, np.int32)
-    for i in range(rows.size):
-        col = _rint(cols[i])
-        if col >= w:
-            col -= w
-        pixel = rows[i] * w + col
-        held = winner[pixel]
-        if held < 0 or ranges[i] < ranges[held]:
-            winner[pixel] = i
-    point_index = np.empty(pixels, np.int64)
-    image = np.empty(pixels, np.float32)
-    points = np.empty((pixels, 3), np.float32)
-    zero = F32(0)
-    for pixel in range(pixels):  # selects, not branches: half the pixels are empty
-        i = winner[pixel]
-        hit = i >= 0
-        j = source[max(i, 0)]
-        point_index[pixel] = j if hit else -1
-        image[pixel] = ranges[max(i, 0)] if hit else zero
-        for axis in range(3):
-            points[pixel, axis] = xyz[j, axis] if hit else zero
-    return point_index, image, points
-
-
-@numba.njit(**_JIT)
-def gather_values(values, point_index):
-    """(P,) float32 of the per-point `values` (N,) at `point_index` (P,); 0 where -1."""
-    out = np.zeros(point_index.size, np.float32)
-    for pixel in range(point_index.size):
-        i = point_index[pixel]
-        if i >= 0:
-            out[pixel] = values[i]
     return out
 
 
@@ -281,12 +226,21 @@ def slopes(p):
     x, y, z = np.empty(n, np.float32), np.empty(n, np.float32), np.empty(n, np.float32)
     for i in range(n):
         x[i], y[i], z[i] = p[i, 0], p[i, 1], p[i, 2]
+    slope, ranges = tangents(x, y, z)
+    return x, y, slope, ranges
+
+
+@numba.njit(**_JIT)
+def tangents(x, y, z):
+    """(N,) float32 elevation tangent z / sqrt(x^2 + y^2) and range (m) of contiguous (N,)
+    float32 x, y, z (a point at the origin: NaN and 0)."""
+    n = x.size
     slope, ranges = np.empty(n, np.float32), np.empty(n, np.float32)
     for i in range(n):
         squared = x[i] * x[i] + y[i] * y[i]
         slope[i] = z[i] / np.sqrt(squared)  # +-inf straight up or down: the table's ends
         ranges[i] = np.sqrt(squared + z[i] * z[i])
-    return x, y, slope, ranges
+    return slope, ranges
 
 
 @numba.njit(**_JIT)
@@ -299,12 +253,13 @@ def every_kth_beyond(ranges, min_range, count):
         beyond += ranges[i] > min_range
     step = max(1, beyond // count)
     out = np.empty((beyond + step - 1) // step, np.int64)
-    seen, taken = 0, 0
+    seen, taken, due = 0, 0, 0  # due: the next multiple of step (no division per point)
     for i in range(n):
         if ranges[i] > min_range:
-            if seen % step == 0:
+            if seen == due:
                 out[taken] = i
                 taken += 1
+                due += step
             seen += 1
     return out
 
@@ -337,6 +292,41 @@ def slope_rings(slope, azimuth, ranges, offset, gradient, low, per, table):
 
 
 @numba.njit(**_JIT)
+def ring_pixels(slope, azimuth, ranges, offset, gradient, low, per, table, phase, w, stride):
+    """(N,) int32 pixel ``row * stride + column`` of each point: the row as
+    :func:`slope_rings`, the column as :func:`plain_columns` with the ring's `phase` (rad),
+    rounded to the nearest (halves to even, W wraps to 0), without the (N,) int64 rows and
+    float32 columns in between. Loops split as in :func:`slope_rings`."""
+    n, bins = slope.size, offset.size
+    per_rad, top = F32(bins / (2 * np.pi)), F32(bins - 1)
+    tilt = np.empty(n, np.float32)
+    for i in range(n):
+        b = np.int32(min(max((azimuth[i] + PI) * per_rad, F32(0)), top))
+        tilt[i] = offset[b] + gradient[b] / max(ranges[i], F32(0.5))
+    slot = _levelled_slots(slope, tilt, low, per, table.size - 1)
+    shift = tilt  # reused: the ring's phase of each point
+    for i in range(n):
+        row = table[slot[i]]
+        slot[i] = row
+        shift[i] = phase[row]
+    col_per_rad, width, half = F32(w / (2 * np.pi)), F32(w), F32(w / 2)
+    for i in range(n):
+        col = (PI - azimuth[i] - shift[i]) * col_per_rad + half
+        col = col - width if col >= width else col
+        col = col + width if col < F32(0) else col
+        c = _rint(col)
+        slot[i] = slot[i] * stride + (c - w if c >= w else c)
+    return slot
+
+
+@numba.njit(inline="always", **_JIT)
+def _rint(x):
+    """Nearest integer of x >= 0, halves to even (as np.rint), without a libm call."""
+    n = int(x + 0.5)  # floor for x + 0.5 >= 0
+    return n - 1 if (n - x == 0.5 and n % 2 == 1) else n
+
+
+@numba.njit(**_JIT)
 def _levelled_slots(slope, tilt, low, per, last):
     """(N,) int32 slot of the ring table of each levelled tangent (see :func:`slope_rings`):
     straight up or down, or tilted past the horizontal, the table's end on that side."""
@@ -353,21 +343,3 @@ def _levelled_slots(slope, tilt, low, per, last):
         end = abs(t) == F32(np.inf) or below <= F32(0)
         slot[i] = (last if t > F32(0) else 0) if end else np.int32(place)
     return slot
-
-
-@numba.njit(**_JIT)
-def cloud_points(x, y, z):
-    """(N,) x, y, z fields (any layout, e.g. views of a structured cloud) -> (N, 3) float32
-    points, NaN where a point is not a return, and the (N,) bool returns: finite and not at
-    the origin. One pass instead of a stack, a cast and four masks."""
-    n = x.size
-    points = np.empty((n, 3), np.float32)
-    returns = np.empty(n, np.bool_)
-    nan = F32(np.nan)
-    for i in range(n):
-        px, py, pz = F32(x[i]), F32(y[i]), F32(z[i])
-        hit = np.isfinite(px) and np.isfinite(py) and np.isfinite(pz) \
-            and (px != 0 or py != 0 or pz != 0)
-        returns[i] = hit
-        points[i, 0], points[i, 1], points[i, 2] = (px, py, pz) if hit else (nan, nan, nan)
-    return points, returns

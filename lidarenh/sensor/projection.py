@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lidarenh.errors import LidarEnhError
-from lidarenh.sensor import kernels
+from lidarenh.sensor import pixel_kernels
 from lidarenh.sensor import rings as ring_methods
 from lidarenh.sensor.beams import (
     estimate_columns,
@@ -40,7 +40,7 @@ from lidarenh.sensor.rings import (
     ring_altitudes,
     ring_order,
 )
-from lidarenh.sensor.tilt import elevation_rows, ring_sharpness, rows_of_points
+from lidarenh.sensor.tilt import elevation_rows, pixels_of_returns, ring_sharpness, rows_of_points
 
 # Points within a quarter gap of their ring: ~0.5 for random elevations, >= 0.75 on every
 # real recording here (BALM's hand-held scans the lowest); below this there are no rings.
@@ -68,7 +68,7 @@ class Projection:
     def gather(self, values: np.ndarray) -> np.ndarray:
         """(H, W) float32 image of a per-point value (N,), 0 where a pixel has no point."""
         values = np.asarray(values).reshape(-1)
-        return kernels.gather_values(values, self.point_index.reshape(-1)).reshape(
+        return pixel_kernels.gather_values(values, self.point_index.reshape(-1)).reshape(
             self.point_index.shape)
 
 
@@ -321,6 +321,45 @@ def project_unorganized(
     return _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity)
 
 
+def plain_elevation(geometry: SensorGeometry) -> bool:
+    """True when a point's pixel follows from its levelled elevation ring and its azimuth
+    alone (rows from elevation rings, a plain spherical geometry): :func:`project_returns`."""
+    return geometry.rows_from == ring_methods.ELEVATION and geometry._plain_spherical()
+
+
+def project_returns(geometry: SensorGeometry, x: np.ndarray, y: np.ndarray, z: np.ndarray,
+                    index: np.ndarray, signal: np.ndarray | None = None,
+                    where: str = "cloud") -> Projection:
+    """:func:`project_unorganized` of the returns of a cloud under a :func:`plain_elevation`
+    geometry, as :func:`lidarenh.sensor.pixel_kernels.split_returns` gives them: the same
+    images, without an (N, 3) array, the rows or the columns in between.
+
+    Args:
+        x, y, z: (R + 1,) contiguous float32 metres of the R returns, then 0.
+        index: (R + 1,) int64 index of each return in the cloud, then -1.
+        signal: (N,) per-point intensity of the whole cloud -> ``Projection.signal``.
+
+    Raises LidarEnhError for a cloud without a return.
+    """
+    if index.size < 2:
+        raise LidarEnhError(f"{where}: cloud of points has no valid point")
+    h, w = geometry.H, geometry.W
+    phase = np.deg2rad(geometry.beam_azimuth_deg).astype(np.float32)  # as plain_columns
+    pixel, rng = pixels_of_returns(geometry.beam_altitude_deg, phase, w,
+                                   w + pixel_kernels.ROW_PAD, x, y, z)
+    values = np.empty(0, np.float32) if signal is None else pixel_kernels.point_values(signal,
+                                                                                       index)
+    point_index, range_image, xyz_image, signal_image = pixel_kernels.nearest_fill(
+        pixel, index, rng, x, y, z, values, w, h)
+    return Projection(
+        range=range_image.reshape(h, w),
+        xyz=xyz_image.reshape(h, w, 3),
+        point_index=point_index.reshape(h, w),
+        geometry=geometry,
+        signal=None if signal is None else signal_image.reshape(h, w),
+    )
+
+
 def point_columns(geometry: SensorGeometry, xyz: np.ndarray,
                   valid: np.ndarray) -> np.ndarray | None:
     """(N,) float64 column of each point when the columns are firings, else None (azimuth).
@@ -344,9 +383,9 @@ def point_columns(geometry: SensorGeometry, xyz: np.ndarray,
 
 def _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity) -> Projection:
     """Images keeping, in each pixel, the nearest of the points `valid` that fall into it
-    (ties: the first in the cloud), by one compiled pass (lidarenh.sensor.kernels)."""
+    (ties: the first in the cloud), by compiled loops (lidarenh.sensor.pixel_kernels)."""
     h, w = geometry.H, geometry.W
-    point_index, range_image, xyz_image = kernels.nearest_per_pixel(
+    point_index, range_image, xyz_image = pixel_kernels.nearest_per_pixel(
         np.asarray(beam, dtype=np.int64), np.asarray(col),  # float32 or float64 columns
         np.asarray(rng, dtype=np.float32), np.asarray(valid, dtype=np.int64),
         np.ascontiguousarray(xyz, dtype=np.float32), w, h * w)

@@ -51,13 +51,43 @@ def rows_of_points(altitude_deg: np.ndarray, p: np.ndarray):
     no arctangent per point), levelled by the scan's tilt ``d`` as ``tan(e - d) =
     (tan e - tan d) / (1 + tan e tan d)``; the tilt is fitted on far points' elevations.
     """
-    altitude = np.asarray(altitude_deg, dtype=np.float64)
     x, y, slope, ranges = kernels.slopes(np.ascontiguousarray(p, dtype=np.float32))
+    rows, azimuth = _rows(np.asarray(altitude_deg, dtype=np.float64), x, y, slope, ranges)
+    return rows, azimuth, ranges
+
+
+def pixels_of_returns(altitude_deg: np.ndarray, phase_rad: np.ndarray, w: int, stride: int,
+                      x: np.ndarray, y: np.ndarray, z: np.ndarray):
+    """Padded pixel ``row * stride + column`` and range of points: the row as
+    :func:`rows_of_points`, the column of a plain spherical geometry of width `w` whose rings
+    have the azimuth phases `phase_rad` ((H,) float32), as
+    :meth:`lidarenh.sensor.geometry.SensorGeometry.plain_columns` rounded to the nearest.
+
+    Args:
+        x, y, z: contiguous (N + 1,) float32 metres whose last entry is not a point (0: the
+            empty pixel's of :func:`lidarenh.sensor.pixel_kernels.nearest_fill`).
+
+    Returns:
+        (N,) int32 pixels and (N + 1,) float32 range (m), the last 0.
+    """
+    n = x.size - 1
+    altitude = np.asarray(altitude_deg, dtype=np.float64)
+    slope, ranges = kernels.tangents(x, y, z)
+    azimuth = np.arctan2(y[:n], x[:n])  # numpy's SIMD arctan2 beats a compiled loop
+    offset, gradient = _tilt_tables(altitude, slope[:n], azimuth, ranges[:n], tangents=True)
+    low, per, table = _slope_table(altitude)
+    pixels = kernels.ring_pixels(slope[:n], azimuth, ranges[:n], offset, gradient, low, per,
+                                 table, phase_rad, w, stride)
+    return pixels, ranges
+
+
+def _rows(altitude, x, y, slope, ranges):
+    """(N,) int64 rows and float32 azimuth of points by their tangents and ranges (N,)."""
     azimuth = np.arctan2(y, x)  # numpy's SIMD arctan2 beats a compiled loop
     offset, gradient = _tilt_tables(altitude, slope, azimuth, ranges, tangents=True)
     low, per, table = _slope_table(altitude)
-    rows = kernels.slope_rings(slope, azimuth, ranges, offset, gradient, low, per, table)
-    return rows, azimuth, ranges
+    return kernels.slope_rings(slope, azimuth, ranges, offset, gradient, low, per, table), \
+        azimuth
 
 
 def scan_tilt_deg(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> np.ndarray:

@@ -16,9 +16,9 @@ import numpy as np
 
 from lidarenh.errors import LidarEnhError
 from lidarenh.io.frame import LidarFrame
-from lidarenh.sensor import kernels
+from lidarenh.sensor import pixel_kernels
 from lidarenh.sensor.geometry import SensorGeometry
-from lidarenh.sensor.projection import project_unorganized
+from lidarenh.sensor.projection import plain_elevation, project_returns, project_unorganized
 
 # channel -> candidate field names, first match wins
 CHANNEL_FIELDS = {
@@ -229,25 +229,23 @@ def unorganized_frame(
     """
     flat = np.ascontiguousarray(cloud).reshape(-1)
     require_xyz(flat, source)
-    # Every point stays in place (non-returns as NaN): the file order can say the rings.
-    points, keep = kernels.cloud_points(*(native(flat[n]) for n in "xyz"))
-    range_m = range_field_m(flat)
-    if range_m is not None:
-        measured = range_m > 0
-        points[~measured] = np.nan
-        keep &= measured
-    if not keep.any():
-        raise LidarEnhError(f"{source or 'cloud'}: scan {index} has no valid point")
     names = flat.dtype.names or ()
     ring_name = find_field(names, RING_FIELDS)
-    ring = None if ring_name is None else flat[ring_name].astype(np.int64)
-    proj = project_unorganized(points, ring=ring, rows=rows, columns=columns,
-                               geometry=geometry, where=source or "cloud", returns=keep)
+    fields = channel_fields(names)
+    if geometry is not None and ring_name is None and "range" not in names \
+            and plain_elevation(geometry):
+        # the usual unorganized file: the returns split once, the signal filled with the rest
+        proj = _project_returns(flat, geometry, fields["signal"], source, index)
+    else:
+        proj = _project_cloud(flat, geometry, ring_name, rows, columns, source, index)
     point_index = proj.point_index
     # a channel by one gather of its field (0 where a pixel has no point)
     channels = {}
-    for channel, name in channel_fields(names).items():
-        channels[channel] = None if name is None else proj.gather(native(flat[name]))
+    for channel, name in fields.items():
+        if channel == "signal" and proj.signal is not None:
+            channels[channel] = proj.signal
+        else:
+            channels[channel] = None if name is None else proj.gather(native(flat[name]))
     geo = proj.geometry
     return LidarFrame(
         range=proj.range.astype(np.float32, copy=False),
@@ -261,6 +259,33 @@ def unorganized_frame(
         points=flat,
         **channels,
     )
+
+
+def _project_returns(flat, geometry, signal_name, source, index):
+    """:func:`project_returns` of a structured cloud (no ring or range field)."""
+    x, y, z, returns = pixel_kernels.split_returns(*(native(flat[n]) for n in "xyz"))
+    if returns.size < 2:
+        raise LidarEnhError(f"{source or 'cloud'}: scan {index} has no valid point")
+    signal = None if signal_name is None else native(flat[signal_name])
+    if signal is not None and signal.ndim != 1:  # a sub-array field: gathered as before
+        signal = None
+    return project_returns(geometry, x, y, z, returns, signal, where=source or "cloud")
+
+
+def _project_cloud(flat, geometry, ring_name, rows, columns, source, index):
+    """:func:`project_unorganized` of a structured cloud (any fields, any geometry)."""
+    # Every point stays in place (non-returns as NaN): the file order can say the rings.
+    points, keep = pixel_kernels.cloud_points(*(native(flat[n]) for n in "xyz"))
+    range_m = range_field_m(flat)
+    if range_m is not None:
+        measured = range_m > 0
+        points[~measured] = np.nan
+        keep &= measured
+    if not keep.any():
+        raise LidarEnhError(f"{source or 'cloud'}: scan {index} has no valid point")
+    ring = None if ring_name is None else flat[ring_name].astype(np.int64)
+    return project_unorganized(points, ring=ring, rows=rows, columns=columns,
+                               geometry=geometry, where=source or "cloud", returns=keep)
 
 
 def _unorganized_column_times(flat: np.ndarray, point_index: np.ndarray, geometry) -> np.ndarray:

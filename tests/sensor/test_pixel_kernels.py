@@ -1,0 +1,78 @@
+"""The fast path of unorganized clouds (lidarenh.sensor.pixel_kernels, project_returns) gives
+exactly the images of the general projection, on a real BALM scan with non-returns added."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lidarenh.io.clouds.files import read_cloud
+from lidarenh.io.clouds.folder import open_cloud_folder
+from lidarenh.sensor import pixel_kernels
+from lidarenh.sensor.projection import plain_elevation, project_returns, project_unorganized
+from tests.conftest import shared_path
+
+BALM = "real/balm-os0-64-70scans"
+
+
+def _scan_with_holes(folder):
+    """A real scan with NaN, inf and origin points, and its fields as float64 (a cast)."""
+    cloud = read_cloud(sorted((folder / "clouds").glob("*.pcd"))[10]).copy()
+    cloud["x"][::97] = np.nan
+    cloud["z"][5::101] = np.inf
+    for name in "xyz":
+        cloud[name][7::89] = 0.0
+    return cloud
+
+
+def test_split_returns_are_the_returns_of_cloud_points():
+    cloud = _scan_with_holes(shared_path(BALM))
+    fields = [cloud[n].astype(np.float64) for n in "xyz"]
+    points, keep = pixel_kernels.cloud_points(*fields)
+    x, y, z, index = pixel_kernels.split_returns(*fields)
+    valid = np.flatnonzero(keep)
+    assert 0 < valid.size < len(cloud)
+    np.testing.assert_array_equal(index, np.append(valid, -1))
+    for axis, values in enumerate((x, y, z)):
+        assert values.dtype == np.float32 and values.flags.c_contiguous
+        np.testing.assert_array_equal(values, np.append(points[valid, axis], 0))
+
+
+def test_project_returns_equals_project_unorganized():
+    folder = shared_path(BALM)
+    geometry = open_cloud_folder(folder).geometry
+    assert plain_elevation(geometry)
+    cloud = _scan_with_holes(folder)
+    points, keep = pixel_kernels.cloud_points(cloud["x"], cloud["y"], cloud["z"])
+    general = project_unorganized(points, geometry=geometry, intensity=cloud["intensity"],
+                                  returns=keep)
+    x, y, z, index = pixel_kernels.split_returns(cloud["x"], cloud["y"], cloud["z"])
+    fast = project_returns(geometry, x, y, z, index, signal=cloud["intensity"])
+    assert (fast.point_index >= 0).sum() > 0.9 * keep.sum()
+    for name in ("point_index", "range", "xyz", "signal"):
+        a, b = getattr(fast, name), getattr(general, name)
+        assert a.dtype == b.dtype and a.shape == b.shape
+        assert a.tobytes() == b.tobytes(), name
+
+
+def test_nearest_per_pixel_keeps_the_nearest_first_point():
+    """Against a sort: the nearest point of each pixel, ties to the first in the cloud."""
+    rng = np.random.default_rng(3)
+    n, h, w = 5000, 8, 64
+    rows = rng.integers(0, h, n)
+    cols = rng.integers(0, w, n).astype(np.float32) + rng.choice([-0.4, 0.0, 0.5], n)
+    cols[cols < 0] += w  # column w - 0.4 rounds to w: wraps to 0
+    ranges = rng.choice(np.float32([1.0, 2.0, 3.0]), n)  # many ties
+    source = np.arange(n) * 2
+    xyz = rng.normal(size=(2 * n, 3)).astype(np.float32)
+    point_index, image, points = pixel_kernels.nearest_per_pixel(
+        rows, cols, ranges, source, xyz, w, h * w)
+    pixel = rows * w + np.rint(cols).astype(np.int64) % w
+    order = np.lexsort((np.arange(n), ranges, pixel))
+    first = order[np.r_[True, pixel[order][1:] != pixel[order][:-1]]]
+    expect = np.full(h * w, -1)
+    expect[pixel[first]] = source[first]
+    np.testing.assert_array_equal(point_index, expect)
+    hit = expect >= 0
+    np.testing.assert_array_equal(image[hit], ranges[expect[hit] // 2])
+    np.testing.assert_array_equal(points[hit], xyz[expect[hit]])
+    assert not image[~hit].any() and not points[~hit].any()
