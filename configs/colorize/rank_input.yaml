@@ -5,8 +5,12 @@
 # carries over between sensors: on the real recordings, b = rank(L) with a = 0 and no network
 # at all already scores a chroma ratio of 0.77 (lab), 0.86 (OS0-32) and 0.54 (city), against
 # 0.96 / 1.00 / 0.92 for the luminance-input models.
-#   PREFIX=loo_rank CONFIG2=configs/colorize/rank_input.yaml eval/train_leave_one_out.sh
+#   PREFIX=loo_rank_w CONFIG2=configs/colorize/rank_input.yaml eval/train_leave_one_out.sh
 #   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_rank.yaml
+# The reference colorizer (checkpoints/reference/colorize.ckpt) is its city fold, the run above
+# with FOLDS=city (holding out the city bag and the simulated forest, as data.holdout below):
+#   python train/reference_checkpoint.py checkpoints/colorize/loo_rank_w_city/checkpoints/last.ckpt \
+#       checkpoints/reference/colorize.ckpt --config configs/colorize/rank_input.yaml
 model:
   net:
     class_path: lidarenh.nets.colorizer.Colorizer
@@ -15,3 +19,9 @@ model:
       blocks: [1, 1, 2, 1]
       stem: 16
       rank_input: true
+data:
+  holdout: [os1-128-city-3scans.bag, forest-3scans-sensoros2-64]  # the city fold's
+  # full-width strips (as many pixels per scan as 16 crops of 32 x 256): a crop's ranks are
+  # then closer to the ranks of the whole scan, which is what the network sees at inference
+  crop: [32, 1024]
+  crops_per_scan: 4
