@@ -244,24 +244,25 @@ def tangents(x, y, z):
 
 
 @numba.njit(**_JIT)
-def every_kth_beyond(ranges, min_range, count):
-    """(M,) int64 index of every k-th point farther than `min_range` (NaN is not), k the
-    number of such points // `count` (at least 1): ``flatnonzero(ranges > min_range)[::k]``
-    without the full index array."""
+def sample_beyond(elevation, azimuth, ranges, min_range, count):
+    """`elevation`, `azimuth` and `ranges` (N,) of every k-th point farther than `min_range`
+    (NaN is not), k the number of such points // `count` (at least 1): each array at
+    ``flatnonzero(ranges > min_range)[::k]``, in one pass and without the index array."""
     n, beyond = ranges.size, 0
     for i in range(n):
         beyond += ranges[i] > min_range
     step = max(1, beyond // count)
-    out = np.empty((beyond + step - 1) // step, np.int64)
+    m = (beyond + step - 1) // step
+    e, a, r = np.empty(m, elevation.dtype), np.empty(m, azimuth.dtype), np.empty(m, ranges.dtype)
     seen, taken, due = 0, 0, 0  # due: the next multiple of step (no division per point)
     for i in range(n):
         if ranges[i] > min_range:
             if seen == due:
-                out[taken] = i
+                e[taken], a[taken], r[taken] = elevation[i], azimuth[i], ranges[i]
                 taken += 1
                 due += step
             seen += 1
-    return out
+    return e, a, r
 
 
 @numba.njit(**_JIT)

@@ -16,6 +16,7 @@ import numba
 import numpy as np
 
 from lidarenh.sensor.kernels import _rint
+from lidarenh.sensor.kernels import tangents as _tangents
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")  # x / 0 = inf, as numpy
 F32 = np.float32
@@ -58,9 +59,10 @@ def nearest_per_pixel(rows, cols, ranges, source, xyz, w, pixels):
 def nearest_fill(pixel, index, ranges, x, y, z, signal, w, h):
     """:func:`nearest_per_pixel` of N points by their padded pixel ``row * (w + ROW_PAD) +
     column`` (N,) int32, the points given as (N + 1,) arrays in point order whose last entry
-    is the empty pixel's (index -1, the rest 0): `index` int64, `ranges`, `x`, `y`, `z` and
-    `signal` float32 (`signal` may be empty: no signal image). Returns also the (H * W,)
-    float32 signal image (empty without one)."""
+    is the empty pixel's (index -1, the rest 0): `index` int64 (empty: the index is the
+    point's), `ranges`, `x`, `y`, `z` and `signal` float32 (`signal` may be empty: no signal
+    image), as :func:`split_returns` gives them. Returns also the (H * W,) float32 signal
+    image (empty without one)."""
     stride = w + ROW_PAD
     winner = nearest_winners(pixel, ranges, h * stride)
     return fill_pixels(winner, w, stride, index, ranges, x, y, z, signal)
@@ -95,17 +97,24 @@ def nearest_winners(pixel, ranges, size):
 @numba.njit(**_JIT)
 def fill_pixels(winner, w, stride, index, image, x, y, z, signal):
     """(H * W,) int64 `index`, float32 `image` and (H * W, 3) float32 (x, y, z) of each
-    pixel's winner (padded rows of `stride`; entry N of each array: the empty pixel's), and
-    the float32 `signal` image (empty when `signal` is). A loop per output: fewer streams at
-    a time run faster."""
-    h = winner.size // stride
+    pixel's winner (padded rows of `stride`; entry N of each array: the empty pixel's; an
+    empty `index`: the winner itself, -1 for N), and the float32 `signal` image (empty when
+    `signal` is). A loop per output: fewer streams at a time run faster."""
+    h, n = winner.size // stride, image.size - 1
     point_index, values = np.empty(h * w, np.int64), np.empty(h * w, np.float32)
     points = np.empty((h * w, 3), np.float32)
+    if index.size == 0:  # every point of the cloud: the index is the winner's
+        for row in range(h):
+            for c in range(w):
+                k = winner[row * stride + c]
+                point_index[row * w + c] = k if k < n else -1
+    else:
+        for row in range(h):
+            for c in range(w):
+                point_index[row * w + c] = index[winner[row * stride + c]]
     for row in range(h):
         for c in range(w):
-            k = winner[row * stride + c]
-            point_index[row * w + c] = index[k]
-            values[row * w + c] = image[k]
+            values[row * w + c] = image[winner[row * stride + c]]
     for row in range(h):
         for c in range(w):
             k = winner[row * stride + c]
@@ -149,43 +158,48 @@ def cloud_points(x, y, z):
 
 
 @numba.njit(**_JIT)
-def split_returns(x, y, z):
-    """(N,) x, y, z fields (any layout and float type, e.g. views of a structured cloud) ->
-    the R returns (finite in float32 and not at the origin, as :func:`cloud_points`) as
-    contiguous (R + 1,) float32 x, y, z and int64 index into the cloud, in cloud order; the
-    extra entry R is 0 (index -1), the empty pixel's for :func:`nearest_fill`."""
-    n = x.size
+def split_returns(x, y, z, v):
+    """The R returns of a cloud (finite in float32 and not at the origin, as
+    :func:`cloud_points`), in cloud order, as contiguous (R + 1,) arrays whose extra entry R
+    is the empty pixel's for :func:`nearest_fill`.
+
+    Args:
+        x, y, z: (N,) fields (any layout and float type, e.g. views of a structured cloud).
+        v: (N,) per-point values (the signal), or an empty array.
+
+    Returns:
+        float32 x, y, z (0 last), elevation tangent (as
+        :func:`lidarenh.sensor.kernels.tangents`), range (m, 0 last), `v` as float32 (0 last;
+        empty without `v`), and the (R + 1,) int64 index of each return in the cloud (-1
+        last), or an empty index when every point is a return (the index is then k).
+    """
+    n, with_values = x.size, v.size > 0
     px, py, pz = np.empty(n + 1, np.float32), np.empty(n + 1, np.float32), \
         np.empty(n + 1, np.float32)
+    pv = np.empty(n + 1 if with_values else 0, np.float32)
     hit = np.empty(n, np.bool_)
     r = 0
     for i in range(n):  # copy all, count the returns: one pass over the usual file
         a, b, c = F32(x[i]), F32(y[i]), F32(z[i])
         px[i], py[i], pz[i] = a, b, c
+        if with_values:  # in the same pass: the cloud's lines are read once (2x faster)
+            pv[i] = v[i]
         hit[i] = np.isfinite(a) & np.isfinite(b) & np.isfinite(c) \
             & ((a != 0) | (b != 0) | (c != 0))
         r += hit[i]
-    index = np.empty(r + 1, np.int64)
-    if r == n:
-        for i in range(n):
-            index[i] = i
-    else:
+    index = np.empty(0 if r == n else r + 1, np.int64)
+    if r < n:
         k = 0
         for i in range(n):  # compacted in place: k <= i
             if hit[i]:
                 index[k], px[k], py[k], pz[k] = i, px[i], py[i], pz[i]
+                if with_values:
+                    pv[k] = pv[i]
                 k += 1
-    index[r], px[r], py[r], pz[r] = -1, 0, 0, 0
-    return px[:r + 1], py[:r + 1], pz[:r + 1], index
-
-
-@numba.njit(**_JIT)
-def point_values(values, index):
-    """(R + 1,) float32 of the per-point `values` (N,) at the (R + 1,) `index`, 0 for the
-    last (the empty pixel's)."""
-    r = index.size - 1
-    out = np.empty(r + 1, np.float32)
-    for k in range(r):
-        out[k] = values[index[k]]
-    out[r] = 0
-    return out
+        index[r] = -1
+    px[r], py[r], pz[r] = 0, 0, 0
+    if with_values:
+        pv[r] = 0
+    px, py, pz = px[:r + 1], py[:r + 1], pz[:r + 1]
+    slope, ranges = _tangents(px, py, pz)
+    return px, py, pz, slope, ranges, pv[:r + 1], index

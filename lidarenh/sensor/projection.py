@@ -327,28 +327,24 @@ def plain_elevation(geometry: SensorGeometry) -> bool:
     return geometry.rows_from == ring_methods.ELEVATION and geometry._plain_spherical()
 
 
-def project_returns(geometry: SensorGeometry, x: np.ndarray, y: np.ndarray, z: np.ndarray,
-                    index: np.ndarray, signal: np.ndarray | None = None,
-                    where: str = "cloud") -> Projection:
+def project_returns(geometry: SensorGeometry, returns: tuple, where: str = "cloud") -> Projection:
     """:func:`project_unorganized` of the returns of a cloud under a :func:`plain_elevation`
-    geometry, as :func:`lidarenh.sensor.pixel_kernels.split_returns` gives them: the same
-    images, without an (N, 3) array, the rows or the columns in between.
+    geometry: the same images (the signal's too), without an (N, 3) array, the rows or the
+    columns in between.
 
     Args:
-        x, y, z: (R + 1,) contiguous float32 metres of the R returns, then 0.
-        index: (R + 1,) int64 index of each return in the cloud, then -1.
-        signal: (N,) per-point intensity of the whole cloud -> ``Projection.signal``.
+        returns: what :func:`lidarenh.sensor.pixel_kernels.split_returns` gives: x, y, z,
+            tangent, range, signal (empty: none) and index of the R returns, (R + 1,) each.
 
     Raises LidarEnhError for a cloud without a return.
     """
-    if index.size < 2:
+    x, y, z, slope, rng, values, index = returns
+    if x.size < 2:
         raise LidarEnhError(f"{where}: cloud of points has no valid point")
     h, w = geometry.H, geometry.W
     phase = np.deg2rad(geometry.beam_azimuth_deg).astype(np.float32)  # as plain_columns
-    pixel, rng = pixels_of_returns(geometry.beam_altitude_deg, phase, w,
-                                   w + pixel_kernels.ROW_PAD, x, y, z)
-    values = np.empty(0, np.float32) if signal is None else pixel_kernels.point_values(signal,
-                                                                                       index)
+    pixel = pixels_of_returns(geometry.beam_altitude_deg, phase, w, w + pixel_kernels.ROW_PAD,
+                              x, y, slope, rng)
     point_index, range_image, xyz_image, signal_image = pixel_kernels.nearest_fill(
         pixel, index, rng, x, y, z, values, w, h)
     return Projection(
@@ -356,7 +352,7 @@ def project_returns(geometry: SensorGeometry, x: np.ndarray, y: np.ndarray, z: n
         xyz=xyz_image.reshape(h, w, 3),
         point_index=point_index.reshape(h, w),
         geometry=geometry,
-        signal=None if signal is None else signal_image.reshape(h, w),
+        signal=signal_image.reshape(h, w) if values.size else None,
     )
 
 

@@ -57,28 +57,25 @@ def rows_of_points(altitude_deg: np.ndarray, p: np.ndarray):
 
 
 def pixels_of_returns(altitude_deg: np.ndarray, phase_rad: np.ndarray, w: int, stride: int,
-                      x: np.ndarray, y: np.ndarray, z: np.ndarray):
-    """Padded pixel ``row * stride + column`` and range of points: the row as
+                      x: np.ndarray, y: np.ndarray, slope: np.ndarray, ranges: np.ndarray):
+    """(N,) int32 padded pixel ``row * stride + column`` of points: the row as
     :func:`rows_of_points`, the column of a plain spherical geometry of width `w` whose rings
     have the azimuth phases `phase_rad` ((H,) float32), as
     :meth:`lidarenh.sensor.geometry.SensorGeometry.plain_columns` rounded to the nearest.
 
     Args:
-        x, y, z: contiguous (N + 1,) float32 metres whose last entry is not a point (0: the
-            empty pixel's of :func:`lidarenh.sensor.pixel_kernels.nearest_fill`).
-
-    Returns:
-        (N,) int32 pixels and (N + 1,) float32 range (m), the last 0.
+        x, y, slope, ranges: contiguous (N + 1,) float32 x, y (m), elevation tangent and
+            range (m) whose last entry is not a point (the empty pixel's of
+            :func:`lidarenh.sensor.pixel_kernels.split_returns`).
     """
     n = x.size - 1
     altitude = np.asarray(altitude_deg, dtype=np.float64)
-    slope, ranges = kernels.tangents(x, y, z)
+    slope, ranges = slope[:n], ranges[:n]
     azimuth = np.arctan2(y[:n], x[:n])  # numpy's SIMD arctan2 beats a compiled loop
-    offset, gradient = _tilt_tables(altitude, slope[:n], azimuth, ranges[:n], tangents=True)
+    offset, gradient = _tilt_tables(altitude, slope, azimuth, ranges, tangents=True)
     low, per, table = _slope_table(altitude)
-    pixels = kernels.ring_pixels(slope[:n], azimuth, ranges[:n], offset, gradient, low, per,
-                                 table, phase_rad, w, stride)
-    return pixels, ranges
+    return kernels.ring_pixels(slope, azimuth, ranges, offset, gradient, low, per, table,
+                               phase_rad, w, stride)
 
 
 def _rows(altitude, x, y, slope, ranges):
@@ -140,10 +137,11 @@ def _tilt_tables(altitude, elevation, azimuth, ranges, tangents: bool = False):
     if len(altitude) < 3 or elevation.size < 10 * TILT_SECTORS:
         return zeros, zeros
     # every k-th far point, evenly through the file: all azimuths
-    fit = kernels.every_kth_beyond(ranges, TILT_MIN_RANGE_M, TILT_FIT_POINTS)
-    e = np.degrees(np.arctan(elevation[fit])) if tangents else elevation[fit]
+    e, az, r = kernels.sample_beyond(elevation, azimuth, ranges, TILT_MIN_RANGE_M,
+                                     TILT_FIT_POINTS)
+    e = np.degrees(np.arctan(e)) if tangents else e
     low, table, gap = _ring_table(altitude)
-    steps, a, b = kernels.fit_tilt(e, azimuth[fit], ranges[fit], altitude, gap, low,
+    steps, a, b = kernels.fit_tilt(e, az, r, altitude, gap, low,
                                    1.0 / RING_TABLE_STEP_DEG, table, TILT_SECTORS,
                                    TILT_ITERATIONS, MIN_SECTOR_POINTS)
     # a + b / range by a table over azimuth: the tilt moves < 0.01 deg within a bin

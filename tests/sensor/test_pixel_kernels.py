@@ -7,7 +7,7 @@ import numpy as np
 
 from lidarenh.io.clouds.files import read_cloud
 from lidarenh.io.clouds.folder import open_cloud_folder
-from lidarenh.sensor import pixel_kernels
+from lidarenh.sensor import kernels, pixel_kernels
 from lidarenh.sensor.projection import plain_elevation, project_returns, project_unorganized
 from tests.conftest import shared_path
 
@@ -25,33 +25,44 @@ def _scan_with_holes(folder):
 
 
 def test_split_returns_are_the_returns_of_cloud_points():
-    cloud = _scan_with_holes(shared_path(BALM))
+    folder = shared_path(BALM)
+    cloud = _scan_with_holes(folder)
     fields = [cloud[n].astype(np.float64) for n in "xyz"]
     points, keep = pixel_kernels.cloud_points(*fields)
-    x, y, z, index = pixel_kernels.split_returns(*fields)
+    x, y, z, slope, ranges, values, index = pixel_kernels.split_returns(*fields,
+                                                                        cloud["intensity"])
     valid = np.flatnonzero(keep)
     assert 0 < valid.size < len(cloud)
     np.testing.assert_array_equal(index, np.append(valid, -1))
-    for axis, values in enumerate((x, y, z)):
-        assert values.dtype == np.float32 and values.flags.c_contiguous
-        np.testing.assert_array_equal(values, np.append(points[valid, axis], 0))
+    for axis, got in enumerate((x, y, z)):
+        assert got.dtype == np.float32 and got.flags.c_contiguous
+        np.testing.assert_array_equal(got, np.append(points[valid, axis], 0))
+    _, _, want_slope, want_range = kernels.slopes(np.ascontiguousarray(points[valid]))
+    np.testing.assert_array_equal(slope[:-1], want_slope)
+    np.testing.assert_array_equal(ranges, np.append(want_range, 0))
+    np.testing.assert_array_equal(values, np.append(cloud["intensity"][valid], 0))
+    whole = read_cloud(sorted((folder / "clouds").glob("*.pcd"))[10])  # every point a return
+    returns = pixel_kernels.split_returns(whole["x"], whole["y"], whole["z"], np.empty(0))
+    assert returns[6].size == 0 and returns[5].size == 0 and returns[0].size == len(whole) + 1
 
 
 def test_project_returns_equals_project_unorganized():
     folder = shared_path(BALM)
     geometry = open_cloud_folder(folder).geometry
     assert plain_elevation(geometry)
-    cloud = _scan_with_holes(folder)
-    points, keep = pixel_kernels.cloud_points(cloud["x"], cloud["y"], cloud["z"])
-    general = project_unorganized(points, geometry=geometry, intensity=cloud["intensity"],
-                                  returns=keep)
-    x, y, z, index = pixel_kernels.split_returns(cloud["x"], cloud["y"], cloud["z"])
-    fast = project_returns(geometry, x, y, z, index, signal=cloud["intensity"])
-    assert (fast.point_index >= 0).sum() > 0.9 * keep.sum()
-    for name in ("point_index", "range", "xyz", "signal"):
-        a, b = getattr(fast, name), getattr(general, name)
-        assert a.dtype == b.dtype and a.shape == b.shape
-        assert a.tobytes() == b.tobytes(), name
+    for cloud in (_scan_with_holes(folder),
+                  read_cloud(sorted((folder / "clouds").glob("*.pcd"))[30])):
+        points, keep = pixel_kernels.cloud_points(cloud["x"], cloud["y"], cloud["z"])
+        general = project_unorganized(points, geometry=geometry, intensity=cloud["intensity"],
+                                      returns=keep)
+        returns = pixel_kernels.split_returns(cloud["x"], cloud["y"], cloud["z"],
+                                              cloud["intensity"])
+        fast = project_returns(geometry, returns)
+        assert (fast.point_index >= 0).sum() > 0.9 * keep.sum()
+        for name in ("point_index", "range", "xyz", "signal"):
+            a, b = getattr(fast, name), getattr(general, name)
+            assert a.dtype == b.dtype and a.shape == b.shape
+            assert a.tobytes() == b.tobytes(), name
 
 
 def test_nearest_per_pixel_keeps_the_nearest_first_point():

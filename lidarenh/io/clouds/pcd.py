@@ -18,6 +18,7 @@ from lidarenh.errors import fail
 from lidarenh.io.clouds.lzf import lzf_compress, lzf_decompress
 
 _TYPES = {"F": "f", "U": "u", "I": "i"}
+HEAD_BYTES = 65536  # the header is looked for in this many first bytes (then in all)
 _HEADER_KEYS = ("VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT", "VIEWPOINT",
                 "POINTS", "DATA")
 
@@ -30,7 +31,10 @@ def read_pcd(path: str | Path) -> np.ndarray:
     """
     path = Path(path)
     blob = _read_writable(path)
-    header, offset = _parse_header(path, blob)
+    head = blob[:HEAD_BYTES].tobytes()
+    if b"DATA" not in head:  # a header longer than HEAD_BYTES (long comments)
+        head = blob.tobytes()
+    header, offset = _parse_header(path, head)
     names, file_dtype = _file_dtype(path, header)
     count = _point_count(path, header)
     kind = header["DATA"][0].lower()
@@ -50,10 +54,11 @@ def read_pcd(path: str | Path) -> np.ndarray:
     return _drop_padding(points, names)
 
 
-def _read_writable(path: Path) -> bytearray:
-    """The file's bytes, read once into a writable buffer."""
+def _read_writable(path: Path) -> np.ndarray:
+    """The file's bytes, read once into a writable uint8 array (a bytearray would be zeroed
+    first: a tenth of a BALM frame's read)."""
     with path.open("rb") as file:
-        blob = bytearray(os.fstat(file.fileno()).st_size)
+        blob = np.empty(os.fstat(file.fileno()).st_size, np.uint8)
         read = file.readinto(blob)
     return blob if read == len(blob) else blob[:read]  # shrank while being read
 

@@ -263,13 +263,13 @@ def unorganized_frame(
 
 def _project_returns(flat, geometry, signal_name, source, index):
     """:func:`project_returns` of a structured cloud (no ring or range field)."""
-    x, y, z, returns = pixel_kernels.split_returns(*(native(flat[n]) for n in "xyz"))
-    if returns.size < 2:
+    signal = np.empty(0, np.float32) if signal_name is None else native(flat[signal_name])
+    if signal.ndim != 1:  # a sub-array field: gathered as before
+        signal = np.empty(0, np.float32)
+    returns = pixel_kernels.split_returns(*(native(flat[n]) for n in "xyz"), signal)
+    if returns[0].size < 2:
         raise LidarEnhError(f"{source or 'cloud'}: scan {index} has no valid point")
-    signal = None if signal_name is None else native(flat[signal_name])
-    if signal is not None and signal.ndim != 1:  # a sub-array field: gathered as before
-        signal = None
-    return project_returns(geometry, x, y, z, returns, signal, where=source or "cloud")
+    return project_returns(geometry, returns, where=source or "cloud")
 
 
 def _project_cloud(flat, geometry, ring_name, rows, columns, source, index):
