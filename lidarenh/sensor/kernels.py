@@ -82,8 +82,19 @@ def _between(place, sectors):
     weight, periodic in azimuth."""
     t = place - 0.5
     below = np.floor(t)
-    first = int(below) % sectors
-    return first, (first + 1) % sectors, t - below
+    first = _wrap(int(below), sectors)
+    return first, _wrap(first + 1, sectors), t - below
+
+
+@numba.njit(inline="always", **_JIT)
+def _wrap(k, n):
+    """``k % n`` (Python's, >= 0), without the integer division when k is in [0, n] or -1
+    (every sector index here): a division per point was half the tilt fit's time."""
+    if k == n:
+        return 0
+    if k == -1:
+        return n - 1
+    return k if 0 <= k < n else k % n
 
 
 @numba.njit(**_JIT)

@@ -87,3 +87,10 @@ def test_nearest_per_pixel_keeps_the_nearest_first_point():
     np.testing.assert_array_equal(image[hit], ranges[expect[hit] // 2])
     np.testing.assert_array_equal(points[hit], xyz[expect[hit]])
     assert not image[~hit].any() and not points[~hit].any()
+
+
+def test_wrap_is_pythons_modulo():
+    """The tilt fit's sector index without a division gives Python's k % n everywhere."""
+    for n in (1, 7, 32):
+        assert [kernels._wrap(k, n) for k in range(-3 * n, 3 * n + 1)] == \
+            [k % n for k in range(-3 * n, 3 * n + 1)]
