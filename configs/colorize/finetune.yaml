@@ -7,7 +7,7 @@
 #   python eval/colorize_holdout.py checkpoints/colorize/finetune/checkpoints/last.ckpt my_run.bag:2
 # The defaults below are the README's worked example: the city bag (a sensor and scene the
 # reference never saw), scans 0 and 1 for training, scan 2 held out. The network must be the
-# reference's (same widths), the spec its spec (lab2).
+# reference's (same widths, rank input), the spec its spec (lab2).
 trainer:
   max_epochs: 4             # ~3-4 min on 2 CPU cores for a 3-scan recording
   log_every_n_steps: 5
@@ -35,6 +35,7 @@ model:
       widths: [16, 32, 64, 128]
       blocks: [1, 1, 2, 1]
       stem: 16
+      rank_input: true      # the reference sees each return's rank (configs/colorize/rank_input.yaml)
   init_from: checkpoints/reference/colorize.ckpt
   phases:
     - {name: generator, epochs: 4}
@@ -51,7 +52,7 @@ data:
     gain: [0.8, 1.25]
     gamma: [0.8, 1.25]
     noise: [0.0, 0.03]
-  crop: [32, 256]
+  crop: [32, 256]           # (full-width 32 x 1024 strips x 16: 0.702 on the example, worse)
   batch_size: 16
   num_workers: 1
   crops_per_scan: 64
