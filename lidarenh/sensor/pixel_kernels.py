@@ -5,7 +5,7 @@ Outputs are exactly those of the plain formulas (the nearest point of each pixel
 first in the cloud; float32 values copied, never recomputed); the loops are arranged for speed
 (``eval/bench_io.py`` measures them against a plain read): the winners are kept in rows padded
 by a cache line, and the images are filled by gathers from arrays with one extra entry for the
-empty pixel, so no loop needs a select or a branch per pixel.
+empty pixel, so no loop branches on whether a pixel has a point.
 
 Compiled on first use and cached beside this file, as :mod:`lidarenh.sensor.kernels`.
 """
