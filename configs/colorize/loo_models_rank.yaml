@@ -1,9 +1,12 @@
-# Leave-one-recording-out: per real recording with near-IR and reflectivity, a checkpoint that
-# never saw it (trained by PREFIX=loo_rank_w CONFIG2=configs/colorize/rank_input.yaml eval/train_leave_one_out.sh (leave_one_out.yaml + rank_input.yaml),
-# each fold holding out its recording and the simulated forest). Trains nothing:
-#   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models.yaml --panels docs/colour_loo
+# Leave-one-recording-out of the rank-input colorizer (configs/colorize/rank_input.yaml stacked
+# on leave_one_out.yaml): per real recording with near-IR and reflectivity, a checkpoint that
+# never saw it, each fold holding out its recording and the simulated forest; trained by
+#   PREFIX=loo_rank_w CONFIG2=configs/colorize/rank_input.yaml eval/train_leave_one_out.sh
+# Trains nothing:
+#   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_rank.yaml --panels docs/colour_loo
 # The OSF/pcap copies of the city and lab scans are the same recordings as the bags: they are
-# not listed twice. The simulated forest is scored by every fold (an unseen scene).
+# not listed twice. The simulated forest is scored by every fold (an unseen scene). The city
+# fold is the reference colorizer (checkpoints/reference/colorize.ckpt).
 recordings:
   - name: "city (OS1-128 street, no signal, L = reflectivity)"
     recording: ../shared/data/bags/os1-128-city-3scans.bag
