@@ -9,11 +9,14 @@
 #       --config configs/sr/sr_signal_reference.yaml --config configs/sr/fast_nano_x2_signal.yaml \
 #       --model.net.init_args.blocks 1 --trainer.logger.init_args.version fast_nano1_x2_signal_e10
 #   python train/sr.py fit --config configs/trainer/default.yaml \
-#       --config configs/sr/edge_x2_range_carn.yaml --config configs/sr/fast_nano_x2_range.yaml
+#       --config configs/sr/edge_x2_range_carn.yaml --config configs/sr/fast_nano_x2_range.yaml \
+#       --model.net.init_args.blocks 1 --trainer.logger.init_args.version fast_nano1_x2_range
 #   lidarenh export checkpoints/sr/fast_nano1_x2_signal_e10/checkpoints/last.ckpt --format onnx \
 #       --out outputs/fast/nano1_signal
-#   lidarenh export checkpoints/sr/fast_nano_x2_range/checkpoints/last.ckpt --format onnx \
-#       --out outputs/fast/range_nano
+#   lidarenh export checkpoints/sr/fast_nano1_x2_range/checkpoints/last.ckpt --format onnx \
+#       --out outputs/fast/range_nano1
+# (range_nano1, one residual unit, is the range model eval/bench_pipeline.py --preset realtime
+# times; the two-unit range_nano gave rng_rng2r 1.907 / 0.266 / 0.125 m on BALM / hall / corridor)
 recordings:
   - {path: ../shared/data/real/balm-os0-64-70scans, name: balm, first_scan: 60}
   - {path: outputs/sim/hall20, name: hall}
@@ -23,7 +26,7 @@ combos: [rng_sig, comb_0, rng_rng2r]   # built-in ones by name (lidarenh/samplin
 baselines: [raw, voxel]
 prior_work: []
 models:
-  - {name: fast, sr: [outputs/fast/nano1_signal, outputs/fast/range_nano]}
+  - {name: fast, sr: [outputs/fast/nano1_signal, outputs/fast/range_nano1]}
   - {name: full, sr: [checkpoints/reference/sr-signal-x2.ckpt, checkpoints/reference/sr-range-x2.ckpt]}
 sampling:
   detector: orb
