@@ -13,6 +13,11 @@ For every scan of each recording (a folder of clouds, or anything `lidarenh info
   :func:`lidarenh.sensor.tilt.scan_tilt_deg`);
 * ring spread per row: the interquartile range of each row's elevations (far points), deg,
   median and largest over the rows (a row holding two rings spreads over a ring gap);
+* ring steps off: the share of vertically adjacent pixels (both points farther than 5 m)
+  whose elevations differ by less than half or more than 1.5 times the gap between their rows'
+  rings. A tilt moves both points of a pair alike (it varies slowly with azimuth), so this
+  checks one ring per row without any tilt model: a row that holds the next ring over part of
+  the turn shows there as a step of 0 or 2 gaps;
 * row fill: share of a row's columns with a point, median and smallest over the rows.
 
     python eval/projection_quality.py RECORDING... [--scans N] [--columns W]
@@ -52,6 +57,7 @@ def scan_quality(frame) -> dict:
     raw = row_order(rows, elevation, frame.point_index.shape[0])
     level = row_order(rows, elevation - tilt[frame.point_index[far]], frame.point_index.shape[0])
     fill = hit.mean(axis=1)
+    steps_off = ring_steps_off(frame)
     return {
         "rows": frame.point_index.shape[0],
         "kept": kept,
@@ -64,7 +70,24 @@ def scan_quality(frame) -> dict:
         "spread_max": float(np.max(level[2])) if level[2] else float("nan"),
         "fill_median": float(np.median(fill)),
         "fill_min": float(fill.min()),
+        "steps_off": steps_off,
     }
+
+
+def ring_steps_off(frame) -> float:
+    """Percent of vertically adjacent far pixel pairs whose elevation step is under 0.5 or
+    over 1.5 times their rows' ring gap (see the module docstring); NaN without pairs."""
+    p = frame.xyz.astype(np.float64)
+    elevation = np.degrees(np.arctan2(p[..., 2], np.hypot(p[..., 0], p[..., 1])))
+    far = (frame.point_index >= 0) & (frame.range > FAR_M)
+    pairs = far[:-1] & far[1:]
+    gap = -np.diff(np.asarray(frame.geometry.beam_altitude_deg, dtype=np.float64))[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        step = (elevation[:-1] - elevation[1:]) / gap
+    if not pairs.any():
+        return float("nan")
+    off = (step < 0.5) | (step > 1.5)
+    return float(100.0 * off[pairs].mean())
 
 
 def row_order(rows: np.ndarray, elevation: np.ndarray, count: int):
@@ -91,7 +114,7 @@ def report(path: str, scans: int | None, columns: int | None) -> list[dict]:
     print(f"{path}: {geo.H} x {geo.W}, rows from {geo.rows_from or 'nearest beam'}, "
           f"{geo.frequency_hz:g} Hz")
     print(" scan  rows  kept%  distinct%  ordered  min/median gap  levelled: ordered  gap  "
-          "spread med/max deg  fill med/min")
+          "spread med/max deg  fill med/min  steps off %")
     figures = []
     for i in picks:
         q = scan_quality(rec[int(i)])
@@ -100,9 +123,10 @@ def report(path: str, scans: int | None, columns: int | None) -> list[dict]:
               f"{_yes(q['ordered']):7s}"
               f"  {q['gap_ratio']:14.2f}  {_yes(q['level_ordered']):>16s}"
               f" {q['level_gap_ratio']:5.2f}  {q['spread_median']:8.2f} / {q['spread_max']:5.2f}"
-              f"     {q['fill_median']:.2f} / {q['fill_min']:.2f}")
+              f"     {q['fill_median']:.2f} / {q['fill_min']:.2f}  {q['steps_off']:11.3f}")
     kept = np.array([q["kept"] for q in figures])
     distinct = np.array([q["kept_distinct"] for q in figures])
+    steps = np.array([q["steps_off"] for q in figures])
     print(f"summary: rows {geo.H} ({geo.rows_from}), kept median {np.median(kept):.2f} %, "
           f"min {kept.min():.2f} % (of distinct points: median {np.median(distinct):.2f} %, "
           f"min {distinct.min():.2f} %); plain elevations: rows in order on "
@@ -111,7 +135,9 @@ def report(path: str, scans: int | None, columns: int | None) -> list[dict]:
           f"ratio {min(q['gap_ratio'] for q in figures):.2f}; levelled: in order on "
           f"{sum(q['level_ordered'] for q in figures)}, one ring a row on "
           f"{_one_ring_each(figures, 'level_')}, smallest gap ratio "
-          f"{min(q['level_gap_ratio'] for q in figures):.2f}")
+          f"{min(q['level_gap_ratio'] for q in figures):.2f}; ring steps off (no tilt model): "
+          f"median {np.nanmedian(steps):.3f} %, largest {np.nanmax(steps):.2f} %, over 1 % on "
+          f"{int(np.sum(steps > 1.0))} scans")
     return figures
 
 

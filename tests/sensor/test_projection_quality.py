@@ -34,6 +34,28 @@ def test_figures_of_one_frame_are_consistent():
     assert q["gap_ratio"] > 0.9  # Hesai XT32: 1 deg apart, evenly
     assert q["kept"] <= q["kept_distinct"] <= 100.0
     assert 0.0 <= q["fill_min"] <= q["fill_median"] <= 1.0
+    assert q["steps_off"] < 0.1  # vertical neighbours one ring gap apart
+
+
+def test_ring_steps_off_finds_a_row_holding_the_next_ring():
+    import dataclasses
+
+    from lidarenh.io.clouds.folder import open_cloud_folder
+
+    frame = open_cloud_folder(shared_path("spinning/hilti"))[29]
+    module = projection_quality()
+    clean = module.ring_steps_off(frame)
+    # over a quarter of the turn, row 10 holds ring 11 (and 11 ring 10): steps of 0 and 2 gaps
+    cols = slice(0, frame.xyz.shape[1] // 4)
+    arrays = {name: getattr(frame, name).copy() for name in ("xyz", "range", "point_index")}
+    for a in arrays.values():
+        a[[10, 11], cols] = a[[11, 10], cols]
+    mixed = module.ring_steps_off(dataclasses.replace(frame, **arrays))
+    far = (frame.point_index >= 0) & (frame.range > module.FAR_M)
+    pairs = far[:-1] & far[1:]
+    touched = 100.0 * pairs[9:12, cols].sum() / pairs.sum()  # pairs (9, 10), (10, 11), (11, 12)
+    assert clean < 0.1 and touched > 1.0
+    assert 0.9 * touched <= mixed - clean <= touched + 0.1  # each of them is flagged
 
 
 def test_a_missing_recording_is_one_sentence_and_exit_2(tmp_path, capsys):
