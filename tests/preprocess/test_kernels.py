@@ -7,7 +7,7 @@ import cv2
 import numpy as np
 import pytest
 
-from lidarenh.preprocess import kernels
+from lidarenh.preprocess import kernels, paper
 from lidarenh.preprocess.paper import (
     preprocess_range,
     preprocess_signal,
@@ -21,18 +21,12 @@ PERCENTILES = (99.0, 99, 50.0, 0, 100.0, 0.5, 99.9, 37.25)
 
 
 def old_to_uint8(image, valid=None, percentile=99.0):
-    """to_uint8 before the compiled path (commit fc12715), verbatim."""
+    """to_uint8 before the compiled path (commit fc12715): its numpy expressions are kept as
+    paper._to_uint8_numpy, the reference the compiled path must reproduce bit for bit."""
     if image.dtype == np.uint8:
         return image.copy()
     values = np.asarray(image, dtype=np.float32)
-    valid = values > 0 if valid is None else valid
-    if not valid.any():
-        return np.zeros(values.shape, np.uint8)
-    scale = float(np.percentile(values[valid], percentile))
-    scale = scale if scale > 0 else float(values[valid].max()) or 1.0
-    out = np.clip(values * (255.0 / scale), 0.0, 255.0)
-    out[~valid] = 0.0
-    return np.rint(out).astype(np.uint8)
+    return paper._to_uint8_numpy(values, values > 0 if valid is None else valid, percentile)
 
 
 def old_gamma(image, gamma=1.5):
