@@ -28,10 +28,10 @@ def tilt(azimuth, ranges, offset, slope):
     """(N,) float32 elevation offset (deg) ``offset[bin] + slope[bin] / max(range, 0.5)`` of
     each point, ``bin`` its azimuth's among ``len(offset)`` equal bins from -pi."""
     bins = offset.size
-    per_rad = F32(bins / (2 * np.pi))
+    per_rad, top = F32(bins / (2 * np.pi)), F32(bins - 1)
     out = np.empty(azimuth.size, np.float32)
     for i in range(azimuth.size):
-        slot = min(int((azimuth[i] + PI) * per_rad), bins - 1)
+        slot = np.int32(min(max((azimuth[i] + PI) * per_rad, F32(0)), top))
         out[i] = offset[slot] + slope[slot] / max(ranges[i], F32(0.5))
     return out
 
@@ -285,18 +285,13 @@ def slope_rings(slope, azimuth, ranges, offset, gradient, low, per, table):
     (tan d by its Taylor series: |d| is a few degrees), then ``table[(tan(e - d) - low) *
     per]``, the slot clamped to the table.
 
-    Four loops instead of one: the table reads (gathers) keep a loop from being vectorized,
-    so the arithmetic between them runs in a loop of its own, several points per instruction
-    (~3x faster than one loop doing all).
+    Loops split at the table reads (the tilt's in :func:`tilt`, then the ring table's): a
+    gather keeps a loop from being vectorized, so the arithmetic between them runs in a loop of
+    its own, several points per instruction (~3x faster than one loop doing all).
     """
-    n, bins = slope.size, offset.size
-    per_rad = F32(bins / (2 * np.pi))
-    top = F32(bins - 1)
-    tilt = np.empty(n, np.float32)
-    for i in range(n):
-        b = np.int32(min(max((azimuth[i] + PI) * per_rad, F32(0)), top))
-        tilt[i] = offset[b] + gradient[b] / max(ranges[i], F32(0.5))
-    slot = _levelled_slots(slope, tilt, low, per, table.size - 1)
+    n = slope.size
+    slot = _levelled_slots(slope, tilt(azimuth, ranges, offset, gradient), low, per,
+                           table.size - 1)
     out = np.empty(n, np.int64)
     for i in range(n):
         out[i] = table[slot[i]]
@@ -309,14 +304,10 @@ def ring_pixels(slope, azimuth, ranges, offset, gradient, low, per, table, phase
     :func:`slope_rings`, the column as :func:`plain_columns` with the ring's `phase` (rad),
     rounded to the nearest (halves to even, W wraps to 0), without the (N,) int64 rows and
     float32 columns in between. Loops split as in :func:`slope_rings`."""
-    n, bins = slope.size, offset.size
-    per_rad, top = F32(bins / (2 * np.pi)), F32(bins - 1)
-    tilt = np.empty(n, np.float32)
-    for i in range(n):
-        b = np.int32(min(max((azimuth[i] + PI) * per_rad, F32(0)), top))
-        tilt[i] = offset[b] + gradient[b] / max(ranges[i], F32(0.5))
-    slot = _levelled_slots(slope, tilt, low, per, table.size - 1)
-    shift = tilt  # reused: the ring's phase of each point
+    n = slope.size
+    shift = tilt(azimuth, ranges, offset, gradient)
+    slot = _levelled_slots(slope, shift, low, per, table.size - 1)
+    # the tilts' array reused: the ring's phase of each point
     for i in range(n):
         row = table[slot[i]]
         slot[i] = row

@@ -69,22 +69,25 @@ def pixels_of_returns(altitude_deg: np.ndarray, phase_rad: np.ndarray, w: int, s
             :func:`lidarenh.sensor.pixel_kernels.split_returns`).
     """
     n = x.size - 1
-    altitude = np.asarray(altitude_deg, dtype=np.float64)
     slope, ranges = slope[:n], ranges[:n]
-    azimuth = np.arctan2(y[:n], x[:n])  # numpy's SIMD arctan2 beats a compiled loop
-    offset, gradient = _tilt_tables(altitude, slope, azimuth, ranges, tangents=True)
-    low, per, table = _slope_table(altitude)
-    return kernels.ring_pixels(slope, azimuth, ranges, offset, gradient, low, per, table,
-                               phase_rad, w, stride)
+    levelling = _levelling(np.asarray(altitude_deg, dtype=np.float64), x[:n], y[:n], slope,
+                           ranges)
+    return kernels.ring_pixels(slope, *levelling, phase_rad, w, stride)
 
 
 def _rows(altitude, x, y, slope, ranges):
     """(N,) int64 rows and float32 azimuth of points by their tangents and ranges (N,)."""
+    levelling = _levelling(altitude, x, y, slope, ranges)
+    return kernels.slope_rings(slope, *levelling), levelling[0]
+
+
+def _levelling(altitude, x, y, slope, ranges):
+    """What the ring of a point needs besides its tangent: (azimuth, ranges, the scan's tilt
+    tables offset and gradient, the slope table low, per and table), the arguments of
+    :func:`kernels.slope_rings` and :func:`kernels.ring_pixels` after the tangent."""
     azimuth = np.arctan2(y, x)  # numpy's SIMD arctan2 beats a compiled loop
     offset, gradient = _tilt_tables(altitude, slope, azimuth, ranges, tangents=True)
-    low, per, table = _slope_table(altitude)
-    return kernels.slope_rings(slope, azimuth, ranges, offset, gradient, low, per, table), \
-        azimuth
+    return (azimuth, ranges, offset, gradient, *_slope_table(altitude))
 
 
 def scan_tilt_deg(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> np.ndarray:
