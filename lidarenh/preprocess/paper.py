@@ -76,8 +76,7 @@ def _to_uint8_numpy(values: np.ndarray, valid: np.ndarray, percentile: float) ->
 def _to_uint8_compiled(values: np.ndarray, valid, percentile) -> np.ndarray | None:
     """to_uint8 of C-contiguous float32 `values` in two compiled passes for the scale and one
     for the pixels, bit-identical to :func:`_to_uint8_numpy`; None where it does not apply."""
-    if not (isinstance(valid, np.ndarray) and valid.dtype == bool
-            and valid.shape == values.shape):
+    if not _bool_mask(valid, values.shape):
         return None
     valid = np.ascontiguousarray(valid)
     if not valid.any():
@@ -92,6 +91,11 @@ def _to_uint8_compiled(values: np.ndarray, valid, percentile) -> np.ndarray | No
     if not np.isfinite(factor):  # a subnormal scale: numpy's 0 * inf = NaN case, left to it
         return None
     return kernels.scale_to_uint8(values.ravel(), valid.ravel(), factor).reshape(values.shape)
+
+
+def _bool_mask(valid, shape: tuple) -> bool:
+    """`valid` is a bool array of `shape`: what the compiled paths take (else numpy's)."""
+    return isinstance(valid, np.ndarray) and valid.dtype == bool and valid.shape == shape
 
 
 def valid_percentile(
@@ -212,8 +216,7 @@ def preprocess_signal(
     valid = np.asarray(signal) > 0 if valid is None else valid
     image = to_uint8(signal, valid, percentile=percentile)
     equalized = clahe(image, clip_limit=clip_limit, tile_px=tile_px)
-    if (isinstance(valid, np.ndarray) and valid.dtype == bool and valid.shape == image.shape
-            and np.isfinite(p_thresh)):
+    if _bool_mask(valid, image.shape) and np.isfinite(p_thresh):
         # one compiled pass for gamma, the bright/dark choice and the mask below; on 8-bit
         # values x >= p_thresh is x >= ceil(p_thresh)
         threshold = min(max(math.ceil(p_thresh), 0), 256)

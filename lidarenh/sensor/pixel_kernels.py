@@ -139,6 +139,12 @@ def gather_values(values, point_index):
     return out
 
 
+@numba.njit(inline="always", **_JIT)
+def _is_return(x, y, z):
+    """A point is a return: x, y and z finite and not all 0 (float32)."""
+    return np.isfinite(x) & np.isfinite(y) & np.isfinite(z) & ((x != 0) | (y != 0) | (z != 0))
+
+
 @numba.njit(**_JIT)
 def cloud_points(x, y, z):
     """(N,) x, y, z fields (any layout, e.g. views of a structured cloud) -> (N, 3) float32
@@ -150,8 +156,7 @@ def cloud_points(x, y, z):
     nan = F32(np.nan)
     for i in range(n):
         px, py, pz = F32(x[i]), F32(y[i]), F32(z[i])
-        hit = np.isfinite(px) and np.isfinite(py) and np.isfinite(pz) \
-            and (px != 0 or py != 0 or pz != 0)
+        hit = _is_return(px, py, pz)
         returns[i] = hit
         points[i, 0], points[i, 1], points[i, 2] = (px, py, pz) if hit else (nan, nan, nan)
     return points, returns
@@ -184,8 +189,7 @@ def split_returns(x, y, z, v):
         px[i], py[i], pz[i] = a, b, c
         if with_values:  # in the same pass: the cloud's lines are read once (2x faster)
             pv[i] = v[i]
-        hit[i] = np.isfinite(a) & np.isfinite(b) & np.isfinite(c) \
-            & ((a != 0) | (b != 0) | (c != 0))
+        hit[i] = _is_return(a, b, c)
         r += hit[i]
     index = np.empty(0 if r == n else r + 1, np.int64)
     if r < n:
