@@ -45,6 +45,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
                         help="realtime: rng_sig and every model combo, fastest one reported")
     parser.add_argument("--detector", default="orb")
     parser.add_argument("--max-keypoints", type=int, default=500)
+    parser.add_argument("--pyramid-levels", type=int, default=None,
+                        help="ORB scale levels (default 8; the realtime setting is 2)")
     parser.add_argument("--weights", default=None)
     parser.add_argument("--sr", nargs="*", default=[])
     parser.add_argument("--colorizer", default=None)
@@ -65,7 +67,8 @@ def load(args):
         args.detector, args.max_keypoints, args.weights, signal_channel=args.signal_channel
     )
     enhancer = build_enhancer(ModelSpec("bench", args.sr, args.colorizer), sampling, threads=1)
-    detector = make_detector(args.detector, max_keypoints=args.max_keypoints, weights=args.weights)
+    detector = make_detector(args.detector, max_keypoints=args.max_keypoints, weights=args.weights,
+                             pyramid_levels=args.pyramid_levels)
     frames = [rec[i] for i in range(min(len(rec), args.scans))]
     can = enhancer.available(frames[0])
     if args.preset == "realtime":

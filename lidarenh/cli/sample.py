@@ -37,6 +37,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--min-similarity", type=float, default=None,
                         help="track float descriptors by cosine MNN above this (paper's ALIKED: "
                              "0.8); binary ones (ORB) stay Hamming")
+    parser.add_argument("--pyramid-levels", type=int, default=None,
+                        help="ORB scale levels (default 8; 2 keeps comb_0 at sensor rate on "
+                             "one core)")
     parser.add_argument("--signal-channel", default="signal",
                         help="frame channel used as the signal image (default signal)")
     parser.add_argument("--scans", type=int, default=None, help="only the first N scans")
@@ -56,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
         *args.models, combo=args.combo, combos=args.combos, detector=args.detector,
         max_keypoints=args.max_keypoints, weights=args.weights,
         signal_channel=args.signal_channel, detection_threshold=args.detection_threshold,
-        min_similarity=args.min_similarity,
+        min_similarity=args.min_similarity, pyramid_levels=args.pyramid_levels,
     )
     recording = open_recording(args.input, topic=args.topic, metadata=args.metadata,
                                ground_truth=args.ground_truth)

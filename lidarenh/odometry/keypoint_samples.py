@@ -83,7 +83,7 @@ def build_samplers(
     """One KeypointSampler per model set, all sharing one detector."""
     detector = make_detector(
         sampling.detector, max_keypoints=sampling.max_keypoints, weights=sampling.weights,
-        detection_threshold=sampling.detection_threshold,
+        detection_threshold=sampling.detection_threshold, pyramid_levels=sampling.pyramid_levels,
     )
     return [
         KeypointSampler(

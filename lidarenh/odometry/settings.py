@@ -69,7 +69,8 @@ class SamplingSettings:
     """Keypoints: detector name (keypoints.DETECTORS), per-plane cap, ALIKED weights file and
     score threshold (None: 0.2), optional MNN descriptor-distance bound, optional cosine MNN
     bound for float descriptors (ALIKED: the paper's 0.8; ORB stays Hamming), the frame
-    channel used as the paper's signal."""
+    channel used as the paper's signal, ORB's pyramid levels (None: 8; 2 is the realtime
+    setting of eval/bench_pipeline.py)."""
 
     detector: str = "orb"
     max_keypoints: int = 500
@@ -79,6 +80,7 @@ class SamplingSettings:
     min_similarity: float | None = None
     signal_channel: str = "signal"
     preprocess: dict = field(default_factory=dict)
+    pyramid_levels: int | None = None
 
 
 @dataclass

@@ -166,14 +166,19 @@ class OpenCVDetector(_PlaneDetector):
 
     name: str = "orb"
     max_keypoints: int = 1000  # per plane; strongest kept
+    pyramid_levels: int | None = None  # ORB's scale pyramid; None = OpenCV's 8
 
     def __post_init__(self) -> None:
         n = self.max_keypoints
         self.pad = 16  # ORB/SIFT borders; see _padded
         self._describer = None
+        if self.pyramid_levels is not None and (self.name != "orb" or self.pyramid_levels < 1):
+            raise ConfigError(f"pyramid_levels {self.pyramid_levels!r}: expected a whole number "
+                              f"of at least 1, for the orb detector only (not {self.name})")
         if self.name == "orb":
             # a smaller patch than the default 31: lidar images are only 32-128 rows tall
-            self._detector = cv2.ORB_create(nfeatures=n, edgeThreshold=15, patchSize=15)
+            self._detector = cv2.ORB_create(nfeatures=n, edgeThreshold=15, patchSize=15,
+                                            nlevels=self.pyramid_levels or 8)
             self.descriptor_size, self.descriptor_dtype = 32, np.uint8
         elif self.name == "sift":
             self._detector = cv2.SIFT_create(nfeatures=n)
@@ -296,11 +301,17 @@ def make_detector(
     max_keypoints: int = 1000,
     weights: str | None = None,
     detection_threshold: float | None = None,
+    pyramid_levels: int | None = None,
 ) -> Detector:
     """Build a detector by name (one of :data:`DETECTORS`) from plain values
-    (`detection_threshold`: ALIKED's score threshold; None = its default 0.2)."""
+    (`detection_threshold`: ALIKED's score threshold; None = its default 0.2;
+    `pyramid_levels`: ORB's scale levels, None = 8, fewer = faster on one core)."""
     if name in ("orb", "sift", "gftt", "fast"):
-        return OpenCVDetector(name=name, max_keypoints=max_keypoints)
+        return OpenCVDetector(name=name, max_keypoints=max_keypoints,
+                              pyramid_levels=pyramid_levels)
+    if pyramid_levels is not None:
+        raise ConfigError(f"pyramid_levels {pyramid_levels!r}: only the orb detector has one, "
+                          f"not {name}")
     if name in ("dog", "harris"):
         return KorniaScaleSpace(name=name, max_keypoints=max_keypoints)
     if name == "aliked":

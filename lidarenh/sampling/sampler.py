@@ -311,6 +311,7 @@ class Sampler:
         preprocess: dict | None = None,
         detection_threshold: float | None = None,
         min_similarity: float | None = None,
+        pyramid_levels: int | None = None,
     ) -> Sampler:
         """Sort `models` into SR (one per channel) and colorizer (at most one), check that
         they can make `combo`'s image kinds, and build the detector.
@@ -318,7 +319,7 @@ class Sampler:
         Args:
             combo: name (in `combos`, default the paper's), list of image kinds or Combination.
             detector: a name from keypoints.DETECTORS (with `max_keypoints`, `weights`,
-                `detection_threshold`) or a detector object.
+                `detection_threshold`, `pyramid_levels`) or a detector object.
             min_similarity: cosine MNN bound for float descriptors (the paper's ALIKED: 0.8).
             signal_channel, preprocess: as in :class:`~lidarenh.sampling.enhance.Enhancer`.
         """
@@ -350,6 +351,7 @@ class Sampler:
             raise ConfigError(f"combination {combo.name} needs a colorization model, none given")
         if isinstance(detector, str):
             detector = make_detector(detector, max_keypoints=max_keypoints, weights=weights,
-                                     detection_threshold=detection_threshold)
+                                     detection_threshold=detection_threshold,
+                                     pyramid_levels=pyramid_levels)
         enhancer = Enhancer(resolvers, colorizer, signal_channel, dict(preprocess or {}))
         return cls(enhancer, combo, detector, max_distance, min_similarity)

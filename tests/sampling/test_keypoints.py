@@ -61,3 +61,25 @@ def test_aliked_without_weights_file_is_one_sentence(tmp_path):
         make_detector("aliked", weights=str(tmp_path / "aliked-n16.pth"))
     with pytest.raises(LidarEnhError, match="unknown detector"):
         make_detector("akaze")
+
+
+@pytest.mark.parametrize("levels", [1, 2])
+def test_orb_with_fewer_pyramid_levels_still_tracks_a_turn(levels):
+    """The realtime ORB (fewer scale levels) keeps finding and matching the same corners: a
+    panorama turned by 7 columns gives matches 7 columns apart."""
+    from lidarenh.sampling.matching import match_features
+
+    detector = make_detector("orb", max_keypoints=200, pyramid_levels=levels)
+    image = to_uint8(_image(64, 512, seed=4))
+    before, after = detector({"image": image}), detector({"image": np.roll(image, 7, axis=1)})
+    pairs = match_features(before, after)
+    shift = after["keypoints"][pairs[:, 1]] - before["keypoints"][pairs[:, 0]]
+    on_turn = np.isclose(shift[:, 0], 7, atol=0.5) & np.isclose(shift[:, 1], 0, atol=0.5)
+    assert len(pairs) >= 50 and on_turn.mean() > 0.9
+
+
+def test_pyramid_levels_are_orb_only_and_positive():
+    with pytest.raises(LidarEnhError, match="pyramid_levels.*orb"):
+        make_detector("sift", pyramid_levels=2)
+    with pytest.raises(LidarEnhError, match="pyramid_levels.*at least 1"):
+        make_detector("orb", pyramid_levels=0)
