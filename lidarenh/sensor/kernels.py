@@ -31,9 +31,16 @@ def tilt(azimuth, ranges, offset, slope):
     per_rad, top = F32(bins / (2 * np.pi)), F32(bins - 1)
     out = np.empty(azimuth.size, np.float32)
     for i in range(azimuth.size):
-        slot = np.int32(min(max((azimuth[i] + PI) * per_rad, F32(0)), top))
+        slot = tilt_bin(azimuth[i], per_rad, top)
         out[i] = offset[slot] + slope[slot] / max(ranges[i], F32(0.5))
     return out
+
+
+@numba.njit(inline="always", **_JIT)
+def tilt_bin(azimuth, per_rad, top):
+    """The tilt table's bin of a float32 `azimuth` (rad): ``(azimuth + pi) * per_rad``,
+    clamped to [0, top] (non-decreasing in the azimuth)."""
+    return np.int32(min(max((azimuth + PI) * per_rad, F32(0)), top))
 
 
 @numba.njit(**_JIT)
@@ -256,24 +263,30 @@ def tangents(x, y, z):
 
 @numba.njit(**_JIT)
 def sample_beyond(elevation, azimuth, ranges, min_range, count):
-    """`elevation`, `azimuth` and `ranges` (N,) of every k-th point farther than `min_range`
-    (NaN is not), k the number of such points // `count` (at least 1): each array at
-    ``flatnonzero(ranges > min_range)[::k]``, in one pass and without the index array."""
+    """`elevation`, `azimuth` and `ranges` (N,) at :func:`beyond_indices`."""
+    pick = beyond_indices(ranges, min_range, count)
+    return elevation[pick], azimuth[pick], ranges[pick]
+
+
+@numba.njit(**_JIT)
+def beyond_indices(ranges, min_range, count):
+    """(M,) int64 every k-th of the points farther than `min_range` (NaN is not), k the
+    number of such points // `count` (at least 1): ``flatnonzero(ranges > min_range)[::k]``
+    in one pass."""
     n, beyond = ranges.size, 0
     for i in range(n):
         beyond += ranges[i] > min_range
     step = max(1, beyond // count)
-    m = (beyond + step - 1) // step
-    e, a, r = np.empty(m, elevation.dtype), np.empty(m, azimuth.dtype), np.empty(m, ranges.dtype)
+    pick = np.empty((beyond + step - 1) // step, np.int64)
     seen, taken, due = 0, 0, 0  # due: the next multiple of step (no division per point)
     for i in range(n):
         if ranges[i] > min_range:
             if seen == due:
-                e[taken], a[taken], r[taken] = elevation[i], azimuth[i], ranges[i]
+                pick[taken] = i
                 taken += 1
                 due += step
             seen += 1
-    return e, a, r
+    return pick
 
 
 @numba.njit(**_JIT)
@@ -298,35 +311,11 @@ def slope_rings(slope, azimuth, ranges, offset, gradient, low, per, table):
     return out
 
 
-@numba.njit(**_JIT)
-def ring_pixels(slope, azimuth, ranges, offset, gradient, low, per, table, phase, w, stride):
-    """(N,) int32 pixel ``row * stride + column`` of each point: the row as
-    :func:`slope_rings`, the column as :func:`plain_columns` with the ring's `phase` (rad),
-    rounded to the nearest (halves to even, W wraps to 0), without the (N,) int64 rows and
-    float32 columns in between. Loops split as in :func:`slope_rings`."""
-    n = slope.size
-    shift = tilt(azimuth, ranges, offset, gradient)
-    slot = _levelled_slots(slope, shift, low, per, table.size - 1)
-    # the tilts' array reused: the ring's phase of each point
-    for i in range(n):
-        row = table[slot[i]]
-        slot[i] = row
-        shift[i] = phase[row]
-    col_per_rad, width, half = F32(w / (2 * np.pi)), F32(w), F32(w / 2)
-    for i in range(n):
-        col = (PI - azimuth[i] - shift[i]) * col_per_rad + half
-        col = col - width if col >= width else col
-        col = col + width if col < F32(0) else col
-        c = _rint(col)
-        slot[i] = slot[i] * stride + (c - w if c >= w else c)
-    return slot
-
-
 @numba.njit(inline="always", **_JIT)
 def _rint(x):
     """Nearest integer of x >= 0, halves to even (as np.rint), without a libm call."""
-    n = int(x + 0.5)  # floor for x + 0.5 >= 0
-    return n - 1 if (n - x == 0.5 and n % 2 == 1) else n
+    n = np.int32(x + 0.5)  # floor for x + 0.5 >= 0; int32: several points per instruction
+    return n - np.int32(1) if (n - x == 0.5) & (n & 1 == 1) else n
 
 
 @numba.njit(**_JIT)

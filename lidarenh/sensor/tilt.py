@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from lidarenh.sensor import azimuth as azimuths
 from lidarenh.sensor import kernels
 from lidarenh.sensor.beams import nearest_beam
 from lidarenh.sensor.rings import elevation_azimuth
@@ -69,10 +70,16 @@ def pixels_of_returns(altitude_deg: np.ndarray, phase_rad: np.ndarray, w: int, s
             :func:`lidarenh.sensor.pixel_kernels.split_returns`).
     """
     n = x.size - 1
-    slope, ranges = slope[:n], ranges[:n]
-    levelling = _levelling(np.asarray(altitude_deg, dtype=np.float64), x[:n], y[:n], slope,
-                           ranges)
-    return kernels.ring_pixels(slope, *levelling, phase_rad, w, stride)
+    x, y, slope, ranges = x[:n], y[:n], slope[:n], ranges[:n]
+    altitude = np.asarray(altitude_deg, dtype=np.float64)
+    if _fits(altitude, slope):  # the fit on exact azimuths
+        pick = kernels.beyond_indices(ranges, TILT_MIN_RANGE_M, TILT_FIT_POINTS)
+        tables = _fitted_tables(altitude, slope[pick], np.arctan2(y[pick], x[pick]),
+                                ranges[pick], tangents=True)
+    else:
+        tables = _no_tilt()
+    return azimuths.pixels(x, y, slope, ranges, *tables, *_slope_table(altitude), phase_rad,
+                           w, stride)
 
 
 def _rows(altitude, x, y, slope, ranges):
@@ -84,7 +91,7 @@ def _rows(altitude, x, y, slope, ranges):
 def _levelling(altitude, x, y, slope, ranges):
     """What the ring of a point needs besides its tangent: (azimuth, ranges, the scan's tilt
     tables offset and gradient, the slope table low, per and table), the arguments of
-    :func:`kernels.slope_rings` and :func:`kernels.ring_pixels` after the tangent."""
+    :func:`kernels.slope_rings` after the tangent."""
     azimuth = np.arctan2(y, x)  # numpy's SIMD arctan2 beats a compiled loop
     offset, gradient = _tilt_tables(altitude, slope, azimuth, ranges, tangents=True)
     return (azimuth, ranges, offset, gradient, *_slope_table(altitude))
@@ -136,12 +143,28 @@ def _tilt_tables(altitude, elevation, azimuth, ranges, tangents: bool = False):
     """The scan's tilt ``offset[bin] + gradient[bin] / range`` (deg) as two (TILT_TABLE_BINS,)
     float32 tables over azimuth (bin k from -pi + k 2 pi / bins); zeros when the scan or the
     ring set is too small to fit. `elevation` is in degrees, or tangents when `tangents`."""
-    zeros = np.zeros(TILT_TABLE_BINS, dtype=np.float32)
-    if len(altitude) < 3 or elevation.size < 10 * TILT_SECTORS:
-        return zeros, zeros
+    if not _fits(altitude, elevation):
+        return _no_tilt()
     # every k-th far point, evenly through the file: all azimuths
     e, az, r = kernels.sample_beyond(elevation, azimuth, ranges, TILT_MIN_RANGE_M,
                                      TILT_FIT_POINTS)
+    return _fitted_tables(altitude, e, az, r, tangents)
+
+
+def _fits(altitude, elevation) -> bool:
+    """Whether a scan's tilt is fitted: 3 rings or more, 10 points per sector or more."""
+    return len(altitude) >= 3 and elevation.size >= 10 * TILT_SECTORS
+
+
+def _no_tilt():
+    """The tilt tables of a scan not fitted: zeros."""
+    zeros = np.zeros(TILT_TABLE_BINS, dtype=np.float32)
+    return zeros, zeros
+
+
+def _fitted_tables(altitude, e, az, r, tangents: bool):
+    """The tilt tables fitted on the far points' elevations `e` (degrees, or tangents when
+    `tangents`), azimuths `az` (rad) and ranges `r` (m)."""
     e = np.degrees(np.arctan(e)) if tangents else e
     low, table, gap = _ring_table(altitude)
     steps, a, b = kernels.fit_tilt(e, az, r, altitude, gap, low,

@@ -1,0 +1,50 @@
+"""The pixels of approximate azimuths are those of np.arctan2's (lidarenh.sensor.azimuth)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lidarenh.sensor import azimuth, pixel_kernels
+from lidarenh.sensor.tilt import TILT_TABLE_BINS, _slope_table
+
+RINGS = np.linspace(22.0, -22.0, 32)  # deg, top first
+
+
+def random_points(n: int, seed: int = 0):
+    """(n,) float32 x, y over every scale and direction, axes and signed zeros included."""
+    rng = np.random.default_rng(seed)
+    x = (rng.normal(size=n) * 10.0 ** rng.uniform(-4, 3, n)).astype(np.float32)
+    y = (rng.normal(size=n) * 10.0 ** rng.uniform(-4, 3, n)).astype(np.float32)
+    x[:8], y[:8] = [0, -0.0, 0, -0.0, 1, -1, 1, -1], [1, 1, -1, -1, 0, 0, -0.0, -0.0]
+    return x, y
+
+
+def test_the_approximation_is_within_a_few_steps_of_arctan2():
+    x, y = random_points(1_000_000)
+    exact = np.arctan2(y, x)
+    found = azimuth.approximate(x, y)
+    steps = np.abs(found.astype(np.float64) - exact) / np.spacing(np.abs(exact))
+    assert steps.max() <= 3 < azimuth.ULPS / 4
+    assert np.array_equal(found[:8].view(np.int32), exact[:8].view(np.int32))  # signed zeros
+
+
+def test_pixels_are_those_of_the_exact_azimuths():
+    x, y = random_points(400_000, seed=1)
+    rng = np.random.default_rng(2)
+    z = (rng.uniform(-0.4, 0.4, x.size) * np.hypot(x, y)).astype(np.float32)
+    slope, ranges = pixel_kernels._tangents(x, y, z)
+    keep = ranges > 0
+    x, y, slope, ranges = x[keep], y[keep], slope[keep], ranges[keep]
+    offset = rng.normal(0, 0.3, TILT_TABLE_BINS).astype(np.float32)  # a tilted scan
+    gradient = rng.normal(0, 0.1, TILT_TABLE_BINS).astype(np.float32)
+    phase = np.radians(rng.uniform(-1, 1, len(RINGS))).astype(np.float32)
+    w, stride = 2048, 2048 + pixel_kernels.ROW_PAD
+    tables = (offset, gradient, *_slope_table(RINGS), phase, w, stride)
+    found = azimuth.pixels(x, y, slope, ranges, *tables)
+    exact, unsure = azimuth.ring_pixels(slope, np.arctan2(y, x), ranges, *tables,
+                                        np.float32(0))
+    assert np.array_equal(found, exact)
+    assert not unsure.any()
+    approximate = azimuth.ring_pixels(slope, azimuth.approximate(x, y), ranges, *tables,
+                                      azimuth.ULPS)
+    assert 0 < approximate[1].mean() < 0.05  # a few points need the exact azimuth
