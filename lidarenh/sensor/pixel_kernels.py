@@ -3,9 +3,8 @@ nearest point of each pixel and the images of the points kept.
 
 Outputs are exactly those of the plain formulas (the nearest point of each pixel, ties: the
 first in the cloud; float32 values copied, never recomputed); the loops are arranged for speed
-(``eval/bench_io.py`` measures them against a plain read): the winners are kept in rows padded
-by a cache line, and the images are filled by gathers from arrays with one extra entry for the
-empty pixel, so no loop branches on whether a pixel has a point.
+(``eval/bench_io.py`` measures them against a plain read): pixels are numbered in rows padded
+by a cache line, and the images are filled in one pass in point order.
 
 Compiled on first use and cached beside this file, as :mod:`lidarenh.sensor.kernels`.
 """
@@ -22,9 +21,9 @@ _JIT = dict(cache=True, nogil=True, error_model="numpy")  # x / 0 = inf, as nump
 F32 = np.float32
 
 
-# The nearest-point scatter keeps its winners in rows padded by a cache line: a cloud in
-# firing order visits every row at nearly the same column in turn, and rows W * 4 bytes apart
-# (a multiple of 4 KiB) would all fall into the same L1 cache set (4x slower on BALM).
+# Pixels are numbered in rows padded by a cache line (``row * (W + ROW_PAD) + column``), as the
+# winners of the nearest-point scatter were kept (rows W * 4 bytes apart, a multiple of 4 KiB,
+# fell into the same L1 cache set).
 ROW_PAD = 16
 
 
@@ -58,14 +57,41 @@ def nearest_per_pixel(rows, cols, ranges, source, xyz, w, pixels):
 @numba.njit(**_JIT)
 def nearest_fill(pixel, index, ranges, x, y, z, signal, w, h):
     """:func:`nearest_per_pixel` of N points by their padded pixel ``row * (w + ROW_PAD) +
-    column`` (N,) int32, the points given as (N + 1,) arrays in point order whose last entry
-    is the empty pixel's (index -1, the rest 0): `index` int64 (empty: the index is the
-    point's), `ranges`, `x`, `y`, `z` and `signal` float32 (`signal` may be empty: no signal
-    image), as :func:`split_returns` gives them. Returns also the (H * W,) float32 signal
-    image (empty without one)."""
-    stride = w + ROW_PAD
-    winner = nearest_winners(pixel, ranges, h * stride)
-    return fill_pixels(winner, w, stride, index, ranges, x, y, z, signal)
+    column`` (N,) int32, the points given as (N + 1,) arrays in point order (entry N is not
+    read): `index` int64 (empty: the index is the point's), `ranges`, `x`, `y`, `z` and
+    `signal` float32 (`signal` may be empty: no signal image), as :func:`split_returns` gives
+    them. Returns also the (H * W,) float32 signal image (empty without one).
+
+    One pass in point order: each point is written to its pixel when the pixel is empty or
+    the point nearer than the one held (ties: the first), the comparisons of a winner array;
+    the sources are read in order and nearly every pixel is written once (4x fewer random
+    reads than gathering every image from the winners)."""
+    stride, n, with_signal = w + ROW_PAD, ranges.size - 1, signal.size > 0
+    point_index, values, points, channel = _empty_images(h * w, with_signal)
+    per_row = 1.0 / stride  # the row of a pixel without an integer division
+    for i in range(n):
+        q = pixel[i]
+        p = q - int(q * per_row) * ROW_PAD  # the pixel in rows of w
+        if point_index[p] < 0 or ranges[i] < values[p]:
+            point_index[p] = index[i] if index.size else i
+            values[p] = ranges[i]
+            points[p, 0], points[p, 1], points[p, 2] = x[i], y[i], z[i]
+            if with_signal:
+                channel[p] = signal[i]
+    return point_index, values, points, channel
+
+
+@numba.njit(**_JIT)
+def _empty_images(pixels, with_signal):
+    """(pixels,) int64 -1, float32 0, (pixels, 3) float32 0 and (pixels or 0,) float32 0."""
+    point_index, values = np.empty(pixels, np.int64), np.empty(pixels, np.float32)
+    points = np.empty((pixels, 3), np.float32)
+    channel = np.empty(pixels if with_signal else 0, np.float32)
+    point_index[:] = -1
+    values[:] = 0
+    points[:] = 0
+    channel[:] = 0
+    return point_index, values, points, channel
 
 
 @numba.njit(**_JIT)
@@ -78,54 +104,6 @@ def padded_pixels(rows, cols, w, stride):
         col = col - w if col >= w else col
         out[i] = np.int32(rows[i] * stride + col)
     return out
-
-
-@numba.njit(**_JIT)
-def nearest_winners(pixel, ranges, size):
-    """(size,) int32 the nearest of the N points `pixel` of each padded pixel (ties: the
-    first); N = none. `ranges` (>= N,) float32."""
-    n = pixel.size
-    winner = np.full(size, n, np.int32)
-    for i in range(n):
-        p = pixel[i]
-        held = winner[p]
-        if held == n or ranges[i] < ranges[held]:
-            winner[p] = i
-    return winner
-
-
-@numba.njit(**_JIT)
-def fill_pixels(winner, w, stride, index, image, x, y, z, signal):
-    """(H * W,) int64 `index`, float32 `image` and (H * W, 3) float32 (x, y, z) of each
-    pixel's winner (padded rows of `stride`; entry N of each array: the empty pixel's; an
-    empty `index`: the winner itself, -1 for N), and the float32 `signal` image (empty when
-    `signal` is). A loop per output: fewer streams at a time run faster."""
-    h, n = winner.size // stride, image.size - 1
-    point_index, values = np.empty(h * w, np.int64), np.empty(h * w, np.float32)
-    points = np.empty((h * w, 3), np.float32)
-    if index.size == 0:  # every point of the cloud: the index is the winner's
-        for row in range(h):
-            for c in range(w):
-                k = winner[row * stride + c]
-                point_index[row * w + c] = k if k < n else -1
-    else:
-        for row in range(h):
-            for c in range(w):
-                point_index[row * w + c] = index[winner[row * stride + c]]
-    for row in range(h):
-        for c in range(w):
-            values[row * w + c] = image[winner[row * stride + c]]
-    for row in range(h):
-        for c in range(w):
-            k = winner[row * stride + c]
-            p = row * w + c
-            points[p, 0], points[p, 1], points[p, 2] = x[k], y[k], z[k]
-    channel = np.empty(h * w if signal.size else 0, np.float32)
-    if signal.size:
-        for row in range(h):
-            for c in range(w):
-                channel[row * w + c] = signal[winner[row * stride + c]]
-    return point_index, values, points, channel
 
 
 @numba.njit(**_JIT)
