@@ -48,12 +48,12 @@ def _atan2(y, x):
 @numba.njit(**_JIT)
 def approximate(x, y):
     """(N,) float32 azimuths of (N,) float32 x, y by :func:`_atan2`; the exact ``atan2f``
-    where x or y is 0 (signed zeros)."""
+    where x or y is 0 (signed zeros) or beyond 1e30 (where x + y could overflow)."""
     out = np.empty(x.size, np.float32)
     for i in range(x.size):
         out[i] = _atan2(y[i], x[i])
     for i in range(x.size):
-        if x[i] == 0 or y[i] == 0:
+        if x[i] == 0 or y[i] == 0 or max(abs(x[i]), abs(y[i])) > F32(1e30):
             out[i] = math.atan2(y[i], x[i])  # atan2f, as np.arctan2
     return out
 
@@ -99,20 +99,19 @@ def ring_pixels(slope, azimuth, ranges, offset, gradient, low, per, table, phase
         a = azimuth[i]
         d = ulps * (abs(a) * F32(2.0 ** -23) + F32(1e-9))
         lo, hi = a - d, a + d  # a pixel the same at both ends is the same between
-        side_lo, c = _column(lo, shift[i], col_per_rad, half, width)
-        side_hi, c_hi = _column(hi, shift[i], col_per_rad, half, width)
-        unsure[i] = (tilt_bin(lo, per_rad, top) != tilt_bin(hi, per_rad, top)) \
-            | (side_lo != side_hi) | (c != c_hi)
+        c, c_hi = _column(lo, shift[i], col_per_rad, half, width), \
+            _column(hi, shift[i], col_per_rad, half, width)
+        unsure[i] = (tilt_bin(lo, per_rad, top) != tilt_bin(hi, per_rad, top)) | (c != c_hi)
         slot[i] = slot[i] * stride + (c - w if c >= w else c)
     return slot, unsure
 
 
 @numba.njit(inline="always", **_JIT)
 def _column(azimuth, phase, per_rad, half, width):
-    """Which side of [0, W) the float32 ``(pi - azimuth - phase) * per_rad + half`` is (-1,
-    0, 1), and its rounded column once W is added or taken (before W wraps to 0): each
-    non-increasing in the azimuth on each side."""
+    """The rounded column of ``(pi - azimuth - phase) * per_rad + half`` once W is added or
+    taken, before W wraps to 0: non-increasing in the azimuth on each side of the column's
+    0 and W, where it jumps between W and 0 (two azimuths on either side of one never give
+    the same)."""
     col = (PI - azimuth - phase) * per_rad + half
-    side = 1 if col >= width else (-1 if col < F32(0) else 0)
     col = col - width if col >= width else col
-    return side, _rint(col + width if col < F32(0) else col)
+    return _rint(col + width if col < F32(0) else col)

@@ -16,6 +16,7 @@ def random_points(n: int, seed: int = 0):
     x = (rng.normal(size=n) * 10.0 ** rng.uniform(-4, 3, n)).astype(np.float32)
     y = (rng.normal(size=n) * 10.0 ** rng.uniform(-4, 3, n)).astype(np.float32)
     x[:8], y[:8] = [0, -0.0, 0, -0.0, 1, -1, 1, -1], [1, 1, -1, -1, 0, 0, -0.0, -0.0]
+    x[8:12], y[8:12] = [3e38, -3e38, 1e-40, -2e-45], [2e38, 3e38, -3e-40, 1e-45]  # extremes
     return x, y
 
 
@@ -25,7 +26,7 @@ def test_the_approximation_is_within_a_few_steps_of_arctan2():
     found = azimuth.approximate(x, y)
     steps = np.abs(found.astype(np.float64) - exact) / np.spacing(np.abs(exact))
     assert steps.max() <= 3 < azimuth.ULPS / 4
-    assert np.array_equal(found[:8].view(np.int32), exact[:8].view(np.int32))  # signed zeros
+    assert np.array_equal(found[:10].view(np.int32), exact[:10].view(np.int32))  # 0, huge
 
 
 def test_pixels_are_those_of_the_exact_azimuths():
@@ -33,7 +34,7 @@ def test_pixels_are_those_of_the_exact_azimuths():
     rng = np.random.default_rng(2)
     z = (rng.uniform(-0.4, 0.4, x.size) * np.hypot(x, y)).astype(np.float32)
     slope, ranges = pixel_kernels._tangents(x, y, z)
-    keep = ranges > 0
+    keep = (ranges > 0) & np.isfinite(slope) & np.isfinite(ranges)  # what returns give
     x, y, slope, ranges = x[keep], y[keep], slope[keep], ranges[keep]
     offset = rng.normal(0, 0.3, TILT_TABLE_BINS).astype(np.float32)  # a tilted scan
     gradient = rng.normal(0, 0.1, TILT_TABLE_BINS).astype(np.float32)
