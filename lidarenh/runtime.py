@@ -225,13 +225,17 @@ class ExportedSuperResolver:
         self.path = str(folder)
 
     def __call__(self, image: np.ndarray, valid: np.ndarray) -> np.ndarray:
-        valid = np.asarray(valid, bool)
-        x = _normalize(np.asarray(image, np.float32), self.norm) * valid  # (H, W)
-        y = self.model(x[None, None].astype(np.float32))[0, 0]  # (sH, sW)
-        y = np.maximum(_denormalize(y, self.norm), 0.0)
-        keep = np.repeat(np.repeat(valid, self.scale, 0), self.scale, 1)
-        # in place: y is this call's own array (x * 1 and x * 0 are exact, as before)
-        return np.multiply(y, keep, out=y).astype(np.float32, copy=False)
+        from lidarenh import runtime_kernels as kernels  # deferred: numba compiles on first use
+
+        valid = np.ascontiguousarray(valid, bool)
+        log1p, divisor = kernels.factor(self.norm)
+        x = kernels.normalized_input(np.ascontiguousarray(image, np.float32), valid, log1p,
+                                     divisor)  # (H, W): _normalize(image) * valid
+        y = self.model(x[None, None])[0, 0]  # (sH, sW)
+        if y.dtype != np.float32 or not (y.flags.writeable and y.flags.c_contiguous):
+            y = np.array(y, np.float32)  # the kernel writes in place: this call's own array
+        # max(_denormalize(y), 0) * the nearest-upsampled validity, in place
+        return kernels.masked_output(y, valid, self.scale, log1p, divisor)
 
 
 class ExportedColorizer:

@@ -24,3 +24,25 @@ def test_exported_sr_output_is_masked_by_the_repeated_validity():
     expected = (y * keep).astype(np.float32)  # the formula before the in-place multiply
     found = sr(image, valid)
     assert 0 < (found > 0).mean() < 1 and np.array_equal(found, expected)
+
+
+@pytest.mark.parametrize("transform", ["log1p", "linear"])
+def test_compiled_passes_give_the_numpy_bits(transform):
+    """runtime_kernels against the numpy expressions they replace, on real BALM signal and on
+    network-like outputs with negatives (which the clamp zeroes) and holes."""
+    from lidarenh.io.sources import open_recording
+    from lidarenh.runtime import _denormalize, _normalize
+    from lidarenh.runtime_kernels import factor, masked_output, normalized_input
+
+    norm = {"transform": transform, "scale": 8192.0 if transform == "log1p" else 100.0}
+    log1p, number = factor(norm)
+    frame = open_recording(shared_path("real/balm-os0-64-70scans"))[7]
+    image, valid = frame.signal.astype(np.float32), frame.valid
+    assert 0.3 < valid.mean() < 1
+    expected = (_normalize(image, norm) * valid).astype(np.float32)
+    assert np.array_equal(normalized_input(image, valid, log1p, number), expected)
+    y = np.random.default_rng(0).normal(0.4, 0.5, (128, 4096)).astype(np.float32)
+    keep = np.repeat(np.repeat(valid, 2, 0), 2, 1)
+    expected = (np.maximum(_denormalize(y, norm), 0.0) * keep).astype(np.float32)
+    found = masked_output(y.copy(), valid, 2, log1p, number)
+    assert (expected == 0).mean() > 0.3 and np.array_equal(found, expected)
