@@ -19,7 +19,8 @@ the work itself costs).
 rng_sig (native images, no model) and every built-in combination the given models can make;
 it prints the stage table of rng_sig and of the fastest combination that uses a model, and
 ends with the line ``realtime: comb_N enhance+detect+match+register X ms/frame, KISS-ICP raw
-Y ms/frame, ratio X/Y`` (X includes the native preprocessing).
+Y ms/frame, ratio X/Y`` (X includes the native preprocessing). ``--pyramid-levels N`` runs
+ORB on N scale levels instead of OpenCV's 8 (README: the price in accuracy of 2).
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--detector", default="orb")
     parser.add_argument("--max-keypoints", type=int, default=500)
     parser.add_argument("--pyramid-levels", type=int, default=None,
-                        help="ORB scale levels (default 8; the realtime setting is 2)")
+                        help="ORB scale levels (default OpenCV's 8; 2 cuts ORB's cost)")
     parser.add_argument("--weights", default=None)
     parser.add_argument("--sr", nargs="*", default=[])
     parser.add_argument("--colorizer", default=None)
@@ -224,12 +225,14 @@ def main(argv: list[str] | None = None) -> int:
     base_ms, count = baselines(frames, odo)
     results = {c.name: combo_stages(frames, timings, c, odo) for c in combos}
     h, w = frames[0].shape
-    print(f"{args.recording}: {len(frames)} frames {h}x{w}, detector {args.detector}, one "
-          "thread; points/frame: raw {raw:.0f}, voxel {voxel:.0f}".format(**count))
+    levels = f" ({args.pyramid_levels} pyramid levels)" if args.pyramid_levels else ""
+    print(f"{args.recording}: {len(frames)} frames {h}x{w}, detector {args.detector}{levels}, "
+          "one thread; points/frame: raw {raw:.0f}, voxel {voxel:.0f}".format(**count))
     for c in combos:
         ms, points = results[c.name]
         print(f"  {c.name} ({','.join(c.images)}): total {ms['total'][0]:.1f} ms/frame "
-              f"(CPU {ms['total'][1]:.1f}), {points:.0f} points/frame")
+              f"(CPU {ms['total'][1]:.1f}), {points:.0f} points/frame, ratio to KISS-ICP raw "
+              f"{ms['total'][0] / base_ms['raw'][0]:.2f}")
     if args.preset != "realtime":
         print_table(f"combo {args.combo}", results[combos[0].name][0], base_ms)
         return 0

@@ -22,7 +22,7 @@ def test_realtime_preset_ends_with_the_fastest_model_comb(exported, capsys):
     lab = shared_path("bags/os0-128-lab-2scans")
     sr = exported[("sr", "onnx")].out
     assert bench_pipeline().main([str(lab), "--scans", "2", "--preset", "realtime",
-                                  "--sr", str(sr)]) == 0
+                                  "--sr", str(sr), "--pyramid-levels", "2"]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
     found = LINE.match(lines[-1])
     assert found, lines[-1]
@@ -38,6 +38,7 @@ def test_realtime_preset_ends_with_the_fastest_model_comb(exported, capsys):
     rows = {line.split("|")[1].strip(): line for line in lines if line.startswith("| ")}
     assert {"preprocess", "enhance", "detect", "match", "register", "total"} <= set(rows)
     assert "comb_0 (fastest with models):" in lines and "rng_sig (no model):" in lines
+    assert any("detector orb (2 pyramid levels)" in line for line in lines)
 
 
 def test_realtime_preset_without_models_exits_2(capsys):
