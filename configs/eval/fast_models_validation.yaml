@@ -1,0 +1,30 @@
+# Choosing the sensor-rate signal model of issue 15 on VALIDATION scans, never on the test scans
+# of configs/eval/fast_models.yaml (BALM 60-69, hall, corridor): comb_0 with ORB on 2 scale
+# levels (eval/bench_pipeline.py --preset realtime) on two BALM stretches, 30-39 and 40-49, for
+# each candidate fast model and the full models. Both SR models trained on BALM 0-51's images,
+# so both are equally favoured here; what is compared is the gap between fast and full.
+#   python eval/odometry.py --config configs/eval/fast_models_validation.yaml
+# Candidates (outputs/, git-ignored), trained as configs/eval/fast_models.yaml says, the e30 one
+# with --trainer.max_epochs 30 --model.scheduler.init_args.T_max 30
+# --trainer.check_val_every_n_epoch 30 --trainer.logger.init_args.version fast_nano1_x2_signal_e30
+recordings:
+  - {path: ../shared/data/real/balm-os0-64-70scans, name: balm30, first_scan: 30, max_scans: 10}
+  - {path: ../shared/data/real/balm-os0-64-70scans, name: balm40, first_scan: 40, max_scans: 10}
+out: results/odometry/fast_models_validation
+combos: [comb_0]
+baselines: [raw]
+prior_work: []
+models:
+  - {name: fast_e10, sr: [outputs/fast/nano1_signal]}
+  - {name: fast_e30, sr: [outputs/fast/nano1_signal_e30]}
+  - {name: full, sr: [checkpoints/reference/sr-signal-x2.ckpt]}
+sampling:
+  detector: orb
+  max_keypoints: 500
+  signal_channel: signal
+  pyramid_levels: 2
+odometry:
+  max_range: 100.0
+  deskew: true
+  threads: 1
+workers: 1
