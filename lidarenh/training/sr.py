@@ -39,6 +39,7 @@ from lidarenh.preprocess.degrade import scale_factors
 from lidarenh.preprocess.normalize import ChannelNorm
 from lidarenh.sensor.geometry import SensorGeometry
 from lidarenh.training.cloud_metrics import scan_cloud_scores
+from lidarenh.training.distill import Teacher
 from lidarenh.training.metrics import (
     compute_over_ranks,
     masked_gradient_l1,
@@ -72,6 +73,9 @@ class SRModule(L.LightningModule):
         degradation: how LR was made from HR (recorded in the checkpoint).
         init_from: weights-only initialisation (fine-tuning) from a checkpoint; distinct from
             resuming a run with ``--ckpt_path``.
+        teacher: an SR checkpoint of the same channel, scale and normalisation whose outputs
+            the network also learns (distillation, lidarenh.training.distill).
+        teacher_weight: the teacher's share of the pixel loss (the rest: the ground truth).
         image_panels: how many validation images get a LR / bicubic / SR / HR panel.
     """
 
@@ -89,6 +93,8 @@ class SRModule(L.LightningModule):
         degradation: str = "area",
         init_from: str | None = None,
         image_panels: int = 2,
+        teacher: str | None = None,
+        teacher_weight: float = 0.5,
     ):
         super().__init__()
         if scheduler_interval not in ("epoch", "step"):
@@ -137,6 +143,9 @@ class SRModule(L.LightningModule):
         )
         if init_from:
             load_weights(self.net, init_from)
+        # a list: the frozen teacher is no submodule (not in the state dict, not trained)
+        self._teacher = [Teacher(teacher, channel, scale, normalization, teacher_weight)
+                         ] if teacher else []
 
     # -- network ---------------------------------------------------------------------------
     def forward(self, lr: torch.Tensor) -> torch.Tensor:
@@ -159,8 +168,13 @@ class SRModule(L.LightningModule):
         sr = self(batch["lr"])
         hr, mask = batch["hr"], batch["hr_mask"]
         pixel = pixel_loss(self.hparams.loss, sr, hr, mask)
-        loss = pixel
         size = hr.shape[0]
+        if self._teacher:
+            teacher = self._teacher[0]
+            taught = pixel_loss(self.hparams.loss, sr, teacher(batch["lr"]), mask)
+            self.log(f"train/teacher_{self.hparams.loss}", taught, batch_size=size)
+            pixel = (1 - teacher.weight) * pixel + teacher.weight * taught
+        loss = pixel
         if self.hparams.edge_loss_weight > 0:
             edge = masked_gradient_l1(sr, hr, mask)
             loss = loss + self.hparams.edge_loss_weight * edge
