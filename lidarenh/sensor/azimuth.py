@@ -50,11 +50,14 @@ def approximate(x, y):
     """(N,) float32 azimuths of (N,) float32 x, y by :func:`_atan2`; the exact ``atan2f``
     where x or y is 0 (signed zeros) or beyond 1e30 (where x + y could overflow)."""
     out = np.empty(x.size, np.float32)
+    special = np.empty(x.size, np.bool_)
+    big = F32(1e30)
     for i in range(x.size):
         out[i] = _atan2(y[i], x[i])
-    for i in range(x.size):
-        if x[i] == 0 or y[i] == 0 or max(abs(x[i]), abs(y[i])) > F32(1e30):
-            out[i] = math.atan2(y[i], x[i])  # atan2f, as np.arctan2
+        special[i] = (x[i] == 0) | (y[i] == 0) | (abs(x[i]) > big) | (abs(y[i]) > big)
+    # apart: a loop that calls atan2f under a condition is compiled to call it for every point
+    for i in np.flatnonzero(special):
+        out[i] = math.atan2(y[i], x[i])  # atan2f, as np.arctan2
     return out
 
 
