@@ -20,6 +20,7 @@ from lidarenh.sensor.kernels import F32, PI, _levelled_slots, _rint, tilt, tilt_
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 ULPS = F32(16)  # float32 steps either side of an approximate azimuth that hold atan2f's
+BIG = F32(1e30)  # beyond: the approximation's x + y could overflow
 # atan(u) / u as a polynomial in u^2 on |u| <= tan(pi / 8) (least squares, error < 3e-10)
 _ATAN = tuple(F32(c) for c in (0.999999999393627, -0.3333330750792548, 0.19998211162948595,
                                -0.14239986351000758, 0.10572826113799716,
@@ -35,6 +36,7 @@ def _atan2(y, x):
     swap = ay > ax
     num, den = (ax, ay) if swap else (ay, ax)
     far = num > _TAN_PI_8 * den  # atan t = pi / 4 + atan((t - 1) / (t + 1))
+    den = den if den > F32(0) else F32(1)  # the origin: 0, not NaN
     u = ((num - den) if far else num) / ((num + den) if far else den)
     s = u * u
     c0, c1, c2, c3, c4, c5 = _ATAN
@@ -47,18 +49,19 @@ def _atan2(y, x):
 
 @numba.njit(**_JIT)
 def approximate(x, y):
-    """(N,) float32 azimuths of (N,) float32 x, y by :func:`_atan2`; the exact ``atan2f``
-    where x or y is 0 (signed zeros) or beyond 1e30 (where x + y could overflow)."""
+    """(N,) float32 azimuths of (N,) float32 x, y by :func:`_atan2` (0 at the origin); not
+    within its bound where x or y is 0 or beyond `BIG` (:func:`special`)."""
     out = np.empty(x.size, np.float32)
-    special = np.empty(x.size, np.bool_)
-    big = F32(1e30)
     for i in range(x.size):
         out[i] = _atan2(y[i], x[i])
-        special[i] = (x[i] == 0) | (y[i] == 0) | (abs(x[i]) > big) | (abs(y[i]) > big)
-    # apart: a loop that calls atan2f under a condition is compiled to call it for every point
-    for i in np.flatnonzero(special):
-        out[i] = math.atan2(y[i], x[i])  # atan2f, as np.arctan2
     return out
+
+
+@numba.njit(inline="always", **_JIT)
+def special(x, y):
+    """Whether :func:`approximate` may miss ``atan2f(y, x)`` by more than its bound: x or y
+    0 (signed zeros), or beyond `BIG` (where x + y could overflow)."""
+    return (x == 0) | (y == 0) | (abs(x) > BIG) | (abs(y) > BIG)
 
 
 @numba.njit(**_JIT)
@@ -67,20 +70,22 @@ def pixels(x, y, slope, ranges, offset, gradient, low, per, table, phase, w, str
     ``np.arctan2(y, x)``: of the approximate ones, and of the exact ones where those might
     give another."""
     tables = (offset, gradient, low, per, table, phase, w, stride)
-    pixel, unsure = ring_pixels(slope, approximate(x, y), ranges, *tables, ULPS)
+    pixel, unsure = ring_pixels(slope, approximate(x, y), ranges, x, y, *tables, ULPS)
     redo = np.flatnonzero(unsure)
     exact = np.empty(redo.size, np.float32)
     for k in range(redo.size):
         exact[k] = math.atan2(y[redo[k]], x[redo[k]])
-    pixel[redo] = ring_pixels(slope[redo], exact, ranges[redo], *tables, F32(0))[0]
+    pixel[redo] = ring_pixels(slope[redo], exact, ranges[redo], x[redo], y[redo], *tables,
+                              F32(0))[0]
     return pixel
 
 
 @numba.njit(**_JIT)
-def ring_pixels(slope, azimuth, ranges, offset, gradient, low, per, table, phase, w, stride,
-                ulps):
+def ring_pixels(slope, azimuth, ranges, x, y, offset, gradient, low, per, table, phase, w,
+                stride, ulps):
     """(N,) int32 pixel ``row * stride + column`` of each point, and (N,) bool whether it is
-    not the same for every azimuth within `ulps` float32 steps of the given one.
+    not the same for every azimuth within `ulps` float32 steps of the given one, or the
+    point's x, y are :func:`special`.
 
     The row as :func:`lidarenh.sensor.kernels.slope_rings`, the column as
     :func:`lidarenh.sensor.kernels.plain_columns` with the ring's `phase` (rad), rounded to the
@@ -104,7 +109,8 @@ def ring_pixels(slope, azimuth, ranges, offset, gradient, low, per, table, phase
         lo, hi = a - d, a + d  # a pixel the same at both ends is the same between
         c, c_hi = _column(lo, shift[i], col_per_rad, half, width), \
             _column(hi, shift[i], col_per_rad, half, width)
-        unsure[i] = (tilt_bin(lo, per_rad, top) != tilt_bin(hi, per_rad, top)) | (c != c_hi)
+        unsure[i] = (tilt_bin(lo, per_rad, top) != tilt_bin(hi, per_rad, top)) | (c != c_hi) \
+            | special(x[i], y[i])
         slot[i] = slot[i] * stride + (c - w if c >= w else c)
     return slot, unsure
 

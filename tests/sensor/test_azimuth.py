@@ -25,16 +25,19 @@ def test_the_approximation_is_within_a_few_steps_of_arctan2():
     exact = np.arctan2(y, x)
     found = azimuth.approximate(x, y)
     steps = np.abs(found.astype(np.float64) - exact) / np.spacing(np.abs(exact))
-    assert steps.max() <= 3 < azimuth.ULPS / 4
-    assert np.array_equal(found[:10].view(np.int32), exact[:10].view(np.int32))  # 0, huge
+    plain = ~((x == 0) | (y == 0) | (np.abs(x) > azimuth.BIG) | (np.abs(y) > azimuth.BIG))
+    assert plain[10:].all() and not plain[:10].any()  # zeros and extremes are special
+    assert steps[plain].max() <= 3 < azimuth.ULPS / 4
+    assert np.isfinite(found).all()
 
 
 def test_pixels_are_those_of_the_exact_azimuths():
     x, y = random_points(400_000, seed=1)
     rng = np.random.default_rng(2)
     z = (rng.uniform(-0.4, 0.4, x.size) * np.hypot(x, y)).astype(np.float32)
+    z[:12] = 0.0
     slope, ranges = pixel_kernels._tangents(x, y, z)
-    keep = (ranges > 0) & np.isfinite(slope) & np.isfinite(ranges)  # what returns give
+    keep = (ranges > 0) & np.isfinite(slope)  # what returns give
     x, y, slope, ranges = x[keep], y[keep], slope[keep], ranges[keep]
     offset = rng.normal(0, 0.3, TILT_TABLE_BINS).astype(np.float32)  # a tilted scan
     gradient = rng.normal(0, 0.1, TILT_TABLE_BINS).astype(np.float32)
@@ -42,10 +45,10 @@ def test_pixels_are_those_of_the_exact_azimuths():
     w, stride = 2048, 2048 + pixel_kernels.ROW_PAD
     tables = (offset, gradient, *_slope_table(RINGS), phase, w, stride)
     found = azimuth.pixels(x, y, slope, ranges, *tables)
-    exact, unsure = azimuth.ring_pixels(slope, np.arctan2(y, x), ranges, *tables,
-                                        np.float32(0))
+    exact = azimuth.ring_pixels(slope, np.arctan2(y, x), ranges, x, y, *tables,
+                                np.float32(0))[0]
     assert np.array_equal(found, exact)
-    assert not unsure.any()
-    approximate = azimuth.ring_pixels(slope, azimuth.approximate(x, y), ranges, *tables,
-                                      azimuth.ULPS)
+    approximate = azimuth.ring_pixels(slope, azimuth.approximate(x, y), ranges, x, y,
+                                      *tables, azimuth.ULPS)
+    assert approximate[1][:10].all()  # zeros and extremes: the exact azimuth
     assert 0 < approximate[1].mean() < 0.05  # a few points need the exact azimuth
