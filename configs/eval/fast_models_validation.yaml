@@ -4,9 +4,11 @@
 # each candidate fast model and the full models. Both SR models trained on BALM 0-51's images,
 # so both are equally favoured here; what is compared is the gap between fast and full.
 #   python eval/odometry.py --config configs/eval/fast_models_validation.yaml
-# Candidates (outputs/, git-ignored), trained as configs/eval/fast_models.yaml says, the e30 one
-# with --trainer.max_epochs 30 --model.scheduler.init_args.T_max 30
-# --trainer.check_val_every_n_epoch 30 --trainer.logger.init_args.version fast_nano1_x2_signal_e30
+# Candidates (outputs/, git-ignored): nano1_signal as configs/eval/fast_models.yaml says; the
+# same distilled from the reference signal model (configs/sr/fast_nano_x2_signal_distilled.yaml,
+# --model.teacher_weight 0.5 or 1.0, exported to outputs/fast/nano1_signal_distilled_w0.5 / _w1.0).
+# (A first candidate, nano1 trained 30 epochs instead of 10, came out worse than the 10-epoch
+# one on both stretches: 3.531 / 0.678 m against 3.480 / 0.548 m, full 2.607 / 0.500 m.)
 recordings:
   - {path: ../shared/data/real/balm-os0-64-70scans, name: balm30, first_scan: 30, max_scans: 10}
   - {path: ../shared/data/real/balm-os0-64-70scans, name: balm40, first_scan: 40, max_scans: 10}
@@ -15,8 +17,9 @@ combos: [comb_0]
 baselines: [raw]
 prior_work: []
 models:
-  - {name: fast_e10, sr: [outputs/fast/nano1_signal]}
-  - {name: fast_e30, sr: [outputs/fast/nano1_signal_e30]}
+  - {name: fast, sr: [outputs/fast/nano1_signal]}
+  - {name: distilled_w0.5, sr: [outputs/fast/nano1_signal_distilled_w0.5]}
+  - {name: distilled_w1.0, sr: [outputs/fast/nano1_signal_distilled_w1.0]}
   - {name: full, sr: [checkpoints/reference/sr-signal-x2.ckpt]}
 sampling:
   detector: orb
