@@ -208,12 +208,14 @@ def print_table(name: str, ms: dict, base: dict) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
+    import cv2
     import torch
 
     from lidarenh.errors import LidarEnhError
     from lidarenh.odometry.pipeline import OdometrySettings
 
     torch.set_num_threads(1)
+    cv2.setNumThreads(1)  # OpenCV's CLAHE, resize and ORB too: one thread, as the target says
     try:
         frames, enhancer, detector, combos = load(args)
     except LidarEnhError as exc:
