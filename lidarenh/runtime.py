@@ -195,7 +195,8 @@ class ExportedModel:
 
 
 def _normalize(x: np.ndarray, norm: dict) -> np.ndarray:
-    """numpy twin of lidarenh.preprocess.normalize.normalize (no mask)."""
+    """numpy twin of lidarenh.preprocess.normalize.normalize (no mask); the reference that
+    runtime_kernels.normalized_input is tested against."""
     transform, scale = norm.get("transform", "linear"), float(norm.get("scale", 1.0))
     x = np.maximum(x, 0.0)
     if transform == "log1p":
@@ -204,7 +205,8 @@ def _normalize(x: np.ndarray, norm: dict) -> np.ndarray:
 
 
 def _denormalize(y: np.ndarray, norm: dict) -> np.ndarray:
-    """numpy twin of lidarenh.preprocess.normalize.denormalize (no mask)."""
+    """numpy twin of lidarenh.preprocess.normalize.denormalize (no mask); the reference that
+    runtime_kernels.masked_output is tested against."""
     transform, scale = norm.get("transform", "linear"), float(norm.get("scale", 1.0))
     if transform == "log1p":
         return np.expm1(y * math.log1p(scale))
@@ -223,19 +225,20 @@ class ExportedSuperResolver:
         self.scale = int(self.info.get("scale") or 2)
         self.norm = self.info.get("normalization") or {}
         self.path = str(folder)
+        from lidarenh import runtime_kernels  # deferred to a model's loading: numba
+
+        self._kernels = runtime_kernels
+        self._log1p, self._factor = runtime_kernels.factor(self.norm)
 
     def __call__(self, image: np.ndarray, valid: np.ndarray) -> np.ndarray:
-        from lidarenh import runtime_kernels as kernels  # deferred: numba compiles on first use
-
         valid = np.ascontiguousarray(valid, bool)
-        log1p, divisor = kernels.factor(self.norm)
-        x = kernels.normalized_input(np.ascontiguousarray(image, np.float32), valid, log1p,
-                                     divisor)  # (H, W): _normalize(image) * valid
+        x = self._kernels.normalized_input(np.ascontiguousarray(image, np.float32), valid,
+                                           self._log1p, self._factor)  # _normalize(x) * valid
         y = self.model(x[None, None])[0, 0]  # (sH, sW)
         if y.dtype != np.float32 or not (y.flags.writeable and y.flags.c_contiguous):
             y = np.array(y, np.float32)  # the kernel writes in place: this call's own array
         # max(_denormalize(y), 0) * the nearest-upsampled validity, in place
-        return kernels.masked_output(y, valid, self.scale, log1p, divisor)
+        return self._kernels.masked_output(y, valid, self.scale, self._log1p, self._factor)
 
 
 class ExportedColorizer:

@@ -38,8 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="track float descriptors by cosine MNN above this (paper's ALIKED: "
                              "0.8); binary ones (ORB) stay Hamming")
     parser.add_argument("--pyramid-levels", type=int, default=None,
-                        help="ORB scale levels (default 8; 2 keeps comb_0 at sensor rate on "
-                             "one core)")
+                        help="ORB scale levels (default OpenCV's 8; fewer cost less, see "
+                             "README: at sensor rate on one CPU core)")
     parser.add_argument("--signal-channel", default="signal",
                         help="frame channel used as the signal image (default signal)")
     parser.add_argument("--scans", type=int, default=None, help="only the first N scans")

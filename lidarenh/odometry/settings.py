@@ -69,8 +69,8 @@ class SamplingSettings:
     """Keypoints: detector name (keypoints.DETECTORS), per-plane cap, ALIKED weights file and
     score threshold (None: 0.2), optional MNN descriptor-distance bound, optional cosine MNN
     bound for float descriptors (ALIKED: the paper's 0.8; ORB stays Hamming), the frame
-    channel used as the paper's signal, ORB's pyramid levels (None: 8; 2 is the realtime
-    setting of eval/bench_pipeline.py)."""
+    channel used as the paper's signal, ORB's scale levels (None: OpenCV's 8; fewer cost
+    less)."""
 
     detector: str = "orb"
     max_keypoints: int = 500

@@ -159,6 +159,13 @@ def _from_cv(keypoints, descriptors, size: int, dtype: type) -> dict | None:
     }
 
 
+def check_pyramid_levels(name: str, levels: int | None) -> None:
+    """ConfigError unless `levels` is None, or a whole number >= 1 for the orb detector."""
+    if levels is not None and (name != "orb" or levels < 1):
+        raise ConfigError(f"pyramid_levels {levels!r}: expected a whole number of at least 1, "
+                          f"for the orb detector only (not {name})")
+
+
 @dataclass
 class OpenCVDetector(_PlaneDetector):
     """OpenCV detector: ``orb`` (binary ORB descriptors), ``sift``, or ``gftt`` / ``fast``
@@ -172,9 +179,7 @@ class OpenCVDetector(_PlaneDetector):
         n = self.max_keypoints
         self.pad = 16  # ORB/SIFT borders; see _padded
         self._describer = None
-        if self.pyramid_levels is not None and (self.name != "orb" or self.pyramid_levels < 1):
-            raise ConfigError(f"pyramid_levels {self.pyramid_levels!r}: expected a whole number "
-                              f"of at least 1, for the orb detector only (not {self.name})")
+        check_pyramid_levels(self.name, self.pyramid_levels)
         if self.name == "orb":
             # a smaller patch than the default 31: lidar images are only 32-128 rows tall
             self._detector = cv2.ORB_create(nfeatures=n, edgeThreshold=15, patchSize=15,
@@ -306,12 +311,10 @@ def make_detector(
     """Build a detector by name (one of :data:`DETECTORS`) from plain values
     (`detection_threshold`: ALIKED's score threshold; None = its default 0.2;
     `pyramid_levels`: ORB's scale levels, None = 8, fewer = faster on one core)."""
+    check_pyramid_levels(name, pyramid_levels)
     if name in ("orb", "sift", "gftt", "fast"):
         return OpenCVDetector(name=name, max_keypoints=max_keypoints,
                               pyramid_levels=pyramid_levels)
-    if pyramid_levels is not None:
-        raise ConfigError(f"pyramid_levels {pyramid_levels!r}: only the orb detector has one, "
-                          f"not {name}")
     if name in ("dog", "harris"):
         return KorniaScaleSpace(name=name, max_keypoints=max_keypoints)
     if name == "aliked":
