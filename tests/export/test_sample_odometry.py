@@ -40,3 +40,17 @@ def test_sampled_bag_reproduces_the_downstream_score(exported, tmp_path):
     assert ours["points_per_frame"] == row["points_per_frame"] > 50
     for key in ("ape_trans_mean", "ape_trans_rmse", "ape_rot_mean", "rpe_trans_rmse"):
         assert ours[key] == pytest.approx(row[key], rel=1e-6, abs=1e-9), key
+
+
+def test_sample_with_a_bad_pyramid_level_count_is_one_sentence(tmp_path, capsys):
+    from tests.conftest import ROOT, shared_path
+
+    model = ROOT / "checkpoints" / "reference" / "sr-signal-x2"
+    if not (model / "model.json").is_file():
+        pytest.skip("no exported reference signal SR model")
+    argv = ["sample", str(shared_path("bags/os0-128-lab-2scans")), "--models", str(model),
+            "--combo", "comb_0", "--pyramid-levels", "0", "--out", str(tmp_path / "out.bag")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "pyramid_levels 0" in err and "at least 1" in err
+    assert not (tmp_path / "out.bag").exists()
