@@ -17,6 +17,14 @@
 #       --out outputs/fast/range_nano1
 # (range_nano1, one residual unit, is the range model eval/bench_pipeline.py --preset realtime
 # times; the two-unit range_nano gave rng_rng2r 1.907 / 0.266 / 0.125 m on BALM / hall / corridor)
+# README's 2-level rows: the same with --sampling.pyramid_levels 2 --out
+# results/odometry/fast_models_l2; its distilled row (the signal model chosen on
+# configs/eval/fast_models_validation.yaml) also with
+#   --models '[{name: distilled, sr: [outputs/fast/nano1_signal_distilled_w0.5,
+#              outputs/fast/range_nano1]}]'
+# after training it with configs/sr/fast_nano_x2_signal_distilled.yaml (its header) and
+#   lidarenh export checkpoints/sr/fast_nano1_x2_signal_distilled_w0.5/checkpoints/last.ckpt \
+#       --format onnx --out outputs/fast/nano1_signal_distilled_w0.5
 recordings:
   - {path: ../shared/data/real/balm-os0-64-70scans, name: balm, first_scan: 60}
   - {path: outputs/sim/hall20, name: hall}
