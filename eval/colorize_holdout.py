@@ -78,7 +78,7 @@ def score_scan(net, spec, mean, frame) -> tuple[dict, tuple]:
     pc = pseudo_colour(frame, spec)
     lum, target, mask = pc.luminance[None], pc.chroma[None], pc.valid[None, None]
     with torch.inference_mode():
-        pred = net(lum)
+        pred = net(pc.net_input[None])  # L, or what the spec says the network sees
     base = mean.expand_as(target) * mask
     row = {
         "l1": chroma_l1(pred, target, mask), "grey": chroma_l1(0 * target, target, mask),

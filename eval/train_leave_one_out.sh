@@ -13,7 +13,8 @@ CONFIG=${CONFIG:-configs/colorize/leave_one_out.yaml}
 PREFIX=${PREFIX:-loo}
 STACKED=()
 if [[ -n "${CONFIG2:-}" ]]; then STACKED=(--config "$CONFIG2"); fi
-FOREST=forest-3scans-sensoros2-64
+# the simulated forest, held out by every fold; FOREST= (empty) for a config without simulations
+FOREST=${FOREST-forest-3scans-sensoros2-64}
 declare -A HELD=(
   [city]=os1-128-city-3scans.bag
   [lab]=os0-128-lab-2scans
@@ -22,8 +23,8 @@ declare -A HELD=(
 IFS=, read -r -a folds <<< "${FOLDS:-city,lab,os0_32}"
 for fold in "${folds[@]}"; do
   held=${HELD[$fold]:?"unknown fold $fold (expected one of ${!HELD[*]})"}
-  echo "== fold $fold: holding out $held and $FOREST ($(date -u +%H:%M:%S))"
+  echo "== fold $fold: holding out $held ${FOREST:+and $FOREST} ($(date -u +%H:%M:%S))"
   python train/colorize.py fit --config configs/trainer/default.yaml --config "$CONFIG" \
-    "${STACKED[@]}" --data.holdout "[$held, $FOREST]" \
+    "${STACKED[@]}" --data.holdout "[$held${FOREST:+, $FOREST}]" \
     --trainer.logger.init_args.version "${PREFIX}_$fold" "$@"
 done

@@ -41,7 +41,7 @@ from torch import nn
 import lidarenh
 from lidarenh.checkpoint import load_checkpoint, read_checkpoint
 from lidarenh.data.atomic import AtomicOutput
-from lidarenh.errors import ConfigError, LidarEnhError
+from lidarenh.errors import ConfigError, LidarEnhError, fail
 from lidarenh.io.frame import LidarFrame
 from lidarenh.io.sources import open_recording
 from lidarenh.nets.colorizer import remove_spectral_norm
@@ -255,6 +255,9 @@ def export_checkpoint(
     out = Path(out)
     output = AtomicOutput(out, overwrite, "output folder")  # refuses an existing `out` now
     net, info, kind = load_checkpoint(checkpoint)
+    if kind == "colorize" and (info.get("spec") or {}).get("net_input", "luminance") != "luminance":
+        raise fail(checkpoint, "a colorizer whose network sees L (spec net_input luminance): "
+                   "the exported graph takes L alone", f"net_input {info['spec']['net_input']!r}")
     ckpt = read_checkpoint(checkpoint)
     module, multiple = exportable(net, kind)
     frame, parity_source = _parity_frame(check_on, scan)

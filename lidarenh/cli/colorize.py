@@ -105,6 +105,7 @@ def colour_image(net, spec, name: str, item: dict, out: Path, side_by_side: bool
     import torch
 
     from lidarenh.preprocess.colour import compose_rgb, luminance_image, pseudo_colour
+    from lidarenh.preprocess.colour_input import network_input
     from lidarenh.training.colorize import colour_panel
 
     target = None
@@ -117,16 +118,20 @@ def colour_image(net, spec, name: str, item: dict, out: Path, side_by_side: bool
         valid = frame.valid
         # L as the checkpoint's spec makes it (paper preprocessing or auto-exposure)
         lum = luminance_image(frame.channel(lum_name), valid, spec)
+        seen = network_input(spec, lum_name, frame.channel(lum_name), frame.range, valid, lum)
         if frame.near_ir is not None and frame.reflectivity is not None:
             target = pseudo_colour(frame, spec)
     else:
         image = item["luminance"]
+        if spec.net_input != "luminance":
+            raise fail(name, "a scan with range (this checkpoint's network sees range-"
+                       "corrected signal ranks)", "an image without range")
         valid = image > 0
-        lum = luminance_image(image, valid, spec)
+        lum = seen = luminance_image(image, valid, spec)
     x = torch.from_numpy(np.asarray(lum, dtype=np.float32))[None, None]  # (1, 1, H, W)
     mask = torch.from_numpy(valid)[None, None]
     with torch.inference_mode():
-        chroma = net(x)
+        chroma = net(torch.from_numpy(np.asarray(seen, dtype=np.float32))[None, None])
     rgb = (compose_rgb(x, chroma) * mask)[0]  # (3, H, W)
     _write_rgb(out / f"{name}_colour.png", rgb)
     files = [f"{name}_colour.png"]

@@ -30,6 +30,7 @@ from lidarenh.preprocess.colour import (
     pseudo_colour,
     resolve_spec,
 )
+from lidarenh.preprocess.colour_input import network_input
 
 CACHE_SCANS = 512  # targets kept per worker (~1.5 MB each at 128 x 1024)
 
@@ -82,7 +83,10 @@ class ColourPairs(ScanCrops):
     """Pseudo-colour samples of prepared scans, cropped (wrapping in azimuth) and flipped.
 
     Each sample is a dict:
-        ``luminance`` (1, h, w) float32 in [0, 1]: the network input;
+        ``luminance`` (1, h, w) float32 in [0, 1]: L (the network input unless the spec
+        says otherwise);
+        ``net_input`` (1, h, w) float32: only for a spec whose net_input is not "luminance"
+        (:mod:`lidarenh.preprocess.colour_input`);
         ``chroma`` (2, h, w) float32: Lab (a, b) / 128 target, 0 where invalid;
         ``mask`` (1, h, w) bool: True where the scan has a return;
         ``source`` (str), ``index`` (int), ``recording`` (str): where the scan came from.
@@ -136,40 +140,47 @@ class ColourPairs(ScanCrops):
             self._cache[key] = pseudo_colour(channels, self.spec)
         return self._cache[key]
 
-    def fallback_luminance(self, s: int, ref: ScanRef) -> np.ndarray | None:
-        """(H, W, 1) L of the spec's fallback channel for a scan that has signal (cached);
-        None when the scan already uses it or the spec has none."""
+    def fallback_luminance(self, s: int, ref: ScanRef) -> tuple | None:
+        """((H, W, 1) L, (H, W, 1) network input) of the spec's fallback channel for a scan
+        that has signal (cached); None when the scan already uses it or the spec has none."""
         key = (s, ref)
         if key not in self._fallback:
             spec = resolve_spec(self.spec)
             store, pc = self.stores[s], self.target(s, ref)
-            lum = None
+            pair = None
             if spec.fallback_luminance and pc.luminance_channel != spec.fallback_luminance:
                 image = np.asarray(store.image(ref, spec.fallback_luminance), np.float32)
-                lum = luminance_image(image, pc.valid.numpy(), spec)[..., None]
-            self._fallback[key] = lum
+                valid = pc.valid.numpy()
+                lum = luminance_image(image, valid, spec)
+                seen = network_input(spec, spec.fallback_luminance, image, None, valid, lum)
+                pair = lum[..., None], seen[..., None]
+            self._fallback[key] = pair
         return self._fallback[key]
 
-    def input_luminance(self, s: int, ref: ScanRef, pc: PseudoColour) -> np.ndarray:
-        """(H, W, 1) float32 L of a full scan: the target's, or (training, sometimes) the
-        fallback channel's."""
+    def input_luminance(self, s: int, ref: ScanRef, pc: PseudoColour) -> tuple:
+        """((H, W, 1) float32 L, (H, W, 1) network input) of a full scan: the target's, or
+        (training, sometimes) the fallback channel's."""
         aug = self.augment
         if aug is not None and aug.fallback_rate > 0 and bool(torch.rand(()) < aug.fallback_rate):
             fallback = self.fallback_luminance(s, ref)
             if fallback is not None:
                 return fallback
-        return pc.luminance.numpy().transpose(1, 2, 0)
+        return pc.luminance.numpy().transpose(1, 2, 0), pc.net_input.numpy().transpose(1, 2, 0)
 
     def __getitem__(self, item: int) -> dict:
         s, ref = self.scans[item % len(self.scans)]
         pc = self.target(s, ref)
+        lum, seen = self.input_luminance(s, ref, pc)  # (H, W, 1) each
         images = {
-            "luminance": self.input_luminance(s, ref, pc),  # (H, W, 1)
+            "luminance": lum,
             "chroma": pc.chroma.numpy().transpose(1, 2, 0),  # (H, W, 2)
             "mask": pc.valid.numpy()[..., None],  # (H, W, 1)
         }
+        ranked = resolve_spec(self.spec).net_input != "luminance"
+        if ranked:
+            images["net_input"] = seen
         images = self.place(images, images["mask"][..., 0])
-        if self.augment is not None:
+        if self.augment is not None:  # ranks are the same for any gain or gamma of L
             images["luminance"] = self.augment.apply(images["luminance"], images["mask"])
         out = {k: torch.from_numpy(np.ascontiguousarray(v.transpose(2, 0, 1)))
                for k, v in images.items()}

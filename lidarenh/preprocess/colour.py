@@ -16,6 +16,8 @@ Specs, chosen by name (``spec: lab2`` / ``lab`` / ``rgb`` in YAML) or as a :clas
   and a dark lab then span the same colour range with the same distribution (uniform, mean
   grey), whatever the sensor's gain or the scene's light.
 
+- ``"lab3-range"`` (version 3): the lab2 target, but the network sees each return's rank of
+  signal x max(range, near_field_m)^2 instead of L (:mod:`lidarenh.preprocess.colour_input`).
 - ``"lab"`` (version 1, the spec of older checkpoints, still loadable): CIE Lab with
   L = preprocessed luminance channel, a = near-IR contrast, b = reflectivity contrast.
   "Contrast" is the robust z-score of log(1 + x) over the scan's valid pixels (median and
@@ -45,12 +47,14 @@ import torch
 from kornia.color import lab_to_rgb, rgb_to_lab
 
 from lidarenh.errors import LidarEnhError
+from lidarenh.preprocess.colour_input import network_input
 from lidarenh.preprocess.paper import DEFAULT_GAMMA, P_THRESH, preprocess_signal
 
 AB_UNIT = 128.0  # chroma tensors hold Lab a, b divided by this (Lab a, b lie in [-128, 127])
 CHANNEL_NAMES = ("signal", "near_ir", "reflectivity")
 EXPOSURES = ("paper", "auto")
 NORMALISATIONS = ("mad", "rank")
+NET_INPUTS = ("luminance", "range_rank")
 
 
 @dataclass(frozen=True)
@@ -67,8 +71,8 @@ class ColourSpec:
         softness: "lab" only: z-score that gives tanh(1) = 76 % of the peak chroma.
         p_thresh: the paper's CLAHE threshold for the preprocessing of every channel.
         gamma: the paper's gamma for the preprocessing of every channel.
-        version: 1 (older checkpoints) or 2; a checkpoint's spec dict without the keys below
-            is a version-1 spec and rebuilds exactly as it was trained.
+        version: 1 (older checkpoints), 2 or 3; a checkpoint's spec dict without the keys
+            below is a version-1 spec and rebuilds exactly as it was trained.
         exposure: how L is made: "paper" (:func:`preprocess_signal`) or "auto" (percentile
             gain to [0, 1] then ``x ** auto_gamma``, see :func:`auto_exposure`).
         normalise: "lab" only: "mad" (version 1: robust z-score, tanh) or "rank"
@@ -76,6 +80,10 @@ class ColourSpec:
         percentiles: "auto" exposure: the (low, high) percentiles of the valid pixels that
             map to 0 and 1.
         auto_gamma: "auto" exposure's gamma (0.5 = square root, as ouster-sdk shows near-IR).
+        net_input: what the network sees: "luminance" (L, versions 1 and 2) or "range_rank"
+            (version 3: each return's rank of signal x max(range, near_field_m)^2, or of the
+            fallback channel as it is; :mod:`lidarenh.preprocess.colour_input`).
+        near_field_m: "range_rank": range under which the signal stops growing as 1/range^2.
     """
 
     kind: str = "lab"
@@ -90,8 +98,13 @@ class ColourSpec:
     normalise: str = "mad"
     percentiles: tuple[float, float] = (2.0, 98.0)
     auto_gamma: float = 0.5
+    net_input: str = "luminance"
+    near_field_m: float = 0.0
 
     def __post_init__(self) -> None:
+        if self.net_input not in NET_INPUTS or not 0.0 <= float(self.near_field_m) < 1e3:
+            raise ValueError(f"ColourSpec: expected net_input in {NET_INPUTS} and near_field_m "
+                             f"in [0, 1000), found {self.net_input!r}, {self.near_field_m!r}")
         if self.kind not in ("lab", "rgb"):
             raise ValueError(f"ColourSpec.kind: expected 'lab' or 'rgb', found {self.kind!r}")
         if self.exposure not in EXPOSURES or self.normalise not in NORMALISATIONS:
@@ -116,6 +129,9 @@ SPECS: dict[str, ColourSpec] = {
     "rgb": ColourSpec(kind="rgb"),
     "lab2": ColourSpec(kind="lab", version=2, normalise="rank"),
     "lab2-auto": ColourSpec(kind="lab", version=2, normalise="rank", exposure="auto"),
+    # version 3: the lab2 target; the network sees range-corrected signal ranks
+    "lab3-range": ColourSpec(kind="lab", version=3, normalise="rank", net_input="range_rank",
+                             near_field_m=5.0),
 }
 
 
@@ -137,7 +153,11 @@ def describe_spec(spec: str | ColourSpec) -> str:
     else:
         chroma = (f"a / b = each pixel's percentile rank of near-IR / reflectivity within "
                   f"the scan, 0..100 % -> -{spec.chroma} .. +{spec.chroma} Lab (linear)")
-    return f"colour spec version {spec.version}: {lum}; {chroma}."
+    seen = ""
+    if spec.net_input == "range_rank":
+        seen = (f"; the network sees each return's rank within the scan of {spec.luminance} x "
+                f"max(range, {spec.near_field_m} m)^2 (of {spec.fallback_luminance} as it is)")
+    return f"colour spec version {spec.version}: {lum}; {chroma}{seen}."
 
 
 @dataclass
@@ -148,6 +168,7 @@ class PseudoColour:
     chroma: torch.Tensor  # (2, H, W) float32, Lab (a, b) / AB_UNIT
     valid: torch.Tensor  # (H, W) bool
     luminance_channel: str  # which channel gave L ("signal", or the fallback)
+    net_input: torch.Tensor | None = None  # (1, H, W) what the network sees (colour_input)
 
     @property
     def rgb(self) -> torch.Tensor:
@@ -319,11 +340,13 @@ def pseudo_colour(frame_or_channels, spec: str | ColourSpec = "lab") -> PseudoCo
         composite = composite.astype(np.float32) / 255.0
         chroma = rgb_to_lab(torch.from_numpy(composite))[1:] / AB_UNIT
     valid_t = torch.from_numpy(valid)
+    seen = network_input(spec, lum_name, lum, rng, valid, luminance)
     return PseudoColour(
         luminance=torch.from_numpy(luminance)[None],
         chroma=chroma * valid_t,
         valid=valid_t,
         luminance_channel=lum_name,
+        net_input=torch.from_numpy(seen)[None],
     )
 
 

@@ -59,19 +59,39 @@ class SuperResolver:
 
 
 class ColorizerModel:
-    """A colorization network from a checkpoint: uint8 (H, W) luminance -> uint8 (H, W, 3) sRGB."""
+    """A colorization network from a checkpoint: uint8 (H, W) luminance -> uint8 (H, W, 3) sRGB.
 
-    def __init__(self, net, info: dict, path: str = ""):
-        self.net, self.info, self.path = net, info, path
+    A checkpoint whose colour spec has the "range_rank" network input (version 3) also needs
+    the float channel the image was made from, its name and the range at the image's size
+    (:func:`lidarenh.preprocess.colour_input.network_input`).
+    """
 
-    def __call__(self, image: np.ndarray) -> np.ndarray:
+    def __init__(self, net, info: dict, path: str = "", spec=None):
+        self.net, self.info, self.path, self.spec = net, info, path, spec
+
+    @property
+    def needs_range(self) -> bool:
+        return self.spec is not None and self.spec.net_input != "luminance"
+
+    def __call__(self, image: np.ndarray, source: tuple | None = None) -> np.ndarray:
+        """`source`: (channel name, float image, range) for a "range_rank" checkpoint."""
         import torch  # deferred, as kornia is: only colorization needs them
 
         from lidarenh.preprocess.colour import compose_rgb
 
         lum = torch.from_numpy(np.asarray(image, np.float32) / 255.0)[None, None]  # (1, 1, H, W)
+        seen = lum
+        if self.needs_range:
+            from lidarenh.preprocess.colour_input import network_input
+
+            if source is None:
+                raise fail(self.path, "the scan's signal and range with the image (a "
+                           "range_rank colorizer)", "the image alone")
+            channel, values, rng = source
+            ranks = network_input(self.spec, channel, values, rng, np.asarray(rng) > 0, None)
+            seen = torch.from_numpy(ranks)[None, None]
         with torch.inference_mode():
-            rgb = compose_rgb(lum, self.net(lum))[0]  # (3, H, W) in [0, 1]
+            rgb = compose_rgb(lum, self.net(seen))[0]  # (3, H, W) in [0, 1]
         out = np.rint(rgb.permute(1, 2, 0).numpy() * 255.0).astype(np.uint8)
         out[np.asarray(image) == 0] = 0
         return out
@@ -90,9 +110,10 @@ def load_super_resolver(path: str | Path) -> SuperResolver:
 def load_colorizer(path: str | Path) -> ColorizerModel:
     """A colorization checkpoint (kind "colorize") -> ColorizerModel; wrong kind -> error."""
     from lidarenh.checkpoint import load_checkpoint  # deferred: torch
+    from lidarenh.cli.colorize import checkpoint_spec
 
     net, info, _ = load_checkpoint(path, expected_kind="colorize")
-    return ColorizerModel(net, info, str(path))
+    return ColorizerModel(net, info, str(path), checkpoint_spec(info, str(path)))
 
 
 @dataclass
@@ -148,6 +169,7 @@ class Enhancer:
         wanted = [k for k in kinds if k in can]
         raw = {"range": frame.range, "signal": getattr(frame, self.signal_channel)}
         out: dict[str, np.ndarray] = {}
+        floats: dict[str, np.ndarray] = {}  # base image -> the float image it was made from
         self.seconds, self.cpu_seconds = {}, {}
         for kind in sorted(wanted, key=lambda k: IMAGE_KINDS[k][1:]):  # base images first
             channel, sr, colour = IMAGE_KINDS[kind]
@@ -162,14 +184,26 @@ class Enhancer:
                     valid = None if channel == "range" else np.repeat(
                         np.repeat(valid, model.scale, 0), model.scale, 1)
                 out[base] = self._prep(channel, image, valid)
+                floats[base] = image
                 self.seconds[base] = time.perf_counter() - t0
                 self.cpu_seconds[base] = time.process_time() - c0
             if colour:
                 t0, c0 = time.perf_counter(), time.process_time()
-                out[kind] = self.colorizer(out[base])
+                source = self._colour_source(frame, floats[base])
+                out[kind] = (self.colorizer(out[base]) if source is None
+                             else self.colorizer(out[base], source))
                 self.seconds[kind] = time.perf_counter() - t0
                 self.cpu_seconds[kind] = time.process_time() - c0
         return {k: out[k] for k in wanted}
+
+    def _colour_source(self, frame: LidarFrame, image: np.ndarray) -> tuple | None:
+        """(channel, float image, range at its size) for a colorizer that needs range; the
+        range of an SR image is the native one repeated (its ranks only weigh the signal)."""
+        if self.colorizer is None or not getattr(self.colorizer, "needs_range", False):
+            return None
+        k = image.shape[0] // frame.range.shape[0]
+        rng = np.repeat(np.repeat(frame.range, k, 0), k, 1) if k > 1 else frame.range
+        return self.signal_channel, image, rng
 
     def cost(self, kinds) -> float:
         """Seconds the latest call spent on `kinds` and the base images they are made from

@@ -183,20 +183,21 @@ class ColorizeModule(L.LightningModule):
 
     def training_step(self, batch: dict, batch_idx: int) -> torch.Tensor:
         lum, target, mask = batch["luminance"], batch["chroma"], batch["mask"]
+        seen = batch.get("net_input", lum)  # what the network sees (the spec's net_input)
         opt_g, opt_c = self._optimizers()
         phase = self.phase
         logs = {}
         if phase == "generator":
-            loss = self.pixel_loss(self.net(lum), target, mask)
+            loss = self.pixel_loss(self.net(seen), target, mask)
             self._step(opt_g, loss)
             logs["train/pixel_loss"] = loss
         else:
             if phase == "critic":
                 self.net.eval()  # frozen generator: fixed batch-norm statistics, no grads
                 with torch.no_grad():
-                    pred = self.net(lum)
+                    pred = self.net(seen)
             else:
-                pred = self.net(lum)
+                pred = self.net(seen)
             real = self.critic(self.critic_input(lum, target, mask))
             fake = self.critic(self.critic_input(lum, pred.detach(), mask))
             loss = self.critic_loss(real, fake)
@@ -259,7 +260,8 @@ class ColorizeModule(L.LightningModule):
 
     def _evaluate(self, batch: dict, batch_idx: int, stage: str) -> None:
         lum, target, mask = batch["luminance"], batch["chroma"], batch["mask"]
-        pred = self.net(lum)
+        seen = batch.get("net_input", lum)  # what the network sees (the spec's net_input)
+        pred = self.net(seen)
         grey = torch.zeros_like(target)
         mean = self.mean_chroma.view(1, 2, 1, 1).expand_as(target) * mask
         # the shuffle follows the batch's first scan, not the batch number, so a scan gets the

@@ -1,0 +1,56 @@
+"""What a colorizer network sees under its colour spec (``ColourSpec.net_input``).
+
+``"luminance"`` (spec versions 1 and 2): L itself, the image the sampler detects keypoints on
+(the network may rank it inside, ``Colorizer(rank_input=True)``).
+
+``"range_rank"`` (version 3): each return's rank within the scan of the raw signal times
+``max(range, near_field_m)^2``. The lab2 target's b is the per-scan rank of reflectivity, the
+sensor's range-calibrated return; signal x range^2 is that calibration's inverse-square part,
+and ``near_field_m`` stands for a return that stops growing as 1/range^2 closer than it (on
+the real OS0 recordings here; ``eval/colour_range_rule.py`` measures it). Ranks of the float
+signal, not of the 8-bit L, whose ties and clipped top lose order. A scan whose L is the
+fallback channel (reflectivity, already calibrated) is ranked as it is. Any gain or exposure
+gives the same input, as with ``rank_input``.
+
+Output: (H, W) float32, the lowest return at ``RANK_FLOOR``, the highest at 1, 0 where there is
+no return (as :func:`lidarenh.nets.colorizer.luminance_ranks`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+RANK_FLOOR = 1.0 / 64  # the lowest-ranked return stays apart from "no return" (0)
+
+
+def range_rank(image: np.ndarray, rng: np.ndarray, valid: np.ndarray, near_field_m: float,
+               correct: bool = True) -> np.ndarray:
+    """(H, W) ranks in [RANK_FLOOR, 1] of `image` x max(range, near_field_m)^2 (of `image`
+    alone when not `correct`); 0 where not `valid`. Ties share their mean rank."""
+    from lidarenh.preprocess.colour import rank_contrast  # the one rank with ties averaged
+
+    values = np.asarray(image, np.float32)
+    if correct:
+        values = values * np.maximum(np.asarray(rng, np.float32), near_field_m) ** 2
+    share = (rank_contrast(values, valid) + 1.0) / 2.0  # 0 (lowest) .. 1 (highest)
+    return np.where(valid, RANK_FLOOR + (1.0 - RANK_FLOOR) * share, 0.0).astype(np.float32)
+
+
+def network_input(spec, channel: str, image: np.ndarray, rng: np.ndarray | None,
+                  valid: np.ndarray, luminance: np.ndarray) -> np.ndarray:
+    """(H, W) float32 input of the network for one scan.
+
+    Args:
+        spec: the checkpoint's :class:`~lidarenh.preprocess.colour.ColourSpec`.
+        channel: the channel that gave L ("signal" or the fallback's name).
+        image: that channel, float sensor units, at the resolution of `luminance`.
+        rng: range in metres at that resolution (needed for "range_rank" of signal).
+        valid: (H, W) bool, pixels with a return.
+        luminance: (H, W) L in [0, 1], what "luminance" returns.
+    """
+    if spec.net_input == "luminance":
+        return np.asarray(luminance, np.float32)
+    correct = channel == spec.luminance
+    if correct and rng is None:
+        raise ValueError("the range_rank network input needs the scan's range")
+    return range_rank(image, rng, valid, spec.near_field_m, correct)
