@@ -7,7 +7,10 @@
 # left out: their signal follows 1/range^2 at every range, against the real near field (each
 # simulated scene fits r0 <= 2 m), so they would teach the input a law the real scans break.
 # Hence more strips per scan (the real scans alone), 170 steps per fold as the 10 epochs end.
-#   FOREST= PREFIX=loo_range CONFIG2=configs/colorize/range_rank.yaml eval/train_leave_one_out.sh
+#   python train/colorize.py fit --config configs/trainer/default.yaml \
+#       --config configs/colorize/leave_one_out.yaml --config configs/colorize/range_rank.yaml \
+#       --trainer.logger.init_args.version loo_range_city      # the city fold
+#   FOREST= PREFIX=loo_range CONFIG2=configs/colorize/range_rank.yaml eval/train_leave_one_out.sh  # all
 #   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_range.yaml
 # Never trained on: the fold's recording (data.holdout, set by the script); the simulated forest
 # is never trained on by any fold (no simulations at all).
