@@ -24,6 +24,7 @@ from pathlib import Path
 from lidarenh.data.atomic import AtomicOutput, check_replaceable
 from lidarenh.errors import ConfigError, fail
 from lidarenh.io.sources import open_recording
+from lidarenh.preprocess.colour_input import network_input
 
 MANIFEST = "colorize.json"  # marks a folder as a colorize output, which a rerun may replace
 
@@ -105,7 +106,6 @@ def colour_image(net, spec, name: str, item: dict, out: Path, side_by_side: bool
     import torch
 
     from lidarenh.preprocess.colour import compose_rgb, luminance_image, pseudo_colour
-    from lidarenh.preprocess.colour_input import network_input
     from lidarenh.training.colorize import colour_panel
 
     target = None

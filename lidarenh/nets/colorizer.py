@@ -26,6 +26,8 @@ from torch import nn
 from torch.nn.utils import parametrize
 from torch.nn.utils.parametrizations import spectral_norm
 
+from lidarenh.preprocess.colour_input import RANK_FLOOR  # one floor for both rank inputs
+
 
 @dataclass(frozen=True)
 class ColorizerConfig:
@@ -273,7 +275,6 @@ class Colorizer(nn.Module):
 
 
 RANK_LEVELS = 256  # luminance is compared on the 8-bit levels the sampler's images have
-RANK_FLOOR = 1.0 / 64  # the lowest-ranked return stays apart from "no return" (0)
 
 
 def luminance_ranks(luminance: torch.Tensor) -> torch.Tensor:

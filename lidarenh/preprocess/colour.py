@@ -47,7 +47,7 @@ import torch
 from kornia.color import lab_to_rgb, rgb_to_lab
 
 from lidarenh.errors import LidarEnhError
-from lidarenh.preprocess.colour_input import network_input
+from lidarenh.preprocess.colour_input import network_input, rank_contrast
 from lidarenh.preprocess.paper import DEFAULT_GAMMA, P_THRESH, preprocess_signal
 
 AB_UNIT = 128.0  # chroma tensors hold Lab a, b divided by this (Lab a, b lie in [-128, 127])
@@ -217,31 +217,6 @@ def robust_contrast(image: np.ndarray, valid: np.ndarray) -> np.ndarray:
     # A flat channel (spread 0) has no contrast to show: zero chroma, not a division by zero.
     z = (log - centre) / spread if spread > 1e-6 else np.zeros_like(log)
     return np.where(valid, z, 0.0).astype(np.float32)
-
-
-def rank_contrast(image: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    """Each valid pixel's percentile rank within the scan, mapped to [-1, 1].
-
-    The darkest valid pixel is -1, the brightest +1, the median 0; equal values share their
-    mean rank. Whatever the sensor's gain, the scene's light or the channel's units, every
-    scan's values then have the same (uniform) distribution: only the ORDER of pixels is kept.
-
-    Args:
-        image: (H, W) float, sensor units.
-        valid: (H, W) bool.
-
-    Returns:
-        (H, W) float32 in [-1, 1], 0 where invalid (and everywhere for a flat channel).
-    """
-    out = np.zeros(image.shape, np.float32)
-    values = image[valid].astype(np.float64)
-    if values.size < 2 or values.max() - values.min() <= 0:
-        return out
-    unique, inverse, counts = np.unique(values, return_inverse=True, return_counts=True)
-    # mean 0-based rank of each distinct value: the ranks it spans, averaged
-    mean_rank = np.cumsum(counts) - 0.5 * (counts + 1)
-    out[valid] = (2.0 * mean_rank[inverse] / (values.size - 1) - 1.0).astype(np.float32)
-    return out
 
 
 def auto_exposure(image: np.ndarray, valid: np.ndarray, percentiles: tuple[float, float],

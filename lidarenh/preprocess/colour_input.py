@@ -14,6 +14,9 @@ gives the same input, as with ``rank_input``.
 
 Output: (H, W) float32, the lowest return at ``RANK_FLOOR``, the highest at 1, 0 where there is
 no return (as :func:`lidarenh.nets.colorizer.luminance_ranks`).
+
+:func:`rank_contrast` (a scan's ranks, ties averaged) is here too: the lab2 target's a and b
+(:mod:`lidarenh.preprocess.colour`) and this input share it.
 """
 
 from __future__ import annotations
@@ -23,12 +26,35 @@ import numpy as np
 RANK_FLOOR = 1.0 / 64  # the lowest-ranked return stays apart from "no return" (0)
 
 
+def rank_contrast(image: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Each valid pixel's percentile rank within the scan, mapped to [-1, 1].
+
+    The darkest valid pixel is -1, the brightest +1, the median 0; equal values share their
+    mean rank. Whatever the sensor's gain, the scene's light or the channel's units, every
+    scan's values then have the same (uniform) distribution: only the ORDER of pixels is kept.
+
+    Args:
+        image: (H, W) float, sensor units.
+        valid: (H, W) bool.
+
+    Returns:
+        (H, W) float32 in [-1, 1], 0 where invalid (and everywhere for a flat channel).
+    """
+    out = np.zeros(image.shape, np.float32)
+    values = image[valid].astype(np.float64)
+    if values.size < 2 or values.max() - values.min() <= 0:
+        return out
+    unique, inverse, counts = np.unique(values, return_inverse=True, return_counts=True)
+    # mean 0-based rank of each distinct value: the ranks it spans, averaged
+    mean_rank = np.cumsum(counts) - 0.5 * (counts + 1)
+    out[valid] = (2.0 * mean_rank[inverse] / (values.size - 1) - 1.0).astype(np.float32)
+    return out
+
+
 def range_rank(image: np.ndarray, rng: np.ndarray, valid: np.ndarray, near_field_m: float,
                correct: bool = True) -> np.ndarray:
     """(H, W) ranks in [RANK_FLOOR, 1] of `image` x max(range, near_field_m)^2 (of `image`
     alone when not `correct`); 0 where not `valid`. Ties share their mean rank."""
-    from lidarenh.preprocess.colour import rank_contrast  # the one rank with ties averaged
-
     values = np.asarray(image, np.float32)
     if correct:
         values = values * np.maximum(np.asarray(rng, np.float32), near_field_m) ** 2

@@ -23,8 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
+from lidarenh.cli.colorize import checkpoint_spec
 from lidarenh.errors import fail
 from lidarenh.io.frame import LidarFrame
+from lidarenh.preprocess.colour_input import network_input
 from lidarenh.preprocess.paper import preprocess_range, preprocess_signal
 from lidarenh.sampling.combos import IMAGE_KINDS
 
@@ -82,8 +84,6 @@ class ColorizerModel:
         lum = torch.from_numpy(np.asarray(image, np.float32) / 255.0)[None, None]  # (1, 1, H, W)
         seen = lum
         if self.needs_range:
-            from lidarenh.preprocess.colour_input import network_input
-
             if source is None:
                 raise fail(self.path, "the scan's signal and range with the image (a "
                            "range_rank colorizer)", "the image alone")
@@ -110,8 +110,6 @@ def load_super_resolver(path: str | Path) -> SuperResolver:
 def load_colorizer(path: str | Path) -> ColorizerModel:
     """A colorization checkpoint (kind "colorize") -> ColorizerModel; wrong kind -> error."""
     from lidarenh.checkpoint import load_checkpoint  # deferred: torch
-    from lidarenh.cli.colorize import checkpoint_spec
-
     net, info, _ = load_checkpoint(path, expected_kind="colorize")
     return ColorizerModel(net, info, str(path), checkpoint_spec(info, str(path)))
 
