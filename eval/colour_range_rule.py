@@ -32,10 +32,11 @@ R0_DEFAULT = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, math.inf]
 
 def rule_chroma(signal: np.ndarray, rng: np.ndarray, valid: np.ndarray, r0: float, spec):
     """(2, H, W) float32 chroma in AB units of the rule: a = 0, b = rank(signal x g(range))."""
-    from lidarenh.preprocess.colour import AB_UNIT, rank_contrast
+    from lidarenh.preprocess.colour import AB_UNIT
+    from lidarenh.preprocess.colour_input import range_corrected, rank_contrast
 
-    gain = np.ones_like(rng) if math.isinf(r0) else np.maximum(rng, r0) ** 2
-    b = spec.chroma * rank_contrast(signal * gain, valid) / AB_UNIT
+    values = signal if math.isinf(r0) else range_corrected(signal, rng, r0)
+    b = spec.chroma * rank_contrast(values, valid) / AB_UNIT
     return np.stack([np.zeros_like(b), b]).astype(np.float32)
 
 

@@ -115,6 +115,7 @@ class ColourPairs(ScanCrops):
                          multiple=multiple, min_crop_valid=min_crop_valid)
         self.spec = spec
         self.augment = augment
+        self._ranked = resolve_spec(spec).net_input != "luminance"  # batches carry net_input
         self._cache: dict[tuple[int, ScanRef], PseudoColour] = {}
         self._fallback: dict[tuple[int, ScanRef], np.ndarray | None] = {}
         for s, rec_id in sorted({(s, ref.recording) for s, ref in self.scans}):
@@ -176,8 +177,7 @@ class ColourPairs(ScanCrops):
             "chroma": pc.chroma.numpy().transpose(1, 2, 0),  # (H, W, 2)
             "mask": pc.valid.numpy()[..., None],  # (H, W, 1)
         }
-        ranked = resolve_spec(self.spec).net_input != "luminance"
-        if ranked:
+        if self._ranked:
             images["net_input"] = seen
         images = self.place(images, images["mask"][..., 0])
         if self.augment is not None:  # ranks are the same for any gain or gamma of L

@@ -51,13 +51,20 @@ def rank_contrast(image: np.ndarray, valid: np.ndarray) -> np.ndarray:
     return out
 
 
+def range_corrected(image: np.ndarray, rng: np.ndarray, near_field_m: float) -> np.ndarray:
+    """(H, W) float32 `image` x max(range, near_field_m)^2: signal's inverse-square part undone
+    beyond the near field."""
+    gain = np.maximum(np.asarray(rng, np.float32), np.float32(near_field_m)) ** 2
+    return (np.asarray(image, np.float32) * gain).astype(np.float32)
+
+
 def range_rank(image: np.ndarray, rng: np.ndarray, valid: np.ndarray, near_field_m: float,
                correct: bool = True) -> np.ndarray:
     """(H, W) ranks in [RANK_FLOOR, 1] of `image` x max(range, near_field_m)^2 (of `image`
     alone when not `correct`); 0 where not `valid`. Ties share their mean rank."""
     values = np.asarray(image, np.float32)
     if correct:
-        values = values * np.maximum(np.asarray(rng, np.float32), near_field_m) ** 2
+        values = range_corrected(values, rng, near_field_m)
     share = (rank_contrast(values, valid) + 1.0) / 2.0  # 0 (lowest) .. 1 (highest)
     return np.where(valid, RANK_FLOOR + (1.0 - RANK_FLOOR) * share, 0.0).astype(np.float32)
 
