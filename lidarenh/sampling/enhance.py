@@ -110,6 +110,7 @@ def load_super_resolver(path: str | Path) -> SuperResolver:
 def load_colorizer(path: str | Path) -> ColorizerModel:
     """A colorization checkpoint (kind "colorize") -> ColorizerModel; wrong kind -> error."""
     from lidarenh.checkpoint import load_checkpoint  # deferred: torch
+
     net, info, _ = load_checkpoint(path, expected_kind="colorize")
     return ColorizerModel(net, info, str(path), checkpoint_spec(info, str(path)))
 
