@@ -8,7 +8,10 @@ away (spectral norm is folded into plain weights; batch norm runs in eval mode):
   runtime (:mod:`lidarenh.runtime`) maps sensor units in and out with numpy alone.
 * ``colorize``: ``input`` (B, 1, H, W) float32 luminance in [0, 1] (the paper's preprocessed
   signal / 255) -> ``output`` (B, 3, H, W) float32 sRGB in [0, 1]. The Lab -> sRGB composition
-  is inside the graph, so the runtime needs no kornia.
+  is inside the graph, so the runtime needs no kornia. A colorizer whose network sees the
+  range-rank input (colour spec version 3) takes (B, 2, H, W): L, then that input
+  (:func:`lidarenh.preprocess.colour_input.source_input`, which the runtime computes with
+  numpy from the card's ``colour_spec``).
 
 Height and width are dynamic. The colorizer's encoder halves the image several times, so its
 card states ``pad_multiple``; the runtime pads (circularly in azimuth, replicating rows) to it
@@ -32,6 +35,7 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from functools import partial
 from pathlib import Path
+from types import SimpleNamespace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -41,10 +45,11 @@ from torch import nn
 import lidarenh
 from lidarenh.checkpoint import load_checkpoint, read_checkpoint
 from lidarenh.data.atomic import AtomicOutput
-from lidarenh.errors import ConfigError, LidarEnhError, fail
+from lidarenh.errors import ConfigError, LidarEnhError
 from lidarenh.io.frame import LidarFrame
 from lidarenh.io.sources import open_recording
 from lidarenh.nets.colorizer import remove_spectral_norm
+from lidarenh.preprocess.colour_input import needs_range, source_input
 from lidarenh.preprocess.normalize import normalize
 from lidarenh.runtime import (
     CARD_FORMAT,
@@ -64,16 +69,18 @@ ONNX_OPSET = 17
 
 
 class ColorizeToRGB(nn.Module):
-    """Colorizer + Lab -> sRGB composition: luminance (B, 1, H, W) -> sRGB (B, 3, H, W)."""
+    """Colorizer + Lab -> sRGB composition: luminance (B, 1, H, W) -> sRGB (B, 3, H, W); with
+    `seen`, (B, 2, H, W) luminance and the network's own input (spec version 3)."""
 
-    def __init__(self, net: nn.Module):
+    def __init__(self, net: nn.Module, seen: bool = False):
         super().__init__()
-        self.net = net
+        self.net, self.seen = net, seen
 
-    def forward(self, luminance: torch.Tensor) -> torch.Tensor:
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
         from lidarenh.preprocess.colour import compose_rgb  # deferred: kornia, colour only
 
-        return compose_rgb(luminance, self.net(luminance))
+        luminance = x[:, :1] if self.seen else x
+        return compose_rgb(luminance, self.net(x[:, 1:] if self.seen else x))
 
 
 @dataclass
@@ -88,8 +95,9 @@ class ExportResult:
         return float(self.card["parity"]["max_abs_diff"])
 
 
-def exportable(net: nn.Module, kind: str) -> tuple[nn.Module, int]:
-    """The module to export for a checkpoint of `kind` and the side multiple it needs.
+def exportable(net: nn.Module, kind: str, info: dict | None = None) -> tuple[nn.Module, int]:
+    """The module to export for a checkpoint of `kind` (`info`: its lidarenh record, whose
+    colour spec says what a colorizer sees) and the side multiple it needs.
 
     Spectral-norm parametrizations are folded into plain weights (identical eval outputs).
     """
@@ -98,7 +106,8 @@ def exportable(net: nn.Module, kind: str) -> tuple[nn.Module, int]:
         return net, 1
     if kind == "colorize":
         remove_spectral_norm(net)
-        return ColorizeToRGB(net).eval(), int(getattr(net, "multiple", 1))
+        seen = needs_range(_spec_view((info or {}).get("spec")))
+        return ColorizeToRGB(net, seen).eval(), int(getattr(net, "multiple", 1))
     raise ConfigError(f"cannot export a {kind!r} model: expected an 'sr' or 'colorize' checkpoint")
 
 
@@ -106,8 +115,9 @@ def model_input(frame: LidarFrame, kind: str, info: dict, multiple: int = 1) -> 
     """The network input a scan gives, as the sampler would make it.
 
     Returns:
-        (1, 1, H', W') float32: normalised channel (sr) or luminance in [0, 1] (colorize),
-        padded to `multiple` (circular in azimuth, replicated rows) when needed.
+        (1, 1, H', W') float32: normalised channel (sr) or luminance in [0, 1] (colorize; (1,
+        2, H', W') with the network's input after it for a spec-3 colorizer), padded to
+        `multiple` (circular in azimuth, replicated rows) when needed.
     """
     if kind == "sr":
         norm = info.get("normalization") or {}
@@ -128,7 +138,15 @@ def model_input(frame: LidarFrame, kind: str, info: dict, multiple: int = 1) -> 
         lum = frame.channel(name)
         prep = preprocess_signal(lum, frame.valid, p_thresh=spec.p_thresh, gamma=spec.gamma)
         x = torch.from_numpy(prep.astype(np.float32) / 255.0)[None, None]
+        if needs_range(spec):
+            seen = source_input(spec, (name, lum, frame.range), str(frame.source))
+            x = torch.cat([x, torch.from_numpy(seen)[None, None]], dim=1)
     return pad_to_multiple(x, multiple)
+
+
+def _spec_view(spec: dict | None):
+    """The fields of a stored colour spec as attributes (None: no spec)."""
+    return None if not spec else SimpleNamespace(**spec)
 
 
 def _numpy_input(frame: LidarFrame, kind: str, info: dict, multiple: int) -> np.ndarray:
@@ -255,13 +273,10 @@ def export_checkpoint(
     out = Path(out)
     output = AtomicOutput(out, overwrite, "output folder")  # refuses an existing `out` now
     net, info, kind = load_checkpoint(checkpoint)
-    if kind == "colorize" and (info.get("spec") or {}).get("net_input", "luminance") != "luminance":
-        raise fail(checkpoint, "a colorizer whose network sees L (spec net_input luminance): "
-                   "the exported graph takes L alone", f"net_input {info['spec']['net_input']!r}")
     ckpt = read_checkpoint(checkpoint)
-    module, multiple = exportable(net, kind)
+    module, multiple = exportable(net, kind, info)
     frame, parity_source = _parity_frame(check_on, scan)
-    x = model_input(frame, kind, info, multiple)  # (1, 1, H, W)
+    x = model_input(frame, kind, info, multiple)  # (1, C, H, W)
     with torch.no_grad():
         eager = module(x).numpy()
 
@@ -324,6 +339,14 @@ def _card(checkpoint, ckpt, info, kind, fmt, model_path, multiple, x, y) -> dict
                       "units": f"normalised {info.get('channel', 'range')}"},
             "output": {"name": "output", "shape": [1, 1, f"{scale}H", f"{scale}W"],
                        "dtype": "float32", "units": f"normalised {info.get('channel', 'range')}"},
+        }
+    elif needs_range(_spec_view(info.get("spec"))):
+        io = {
+            "input": {"name": "input", "shape": [1, 2, "H", "W"], "dtype": "float32",
+                      "units": "luminance in [0, 1] (preprocessed signal / 255), then the "
+                               "network's input (colour_spec net_input, in [0, 1])"},
+            "output": {"name": "output", "shape": [1, 3, "H", "W"], "dtype": "float32",
+                       "units": "sRGB in [0, 1]"},
         }
     else:
         io = {

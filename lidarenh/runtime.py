@@ -8,7 +8,8 @@ sampler treats both alike:
 * :class:`ExportedSuperResolver`: ``(image (H, W) sensor units, valid (H, W) bool) ->
   (sH, sW) float32 sensor units``, 0 where the nearest-upsampled validity is False;
 * :class:`ExportedColorizer`: ``uint8 (H, W) luminance -> uint8 (H, W, 3) sRGB``, black where
-  the luminance is 0.
+  the luminance is 0; a range-rank colorizer (colour spec version 3) also takes the sampler's
+  ``source`` (channel name, float image, range), as the in-process one.
 
 Every folder is checked before use: ``model.json`` must be a lidarenh card and the model file's
 sha256 must match the one the card records; a corrupt model file is refused in one sentence.
@@ -20,11 +21,13 @@ import json
 import math
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
 from lidarenh.errors import fail
 from lidarenh.io.paths import sha256_file
+from lidarenh.preprocess.colour_input import needs_range, source_input
 
 CARD_FORMAT = "lidarenh-exported/1"
 MODEL_FILES = {"onnx": "model.onnx", "torchscript": "model.pt"}
@@ -172,14 +175,21 @@ class ExportedModel:
         scale = int(self.card.get("scale") or 1)
         channels = 3 if self.kind == "colorize" else 1
         expected = (1, channels, h * scale, 2 * h * scale)
+        inputs = self.in_channels
         try:
-            found = tuple(self.graph(np.zeros((1, 1, h, 2 * h), np.float32)).shape)
+            found = tuple(self.graph(np.zeros((1, inputs, h, 2 * h), np.float32)).shape)
         except backend_errors(self.card["backend"]) as exc:  # the graph refuses a (1,1,H,W)
             first = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:120]
             found = f"a model that fails on it ({first})"
         if found != expected:
-            raise fail(model_path, f"a {self.kind} model giving {expected} for a (1, 1, {h}, "
-                       f"{2 * h}) input as model.json says", str(found))
+            raise fail(model_path, f"a {self.kind} model giving {expected} for a (1, {inputs}, "
+                       f"{h}, {2 * h}) input as model.json says", str(found))
+
+    @property
+    def in_channels(self) -> int:
+        """The input's channels, as the card states (1 in cards that predate the field)."""
+        shape = (self.card.get("input") or {}).get("shape") or [1, 1]
+        return int(shape[1]) if isinstance(shape[1], int) else 1
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """(B, C, H, W) float32 -> the graph's output, padded to its multiple and cropped."""
@@ -250,9 +260,22 @@ class ExportedColorizer:
             raise fail(folder, "an exported 'colorize' model", f"a {self.model.kind!r} model")
         self.info = self.model.card
         self.path = str(folder)
+        spec = self.info.get("colour_spec")
+        self.spec = SimpleNamespace(**spec) if spec else None
+        if self.model.in_channels != 1 + self.needs_range:
+            raise fail(self.model.folder / "model.json", f"a graph of {1 + self.needs_range} "
+                       "input channels for its colour_spec", f"{self.model.in_channels}")
 
-    def __call__(self, image: np.ndarray) -> np.ndarray:
+    @property
+    def needs_range(self) -> bool:
+        return needs_range(self.spec)
+
+    def __call__(self, image: np.ndarray, source: tuple | None = None) -> np.ndarray:
+        """`source`: (channel name, float image, range) for a "range_rank" colorizer."""
         lum = np.asarray(image, np.float32)[None, None] / 255.0  # (1, 1, H, W)
+        if self.needs_range:
+            seen = source_input(self.spec, source, self.path)[None, None]
+            lum = np.concatenate([lum, seen.astype(np.float32)], axis=1)  # (1, 2, H, W)
         rgb = self.model(lum)[0]  # (3, H, W) in [0, 1]
         out = np.rint(np.transpose(rgb, (1, 2, 0)) * 255.0).clip(0, 255).astype(np.uint8)
         out[np.asarray(image) == 0] = 0

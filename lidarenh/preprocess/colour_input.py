@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from lidarenh.errors import fail
+
 RANK_FLOOR = 1.0 / 64  # the lowest-ranked return stays apart from "no return" (0)
 
 
@@ -87,3 +89,20 @@ def network_input(spec, channel: str, image: np.ndarray, rng: np.ndarray | None,
     if correct and rng is None:
         raise ValueError("the range_rank network input needs the scan's range")
     return range_rank(image, rng, valid, spec.near_field_m, correct)
+
+
+def needs_range(spec) -> bool:
+    """Whether a colorizer of `spec` (a ColourSpec or any object with its fields; None: an
+    old spec) sees more than L: the scan's channel and range with the image."""
+    return spec is not None and getattr(spec, "net_input", "luminance") != "luminance"
+
+
+def source_input(spec, source: tuple | None, where: str) -> np.ndarray:
+    """:func:`network_input` of what the sampler hands a colorizer that :func:`needs_range`:
+    `source` = (channel name, float image, range at the image's size); returns are the pixels
+    with a range. None: LidarEnhError naming the colorizer `where`."""
+    if source is None:
+        raise fail(where, "the scan's signal and range with the image (a range_rank "
+                   "colorizer)", "the image alone")
+    channel, image, rng = source
+    return network_input(spec, channel, image, rng, np.asarray(rng) > 0, None)

@@ -26,7 +26,7 @@ import numpy as np
 from lidarenh.cli.colorize import checkpoint_spec
 from lidarenh.errors import fail
 from lidarenh.io.frame import LidarFrame
-from lidarenh.preprocess.colour_input import network_input
+from lidarenh.preprocess.colour_input import needs_range, source_input
 from lidarenh.preprocess.paper import preprocess_range, preprocess_signal
 from lidarenh.sampling.combos import IMAGE_KINDS
 
@@ -73,7 +73,7 @@ class ColorizerModel:
 
     @property
     def needs_range(self) -> bool:
-        return self.spec is not None and self.spec.net_input != "luminance"
+        return needs_range(self.spec)
 
     def __call__(self, image: np.ndarray, source: tuple | None = None) -> np.ndarray:
         """`source`: (channel name, float image, range) for a "range_rank" checkpoint."""
@@ -84,12 +84,7 @@ class ColorizerModel:
         lum = torch.from_numpy(np.asarray(image, np.float32) / 255.0)[None, None]  # (1, 1, H, W)
         seen = lum
         if self.needs_range:
-            if source is None:
-                raise fail(self.path, "the scan's signal and range with the image (a "
-                           "range_rank colorizer)", "the image alone")
-            channel, values, rng = source
-            ranks = network_input(self.spec, channel, values, rng, np.asarray(rng) > 0, None)
-            seen = torch.from_numpy(ranks)[None, None]
+            seen = torch.from_numpy(source_input(self.spec, source, self.path))[None, None]
         with torch.inference_mode():
             rgb = compose_rgb(lum, self.net(seen))[0]  # (3, H, W) in [0, 1]
         out = np.rint(rgb.permute(1, 2, 0).numpy() * 255.0).astype(np.uint8)

@@ -45,8 +45,9 @@ def sr_checkpoint(path: Path, *, channel: str = "range", features: int = 8, seed
     return save_checkpoint(net, info, path)
 
 
-def colorize_checkpoint(path: Path, *, seed: int = 0) -> Path:
-    """A tiny-preset Colorizer checkpoint (spectral norm on, random weights, seeded)."""
+def colorize_checkpoint(path: Path, *, seed: int = 0, spec: str = "lab") -> Path:
+    """A tiny-preset Colorizer checkpoint (spectral norm on, random weights, seeded) of the
+    colour spec `spec` ("lab3-range": the network sees the range-rank input)."""
     from lidarenh.nets.colorizer import Colorizer
     from lidarenh.preprocess.colour import resolve_spec
 
@@ -57,6 +58,6 @@ def colorize_checkpoint(path: Path, *, seed: int = 0) -> Path:
         for _ in range(3):
             net(torch.rand(1, 1, 32, 64))
     net.eval()
-    info = inference_spec("colorize", net, "net.", spec=asdict(resolve_spec("lab")),
+    info = inference_spec("colorize", net, "net.", spec=asdict(resolve_spec(spec)),
                           mean_chroma=[0.0, 0.0], phases=[{"name": "generator", "epochs": 1}])
     return save_checkpoint(net, info, path)

@@ -100,15 +100,6 @@ def test_sampler_colorizer_feeds_the_ranks(lab_frame, tmp_path):
         model(image["sig"])
 
 
-def test_export_refuses_a_range_rank_colorizer(tmp_path):
-    from lidarenh.export import export_checkpoint
-
-    _, ckpt = _colorizer_checkpoint(tmp_path / "v3.ckpt")
-    with pytest.raises(LidarEnhError, match="v3.ckpt: expected a colorizer whose network sees L"):
-        export_checkpoint(ckpt, "onnx", tmp_path / "out", check_on=str(shared_path(LAB)))
-    assert not (tmp_path / "out").exists()
-
-
 def test_training_batches_carry_the_network_input(tmp_path):
     prepare_store([open_recording(str(shared_path(LAB)))], tmp_path / "store", progress=False)
     store = PreparedStore(tmp_path / "store")
