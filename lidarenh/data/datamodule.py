@@ -23,6 +23,15 @@ from lidarenh.preprocess.normalize import ChannelNorm
 from lidarenh.sim import simulate_sequence
 
 
+def simulation_name(simulate: dict) -> str:
+    """The folder name of a simulated sequence (``scene``, ``scans`` and the other keys of
+    `simulate`), e.g. ``hall-5scans-sensoros0-64``: the recording's name in `holdout`."""
+    sim = dict(simulate)
+    scene, scans = sim.pop("scene", "road"), int(sim.pop("scans", 20))
+    suffix = ".bag" if sim.get("layout") == "tiers" else ""
+    return "-".join([scene, f"{scans}scans", *(f"{k}{sim[k]}" for k in sorted(sim))]) + suffix
+
+
 def default_store_dir(sources: list[str], simulate: dict | None) -> Path:
     """``$XDG_CACHE_HOME/lidarenh/stores/<hash of the inputs>`` (~/.cache when unset)."""
     key = json.dumps([sorted(str(Path(s).resolve()) for s in sources), simulate], sort_keys=True)
@@ -155,10 +164,9 @@ class LidarImageDataModule(L.LightningDataModule):
         never leaves a half-written sequence that would pass for complete here.
         """
         sim = dict(simulate or self.simulate or {})
+        name = simulation_name(sim)
         scene, scans = sim.pop("scene", "road"), int(sim.pop("scans", 20))
-        suffix = ".bag" if sim.get("layout") == "tiers" else ""
-        name = "-".join([scene, f"{scans}scans", *(f"{k}{sim[k]}" for k in sorted(sim))])
-        out = Path(sim.pop("out", self.store_dir / "sim" / f"{name}{suffix}"))
+        out = Path(sim.pop("out", self.store_dir / "sim" / name))
         if out.exists():
             return out
         from rich.console import Console

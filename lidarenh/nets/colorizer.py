@@ -46,6 +46,10 @@ class ColorizerConfig:
         rank_input: the network sees each pixel's rank within its image instead of its
             luminance (:func:`luminance_ranks`): the same for any gain, gamma or exposure of
             the sensor, so a sensor it never saw gives the input it was trained on.
+        chroma_gain: per output channel, a factor in [0, 1] on the chroma (None: 1), fitted
+            after training on recordings the network never saw
+            (:mod:`lidarenh.training.calibrate`): a channel the inputs predict poorly there
+            is drawn towards grey.
     """
 
     widths: tuple[int, ...] = (16, 32, 64, 128)
@@ -56,6 +60,7 @@ class ColorizerConfig:
     attention_scale: int = 8
     spectral: bool = True
     rank_input: bool = False
+    chroma_gain: tuple[float, ...] | None = None
 
 
 PRESETS: dict[str, ColorizerConfig] = {
@@ -186,21 +191,29 @@ class Colorizer(nn.Module):
         attention_scale: int = 8,
         spectral: bool = True,
         rank_input: bool = False,
+        chroma_gain: tuple[float, ...] | list[float] | None = None,
     ):
         super().__init__()
+        gain = None if chroma_gain is None else tuple(float(g) for g in chroma_gain)
         cfg = ColorizerConfig(tuple(widths), tuple(blocks), stem, in_channels, out_channels,
-                              attention_scale, spectral, bool(rank_input))
+                              attention_scale, spectral, bool(rank_input), gain)
         if cfg.rank_input and cfg.in_channels != 1:
             raise ValueError(f"Colorizer: rank_input takes one luminance channel, found "
                              f"in_channels={cfg.in_channels}")
+        if gain is not None and (len(gain) != out_channels
+                                 or not all(0.0 <= g <= 1.0 for g in gain)):
+            raise ValueError(f"Colorizer: expected chroma_gain of {out_channels} factors in "
+                             f"[0, 1], found {list(gain)}")
         if len(cfg.widths) != len(cfg.blocks) or len(cfg.widths) < 3:
             raise ValueError(
                 f"Colorizer: expected widths and blocks of equal length >= 3, found "
                 f"{cfg.widths} and {cfg.blocks}"
             )
         self.config = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(cfg).items()}
-        if not cfg.rank_input:  # a spec without the key rebuilds older checkpoints' networks
-            del self.config["rank_input"]
+        for key in ("rank_input", "chroma_gain"):  # unset: older checkpoints' specs rebuild
+            if not self.config[key]:
+                del self.config[key]
+        self.gain = None if gain is None else torch.tensor(gain).view(1, -1, 1, 1)
         sn = cfg.spectral
         self.stem = nn.Sequential(
             _conv(cfg.in_channels, cfg.stem), nn.BatchNorm2d(cfg.stem), nn.ReLU(inplace=True)
@@ -267,6 +280,8 @@ class Colorizer(nn.Module):
             y = block(y, feats.pop())
         y = self.head(torch.cat([y, x], dim=1))  # (B, C, H, W)
         chroma = torch.tanh(self.out(y))  # (B, 2, H, W)
+        if self.gain is not None:
+            chroma = chroma * self.gain.to(chroma)
         return chroma[..., :h, :w]
 
     def lab(self, luminance: torch.Tensor) -> torch.Tensor:

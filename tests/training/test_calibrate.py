@@ -1,0 +1,125 @@
+"""Chroma gains fitted on recordings a colorizer never saw (lidarenh.training.calibrate,
+train/calibrate_chroma.py): the least-L1 gain, the network argument, the guard against a
+training recording, and a calibration on a real scan."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from lidarenh.checkpoint import load_checkpoint
+from lidarenh.io.sources import open_recording
+from lidarenh.nets.colorizer import Colorizer
+from lidarenh.preprocess.colour import AB_UNIT, pseudo_colour, resolve_spec
+from lidarenh.training.calibrate import least_l1_gain, trained_names
+from tests.conftest import load_script, shared_path
+from tests.export.models import colorize_checkpoint
+
+LAB = "bags/os0-128-lab-2scans"
+CITY = "bags/os1-128-city-3scans.bag"
+
+
+def _grid_best(pred, target):
+    grid = np.linspace(0.0, 1.0, 10001)
+    cost = np.abs(target[None] - grid[:, None] * pred[None]).sum(axis=1)
+    return grid[np.argmin(cost)], cost.min()
+
+
+@pytest.mark.parametrize("truth", [0.3, 0.8, -0.5, 1.7])
+def test_least_l1_gain_is_the_constrained_minimiser(truth):
+    """Against a fine grid over [0, 1]: a gain inside, and ones clipped at 0 (anti-correlated)
+    and at 1 (the prediction too timid)."""
+    rng = np.random.default_rng(3)
+    pred = rng.normal(0, 0.4, 5000)
+    target = truth * pred + rng.laplace(0, 0.2, 5000)
+    gain = least_l1_gain(pred, target)
+    best, best_cost = _grid_best(pred, target)
+    assert 0.0 <= gain <= 1.0
+    assert np.abs(target - gain * pred).sum() <= best_cost + 1e-6
+    assert abs(gain - best) < 2e-3
+    if truth < 0:
+        assert gain == 0.0
+    if truth > 1:
+        assert gain == 1.0
+    assert least_l1_gain(np.zeros(10), rng.normal(size=10)) == 1.0
+
+
+def test_colorizer_gain_scales_each_channel_and_older_configs_rebuild():
+    torch.manual_seed(0)
+    plain = Colorizer.from_preset("tiny").eval()
+    assert "chroma_gain" not in plain.config  # older checkpoints' specs rebuild unchanged
+    gained = Colorizer.from_preset("tiny", chroma_gain=[0.25, 1.0]).eval()
+    gained.load_state_dict(plain.state_dict())  # a factor, not a weight
+    x = torch.rand(1, 1, 32, 64)
+    with torch.no_grad():
+        y, z = plain(x), gained(x)
+    assert torch.allclose(z[:, 0], 0.25 * y[:, 0]) and torch.equal(z[:, 1], y[:, 1])
+    assert gained.config["chroma_gain"] == [0.25, 1.0]
+    for bad in ([0.5], [1.5, 0.5], [-0.1, 1.0]):
+        with pytest.raises(ValueError, match="chroma_gain"):
+            Colorizer.from_preset("tiny", chroma_gain=bad)
+
+
+def test_trained_names_follow_sources_simulations_and_whole_holdouts():
+    datamodule = {
+        "sources": ["../shared/data/bags/os1-128-city-3scans.bag", "../shared/data/bags/lab/"],
+        "simulations": [{"scene": "hall", "scans": 5, "sensor": "os0-64"},
+                        {"scene": "road", "scans": 3, "sensor": "os2-128", "seed": 7}],
+        "holdout": ["os1-128-city-3scans.bag", "lab:1"],
+    }
+    assert trained_names(datamodule) == {"lab", "hall-5scans-sensoros0-64",
+                                         "road-3scans-seed7-sensoros2-128"}
+
+
+@pytest.fixture(scope="module")
+def run_checkpoint(tmp_path_factory):
+    """A tiny lab3-range colorizer saved as a run's checkpoint that trained on lab scan 0."""
+    path = colorize_checkpoint(tmp_path_factory.mktemp("cal") / "run.ckpt", seed=5,
+                               spec="lab3-range")
+    ckpt = torch.load(path, weights_only=False)
+    ckpt["datamodule_hyper_parameters"] = {"sources": [str(shared_path(LAB))],
+                                           "holdout": ["os0-128-lab-2scans:1"]}
+    torch.save(ckpt, path)
+    return path
+
+
+def test_calibration_on_a_real_recording_it_never_saw(run_checkpoint, tmp_path, capsys):
+    """On the city bag: gains in [0, 1], the written network's colours are the gains times
+    the original's, and its chroma L1 there is no worse than before (the fit's own data)."""
+    script = load_script("train/calibrate_chroma.py")
+    city = str(shared_path(CITY))
+    out = tmp_path / "calibrated.ckpt"
+    assert script.main([str(run_checkpoint), str(out), "--on", city]) == 0
+    assert f"wrote {out}" in capsys.readouterr().out
+    plain, _, _ = load_checkpoint(run_checkpoint)
+    gained, info, _ = load_checkpoint(out)
+    fit = info["calibration"]
+    gains = fit["gains"]
+    assert fit["recordings"] == ["os1-128-city-3scans.bag"] and fit["pixels"] > 100_000
+    assert info["net"]["init_args"]["chroma_gain"] == gains
+    assert all(0.0 <= g <= 1.0 for g in gains)
+    assert all(a <= b + 1e-6 for a, b in zip(fit["l1_after"], fit["l1_before"], strict=True))
+    frame = open_recording(city)[2]
+    pc = pseudo_colour(frame, resolve_spec("lab3-range"))
+    with torch.no_grad():
+        y, z = plain.eval()(pc.net_input[None]), gained.eval()(pc.net_input[None])
+    for c in range(2):
+        assert torch.allclose(z[:, c], gains[c] * y[:, c], atol=1e-6)
+    l1 = float(((z[0] - pc.chroma).abs()[:, pc.valid]).mean() * AB_UNIT)
+    before = float(((y[0] - pc.chroma).abs()[:, pc.valid]).mean() * AB_UNIT)
+    assert l1 <= before + 1e-3
+
+
+def test_calibration_refuses_a_training_recording_and_a_second_fit(run_checkpoint, tmp_path,
+                                                                    capsys):
+    script = load_script("train/calibrate_chroma.py")
+    out = tmp_path / "never.ckpt"
+    assert script.main([str(run_checkpoint), str(out), "--on", str(shared_path(LAB))]) == 2
+    message = capsys.readouterr().err.strip()
+    assert "\n" not in message and "never trained on" in message and not out.exists()
+    once = tmp_path / "once.ckpt"
+    assert script.main([str(run_checkpoint), str(once), "--on", str(shared_path(CITY))]) == 0
+    capsys.readouterr()
+    assert script.main([str(once), str(out), "--on", str(shared_path(CITY))]) == 2
+    assert "without chroma gains" in capsys.readouterr().err and not out.exists()

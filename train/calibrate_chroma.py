@@ -1,0 +1,92 @@
+"""Fit a colorizer's chroma gains on recordings it never saw, and write the checkpoint with them.
+
+    python train/calibrate_chroma.py checkpoints/colorize/loo_range_city/checkpoints/last.ckpt \\
+        checkpoints/colorize/loo_range_city/calibrated.ckpt --on RECORDING [RECORDING ...]
+
+Each output channel (a = near-IR, b = reflectivity) is scaled by the factor in [0, 1] with the
+least chroma L1 over the valid pixels of every scan of the ``--on`` recordings
+(:mod:`lidarenh.training.calibrate`): a channel that is worse than grey there is drawn
+towards grey. The gains become the network's ``chroma_gain`` argument, so the written
+checkpoint gives the calibrated colours everywhere a colorize checkpoint is taken; the fit
+(gains, recordings, L1 before and after) is kept in its ``calibration`` record, and the rest of
+the run's checkpoint is copied as it is (``train/reference_checkpoint.py`` accepts it).
+
+The source must be a training run's checkpoint: its datamodule's hyper-parameters say which
+recordings it trained on, and a ``--on`` recording among them is refused in one sentence.
+Written atomically; exit 2 on bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import sys
+from pathlib import Path
+
+import torch
+
+from lidarenh.checkpoint import load_checkpoint, read_checkpoint
+from lidarenh.cli.colorize import checkpoint_spec
+from lidarenh.data.atomic import AtomicOutput
+from lidarenh.errors import LidarEnhError, fail
+from lidarenh.io.sources import open_recording
+from lidarenh.training.calibrate import calibrate, trained_names
+
+
+def calibrated_checkpoint(source: Path, recordings: list[str]) -> dict:
+    """The checkpoint dict of `source` with chroma gains fitted on `recordings`."""
+    ckpt = read_checkpoint(source)
+    net, info, _ = load_checkpoint(source, expected_kind="colorize")
+    if info["net"].get("init_args", {}).get("chroma_gain") is not None:
+        raise fail(source, "a colorizer without chroma gains (fit them once, on the run's "
+                   "own checkpoint)", f"chroma_gain {info['net']['init_args']['chroma_gain']}")
+    datamodule = ckpt.get("datamodule_hyper_parameters")
+    if not isinstance(datamodule, dict):
+        raise fail(source, "a training run's checkpoint (its datamodule's hyper-parameters "
+                   "say which recordings it trained on)", "none")
+    trained = trained_names(datamodule)
+    opened = []
+    for path in recordings:
+        name = Path(path.rstrip("/")).name
+        if name in trained:
+            raise fail(path, "a recording the checkpoint never trained on", "one of its "
+                       "training recordings")
+        recording = open_recording(path)
+        opened.append((name, lambda rec=recording: iter(rec)))
+    spec = checkpoint_spec(info, str(source))
+    fitted = calibrate(net.eval(), spec, opened,
+                       progress=lambda line: print(line, file=sys.stderr, flush=True))
+    out = copy.copy(ckpt)
+    new_info = copy.deepcopy(info)
+    new_info["net"].setdefault("init_args", {})["chroma_gain"] = fitted["gains"]
+    new_info["calibration"] = fitted
+    out["lidarenh"] = new_info
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("checkpoint", type=Path, help="a colorize run's checkpoint (last.ckpt)")
+    parser.add_argument("out", type=Path, help="the calibrated checkpoint to write")
+    parser.add_argument("--on", nargs="+", required=True, metavar="RECORDING",
+                        help="recordings the checkpoint never trained on (every scan is used)")
+    args = parser.parse_args(argv)
+    try:
+        ckpt = calibrated_checkpoint(args.checkpoint, args.on)
+        with AtomicOutput(args.out, overwrite=True, what="calibrated checkpoint") as path:
+            torch.save(ckpt, path)
+    except LidarEnhError as exc:
+        print(f"calibrate_chroma: error: {exc}", file=sys.stderr)
+        return 2
+    fit = ckpt["lidarenh"]["calibration"]
+    print(f"{'channel':8} {'gain':>6} {'L1 before':>9} {'after':>7} {'grey':>7}  (Lab, "
+          f"{fit['pixels']} pixels of {len(fit['recordings'])} recordings)")
+    for c, name in enumerate(("a", "b")[:len(fit["gains"])]):
+        print(f"{name:8} {fit['gains'][c]:6.3f} {fit['l1_before'][c]:9.2f} "
+              f"{fit['l1_after'][c]:7.2f} {fit['l1_grey'][c]:7.2f}")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
