@@ -1,6 +1,6 @@
 # Issue 14's downstream check: the paper's colour combinations (comb_1 = rng, sig, sig_c;
 # comb_2 = rng, sig, sig_2r_c) with the previous reference colorizer (luminance input: the city
-# fold of configs/colorize/leave_one_out.yaml, same weights) against the present reference
+# fold of configs/colorize/leave_one_out.yaml, same weights) against the reference after it
 # (rank input, the city fold of configs/colorize/rank_input.yaml); both never saw the city bag
 # or the simulated forest; the same signal SR for sig_2r. ORB, one KISS-ICP
 # thread, simulated hall and corridor (20 scans each) and BALM's scans 60-69.
@@ -8,7 +8,8 @@
 # Inputs (git-ignored outputs/):
 #   lidarenh simulate --scene hall --scans 20 --out outputs/sim/hall20
 #   lidarenh simulate --scene corridor --scans 20 --out outputs/sim/corridor20
-#   FOLDS=city eval/train_leave_one_out.sh   # checkpoints/colorize/loo_city (the previous reference)
+#   FOLDS=city eval/train_leave_one_out.sh   # checkpoints/colorize/loo_city (the luminance one)
+#   git show ef8068e:checkpoints/reference/colorize.ckpt > checkpoints/colorize/rank_reference.ckpt
 recordings:
   - {path: ../shared/data/real/balm-os0-64-70scans, name: balm, first_scan: 60}
   - {path: outputs/sim/hall20, name: hall}
@@ -23,7 +24,7 @@ models:
     colorizer: checkpoints/colorize/loo_city/checkpoints/last.ckpt
   - name: rank
     sr: [checkpoints/reference/sr-signal-x2.ckpt]
-    colorizer: checkpoints/reference/colorize.ckpt
+    colorizer: checkpoints/colorize/rank_reference.ckpt
 sampling:
   detector: orb
   max_keypoints: 500

@@ -28,8 +28,10 @@ def test_reference_onnx_folder_is_the_export_of_the_checkpoint(name):
     assert (folder / card["file"]).stat().st_size < 10 * 2**20
     net, info, kind = load_checkpoint(REFERENCE / f"{name}.ckpt")
     assert card["kind"] == kind
-    module, multiple = exportable(net, kind)
-    x = torch.rand(1, 1, 32, 64, generator=torch.Generator().manual_seed(0)) * 0.3 + 0.02
+    module, multiple = exportable(net, kind, info)
+    channels = card["input"]["shape"][1]  # 2: the reference colorizer's L and range ranks
+    assert channels == (2 if kind == "colorize" else 1)
+    x = torch.rand(1, channels, 32, 64, generator=torch.Generator().manual_seed(0)) * 0.3 + 0.02
     with torch.no_grad():
         eager = module(x).numpy()
     session = ort.InferenceSession(str(folder / card["file"]), providers=["CPUExecutionProvider"])

@@ -1,5 +1,6 @@
-"""The committed reference colorizer: weights-only, spec version 2 documented in it, the scans
-it never saw listed, and it beats the mean colour on one of them (the real city bag)."""
+"""The committed reference colorizer: weights-only, spec version 3 (range-rank input)
+documented in it, the scans it never saw listed, and it beats the mean colour on one of them
+(the real city bag)."""
 
 from __future__ import annotations
 
@@ -15,8 +16,9 @@ def test_reference_is_weights_only_and_documents_its_spec():
     ckpt = torch.load(REFERENCE, map_location="cpu", weights_only=True)
     assert set(ckpt) == {"state_dict", "lidarenh"}
     info = ckpt["lidarenh"]
-    assert info["kind"] == "colorize" and info["spec"]["version"] == 2
-    assert "version 2" in info["spec_doc"] and "rank" in info["spec_doc"]
+    assert info["kind"] == "colorize" and info["spec"]["version"] == 3
+    assert info["spec"]["net_input"] == "range_rank" and info["spec"]["near_field_m"] == 5.0
+    assert "version 3" in info["spec_doc"] and "max(range, 5.0 m)^2" in info["spec_doc"]
     assert "os1-128-city-3scans.bag" in info["held_out"]
     assert (ROOT / info["trained_by"]).is_file()
 
