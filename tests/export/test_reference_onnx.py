@@ -38,3 +38,20 @@ def test_reference_onnx_folder_is_the_export_of_the_checkpoint(name):
     exported = session.run(None, {session.get_inputs()[0].name: x.numpy()})[0]
     assert exported.shape == eager.shape
     assert np.abs(exported - eager).max() < 1e-4
+
+
+def test_shipped_colorizer_folder_gives_the_checkpoints_colours_in_the_sampler():
+    """The reference colorizer sees range ranks: through the Enhancer on a real BALM scan
+    (which it never saw), its ONNX folder and its checkpoint give the same sig_c to one
+    8-bit step."""
+    from lidarenh.io.sources import open_recording
+    from lidarenh.runtime import load_exported
+    from lidarenh.sampling.enhance import Enhancer, load_colorizer
+    from tests.conftest import shared_path
+
+    frame = open_recording(shared_path("real/balm-os0-64-70scans"))[60]
+    eager = Enhancer(colorizer=load_colorizer(REFERENCE / "colorize.ckpt"))(frame, ["sig_c"])
+    onnx = Enhancer(colorizer=load_exported(REFERENCE / "colorize"))(frame, ["sig_c"])
+    diff = np.abs(eager["sig_c"].astype(int) - onnx["sig_c"].astype(int))
+    assert eager["sig_c"].shape == (64, 2048, 3) and eager["sig_c"].any()
+    assert diff.max() <= 1 and (diff > 0).mean() < 1e-3
