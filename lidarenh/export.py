@@ -150,7 +150,7 @@ def _spec_view(spec: dict | None):
 
 
 def _numpy_input(frame: LidarFrame, kind: str, info: dict, multiple: int) -> np.ndarray:
-    """:func:`model_input` as numpy (1, 1, H', W') float32 (int8 calibration inputs)."""
+    """:func:`model_input` as numpy (1, C, H', W') float32 (int8 calibration inputs)."""
     return model_input(frame, kind, info, multiple).numpy()
 
 
