@@ -152,9 +152,10 @@ class ColorizeModule(L.LightningModule):
             self.spec = asdict(resolve_spec(dm.spec))
 
     # -- losses ------------------------------------------------------------------------------
-    def forward(self, luminance: torch.Tensor) -> torch.Tensor:
-        """(B, 1, H, W) luminance in [0, 1] -> (B, 2, H, W) chroma (Lab / 128)."""
-        return self.net(luminance)
+    def forward(self, seen: torch.Tensor) -> torch.Tensor:
+        """(B, 1, H, W) what the network sees -> (B, 2, H, W) chroma (Lab / 128): luminance in
+        [0, 1] for a spec-1/2 colorizer, the batch's ``net_input`` (range ranks) for spec 3."""
+        return self.net(seen)
 
     def pixel_loss(self, pred, target, mask) -> torch.Tensor:
         """Masked chroma L1 + ssim_weight x (1 - masked SSIM), chroma in [-1, 1]."""
