@@ -32,13 +32,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--workers", type=int, default=None, help="simulation processes (default: 2 if 2 cores)"
     )
+    parser.add_argument(
+        "--near-field-m", type=float, default=0.0, metavar="R0",
+        help="the signal stops growing as 1/range^2 closer than R0 m, as real OS0s do "
+             "(default 0: the inverse-square law at every range)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
 
     # bad arguments fail before the progress bar is drawn
-    check_arguments(args.scene, args.scans, args.layout, args.out, args.overwrite)
+    check_arguments(args.scene, args.scans, args.layout, args.out, args.overwrite,
+                    args.near_field_m)
     sim_geometry(args.sensor, args.columns, args.frequency)
     columns = (
         "[progress.description]{task.description}",
@@ -59,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
             frequency_hz=args.frequency,
             overwrite=args.overwrite,
             workers=args.workers,
+            near_field_m=args.near_field_m,
             progress=lambda done, total: bar.update(task, completed=done),
         )
     print(f"wrote {out} ({args.scans} scans, {layout_for(out, args.layout)}) and {tum_path(out)}")

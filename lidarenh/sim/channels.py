@@ -4,9 +4,13 @@ Model (one 865 nm laser pulse per pixel, a photon-counting receiver):
 
 * **Signal** (photons of the returned pulse): ``S = K * a * cos(i) / R^2`` for a diffuse
   surface of albedo ``a`` hit at incidence angle ``i`` and range ``R`` (inverse-square law,
-  Lambert's cosine law), ``K = SIGNAL_GAIN``. Retroreflectors (albedo > 1) send light back
-  towards the source almost independently of the incidence: ``S = K * g * cos(i)^0.2 / R^2``
-  with a gain ``g = 1 + 20 (a - 1)``. The measured signal is Poisson (shot noise) around S.
+  Lambert's cosine law), ``K = SIGNAL_GAIN``. With a near field ``r0`` (off by default) the
+  signal stops growing closer than ``r0``: ``R^2`` becomes ``max(R, r0)^2``, the receiver
+  seeing only part of a near spot. On the real OS0 recordings here signal x max(R, 5 m)^2
+  follows the calibrated reflectivity better than signal x R^2 (``eval/colour_range_rule.py``).
+  Retroreflectors (albedo > 1) send light back towards the source almost independently of the
+  incidence: ``S = K * g * cos(i)^0.2 / R^2`` with a gain ``g = 1 + 20 (a - 1)``. The
+  measured signal is Poisson (shot noise) around S.
 * **Detection**: a return is reported with probability ``sigmoid((S - S_MIN) / S_SOFT)``, never
   beyond the model's rated range (OS0 50 m, OS1 120 m, OS2 240 m), never on the sky, on very
   dark or specular surfaces (albedo < 0.03: window glass, black rubber) or at grazing
@@ -92,6 +96,7 @@ def render_channels(
     lighting: Lighting,
     rng: np.random.Generator,
     shade: np.ndarray | None = None,
+    near_field_m: float = 0.0,
 ) -> Channels:
     """Apply the sensor model to ray hits.
 
@@ -103,6 +108,7 @@ def render_channels(
         lighting: ambient light of the scene.
         rng: the sequence's random generator (noise).
         shade: (H, W) bool, surfaces the sun does not reach (:func:`sun_shadow`); None: none.
+        near_field_m: the signal's near field r0 (m; 0: the inverse-square law at every range).
     """
     hit = np.isfinite(hits.distance)
     r = np.where(hit, hits.distance + beam_origin_m, 1.0)
@@ -110,7 +116,8 @@ def render_channels(
     albedo = hits.albedo
     retro = albedo > 1.0
     gain = np.where(retro, 1.0 + 20.0 * (albedo - 1.0), albedo)
-    expected = SIGNAL_GAIN * gain * np.where(retro, cos_i**0.2, cos_i) / r**2
+    spread = np.maximum(r, near_field_m) ** 2 if near_field_m > 0 else r**2
+    expected = SIGNAL_GAIN * gain * np.where(retro, cos_i**0.2, cos_i) / spread
     p_detect = 1.0 / (1.0 + np.exp(-(expected - S_MIN) / S_SOFT))
     detected = (
         hit

@@ -51,8 +51,8 @@ class SimScan:
 class ScanSimulator:
     """Simulates sweeps of `geometry` moving through `scene`; caches the sensor-frame rays."""
 
-    def __init__(self, scene: Scene, geometry: SensorGeometry) -> None:
-        self.scene, self.geometry = scene, geometry
+    def __init__(self, scene: Scene, geometry: SensorGeometry, near_field_m: float = 0.0) -> None:
+        self.scene, self.geometry, self.near_field_m = scene, geometry, float(near_field_m)
         self.origins = geometry.ray_origins()  # (H, W, 3) sensor frame
         self.directions = geometry.ray_directions()
         self.mcol = geometry.measurement_columns()
@@ -97,7 +97,7 @@ class ScanSimulator:
         lighting = self.scene.lamps_near(poses[len(poses) // 2, :3, 3], self.max_range)
         shade = sun_shadow(self.scene.primitives, hits, lighting)  # None indoors
         ch = render_channels(hits, directions, g.beam_origin_m, self.max_range, lighting, rng,
-                             shade)
+                             shade, self.near_field_m)
         range_m = ch.range_mm.astype(np.float64) / 1000.0
         return SimScan(
             range_mm=ch.range_mm,

@@ -34,14 +34,18 @@ def layout_for(out: Path | str, layout: str | None) -> str:
     return "tiers" if Path(out).suffix == ".bag" else "ouster-ros"
 
 
-def check_arguments(scene: str, scans: int, layout: str | None, out: Path, overwrite: bool) -> None:
-    """Raise ConfigError (one sentence) for a bad scene, scan count, layout or output path."""
+def check_arguments(scene: str, scans: int, layout: str | None, out: Path, overwrite: bool,
+                    near_field_m: float = 0.0) -> None:
+    """Raise ConfigError (one sentence) for a bad scene, scan count, layout, near field or
+    output path."""
     out = Path(out)
     layout = layout_for(out, layout)
     if scene not in SCENES:
         raise ConfigError(f"unknown scene {scene!r}: expected one of {', '.join(SCENES)}")
     if not isinstance(scans, (int, np.integer)) or scans <= 0:
         raise ConfigError(f"--scans: expected a positive number of scans, found {scans}")
+    if not (np.isfinite(near_field_m) and near_field_m >= 0):
+        raise ConfigError(f"--near-field-m: expected a range >= 0 m, found {near_field_m}")
     if layout not in LAYOUTS:
         raise ConfigError(f"unknown layout {layout!r}: expected one of {', '.join(LAYOUTS)}")
     if layout == "tiers" and out.suffix != ".bag":
@@ -77,6 +81,7 @@ def simulate_sequence(
     overwrite: bool = False,
     progress: Callable[[int, int], None] | None = None,
     workers: int | None = None,
+    near_field_m: float = 0.0,
 ) -> Path:
     """Simulate `scans` sweeps of `sensor` moving through `scene` and write them as a bag.
 
@@ -92,6 +97,8 @@ def simulate_sequence(
         progress: called as ``progress(done, total)`` after each scan.
         workers: processes simulating scans while this one writes the bag (None: two where
             there are two cores; the bytes do not depend on it).
+        near_field_m: the signal stops growing as 1/range^2 closer than this (m; 0, the
+            default: the inverse-square law at every range, as before).
 
     Returns:
         `out`. Ground truth (sensor pose at each scan's first column) is in the bag on
@@ -102,7 +109,7 @@ def simulate_sequence(
     """
     out = Path(out)
     layout = layout_for(out, layout)
-    check_arguments(scene, scans, layout, out, overwrite)
+    check_arguments(scene, scans, layout, out, overwrite, near_field_m)
     geometry = sim_geometry(sensor, columns, frequency_hz)
     stream = simulate_scans(
         scene,
@@ -112,6 +119,7 @@ def simulate_sequence(
         columns=columns,
         frequency_hz=frequency_hz,
         workers=workers,
+        near_field_m=near_field_m,
     )
     staging = staging_dir(out)  # NAME.tmp-<pid>-XXXX: the next run removes it after a kill
     try:

@@ -34,6 +34,7 @@ class SequenceSpec:
     seed: int = 0
     columns: int = 1024
     frequency_hz: float = 10.0
+    near_field_m: float = 0.0
 
     @property
     def period_ns(self) -> int:
@@ -45,7 +46,7 @@ class SequenceSpec:
     def simulator(self) -> ScanSimulator:
         duration = self.scans * self.period_ns * 1e-9 + 1.0
         world = build_scene(self.scene, seed=self.seed, duration_s=duration)
-        return ScanSimulator(world, self.geometry())
+        return ScanSimulator(world, self.geometry(), self.near_field_m)
 
     def scan(self, simulator: ScanSimulator, index: int) -> SimScan:
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, 1, index]))
@@ -77,16 +78,18 @@ def simulate_scans(
     columns: int = 1024,
     frequency_hz: float = 10.0,
     workers: int | None = None,
+    near_field_m: float = 0.0,
 ) -> Iterator[tuple[int, SimScan, SensorGeometry]]:
     """The scans :func:`lidarenh.sim.simulate_sequence` writes, without writing them.
 
     Args:
         workers: processes computing scans (None: :func:`default_workers`; 1: in this one).
+        near_field_m: the signal's near field (:func:`lidarenh.sim.channels.render_channels`).
 
     Yields:
         (stamp_ns, scan, geometry) per scan, in order; stamps start at :data:`START_NS`.
     """
-    spec = SequenceSpec(scene, scans, sensor, seed, columns, frequency_hz)
+    spec = SequenceSpec(scene, scans, sensor, seed, columns, frequency_hz, near_field_m)
     geometry = spec.geometry()
     workers = default_workers() if workers is None else max(1, int(workers))
     if workers == 1 or scans < MIN_SCANS_PER_WORKER * workers:

@@ -132,6 +132,30 @@ def test_signal_range_noise_and_reflectivity_follow_the_physics():
     assert 2.5 < ratio < 3.5  # albedo 0.6 vs 0.2 at similar (near-normal) incidence
 
 
+def test_near_field_flattens_the_signal_closer_than_r0_and_nothing_else():
+    """With near_field_m = 5 the signal of the floor closer than 5 m no longer grows as
+    1/range^2 (signal x range^2 falls as range^2 / 25 there), beyond 5 m (floor, walls) it is
+    the inverse-square law's; reflectivity (range-calibrated) and ranges are unchanged."""
+    half = (12.0, 8.0, 1.5)
+    scene = _scene([_room(floor=0.2, walls=0.6, half=half)])
+    plain, near = ScanSimulator(scene, GEOMETRY), ScanSimulator(scene, GEOMETRY, 5.0)
+    hits, directions, _ = plain.hits(0.0)
+    a, b = plain.scan(0.0, np.random.default_rng(3)), near.scan(0.0, np.random.default_rng(3))
+    true = hits.distance + GEOMETRY.beam_origin_m
+    both = (a.range_mm > 0) & (b.range_mm > 0)
+    for lo, hi in ((1.5, 2.5), (3.0, 4.0), (6.0, 8.0), (9.0, 11.0)):
+        band = both & (true > lo) & (true < hi)
+        assert band.sum() > 100, (lo, hi)
+        ratio = np.median(b.signal[band]) / np.median(a.signal[band])
+        mid = (lo + hi) / 2
+        expected = min(mid, 5.0) ** 2 / 25.0
+        assert ratio == pytest.approx(expected, rel=0.25), (lo, hi, ratio)
+    assert abs(np.median(b.reflectivity[both]) - np.median(a.reflectivity[both])) <= 2
+    assert np.abs(b.range[both] - a.range[both]).max() < 0.2  # noise only
+    plain_again = ScanSimulator(scene, GEOMETRY, 0.0).scan(0.0, np.random.default_rng(3))
+    assert np.array_equal(plain_again.signal, a.signal)  # 0: the law as before, same bytes
+
+
 def test_culling_changes_nothing():
     """Culled casting equals testing every primitive against every ray."""
     prims = [

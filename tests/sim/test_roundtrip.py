@@ -91,6 +91,8 @@ def test_overwrite_replaces_and_refuses_without_flag(tmp_path):
         (["--scene", "hall", "--scans", "2", "--sensor", "os7-99"], "unknown sensor model"),
         (["--scene", "hall", "--scans", "2", "--layout", "tiers"], "expected a .bag file"),
         (["--scene", "hall", "--scans", "2", "--columns", "999"], "columns in"),
+        (["--scene", "hall", "--scans", "2", "--near-field-m", "-1"], "a range >= 0 m"),
+        (["--scene", "hall", "--scans", "2", "--near-field-m", "nan"], "a range >= 0 m"),
     ],
 )
 def test_bad_arguments_exit_2_with_one_sentence(tmp_path, capsys, argv, message):
