@@ -116,7 +116,7 @@ def render_channels(
     albedo = hits.albedo
     retro = albedo > 1.0
     gain = np.where(retro, 1.0 + 20.0 * (albedo - 1.0), albedo)
-    spread = np.maximum(r, near_field_m) ** 2 if near_field_m > 0 else r**2
+    spread = np.maximum(r, near_field_m) ** 2  # r >= 0: the same bits as r**2 for r0 = 0
     expected = SIGNAL_GAIN * gain * np.where(retro, cos_i**0.2, cos_i) / spread
     p_detect = 1.0 / (1.0 + np.exp(-(expected - S_MIN) / S_SOFT))
     detected = (
