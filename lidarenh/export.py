@@ -35,7 +35,6 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from functools import partial
 from pathlib import Path
-from types import SimpleNamespace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -49,7 +48,7 @@ from lidarenh.errors import ConfigError, LidarEnhError
 from lidarenh.io.frame import LidarFrame
 from lidarenh.io.sources import open_recording
 from lidarenh.nets.colorizer import remove_spectral_norm
-from lidarenh.preprocess.colour_input import needs_range, source_input
+from lidarenh.preprocess.colour_input import needs_range, source_input, stored_spec
 from lidarenh.preprocess.normalize import normalize
 from lidarenh.runtime import (
     CARD_FORMAT,
@@ -106,7 +105,7 @@ def exportable(net: nn.Module, kind: str, info: dict | None = None) -> tuple[nn.
         return net, 1
     if kind == "colorize":
         remove_spectral_norm(net)
-        seen = needs_range(_spec_view((info or {}).get("spec")))
+        seen = needs_range(stored_spec((info or {}).get("spec")))
         return ColorizeToRGB(net, seen).eval(), int(getattr(net, "multiple", 1))
     raise ConfigError(f"cannot export a {kind!r} model: expected an 'sr' or 'colorize' checkpoint")
 
@@ -142,11 +141,6 @@ def model_input(frame: LidarFrame, kind: str, info: dict, multiple: int = 1) -> 
             seen = source_input(spec, (name, lum, frame.range), str(frame.source))
             x = torch.cat([x, torch.from_numpy(seen)[None, None]], dim=1)
     return pad_to_multiple(x, multiple)
-
-
-def _spec_view(spec: dict | None):
-    """The fields of a stored colour spec as attributes (None: no spec)."""
-    return None if not spec else SimpleNamespace(**spec)
 
 
 def _numpy_input(frame: LidarFrame, kind: str, info: dict, multiple: int) -> np.ndarray:
@@ -340,7 +334,7 @@ def _card(checkpoint, ckpt, info, kind, fmt, model_path, multiple, x, y) -> dict
             "output": {"name": "output", "shape": [1, 1, f"{scale}H", f"{scale}W"],
                        "dtype": "float32", "units": f"normalised {info.get('channel', 'range')}"},
         }
-    elif needs_range(_spec_view(info.get("spec"))):
+    elif needs_range(stored_spec(info.get("spec"))):
         io = {
             "input": {"name": "input", "shape": [1, 2, "H", "W"], "dtype": "float32",
                       "units": "luminance in [0, 1] (preprocessed signal / 255), then the "

@@ -21,13 +21,12 @@ import json
 import math
 import time
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 
 from lidarenh.errors import fail
 from lidarenh.io.paths import sha256_file
-from lidarenh.preprocess.colour_input import needs_range, source_input
+from lidarenh.preprocess.colour_input import needs_range, source_input, stored_spec
 
 CARD_FORMAT = "lidarenh-exported/1"
 MODEL_FILES = {"onnx": "model.onnx", "torchscript": "model.pt"}
@@ -260,8 +259,7 @@ class ExportedColorizer:
             raise fail(folder, "an exported 'colorize' model", f"a {self.model.kind!r} model")
         self.info = self.model.card
         self.path = str(folder)
-        spec = self.info.get("colour_spec")
-        self.spec = SimpleNamespace(**spec) if spec else None
+        self.spec = stored_spec(self.info.get("colour_spec"))
         if self.model.in_channels != 1 + self.needs_range:
             raise fail(self.model.folder / "model.json", f"a graph of {1 + self.needs_range} "
                        "input channels for its colour_spec", f"{self.model.in_channels}")

@@ -24,7 +24,7 @@ from pathlib import Path
 from lidarenh.data.atomic import AtomicOutput, check_replaceable
 from lidarenh.errors import ConfigError, fail
 from lidarenh.io.sources import open_recording
-from lidarenh.preprocess.colour_input import network_input
+from lidarenh.preprocess.colour_input import needs_range, network_input
 
 MANIFEST = "colorize.json"  # marks a folder as a colorize output, which a rerun may replace
 
@@ -123,7 +123,7 @@ def colour_image(net, spec, name: str, item: dict, out: Path, side_by_side: bool
             target = pseudo_colour(frame, spec)
     else:
         image = item["luminance"]
-        if spec.net_input != "luminance":
+        if needs_range(spec):
             raise fail(name, "a scan with range (this checkpoint's network sees range-"
                        "corrected signal ranks)", "an image without range")
         valid = image > 0

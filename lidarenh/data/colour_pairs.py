@@ -30,7 +30,7 @@ from lidarenh.preprocess.colour import (
     pseudo_colour,
     resolve_spec,
 )
-from lidarenh.preprocess.colour_input import network_input
+from lidarenh.preprocess.colour_input import needs_range, network_input
 
 CACHE_SCANS = 512  # targets kept per worker (~1.5 MB each at 128 x 1024)
 
@@ -115,7 +115,7 @@ class ColourPairs(ScanCrops):
                          multiple=multiple, min_crop_valid=min_crop_valid)
         self.spec = spec
         self.augment = augment
-        self._ranked = resolve_spec(spec).net_input != "luminance"  # batches carry net_input
+        self._ranked = needs_range(resolve_spec(spec))  # batches carry net_input
         self._cache: dict[tuple[int, ScanRef], PseudoColour] = {}
         self._fallback: dict[tuple[int, ScanRef], np.ndarray | None] = {}
         for s, rec_id in sorted({(s, ref.recording) for s, ref in self.scans}):

@@ -21,6 +21,8 @@ no return (as :func:`lidarenh.nets.colorizer.luminance_ranks`).
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 
 from lidarenh.errors import fail
@@ -83,12 +85,19 @@ def network_input(spec, channel: str, image: np.ndarray, rng: np.ndarray | None,
         valid: (H, W) bool, pixels with a return.
         luminance: (H, W) L in [0, 1], what "luminance" returns.
     """
-    if spec.net_input == "luminance":
+    if not needs_range(spec):
         return np.asarray(luminance, np.float32)
     correct = channel == spec.luminance
     if correct and rng is None:
         raise ValueError("the range_rank network input needs the scan's range")
     return range_rank(image, rng, valid, spec.near_field_m, correct)
+
+
+def stored_spec(spec: dict | None):
+    """The fields of a colour spec stored as a plain dict (a checkpoint's ``spec``, a card's
+    ``colour_spec``) as attributes, for :func:`needs_range` and :func:`source_input` without
+    kornia; None for no spec."""
+    return SimpleNamespace(**spec) if spec else None
 
 
 def needs_range(spec) -> bool:
