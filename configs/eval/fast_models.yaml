@@ -16,7 +16,14 @@
 #   lidarenh export checkpoints/sr/fast_nano1_x2_range/checkpoints/last.ckpt --format onnx \
 #       --out outputs/fast/range_nano1
 # (range_nano1, one residual unit, is the range model eval/bench_pipeline.py --preset realtime
-# times; the two-unit range_nano gave rng_rng2r 1.907 / 0.266 / 0.125 m on BALM / hall / corridor)
+# timed until the gated model; the two-unit range_nano gave rng_rng2r 1.907 / 0.266 / 0.125 m on
+# BALM / hall / corridor). fast_gate: the same signal model with the gated range model of
+# configs/sr/fast_gate_x2_range.yaml (its header trains and exports it), chosen on
+# configs/eval/fast_range_validation.yaml; the realtime rows of README run it with
+#   python eval/odometry.py --config configs/eval/fast_models.yaml --sampling.pyramid_levels 2 \
+#       --out results/odometry/fast_models_l2
+# The city bag has no signal channel: only rng_rng2r runs there (its scan 0 trained the range
+# models; scans 1 and 2 did not).
 # README's 2-level rows: the same with --sampling.pyramid_levels 2 --out
 # results/odometry/fast_models_l2; its distilled row (the signal model chosen on
 # configs/eval/fast_models_validation.yaml) also with
@@ -29,12 +36,14 @@ recordings:
   - {path: ../shared/data/real/balm-os0-64-70scans, name: balm, first_scan: 60}
   - {path: outputs/sim/hall20, name: hall}
   - {path: outputs/sim/corridor20, name: corridor}
+  - {path: ../shared/data/bags/os1-128-city-3scans.bag, name: city}
 out: results/odometry/fast_models
 combos: [rng_sig, comb_0, rng_rng2r]   # built-in ones by name (lidarenh/sampling/combos.py)
 baselines: [raw, voxel]
 prior_work: []
 models:
   - {name: fast, sr: [outputs/fast/nano1_signal, outputs/fast/range_nano1]}
+  - {name: fast_gate, sr: [outputs/fast/nano1_signal, outputs/fast/range_gate1_distilled_w0.5]}
   - {name: full, sr: [checkpoints/reference/sr-signal-x2.ckpt, checkpoints/reference/sr-range-x2.ckpt]}
 sampling:
   detector: orb

@@ -7,6 +7,10 @@
 # and the range models exported as in fast_models.yaml's header (range_nano1) and from
 #   configs/sr/fast_nano_x2_range.yaml with --model.net.init_args.skip nearest (range_nano1_nearest)
 #   configs/sr/fast_nano_x2_range_distilled.yaml (range_nano1_distilled_w0.5)
+# and the gated models (FastSR combine gate): configs/sr/fast_gate_x2_range.yaml on its own
+# stack without the distilled config and its logger version fast_gate1_x2_range (gate1), the
+# same with --model.net.init_args.blocks 2 and version fast_gate2_x2_range (gate2), and the
+# stack its header gives (gate1_distilled_w0.5), each exported to outputs/fast/range_<name>
 #   python eval/odometry.py --config configs/eval/fast_range_validation.yaml
 recordings:
   - {path: ../shared/data/real/balm-os0-64-70scans, name: balm30, first_scan: 30, max_scans: 10}
@@ -21,6 +25,9 @@ models:
   - {name: fast, sr: [outputs/fast/range_nano1]}
   - {name: nearest_skip, sr: [outputs/fast/range_nano1_nearest]}
   - {name: distilled_w0.5, sr: [outputs/fast/range_nano1_distilled_w0.5]}
+  - {name: gate1, sr: [outputs/fast/range_gate1]}
+  - {name: gate2, sr: [outputs/fast/range_gate2]}
+  - {name: gate1_distilled_w0.5, sr: [outputs/fast/range_gate1_distilled_w0.5]}
   - {name: full, sr: [checkpoints/reference/sr-range-x2.ckpt]}
 sampling:
   detector: orb
