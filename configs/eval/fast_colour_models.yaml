@@ -1,0 +1,32 @@
+# The price in accuracy of the fast colorizer (issue 15): comb_1 (rng, sig, sig_c) and comb_2
+# (rng, sig, sig_2r_c) with the fast models and with the full reference models, on BALM's
+# held-out scans 60-69 and the simulated hall and corridor; ORB on 2 levels, as the realtime
+# runs; one KISS-ICP thread. The city bag has no signal channel, so neither comb runs there.
+#   python eval/odometry.py --config configs/eval/fast_colour_models.yaml
+# Inputs (git-ignored): the simulations and outputs/fast/nano1_signal of fast_models.yaml's
+# header, and the fast colorizer: the city fold of configs/colorize/range_rank.yaml with the
+# tiny preset's widths (configs/colorize/range_rank_tiny.yaml, its header), its chroma gains
+# fitted on the same 7 simulated scenes as the reference's, exported:
+#   lidarenh export checkpoints/colorize/loo_range_tiny_city/calibrated.ckpt --format onnx \
+#       --out outputs/fast/colorize_tiny
+recordings:
+  - {path: ../shared/data/real/balm-os0-64-70scans, name: balm, first_scan: 60}
+  - {path: outputs/sim/hall20, name: hall}
+  - {path: outputs/sim/corridor20, name: corridor}
+out: results/odometry/fast_colour_models
+combos: [comb_1, comb_2]
+baselines: [raw]
+prior_work: []
+models:
+  - {name: fast, sr: [outputs/fast/nano1_signal], colorizer: outputs/fast/colorize_tiny}
+  - {name: full, sr: [checkpoints/reference/sr-signal-x2.ckpt], colorizer: checkpoints/reference/colorize.ckpt}
+sampling:
+  detector: orb
+  max_keypoints: 500
+  signal_channel: signal
+  pyramid_levels: 2
+odometry:
+  max_range: 100.0
+  deskew: true
+  threads: 1
+workers: 1
