@@ -4,11 +4,19 @@ from __future__ import annotations
 
 import pytest
 
-from tests.conftest import DATA
+from tests.conftest import DATA, shared_path
 from tests.export.models import colorize_checkpoint, sr_checkpoint
 
 LAB_BAG = DATA / "bags" / "os0-128-lab-2scans"
 CITY_BAG = DATA / "bags" / "os1-128-city-3scans.bag"
+
+
+@pytest.fixture(scope="session")
+def lab():
+    """The real lab bag (OS0-128, 2 scans), opened once; skips without ../shared."""
+    from lidarenh.io.sources import open_recording
+
+    return open_recording(shared_path("bags/os0-128-lab-2scans"))
 
 
 @pytest.fixture(scope="session")

@@ -10,16 +10,9 @@ import torch
 
 from lidarenh.checkpoint import inference_spec, load_checkpoint
 from lidarenh.export import PARITY_TOLERANCE, export_checkpoint, exportable, model_input
-from lidarenh.io.sources import open_recording
 from lidarenh.nets.fast_sr import FastSR
 from lidarenh.runtime import load_exported
-from tests.conftest import shared_path
 from tests.export.models import RANGE_NORM, save_checkpoint
-
-
-@pytest.fixture(scope="module")
-def lab():
-    return open_recording(shared_path("bags/os0-128-lab-2scans"))
 
 
 @pytest.fixture(scope="module")

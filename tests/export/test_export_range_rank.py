@@ -13,17 +13,10 @@ import torch
 from lidarenh.checkpoint import load_checkpoint
 from lidarenh.errors import LidarEnhError
 from lidarenh.export import PARITY_TOLERANCE, export_checkpoint, exportable, model_input
-from lidarenh.io.sources import open_recording
 from lidarenh.preprocess.paper import preprocess_signal
 from lidarenh.runtime import ExportedColorizer, ExportedModel, load_exported
 from lidarenh.sampling.enhance import load_colorizer
-from tests.conftest import shared_path
 from tests.export.models import colorize_checkpoint
-
-
-@pytest.fixture(scope="module")
-def lab():
-    return open_recording(shared_path("bags/os0-128-lab-2scans"))
 
 
 @pytest.fixture(scope="module")
