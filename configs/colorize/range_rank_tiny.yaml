@@ -11,7 +11,8 @@
 # then its chroma gains on the 7 simulated validation scenes, exactly as the reference's
 # (configs/colorize/loo_models_range_calibrated.yaml's header, PREFIX loo_range_tiny), and
 #   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_range_tiny_calibrated.yaml
-# Never trained on: the fold's recording (the city fold: os1-128-city-3scans.bag), and no
+# The city fold ships as checkpoints/reference/colorize-fast (configs/eval/fast_colour_models.yaml's
+# header makes it). Never trained on: the fold's recording (the city fold: os1-128-city-3scans.bag), and no
 # simulation (the forest included).
 model:
   net:

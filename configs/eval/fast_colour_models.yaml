@@ -3,12 +3,16 @@
 # held-out scans 60-69 and the simulated hall and corridor; ORB on 2 levels, as the realtime
 # runs; one KISS-ICP thread. The city bag has no signal channel, so neither comb runs there.
 #   python eval/odometry.py --config configs/eval/fast_colour_models.yaml
-# Inputs (git-ignored): the simulations and outputs/fast/nano1_signal of fast_models.yaml's
-# header, and the fast colorizer: the city fold of configs/colorize/range_rank.yaml with the
-# tiny preset's widths (configs/colorize/range_rank_tiny.yaml, its header), its chroma gains
-# fitted on the same 7 simulated scenes as the reference's, exported:
-#   lidarenh export checkpoints/colorize/loo_range_tiny_city/calibrated.ckpt --format onnx \
-#       --out outputs/fast/colorize_tiny
+# Inputs: the simulations of fast_models.yaml's header (git-ignored), the shipped fast signal
+# model and the shipped fast colorizer, checkpoints/reference/colorize-fast: the city fold of
+# configs/colorize/range_rank_tiny.yaml (the tiny preset's widths on the range-rank recipe),
+# its chroma gains fitted on the same 7 simulated scenes as the reference's, made by
+#   python train/reference_checkpoint.py checkpoints/colorize/loo_range_tiny_city/calibrated.ckpt \
+#       checkpoints/reference/colorize-fast.ckpt --config configs/trainer/default.yaml \
+#       --config configs/colorize/leave_one_out.yaml --config configs/colorize/range_rank.yaml \
+#       --config configs/colorize/range_rank_tiny.yaml
+#   lidarenh export checkpoints/reference/colorize-fast.ckpt --format onnx \
+#       --out checkpoints/reference/colorize-fast
 recordings:
   - {path: ../shared/data/real/balm-os0-64-70scans, name: balm, first_scan: 60}
   - {path: outputs/sim/hall20, name: hall}
@@ -18,7 +22,7 @@ combos: [comb_1, comb_2]
 baselines: [raw]
 prior_work: []
 models:
-  - {name: fast, sr: [outputs/fast/nano1_signal], colorizer: outputs/fast/colorize_tiny}
+  - {name: fast, sr: [checkpoints/reference/sr-signal-x2-fast], colorizer: checkpoints/reference/colorize-fast}
   - {name: full, sr: [checkpoints/reference/sr-signal-x2.ckpt], colorizer: checkpoints/reference/colorize.ckpt}
 sampling:
   detector: orb

@@ -17,9 +17,11 @@
 #       --out outputs/fast/range_nano1
 # (range_nano1, one residual unit, is the range model eval/bench_pipeline.py --preset realtime
 # timed until the gated model; the two-unit range_nano gave rng_rng2r 1.907 / 0.266 / 0.125 m on
-# BALM / hall / corridor). fast_gate: the same signal model with the gated range model of
-# configs/sr/fast_gate_x2_range.yaml (its header trains and exports it), chosen on
-# configs/eval/fast_range_validation.yaml; the realtime rows of README run it with
+# BALM / hall / corridor). The nano1 signal model and the gated range model of
+# configs/sr/fast_gate_x2_range.yaml (chosen on configs/eval/fast_range_validation.yaml) ship
+# as checkpoints/reference/sr-signal-x2-fast and sr-range-x2-fast (the ONNX exports of the runs
+# above, byte for byte; configs/sr/fast_nano1_x2_signal.yaml is that signal run as a config);
+# fast_gate pairs them. The realtime rows of README run it with
 #   python eval/odometry.py --config configs/eval/fast_models.yaml --sampling.pyramid_levels 2 \
 #       --out results/odometry/fast_models_l2
 # The city bag has no signal channel: only rng_rng2r runs there (its scan 0 trained the range
@@ -42,8 +44,8 @@ combos: [rng_sig, comb_0, rng_rng2r]   # built-in ones by name (lidarenh/samplin
 baselines: [raw, voxel]
 prior_work: []
 models:
-  - {name: fast, sr: [outputs/fast/nano1_signal, outputs/fast/range_nano1]}
-  - {name: fast_gate, sr: [outputs/fast/nano1_signal, outputs/fast/range_gate1_distilled_w0.5]}
+  - {name: fast, sr: [checkpoints/reference/sr-signal-x2-fast, outputs/fast/range_nano1]}
+  - {name: fast_gate, sr: [checkpoints/reference/sr-signal-x2-fast, checkpoints/reference/sr-range-x2-fast]}
   - {name: full, sr: [checkpoints/reference/sr-signal-x2.ckpt, checkpoints/reference/sr-range-x2.ckpt]}
 sampling:
   detector: orb

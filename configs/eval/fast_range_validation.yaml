@@ -10,7 +10,8 @@
 # and the gated models (FastSR combine gate): configs/sr/fast_gate_x2_range.yaml on its own
 # stack without the distilled config and its logger version fast_gate1_x2_range (gate1), the
 # same with --model.net.init_args.blocks 2 and version fast_gate2_x2_range (gate2), and the
-# stack its header gives (gate1_distilled_w0.5), each exported to outputs/fast/range_<name>
+# stack its header gives (gate1_distilled_w0.5, shipped as checkpoints/reference/sr-range-x2-fast),
+# the others exported to outputs/fast/range_<name>
 #   python eval/odometry.py --config configs/eval/fast_range_validation.yaml
 recordings:
   - {path: ../shared/data/real/balm-os0-64-70scans, name: balm30, first_scan: 30, max_scans: 10}
@@ -27,7 +28,7 @@ models:
   - {name: distilled_w0.5, sr: [outputs/fast/range_nano1_distilled_w0.5]}
   - {name: gate1, sr: [outputs/fast/range_gate1]}
   - {name: gate2, sr: [outputs/fast/range_gate2]}
-  - {name: gate1_distilled_w0.5, sr: [outputs/fast/range_gate1_distilled_w0.5]}
+  - {name: gate1_distilled_w0.5, sr: [checkpoints/reference/sr-range-x2-fast]}
   - {name: full, sr: [checkpoints/reference/sr-range-x2.ckpt]}
 sampling:
   detector: orb

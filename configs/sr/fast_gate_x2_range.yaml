@@ -6,8 +6,14 @@
 #   python train/sr.py fit --config configs/trainer/default.yaml \
 #       --config configs/sr/edge_x2_range_carn.yaml --config configs/sr/fast_nano_x2_range.yaml \
 #       --config configs/sr/fast_nano_x2_range_distilled.yaml --config configs/sr/fast_gate_x2_range.yaml
-#   lidarenh export checkpoints/sr/fast_gate1_x2_range_distilled_w0.5/checkpoints/last.ckpt \
-#       --format onnx --out outputs/fast/range_gate1_distilled_w0.5
+# shipped as checkpoints/reference/sr-range-x2-fast.ckpt and its ONNX folder:
+#   python train/reference_checkpoint.py \
+#       checkpoints/sr/fast_gate1_x2_range_distilled_w0.5/checkpoints/last.ckpt \
+#       checkpoints/reference/sr-range-x2-fast.ckpt --config configs/trainer/default.yaml \
+#       --config configs/sr/edge_x2_range_carn.yaml --config configs/sr/fast_nano_x2_range.yaml \
+#       --config configs/sr/fast_nano_x2_range_distilled.yaml --config configs/sr/fast_gate_x2_range.yaml
+#   lidarenh export checkpoints/reference/sr-range-x2-fast.ckpt --format onnx \
+#       --out checkpoints/reference/sr-range-x2-fast
 # Chosen among three gate models (one unit; two units; one unit distilled) on validation only:
 # configs/eval/fast_range_validation.yaml (BALM 30-39 and 40-49, hall and corridor seed 1),
 # where the two-unit and the distilled model came within 15 % of the full model on all four

@@ -16,6 +16,7 @@ ROOT = Path(__file__).resolve().parents[2]
 REFERENCES = {
     "sr-range-x2.ckpt": ("configs/sr/edge_x2_range_plane.yaml", (2, 2)),
     "sr-range-beams-x4.ckpt": ("configs/sr/edge_beams_x4_range.yaml", (4, 1)),
+    "sr-range-x2-fast.ckpt": ("configs/sr/fast_gate_x2_range.yaml", (2, 2)),
 }
 TEST_SCANS = {"os1-128-city-3scans.bag": [2], "os0-128-lab-2scans": [1]}
 
@@ -36,8 +37,7 @@ def test_weights_only_small_and_held_out_scans_listed(name):
     assert set(ckpt) == {"state_dict", "lidarenh"}  # no optimizer, loops or callbacks
     info = ckpt["lidarenh"]
     assert info["trained_by"] == config
-    data = yaml.safe_load((ROOT / config).read_text())["data"]
-    assert info["held_out"] == data["holdout"]
+    assert info["held_out"] == stack_holdout(info)
     held = parse_holdout(info["held_out"])
     for recording, scans in TEST_SCANS.items():  # the README's test scans never trained on
         assert set(scans) <= set(held[recording])
@@ -46,6 +46,42 @@ def test_weights_only_small_and_held_out_scans_listed(name):
     x = torch.rand(1, 1, 8, 32) * 0.3 + 0.02
     with torch.no_grad():
         assert net(x).shape == (1, 1, 8 * factors[0], 32 * factors[1])
+
+
+def stack_holdout(info: dict) -> list:
+    """data.holdout of the config, or of the last config of the stack that sets one."""
+    found = []
+    for config in info.get("config_stack", [info["trained_by"]]):
+        data = (yaml.safe_load((ROOT / config).read_text()) or {}).get("data") or {}
+        found = data.get("holdout") or found
+    return found
+
+
+def test_fast_references_are_the_sensor_rate_models_with_their_held_out_scans():
+    """The realtime pair (the gated range model, nano1 signal) and the fast colorizer: a few
+    kB to 0.6 MB, trained by a committed stack whose held-out scans they list."""
+    from lidarenh.nets.colorizer import Colorizer
+    from lidarenh.nets.fast_sr import FastSR
+
+    expected = {"sr-range-x2-fast.ckpt": ("sr", FastSR), "sr-signal-x2-fast.ckpt": ("sr", FastSR),
+                "colorize-fast.ckpt": ("colorize", Colorizer)}
+    for name, (kind, cls) in expected.items():
+        path = _reference(name)
+        assert path.stat().st_size < 2**20
+        info = read_checkpoint(path)["lidarenh"]
+        assert info["config_stack"][-1] == info["trained_by"]
+        assert all((ROOT / c).is_file() for c in info["config_stack"])
+        assert info["held_out"] == stack_holdout(info), name
+        net, _, found = load_checkpoint(path, expected_kind=kind)
+        assert isinstance(net, cls) and found == kind
+        assert (ROOT / "checkpoints" / "reference" / path.stem / "model.json").is_file()
+    gate, _, _ = load_checkpoint(_reference("sr-range-x2-fast.ckpt"))
+    assert gate.config["combine"] == "gate" and gate.config["blocks"] == 1
+    signal = read_checkpoint(_reference("sr-signal-x2-fast.ckpt"))["lidarenh"]
+    assert signal["channel"] == "signal" and "balm-os0-64-70scans:52-69" in signal["held_out"]
+    colour = read_checkpoint(_reference("colorize-fast.ckpt"))["lidarenh"]
+    assert colour["held_out"] == ["os1-128-city-3scans.bag"] and colour["spec"]["version"] == 3
+    assert len(colour["calibration"]["gains"]) == 2
 
 
 def test_x2_reference_is_an_odometry_super_resolver():
