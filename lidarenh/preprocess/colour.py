@@ -18,6 +18,9 @@ Specs, chosen by name (``spec: lab2`` / ``lab`` / ``rgb`` in YAML) or as a :clas
 
 - ``"lab3-range"`` (version 3): the lab2 target, but the network sees each return's rank of
   signal x max(range, near_field_m)^2 instead of L (:mod:`lidarenh.preprocess.colour_input`).
+- ``"lab4-range"`` (version 4): as version 3, with each scan's near field measured on the scan
+  itself instead of a fixed 5 m (a simulation whose signal follows 1/range^2 at every range
+  gets about 0 m, the real OS0s here 2-4 m).
 - ``"lab"`` (version 1, the spec of older checkpoints, still loadable): CIE Lab with
   L = preprocessed luminance channel, a = near-IR contrast, b = reflectivity contrast.
   "Contrast" is the robust z-score of log(1 + x) over the scan's valid pixels (median and
@@ -55,6 +58,7 @@ CHANNEL_NAMES = ("signal", "near_ir", "reflectivity")
 EXPOSURES = ("paper", "auto")
 NORMALISATIONS = ("mad", "rank")
 NET_INPUTS = ("luminance", "range_rank")
+NEAR_FIELDS = ("fixed", "estimated")
 
 
 @dataclass(frozen=True)
@@ -71,7 +75,7 @@ class ColourSpec:
         softness: "lab" only: z-score that gives tanh(1) = 76 % of the peak chroma.
         p_thresh: the paper's CLAHE threshold for the preprocessing of every channel.
         gamma: the paper's gamma for the preprocessing of every channel.
-        version: 1 (older checkpoints), 2 or 3; a checkpoint's spec dict without the keys
+        version: 1 (older checkpoints), 2, 3 or 4; a checkpoint's spec dict without the keys
             below is a version-1 spec and rebuilds exactly as it was trained.
         exposure: how L is made: "paper" (:func:`preprocess_signal`) or "auto" (percentile
             gain to [0, 1] then ``x ** auto_gamma``, see :func:`auto_exposure`).
@@ -83,7 +87,12 @@ class ColourSpec:
         net_input: what the network sees: "luminance" (L, versions 1 and 2) or "range_rank"
             (version 3: each return's rank of signal x max(range, near_field_m)^2, or of the
             fallback channel as it is; :mod:`lidarenh.preprocess.colour_input`).
-        near_field_m: "range_rank": range under which the signal stops growing as 1/range^2.
+        near_field_m: "range_rank": range under which the signal stops growing as 1/range^2
+            (with ``near_field="estimated"``: the value for a scan too small to measure it).
+        near_field: "fixed" (version 3: `near_field_m` for every scan) or "estimated"
+            (version 4: each scan's own, :func:`lidarenh.preprocess.colour_input.
+            estimate_near_field_m`, so a simulation without a near field and a real OS0 with one
+            are both corrected by their own law).
     """
 
     kind: str = "lab"
@@ -100,8 +109,12 @@ class ColourSpec:
     auto_gamma: float = 0.5
     net_input: str = "luminance"
     near_field_m: float = 0.0
+    near_field: str = "fixed"
 
     def __post_init__(self) -> None:
+        if self.near_field not in NEAR_FIELDS:
+            raise ValueError(f"ColourSpec.near_field: expected one of {NEAR_FIELDS}, found "
+                             f"{self.near_field!r}")
         if self.net_input not in NET_INPUTS or not 0.0 <= float(self.near_field_m) < 1e3:
             raise ValueError(f"ColourSpec: expected net_input in {NET_INPUTS} and near_field_m "
                              f"in [0, 1000), found {self.net_input!r}, {self.near_field_m!r}")
@@ -132,6 +145,9 @@ SPECS: dict[str, ColourSpec] = {
     # version 3: the lab2 target; the network sees range-corrected signal ranks
     "lab3-range": ColourSpec(kind="lab", version=3, normalise="rank", net_input="range_rank",
                              near_field_m=5.0),
+    # version 4: as version 3, the near field measured on each scan (5 m where it cannot be)
+    "lab4-range": ColourSpec(kind="lab", version=4, normalise="rank", net_input="range_rank",
+                             near_field_m=5.0, near_field="estimated"),
 }
 
 
@@ -155,8 +171,12 @@ def describe_spec(spec: str | ColourSpec) -> str:
                   f"the scan, 0..100 % -> -{spec.chroma} .. +{spec.chroma} Lab (linear)")
     seen = ""
     if spec.net_input == "range_rank":
+        r0 = f"{spec.near_field_m} m"
+        if spec.near_field == "estimated":
+            r0 = (f"r0), r0 the scan's own near field measured on neighbouring returns "
+                  f"({spec.near_field_m} m when too few")
         seen = (f"; the network sees each return's rank within the scan of {spec.luminance} x "
-                f"max(range, {spec.near_field_m} m)^2 (of {spec.fallback_luminance} as it is)")
+                f"max(range, {r0})^2 (of {spec.fallback_luminance} as it is)")
     return f"colour spec version {spec.version}: {lum}; {chroma}{seen}."
 
 

@@ -12,6 +12,12 @@ signal, not of the 8-bit L, whose ties and clipped top lose order. A scan whose 
 fallback channel (reflectivity, already calibrated) is ranked as it is. Any gain or exposure
 gives the same input, as with ``rank_input``.
 
+The near field is a property of the sensor, and a simulator may have none: with
+``ColourSpec.near_field == "estimated"`` (spec version 4) each scan's own near field is
+measured by :func:`estimate_near_field_m` (no target involved), so a scan whose signal follows
+1/range^2 down to its nearest returns is corrected as such and a real OS0's is clamped where
+its return stops growing.
+
 Output: (H, W) float32, the lowest return at ``RANK_FLOOR``, the highest at 1, 0 where there is
 no return (as :func:`lidarenh.nets.colorizer.luminance_ranks`).
 
@@ -28,6 +34,12 @@ import numpy as np
 from lidarenh.errors import fail
 
 RANK_FLOOR = 1.0 / 64  # the lowest-ranked return stays apart from "no return" (0)
+
+# The near fields estimate_near_field_m chooses among (m), and what it reads.
+NEAR_FIELD_GRID_M = (0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)
+SAME_SURFACE_LOG_STEP = (0.005, 0.1)  # |log range| step of neighbours on one surface
+NEAR_FIELD_MAX_M = 10.0  # pairs whose nearer point is farther do not depend on the grid
+MIN_NEAR_FIELD_PAIRS = 200  # fewer same-surface pairs: the spec's near_field_m instead
 
 
 def rank_contrast(image: np.ndarray, valid: np.ndarray) -> np.ndarray:
@@ -62,6 +74,54 @@ def range_corrected(image: np.ndarray, rng: np.ndarray, near_field_m: float) -> 
     return (np.asarray(image, np.float32) * gain).astype(np.float32)
 
 
+def estimate_near_field_m(signal: np.ndarray, rng: np.ndarray, valid: np.ndarray,
+                          fallback_m: float) -> float:
+    """The range (m, one of `NEAR_FIELD_GRID_M`) under which a scan's signal stops growing
+    as 1/range^2, from the scan alone.
+
+    Horizontally and vertically adjacent returns on one surface (their log ranges
+    `SAME_SURFACE_LOG_STEP` apart: neither the same ray repeated nor an edge) see about the
+    same reflectivity, so their step in log signal is the law's step in log range. For each
+    candidate r0 the law ``signal ~ 1 / max(range, r0)^2`` predicts ``-2 (log max(r1, r0) -
+    log max(r2, r0))``; the candidate with the least mean absolute miss over the pairs nearer
+    than `NEAR_FIELD_MAX_M` is the scan's near field. A scan with fewer than
+    `MIN_NEAR_FIELD_PAIRS` such pairs (or no positive signal) gets `fallback_m`.
+
+    Args:
+        signal: (H, W) float signal (any gain); rng: (H, W) range, metres; valid: (H, W) bool.
+    """
+    s, r = np.asarray(signal, np.float64), np.asarray(rng, np.float64)
+    ok = np.asarray(valid, bool) & (s > 0) & (r > 0) & np.isfinite(s)
+    log_s, log_r = np.log(np.where(ok, s, 1.0)), np.log(np.where(ok, r, 1.0))
+    steps, near, far = [], [], []
+    lo, hi = SAME_SURFACE_LOG_STEP
+    for a, b in (((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
+                 ((slice(1, None), slice(None)), (slice(None, -1), slice(None)))):
+        both = ok[a] & ok[b]
+        d_r = np.abs(log_r[a] - log_r[b])
+        pick = both & (d_r > lo) & (d_r < hi) & (np.minimum(r[a], r[b]) < NEAR_FIELD_MAX_M)
+        steps.append((log_s[a] - log_s[b])[pick])
+        near.append(r[a][pick])
+        far.append(r[b][pick])
+    step, r1, r2 = (np.concatenate(x) for x in (steps, near, far))
+    if step.size < MIN_NEAR_FIELD_PAIRS:
+        return float(fallback_m)
+    misses = [np.mean(np.abs(step + 2.0 * (np.log(np.maximum(r1, r0))
+                                          - np.log(np.maximum(r2, r0)))))
+              for r0 in NEAR_FIELD_GRID_M]
+    return float(NEAR_FIELD_GRID_M[int(np.argmin(misses))])
+
+
+def scan_near_field_m(spec, image: np.ndarray, rng: np.ndarray, valid: np.ndarray) -> float:
+    """The near field (m) the range-rank input of `spec` uses for one scan: the spec's fixed
+    ``near_field_m``, or the scan's own (:func:`estimate_near_field_m`) when its
+    ``near_field`` is "estimated" (absent: fixed, as version-3 specs)."""
+    fixed = float(getattr(spec, "near_field_m", 0.0))
+    if getattr(spec, "near_field", "fixed") != "estimated":
+        return fixed
+    return estimate_near_field_m(image, rng, valid, fixed)
+
+
 def range_rank(image: np.ndarray, rng: np.ndarray, valid: np.ndarray, near_field_m: float,
                correct: bool = True) -> np.ndarray:
     """(H, W) ranks in [RANK_FLOOR, 1] of `image` x max(range, near_field_m)^2 (of `image`
@@ -90,7 +150,8 @@ def network_input(spec, channel: str, image: np.ndarray, rng: np.ndarray | None,
     correct = channel == spec.luminance
     if correct and rng is None:
         raise ValueError("the range_rank network input needs the scan's range")
-    return range_rank(image, rng, valid, spec.near_field_m, correct)
+    near_field_m = scan_near_field_m(spec, image, rng, valid) if correct else 0.0
+    return range_rank(image, rng, valid, near_field_m, correct)
 
 
 def stored_spec(spec: dict | None):
