@@ -11,6 +11,11 @@ checkpoint gives the calibrated colours everywhere a colorize checkpoint is take
 (gains, recordings, L1 before and after) is kept in its ``calibration`` record, and the rest of
 the run's checkpoint is copied as it is (``train/reference_checkpoint.py`` accepts it).
 
+With ``--mix`` (a network that sees ranks: range-rank or rank input), each channel may also
+take part of the input's own rank contrast: ``g ((1 - w) p + w peak c)``, w on a grid in
+[0, 1] and g the least-L1 gain of each mix, fitted on the same recordings; the weights become
+the network's ``input_chroma`` (lidarenh.training.calibrate).
+
 The source must be a training run's checkpoint: its datamodule's hyper-parameters say which
 recordings it trained on, and a ``--on`` recording among them is refused in one sentence.
 Written atomically; exit 2 on bad input.
@@ -30,14 +35,16 @@ from lidarenh.cli.colorize import checkpoint_spec
 from lidarenh.data.atomic import AtomicOutput
 from lidarenh.errors import LidarEnhError, fail
 from lidarenh.io.sources import open_recording
-from lidarenh.training.calibrate import calibrate, trained_names
+from lidarenh.training.calibrate import calibrate, ranks_seen, trained_names
 
 
-def calibrated_checkpoint(source: Path, recordings: list[str]) -> dict:
-    """The checkpoint dict of `source` with chroma gains fitted on `recordings`."""
+def calibrated_checkpoint(source: Path, recordings: list[str], mix: bool = False) -> dict:
+    """The checkpoint dict of `source` with chroma gains (and with `mix` input weights)
+    fitted on `recordings`."""
     ckpt = read_checkpoint(source)
     net, info, _ = load_checkpoint(source, expected_kind="colorize")
-    if info["net"].get("init_args", {}).get("chroma_gain") is not None:
+    args = info["net"].get("init_args", {})
+    if args.get("chroma_gain") is not None or args.get("input_chroma") is not None:
         raise fail(source, "a colorizer without chroma gains (fit them once, on the run's "
                    "own checkpoint)", f"chroma_gain {info['net']['init_args']['chroma_gain']}")
     datamodule = ckpt.get("datamodule_hyper_parameters")
@@ -54,11 +61,16 @@ def calibrated_checkpoint(source: Path, recordings: list[str]) -> dict:
         recording = open_recording(path)
         opened.append((name, lambda rec=recording: iter(rec)))
     spec = checkpoint_spec(info, str(source))
-    fitted = calibrate(net.eval(), spec, opened,
+    if mix and not ranks_seen(net, spec):
+        raise fail(source, "a colorizer that sees ranks for --mix (range-rank or rank input)",
+                   "one that sees luminance")
+    fitted = calibrate(net.eval(), spec, opened, mix=mix,
                        progress=lambda line: print(line, file=sys.stderr, flush=True))
     out = copy.copy(ckpt)
     new_info = copy.deepcopy(info)
     new_info["net"].setdefault("init_args", {})["chroma_gain"] = fitted["gains"]
+    if mix:
+        new_info["net"]["init_args"]["input_chroma"] = fitted["input_chroma"]
     new_info["calibration"] = fitted
     out["lidarenh"] = new_info
     return out
@@ -70,19 +82,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("out", type=Path, help="the calibrated checkpoint to write")
     parser.add_argument("--on", nargs="+", required=True, metavar="RECORDING",
                         help="recordings the checkpoint never trained on (every scan is used)")
+    parser.add_argument("--mix", action="store_true",
+                        help="also fit how much of each channel comes from the input's rank")
     args = parser.parse_args(argv)
     try:
-        ckpt = calibrated_checkpoint(args.checkpoint, args.on)
+        ckpt = calibrated_checkpoint(args.checkpoint, args.on, mix=args.mix)
         with AtomicOutput(args.out, overwrite=True, what="calibrated checkpoint") as path:
             torch.save(ckpt, path)
     except LidarEnhError as exc:
         print(f"calibrate_chroma: error: {exc}", file=sys.stderr)
         return 2
     fit = ckpt["lidarenh"]["calibration"]
-    print(f"{'channel':8} {'gain':>6} {'L1 before':>9} {'after':>7} {'grey':>7}  (Lab, "
-          f"{fit['pixels']} pixels of {len(fit['recordings'])} recordings)")
+    weights = fit.get("input_weight")
+    print(f"{'channel':8} {'gain':>6} {'input':>6} {'L1 before':>9} {'after':>7} {'grey':>7}  "
+          f"(Lab, {fit['pixels']} pixels of {len(fit['recordings'])} recordings)")
     for c, name in enumerate(("a", "b")[:len(fit["gains"])]):
-        print(f"{name:8} {fit['gains'][c]:6.3f} {fit['l1_before'][c]:9.2f} "
+        weight = f"{weights[c]:6.3f}" if weights else f"{'-':>6}"
+        print(f"{name:8} {fit['gains'][c]:6.3f} {weight} {fit['l1_before'][c]:9.2f} "
               f"{fit['l1_after'][c]:7.2f} {fit['l1_grey'][c]:7.2f}")
     print(f"wrote {args.out}")
     return 0

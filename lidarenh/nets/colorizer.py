@@ -50,6 +50,12 @@ class ColorizerConfig:
             after training on recordings the network never saw
             (:mod:`lidarenh.training.calibrate`): a channel the inputs predict poorly there
             is drawn towards grey.
+        input_chroma: per output channel, how much of the input's own rank contrast
+            (``2 * share - 1`` of a rank input's [RANK_FLOOR, 1], 0 where there is no return)
+            is added to the chroma, in chroma units (None: none). Fitted with `chroma_gain`
+            on recordings the network never saw: where the input's rank predicts a channel
+            better than the network does there (b, the reflectivity rank, from a range-rank
+            input), the calibrated output takes it from the input.
     """
 
     widths: tuple[int, ...] = (16, 32, 64, 128)
@@ -61,6 +67,7 @@ class ColorizerConfig:
     spectral: bool = True
     rank_input: bool = False
     chroma_gain: tuple[float, ...] | None = None
+    input_chroma: tuple[float, ...] | None = None
 
 
 PRESETS: dict[str, ColorizerConfig] = {
@@ -192,11 +199,13 @@ class Colorizer(nn.Module):
         spectral: bool = True,
         rank_input: bool = False,
         chroma_gain: tuple[float, ...] | list[float] | None = None,
+        input_chroma: tuple[float, ...] | list[float] | None = None,
     ):
         super().__init__()
         gain = None if chroma_gain is None else tuple(float(g) for g in chroma_gain)
+        mix = None if input_chroma is None else tuple(float(b) for b in input_chroma)
         cfg = ColorizerConfig(tuple(widths), tuple(blocks), stem, in_channels, out_channels,
-                              attention_scale, spectral, bool(rank_input), gain)
+                              attention_scale, spectral, bool(rank_input), gain, mix)
         if cfg.rank_input and cfg.in_channels != 1:
             raise ValueError(f"Colorizer: rank_input takes one luminance channel, found "
                              f"in_channels={cfg.in_channels}")
@@ -204,16 +213,20 @@ class Colorizer(nn.Module):
                                  or not all(0.0 <= g <= 1.0 for g in gain)):
             raise ValueError(f"Colorizer: expected chroma_gain of {out_channels} factors in "
                              f"[0, 1], found {list(gain)}")
+        if mix is not None and (len(mix) != out_channels or not all(0.0 <= b <= 1.0 for b in mix)):
+            raise ValueError(f"Colorizer: expected input_chroma of {out_channels} factors in "
+                             f"[0, 1], found {list(mix)}")
         if len(cfg.widths) != len(cfg.blocks) or len(cfg.widths) < 3:
             raise ValueError(
                 f"Colorizer: expected widths and blocks of equal length >= 3, found "
                 f"{cfg.widths} and {cfg.blocks}"
             )
         self.config = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(cfg).items()}
-        for key in ("rank_input", "chroma_gain"):  # unset: older checkpoints' specs rebuild
+        for key in ("rank_input", "chroma_gain", "input_chroma"):  # unset: older checkpoints
             if not self.config[key]:
                 del self.config[key]
         self.gain = None if gain is None else torch.tensor(gain).view(1, -1, 1, 1)
+        self.mix = None if mix is None else torch.tensor(mix).view(1, -1, 1, 1)
         sn = cfg.spectral
         self.stem = nn.Sequential(
             _conv(cfg.in_channels, cfg.stem), nn.BatchNorm2d(cfg.stem), nn.ReLU(inplace=True)
@@ -282,11 +295,22 @@ class Colorizer(nn.Module):
         chroma = torch.tanh(self.out(y))  # (B, 2, H, W)
         if self.gain is not None:
             chroma = chroma * self.gain.to(chroma)
-        return chroma[..., :h, :w]
+        chroma = chroma[..., :h, :w]
+        if self.mix is not None:
+            chroma = chroma + self.mix.to(chroma) * input_contrast(x[:, :1, :h, :w])
+        return chroma
 
     def lab(self, luminance: torch.Tensor) -> torch.Tensor:
         """(B, 1, H, W) luminance -> (B, 3, H, W) (L, a, b) / (100, 128, 128); L is the input."""
         return torch.cat([luminance, self(luminance)], dim=1)
+
+
+def input_contrast(ranks: torch.Tensor) -> torch.Tensor:
+    """(B, 1, H, W) ranks in [RANK_FLOOR, 1] (0 = no return) -> the rank contrast ``2 *
+    share - 1`` in [-1, 1] (lowest return -1, highest +1), 0 where there is no return: the
+    lab2 target's normalisation of a channel's ranks."""
+    share = ((ranks - RANK_FLOOR) / (1.0 - RANK_FLOOR)).clamp(0.0, 1.0)
+    return torch.where(ranks > 0, 2.0 * share - 1.0, torch.zeros_like(ranks))
 
 
 RANK_LEVELS = 256  # luminance is compared on the 8-bit levels the sampler's images have

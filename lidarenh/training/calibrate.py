@@ -10,6 +10,14 @@ the channel, ``s = 0`` makes it grey. The minimiser of ``sum |t - s p|`` is the 
 into the network (``Colorizer(chroma_gain=...)``), so every consumer (the sampler, exports,
 ``lidarenh colorize``, the evals) applies them.
 
+A network whose input is itself a rank (range-rank or rank input) may also take part of a
+channel from that rank: the output becomes ``g * ((1 - w) * p + w * peak * c)``, with ``c``
+the input's rank contrast (:func:`lidarenh.nets.colorizer.input_contrast`) and ``peak`` the
+spec's chroma, ``w`` on a grid of `MIX_STEPS` in [0, 1] and ``g`` the least-L1 gain of each
+mix (:func:`fit_mixes`). Under the lab2 target b IS the reflectivity rank, so where the
+input's rank predicts it better than the network on the validation recordings, b comes from
+the input; the network's part keeps its gain.
+
 Validation recordings must be ones the checkpoint never trained on: :func:`trained_names`
 lists the recordings a run's checkpoint trained on, from its datamodule's hyper-parameters.
 """
@@ -24,7 +32,9 @@ import torch
 
 from lidarenh.data.datamodule import simulation_name
 from lidarenh.data.split import parse_holdout
+from lidarenh.nets.colorizer import input_contrast, luminance_ranks
 from lidarenh.preprocess.colour import AB_UNIT, pseudo_colour
+from lidarenh.preprocess.colour_input import needs_range
 
 
 def least_l1_gain(pred: np.ndarray, target: np.ndarray) -> float:
@@ -40,31 +50,69 @@ def least_l1_gain(pred: np.ndarray, target: np.ndarray) -> float:
     return float(np.clip(median, 0.0, 1.0))
 
 
-def predictions(net: torch.nn.Module, spec, frames: Iterable) -> tuple[np.ndarray, np.ndarray]:
-    """(C, N) predicted and target chroma (AB units) over the valid pixels of `frames`."""
-    preds, targets = [], []
+MIX_STEPS = 20  # w = 0, 1/20, ..., 1
+
+
+def predictions(net: torch.nn.Module, spec, frames: Iterable) -> tuple[np.ndarray, ...]:
+    """(C, N) predicted and target chroma (AB units) and (N,) the input's rank contrast over
+    the valid pixels of `frames`."""
+    preds, targets, contrasts = [], [], []
     for frame in frames:
         pc = pseudo_colour(frame, spec)
         with torch.inference_mode():
             pred = net(pc.net_input[None])[0]
+            seen = pc.net_input[None]
+            if getattr(net, "config", {}).get("rank_input"):
+                seen = luminance_ranks(seen)
+            contrast = input_contrast(seen[:, :1])[0, 0]
         preds.append(pred[:, pc.valid].numpy())
         targets.append(pc.chroma[:, pc.valid].numpy())
-    return np.concatenate(preds, axis=1), np.concatenate(targets, axis=1)
+        contrasts.append(contrast[pc.valid].numpy())
+    return (np.concatenate(preds, axis=1), np.concatenate(targets, axis=1),
+            np.concatenate(contrasts))
 
 
-def fit_gains(pred: np.ndarray, target: np.ndarray) -> dict:
-    """Per channel of (C, N) chroma: the gain and the mean L1 (Lab units) before, after and of
-    grey."""
-    gains = [least_l1_gain(p, t) for p, t in zip(pred, target, strict=True)]
+def fit_mixes(pred: np.ndarray, target: np.ndarray, rule: np.ndarray) -> tuple[list, list]:
+    """Per channel of (C, N) chroma, the (gain on the network, weight on `rule`) pair
+    ``(g (1 - w), g w)`` of the least-L1 ``g ((1 - w) pred + w rule)`` over w on the grid
+    (ties: the smaller w) and g by :func:`least_l1_gain`; `rule` is (N,) chroma units."""
+    gains, weights = [], []
+    for p, t in zip(pred, target, strict=True):
+        best = None
+        for w in np.linspace(0.0, 1.0, MIX_STEPS + 1):
+            mix = (1.0 - w) * p + w * rule
+            g = least_l1_gain(mix, t)
+            cost = float(np.abs(t - g * mix).mean())
+            if best is None or cost < best[0] - 1e-12:
+                best = (cost, g * (1.0 - w), g * w)
+        gains.append(float(best[1]))
+        weights.append(float(best[2]))
+    return gains, weights
 
-    def l1(gain, c):
-        return float(np.abs(target[c] - gain * pred[c]).mean() * AB_UNIT)
 
-    return {"gains": gains,
-            "l1_before": [l1(1.0, c) for c in range(len(gains))],
-            "l1_after": [l1(g, c) for c, g in enumerate(gains)],
-            "l1_grey": [l1(0.0, c) for c in range(len(gains))],
-            "pixels": int(pred.shape[1])}
+def fit_gains(pred: np.ndarray, target: np.ndarray, rule: np.ndarray | None = None) -> dict:
+    """Per channel of (C, N) chroma: the gain (and, given the input's (N,) `rule` chroma, its
+    weight ``input_chroma``: :func:`fit_mixes`) and the mean L1 (Lab units) before, after and
+    of grey."""
+    if rule is None:
+        gains = [least_l1_gain(p, t) for p, t in zip(pred, target, strict=True)]
+        weights = [0.0] * len(gains)
+    else:
+        gains, weights = fit_mixes(pred, target, rule)
+
+    def l1(gain, weight, c):
+        out = gain * pred[c] + (0.0 if rule is None else weight * rule)
+        return float(np.abs(target[c] - out).mean() * AB_UNIT)
+
+    fitted = {"gains": gains,
+              "l1_before": [l1(1.0, 0.0, c) for c in range(len(gains))],
+              "l1_after": [l1(g, w, c)
+                           for c, (g, w) in enumerate(zip(gains, weights, strict=True))],
+              "l1_grey": [l1(0.0, 0.0, c) for c in range(len(gains))],
+              "pixels": int(pred.shape[1])}
+    if rule is not None:
+        fitted["input_weight"] = weights  # of the rule's chroma
+    return fitted
 
 
 def trained_names(datamodule: dict) -> set[str]:
@@ -80,15 +128,30 @@ def trained_names(datamodule: dict) -> set[str]:
     return names - whole
 
 
+def ranks_seen(net, spec) -> bool:
+    """Whether `net` under `spec` sees ranks (range-rank or rank input): its input's rank
+    contrast can then take part in its chroma."""
+    return needs_range(spec) or bool(getattr(net, "config", {}).get("rank_input"))
+
+
 def calibrate(net, spec, recordings: list[tuple[str, Callable[[], Iterable]]],
-              progress: Callable[[str], None] = print) -> dict:
-    """Fit the chroma gains of `net` on `recordings` [(name, frames factory)]."""
-    preds, targets = [], []
+              progress: Callable[[str], None] = print, mix: bool = False) -> dict:
+    """Fit the chroma gains of `net` on `recordings` [(name, frames factory)]; with `mix`
+    (a network that :func:`ranks_seen`), also the weights of its input's rank contrast."""
+    preds, targets, contrasts = [], [], []
     for name, frames in recordings:
-        pred, target = predictions(net, spec, frames())
+        pred, target, contrast = predictions(net, spec, frames())
         progress(f"{name}: {pred.shape[1]} valid pixels")
         preds.append(pred)
         targets.append(target)
-    fitted = fit_gains(np.concatenate(preds, axis=1), np.concatenate(targets, axis=1))
+        contrasts.append(contrast)
+    rule, peak = None, float(spec.chroma) / AB_UNIT  # the lab2 target's chroma of rank 1
+    if mix:
+        if not ranks_seen(net, spec):
+            raise ValueError("an input mix needs a network that sees ranks")
+        rule = np.concatenate(contrasts) * peak
+    fitted = fit_gains(np.concatenate(preds, axis=1), np.concatenate(targets, axis=1), rule)
+    if mix:  # Colorizer(input_chroma=...) multiplies the contrast itself
+        fitted["input_chroma"] = [w * peak for w in fitted["input_weight"]]
     fitted["recordings"] = [name for name, _ in recordings]
     return fitted

@@ -10,9 +10,15 @@ import torch
 
 from lidarenh.checkpoint import load_checkpoint
 from lidarenh.io.sources import open_recording
-from lidarenh.nets.colorizer import Colorizer
+from lidarenh.nets.colorizer import Colorizer, input_contrast
 from lidarenh.preprocess.colour import AB_UNIT, pseudo_colour, resolve_spec
-from lidarenh.training.calibrate import least_l1_gain, trained_names
+from lidarenh.training.calibrate import (
+    MIX_STEPS,
+    fit_gains,
+    fit_mixes,
+    least_l1_gain,
+    trained_names,
+)
 from tests.conftest import load_script, shared_path
 from tests.export.models import colorize_checkpoint
 
@@ -123,3 +129,78 @@ def test_calibration_refuses_a_training_recording_and_a_second_fit(run_checkpoin
     capsys.readouterr()
     assert script.main([str(once), str(out), "--on", str(shared_path(CITY))]) == 2
     assert "without chroma gains" in capsys.readouterr().err and not out.exists()
+
+
+def test_fit_mixes_is_the_grid_minimiser_and_picks_the_better_predictor():
+    """A channel the rule predicts and the network does not takes the rule; one the network
+    predicts keeps it; each pair is the least-L1 point of the grid in w, with the exact g."""
+    rng = np.random.default_rng(7)
+    rule = rng.uniform(-0.45, 0.45, 4000)
+    net = rng.uniform(-0.45, 0.45, 4000)
+    pred = np.stack([net, 0.3 * net + rng.normal(0, 0.2, 4000)])  # a: the network's own
+    target = np.stack([net + rng.laplace(0, 0.05, 4000), rule + rng.laplace(0, 0.05, 4000)])
+    gains, weights = fit_mixes(pred, target, rule)
+    assert gains[0] > 0.8 and weights[0] < 0.1  # a: the network
+    assert gains[1] < 0.1 and weights[1] > 0.8  # b: the rule
+    for c in range(2):
+        cost = np.abs(target[c] - gains[c] * pred[c] - weights[c] * rule).mean()
+        for w in np.linspace(0, 1, MIX_STEPS + 1):
+            mix = (1 - w) * pred[c] + w * rule
+            for g in np.linspace(0, 1, 201):
+                assert cost <= np.abs(target[c] - g * mix).mean() + 1e-9
+    fitted = fit_gains(pred, target, rule)
+    assert fitted["input_weight"] == weights and fitted["gains"] == gains
+    assert all(a <= b + 1e-9 for a, b in zip(fitted["l1_after"], fitted["l1_before"],
+                                              strict=True))
+
+
+def test_colorizer_input_chroma_adds_the_input_rank_contrast():
+    torch.manual_seed(0)
+    plain = Colorizer.from_preset("tiny").eval()
+    assert "input_chroma" not in plain.config
+    mixed = Colorizer.from_preset("tiny", chroma_gain=[0.5, 0.0], input_chroma=[0.1, 0.4]).eval()
+    mixed.load_state_dict(plain.state_dict())
+    x = torch.rand(1, 1, 32, 64) * (1 - 1 / 64) + 1 / 64
+    x[..., :3, :5] = 0  # no return: no contrast
+    with torch.no_grad():
+        y, z = plain(x), mixed(x)
+    contrast = torch.where(x > 0, 2 * (x - 1 / 64) / (1 - 1 / 64) - 1, torch.zeros_like(x))
+    assert torch.allclose(z[:, :1], 0.5 * y[:, :1] + 0.1 * contrast, atol=1e-6)
+    assert torch.allclose(z[:, 1:], 0.4 * contrast, atol=1e-6)
+    assert (z[..., :3, :5][:, 1] == 0).all()
+    with pytest.raises(ValueError, match="input_chroma"):
+        Colorizer.from_preset("tiny", input_chroma=[1.5, 0.0])
+
+
+def test_mixed_calibration_on_a_real_recording(run_checkpoint, tmp_path, capsys):
+    """--mix on the city bag (L = reflectivity there, so its input's rank IS the b target):
+    b is taken from the input, the written network gives the fitted mix, and a network that
+    sees luminance is refused in one sentence."""
+    script = load_script("train/calibrate_chroma.py")
+    city = str(shared_path(CITY))
+    out = tmp_path / "mixed.ckpt"
+    assert script.main([str(run_checkpoint), str(out), "--mix", "--on", city]) == 0
+    capsys.readouterr()
+    plain, _, _ = load_checkpoint(run_checkpoint)
+    mixed, info, _ = load_checkpoint(out)
+    fit = info["calibration"]
+    peak = 60.0 / AB_UNIT
+    assert info["net"]["init_args"]["input_chroma"] == pytest.approx(
+        [w * peak for w in fit["input_weight"]])
+    assert fit["input_weight"][1] > 0.9 and fit["l1_after"][1] < 1.0  # b: the reflectivity rank
+    frame = open_recording(city)[2]
+    pc = pseudo_colour(frame, resolve_spec("lab3-range"))
+    with torch.no_grad():
+        y, z = plain.eval()(pc.net_input[None]), mixed.eval()(pc.net_input[None])
+    contrast = input_contrast(pc.net_input[None])[:, 0]
+    weights = info["net"]["init_args"]["input_chroma"]
+    for c in range(2):
+        want = fit["gains"][c] * y[:, c] + weights[c] * contrast
+        assert torch.allclose(z[:, c], want, atol=1e-5)
+    lum = colorize_checkpoint(tmp_path / "lum.ckpt", seed=2, spec="lab2")
+    ckpt = torch.load(lum, weights_only=False)
+    ckpt["datamodule_hyper_parameters"] = {"sources": [str(shared_path(LAB))]}
+    torch.save(ckpt, lum)
+    assert script.main([str(lum), str(tmp_path / "no.ckpt"), "--mix", "--on", city]) == 2
+    message = capsys.readouterr().err.strip()
+    assert "\n" not in message and "sees ranks" in message
