@@ -35,6 +35,7 @@ from lidarenh.cli.colorize import checkpoint_spec
 from lidarenh.data.atomic import AtomicOutput
 from lidarenh.errors import LidarEnhError, fail
 from lidarenh.io.sources import open_recording
+from lidarenh.preprocess.colour import describe_spec
 from lidarenh.training.calibrate import calibrate, ranks_seen, trained_names
 
 
@@ -72,6 +73,7 @@ def calibrated_checkpoint(source: Path, recordings: list[str], mix: bool = False
     if mix:
         new_info["net"]["init_args"]["input_chroma"] = fitted["input_chroma"]
     new_info["calibration"] = fitted
+    new_info["spec_doc"] = describe_spec(spec)  # the sentence of this lidarenh version
     out["lidarenh"] = new_info
     return out
 

@@ -171,12 +171,13 @@ def describe_spec(spec: str | ColourSpec) -> str:
                   f"the scan, 0..100 % -> -{spec.chroma} .. +{spec.chroma} Lab (linear)")
     seen = ""
     if spec.net_input == "range_rank":
-        r0 = f"{spec.near_field_m} m"
+        r0, measured = f"{spec.near_field_m} m", ""
         if spec.near_field == "estimated":
-            r0 = (f"r0), r0 the scan's own near field measured on neighbouring returns "
-                  f"({spec.near_field_m} m when too few")
+            r0 = "r0"
+            measured = (f", r0 the scan's own near field measured on neighbouring returns "
+                        f"({spec.near_field_m} m when too few)")
         seen = (f"; the network sees each return's rank within the scan of {spec.luminance} x "
-                f"max(range, {r0})^2 (of {spec.fallback_luminance} as it is)")
+                f"max(range, {r0})^2{measured} (of {spec.fallback_luminance} as it is)")
     return f"colour spec version {spec.version}: {lum}; {chroma}{seen}."
 
 

@@ -90,24 +90,27 @@ def estimate_near_field_m(signal: np.ndarray, rng: np.ndarray, valid: np.ndarray
     Args:
         signal: (H, W) float signal (any gain); rng: (H, W) range, metres; valid: (H, W) bool.
     """
-    s, r = np.asarray(signal, np.float64), np.asarray(rng, np.float64)
-    ok = np.asarray(valid, bool) & (s > 0) & (r > 0) & np.isfinite(s)
+    s, r = np.asarray(signal, np.float32), np.asarray(rng, np.float32)
+    ok = np.asarray(valid, bool) & (s > 0) & (r > 0) & np.isfinite(s) & np.isfinite(r)
     log_s, log_r = np.log(np.where(ok, s, 1.0)), np.log(np.where(ok, r, 1.0))
-    steps, near, far = [], [], []
-    lo, hi = SAME_SURFACE_LOG_STEP
+    lo, hi, near_max = *(np.float32(v) for v in SAME_SURFACE_LOG_STEP), \
+        np.float32(np.log(NEAR_FIELD_MAX_M))
+    steps, first, second = [], [], []
     for a, b in (((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
                  ((slice(1, None), slice(None)), (slice(None, -1), slice(None)))):
-        both = ok[a] & ok[b]
-        d_r = np.abs(log_r[a] - log_r[b])
-        pick = both & (d_r > lo) & (d_r < hi) & (np.minimum(r[a], r[b]) < NEAR_FIELD_MAX_M)
+        la, lb = log_r[a], log_r[b]
+        d_r = np.abs(la - lb)
+        pick = ok[a] & ok[b] & (d_r > lo) & (d_r < hi) & (np.minimum(la, lb) < near_max)
         steps.append((log_s[a] - log_s[b])[pick])
-        near.append(r[a][pick])
-        far.append(r[b][pick])
-    step, r1, r2 = (np.concatenate(x) for x in (steps, near, far))
+        first.append(la[pick])
+        second.append(lb[pick])
+    step, l1, l2 = (np.concatenate(x) for x in (steps, first, second))
     if step.size < MIN_NEAR_FIELD_PAIRS:
         return float(fallback_m)
-    misses = [np.mean(np.abs(step + 2.0 * (np.log(np.maximum(r1, r0))
-                                          - np.log(np.maximum(r2, r0)))))
+    # log max(r, r0) = max(log r, log r0): no logarithm per candidate
+    misses = [np.abs(step + 2 * (np.maximum(l1, np.float32(np.log(r0)))
+                                 - np.maximum(l2, np.float32(np.log(r0))))).mean(dtype=np.float64)
+              if r0 > 0 else np.abs(step + 2 * (l1 - l2)).mean(dtype=np.float64)
               for r0 in NEAR_FIELD_GRID_M]
     return float(NEAR_FIELD_GRID_M[int(np.argmin(misses))])
 
