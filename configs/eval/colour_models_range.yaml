@@ -11,6 +11,7 @@
 #   lidarenh simulate --scene corridor --scans 20 --out outputs/sim/corridor20
 #   FOREST= PREFIX=loo_range FOLDS=city CONFIG2=configs/colorize/range_rank.yaml eval/train_leave_one_out.sh
 #   git show ef8068e:checkpoints/reference/colorize.ckpt > checkpoints/colorize/rank_reference.ckpt
+#   git show 569d717:checkpoints/reference/colorize.ckpt > checkpoints/colorize/range_calibrated_reference.ckpt   # the reference of then (spec 3)
 recordings:
   - {path: ../shared/data/real/balm-os0-64-70scans, name: balm, first_scan: 60}
   - {path: outputs/sim/hall20, name: hall}
@@ -28,7 +29,7 @@ models:
     colorizer: checkpoints/colorize/loo_range_city/checkpoints/last.ckpt
   - name: calibrated
     sr: [checkpoints/reference/sr-signal-x2.ckpt]
-    colorizer: checkpoints/reference/colorize.ckpt
+    colorizer: checkpoints/colorize/range_calibrated_reference.ckpt
 sampling:
   detector: orb
   max_keypoints: 500

@@ -13,6 +13,7 @@
 #       --config configs/colorize/range_rank_tiny.yaml
 #   lidarenh export checkpoints/reference/colorize-fast.ckpt --format onnx \
 #       --out checkpoints/reference/colorize-fast
+#   git show 569d717:checkpoints/reference/colorize.ckpt > checkpoints/colorize/range_calibrated_reference.ckpt   # the reference colorizer of these runs (spec 3)
 recordings:
   - {path: ../shared/data/real/balm-os0-64-70scans, name: balm, first_scan: 60}
   - {path: outputs/sim/hall20, name: hall}
@@ -23,7 +24,7 @@ baselines: [raw]
 prior_work: []
 models:
   - {name: fast, sr: [checkpoints/reference/sr-signal-x2-fast], colorizer: checkpoints/reference/colorize-fast}
-  - {name: full, sr: [checkpoints/reference/sr-signal-x2.ckpt], colorizer: checkpoints/reference/colorize.ckpt}
+  - {name: full, sr: [checkpoints/reference/sr-signal-x2.ckpt], colorizer: checkpoints/colorize/range_calibrated_reference.ckpt}
 sampling:
   detector: orb
   max_keypoints: 500
