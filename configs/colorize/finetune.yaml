@@ -7,7 +7,7 @@
 #   python eval/colorize_holdout.py checkpoints/colorize/finetune/checkpoints/last.ckpt my_run.bag:2
 # The defaults below are the README's worked example: the city bag (a sensor and scene the
 # reference never saw), scans 0 and 1 for training, scan 2 held out. The network must be the
-# reference's (same widths, the range-rank input), the spec its spec (lab3-range).
+# reference's (same widths, the range-rank input), the spec its spec (lab4-range).
 trainer:
   max_epochs: 4             # ~3-4 min on 2 CPU cores for a 3-scan recording
   log_every_n_steps: 5
@@ -47,7 +47,7 @@ data:
     - ../shared/data/bags/os1-128-city-3scans.bag
   holdout: ["os1-128-city-3scans.bag:2"]
   val_fraction: 0.0
-  spec: lab3-range          # the reference's: it sees range-corrected signal ranks
+  spec: lab4-range          # the reference's: range-corrected signal ranks, each scan's near field
   augment:
     gain: [0.8, 1.25]
     gamma: [0.8, 1.25]

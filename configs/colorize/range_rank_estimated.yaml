@@ -6,9 +6,9 @@
 # instead of a fixed 5 m. Why: on the 7 simulated validation scenes (the chroma gains' scenes;
 # no fold trains on them) the fixed 5 m costs the range-rank city fold its b: 17.4 Lab at 5 m,
 # 7.4 at the simulator's own 0 m (chroma ratio 0.775 -> 0.596, calibrated fold). The estimate
-# was checked on scans whose near field is known: 0 m on 6 of those 7 scenes (2 m on the
-# corridor), 3-5 m on 22 of the 29 scans of the same scenes simulated with a 5 m near field,
-# and it reads 2-4 m on the real OS0 recordings (lab 2, OS0-32 4, BALM 4).
+# was checked on scans whose near field is known: 0 m on every scan of 6 of those 7 scenes (2 m
+# on the corridor), 3-5 m on 20 of the 31 scans of the same scenes simulated with a 5 m near
+# field, and it reads 2-4 m on the real OS0 recordings (lab 2, OS0-32 4, BALM 4).
 # Everything else as range_rank.yaml: real recordings only, 40 strips per scan, 10 epochs.
 #   FOREST= PREFIX=loo_nfest CONFIG2=configs/colorize/range_rank_estimated.yaml eval/train_leave_one_out.sh
 #   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_range_estimated.yaml

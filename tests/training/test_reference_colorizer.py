@@ -1,6 +1,7 @@
-"""The committed reference colorizer: weights-only, spec version 3 (range-rank input)
-documented in it, the scans it never saw listed, and it beats the mean colour on one of them
-(the real city bag)."""
+"""The committed reference colorizer: weights-only, spec version 4 (range-rank input, each
+scan's near field measured) documented in it, its calibration (gains and input mix) fitted on
+recordings it never trained on, the scans it never saw listed, and it beats the mean colour on
+one of them (the real city bag)."""
 
 from __future__ import annotations
 
@@ -16,11 +17,16 @@ def test_reference_is_weights_only_and_documents_its_spec():
     ckpt = torch.load(REFERENCE, map_location="cpu", weights_only=True)
     assert set(ckpt) == {"state_dict", "lidarenh"}
     info = ckpt["lidarenh"]
-    assert info["kind"] == "colorize" and info["spec"]["version"] == 3
-    assert info["spec"]["net_input"] == "range_rank" and info["spec"]["near_field_m"] == 5.0
-    assert "version 3" in info["spec_doc"] and "max(range, 5.0 m)^2" in info["spec_doc"]
+    assert info["kind"] == "colorize" and info["spec"]["version"] == 4
+    assert info["spec"]["net_input"] == "range_rank" and info["spec"]["near_field"] == "estimated"
+    assert "version 4" in info["spec_doc"] and "the scan's own near field" in info["spec_doc"]
     assert "os1-128-city-3scans.bag" in info["held_out"]
     assert (ROOT / info["trained_by"]).is_file()
+    # calibrated on recordings it never trained on (the simulated validation scenes)
+    args, fit = info["net"]["init_args"], info["calibration"]
+    assert args["chroma_gain"] == fit["gains"] and args["input_chroma"] == fit["input_chroma"]
+    assert all(a <= b for a, b in zip(fit["l1_after"], fit["l1_before"], strict=True))
+    assert not set(fit["recordings"]) & {"os1-128-city-3scans.bag", "os0-128-lab-2scans"}
 
 
 def test_reference_beats_the_mean_colour_on_a_recording_it_never_saw(capsys):
