@@ -10,7 +10,10 @@
 # on the corridor), 3-5 m on 20 of the 31 scans of the same scenes simulated with a 5 m near
 # field, and it reads 2-4 m on the real OS0 recordings (lab 2, OS0-32 4, BALM 4).
 # Everything else as range_rank.yaml: real recordings only, 40 strips per scan, 10 epochs.
-#   FOREST= PREFIX=loo_nfest CONFIG2=configs/colorize/range_rank_estimated.yaml eval/train_leave_one_out.sh
+#   python train/colorize.py fit --config configs/trainer/default.yaml \
+#       --config configs/colorize/leave_one_out.yaml --config configs/colorize/range_rank_estimated.yaml \
+#       --trainer.logger.init_args.version loo_nfest_city      # the city fold (the reference)
+#   FOREST= PREFIX=loo_nfest CONFIG2=configs/colorize/range_rank_estimated.yaml eval/train_leave_one_out.sh  # all
 #   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_range_estimated.yaml
 # Never trained on: the fold's recording (data.holdout, set by the script); no simulation.
 model:
