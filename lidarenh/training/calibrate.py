@@ -91,9 +91,9 @@ def fit_mixes(pred: np.ndarray, target: np.ndarray, rule: np.ndarray) -> tuple[l
 
 
 def fit_gains(pred: np.ndarray, target: np.ndarray, rule: np.ndarray | None = None) -> dict:
-    """Per channel of (C, N) chroma: the gain (and, given the input's (N,) `rule` chroma, its
-    weight ``input_chroma``: :func:`fit_mixes`) and the mean L1 (Lab units) before, after and
-    of grey."""
+    """Per channel of (C, N) chroma: the gain (and, given the input's (N,) `rule` chroma, the
+    weight of the rule, ``input_weight``: :func:`fit_mixes`) and the mean L1 (Lab units)
+    before, after and of grey."""
     if rule is None:
         gains = [least_l1_gain(p, t) for p, t in zip(pred, target, strict=True)]
         weights = [0.0] * len(gains)
