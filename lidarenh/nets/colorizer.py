@@ -280,7 +280,7 @@ class Colorizer(nn.Module):
         h, w = luminance.shape[-2:]
         m = self.multiple
         ph, pw = (-h) % m, (-w) % m
-        x = luminance_ranks(luminance) if self.config.get("rank_input") else luminance
+        x = self.seen(luminance)
         if pw:  # azimuth wraps around, as many times as needed for an image narrower than m
             x = x[..., torch.arange(w + pw, device=x.device) % w]
         if ph:
@@ -299,6 +299,11 @@ class Colorizer(nn.Module):
         if self.mix is not None:
             chroma = chroma + self.mix.to(chroma) * input_contrast(x[:, :1, :h, :w])
         return chroma
+
+    def seen(self, luminance: torch.Tensor) -> torch.Tensor:
+        """What the layers see of the (B, C, H, W) input: its ranks with `rank_input`, else
+        the input itself (also the ranks whose contrast `input_chroma` adds)."""
+        return luminance_ranks(luminance) if self.config.get("rank_input") else luminance
 
     def lab(self, luminance: torch.Tensor) -> torch.Tensor:
         """(B, 1, H, W) luminance -> (B, 3, H, W) (L, a, b) / (100, 128, 128); L is the input."""

@@ -32,7 +32,7 @@ import torch
 
 from lidarenh.data.datamodule import simulation_name
 from lidarenh.data.split import parse_holdout
-from lidarenh.nets.colorizer import input_contrast, luminance_ranks
+from lidarenh.nets.colorizer import input_contrast
 from lidarenh.preprocess.colour import AB_UNIT, pseudo_colour
 from lidarenh.preprocess.colour_input import needs_range
 
@@ -61,10 +61,7 @@ def predictions(net: torch.nn.Module, spec, frames: Iterable) -> tuple[np.ndarra
         pc = pseudo_colour(frame, spec)
         with torch.inference_mode():
             pred = net(pc.net_input[None])[0]
-            seen = pc.net_input[None]
-            if getattr(net, "config", {}).get("rank_input"):
-                seen = luminance_ranks(seen)
-            contrast = input_contrast(seen[:, :1])[0, 0]
+            contrast = input_contrast(net.seen(pc.net_input[None])[:, :1])[0, 0]
         preds.append(pred[:, pc.valid].numpy())
         targets.append(pc.chroma[:, pc.valid].numpy())
         contrasts.append(contrast[pc.valid].numpy())
