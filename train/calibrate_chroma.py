@@ -16,6 +16,11 @@ take part of the input's own rank contrast: ``g ((1 - w) p + w peak c)``, w on a
 [0, 1] and g the least-L1 gain of each mix, fitted on the same recordings; the weights become
 the network's ``input_chroma`` (lidarenh.training.calibrate).
 
+With ``--objective worst`` the coefficients are those whose worst recording is best (the least
+L1 over grey on the validation recording where it is largest: a channel that one of them
+contradicts stays grey) instead of those with the least L1 over all their pixels; the record
+keeps each recording's L1 and the worst ratio.
+
 The source must be a training run's checkpoint: its datamodule's hyper-parameters say which
 recordings it trained on, and a ``--on`` recording among them is refused in one sentence.
 Written atomically; exit 2 on bad input.
@@ -36,12 +41,13 @@ from lidarenh.data.atomic import AtomicOutput
 from lidarenh.errors import LidarEnhError, fail
 from lidarenh.io.sources import open_recording
 from lidarenh.preprocess.colour import describe_spec
-from lidarenh.training.calibrate import calibrate, ranks_seen, trained_names
+from lidarenh.training.calibrate import OBJECTIVES, calibrate, ranks_seen, trained_names
 
 
-def calibrated_checkpoint(source: Path, recordings: list[str], mix: bool = False) -> dict:
+def calibrated_checkpoint(source: Path, recordings: list[str], mix: bool = False,
+                          objective: str = "pooled") -> dict:
     """The checkpoint dict of `source` with chroma gains (and with `mix` input weights)
-    fitted on `recordings`."""
+    fitted on `recordings` by `objective` (lidarenh.training.calibrate.OBJECTIVES)."""
     ckpt = read_checkpoint(source)
     net, info, _ = load_checkpoint(source, expected_kind="colorize")
     args = info["net"].get("init_args", {})
@@ -65,7 +71,7 @@ def calibrated_checkpoint(source: Path, recordings: list[str], mix: bool = False
     if mix and not ranks_seen(net, spec):
         raise fail(source, "a colorizer that sees ranks for --mix (range-rank or rank input)",
                    "one that sees luminance")
-    fitted = calibrate(net.eval(), spec, opened, mix=mix,
+    fitted = calibrate(net.eval(), spec, opened, mix=mix, objective=objective,
                        progress=lambda line: print(line, file=sys.stderr, flush=True))
     out = copy.copy(ckpt)
     new_info = copy.deepcopy(info)
@@ -78,6 +84,22 @@ def calibrated_checkpoint(source: Path, recordings: list[str], mix: bool = False
     return out
 
 
+def _print_fit(fit: dict) -> None:
+    """The fitted coefficients and L1 (pooled, and per recording for the worst objective)."""
+    weights = fit.get("input_weight")
+    print(f"{'channel':8} {'gain':>6} {'input':>6} {'L1 before':>9} {'after':>7} {'grey':>7}  "
+          f"(Lab, {fit['pixels']} pixels of {len(fit['recordings'])} recordings)")
+    for c, name in enumerate(("a", "b")[:len(fit["gains"])]):
+        weight = f"{weights[c]:6.3f}" if weights else f"{'-':>6}"
+        print(f"{name:8} {fit['gains'][c]:6.3f} {weight} {fit['l1_before'][c]:9.2f} "
+              f"{fit['l1_after'][c]:7.2f} {fit['l1_grey'][c]:7.2f}")
+    for name, l1 in fit.get("recording_l1", {}).items():
+        print(f"  {name}: L1 " + " ".join(f"{v:.2f}" for v in l1))
+    if "worst_ratio" in fit:
+        print("worst recording's L1 over grey: "
+              + " ".join(f"{v:.3f}" for v in fit["worst_ratio"]))
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("checkpoint", type=Path, help="a colorize run's checkpoint (last.ckpt)")
@@ -86,22 +108,19 @@ def main(argv: list[str] | None = None) -> int:
                         help="recordings the checkpoint never trained on (every scan is used)")
     parser.add_argument("--mix", action="store_true",
                         help="also fit how much of each channel comes from the input's rank")
+    parser.add_argument("--objective", choices=OBJECTIVES, default="pooled",
+                        help="least L1 over all validation pixels (pooled) or over grey on the "
+                             "worst validation recording (worst)")
     args = parser.parse_args(argv)
     try:
-        ckpt = calibrated_checkpoint(args.checkpoint, args.on, mix=args.mix)
+        ckpt = calibrated_checkpoint(args.checkpoint, args.on, mix=args.mix,
+                                     objective=args.objective)
         with AtomicOutput(args.out, overwrite=True, what="calibrated checkpoint") as path:
             torch.save(ckpt, path)
     except LidarEnhError as exc:
         print(f"calibrate_chroma: error: {exc}", file=sys.stderr)
         return 2
-    fit = ckpt["lidarenh"]["calibration"]
-    weights = fit.get("input_weight")
-    print(f"{'channel':8} {'gain':>6} {'input':>6} {'L1 before':>9} {'after':>7} {'grey':>7}  "
-          f"(Lab, {fit['pixels']} pixels of {len(fit['recordings'])} recordings)")
-    for c, name in enumerate(("a", "b")[:len(fit["gains"])]):
-        weight = f"{weights[c]:6.3f}" if weights else f"{'-':>6}"
-        print(f"{name:8} {fit['gains'][c]:6.3f} {weight} {fit['l1_before'][c]:9.2f} "
-              f"{fit['l1_after'][c]:7.2f} {fit['l1_grey'][c]:7.2f}")
+    _print_fit(ckpt["lidarenh"]["calibration"])
     print(f"wrote {args.out}")
     return 0
 

@@ -18,6 +18,13 @@ mix (:func:`fit_mixes`). Under the lab2 target b IS the reflectivity rank, so wh
 input's rank predicts it better than the network on the validation recordings, b comes from
 the input; the network's part keeps its gain.
 
+Either fit pools every validation pixel (``objective="pooled"``, the least mean L1), or takes
+the worst recording (``objective="worst"``, :func:`fit_worst_case`): each channel's pair of
+coefficients (network, input rank) on a grid of `MIX_STEPS` is the one whose largest L1 over
+grey, recording by recording, is least. A channel kept only where it helps on every validation
+recording (each a sensor and scene of its own) is one that can be trusted on an unseen one; a
+channel that one validation scene contradicts stays grey.
+
 Validation recordings must be ones the checkpoint never trained on: :func:`trained_names`
 lists the recordings a run's checkpoint trained on, from its datamodule's hyper-parameters.
 """
@@ -51,6 +58,7 @@ def least_l1_gain(pred: np.ndarray, target: np.ndarray) -> float:
 
 
 MIX_STEPS = 20  # w = 0, 1/20, ..., 1
+OBJECTIVES = ("pooled", "worst")  # the L1 of all validation pixels, of the worst recording
 
 
 def predictions(net: torch.nn.Module, spec, frames: Iterable) -> tuple[np.ndarray, ...]:
@@ -112,6 +120,42 @@ def fit_gains(pred: np.ndarray, target: np.ndarray, rule: np.ndarray | None = No
     return fitted
 
 
+def fit_worst_case(preds: list[np.ndarray], targets: list[np.ndarray],
+                   rules: list[np.ndarray] | None = None) -> tuple[list, list, list]:
+    """Per channel, the (network, rule) coefficients ``(alpha, beta)``, ``alpha + beta <= 1``,
+    on the grid of step ``1 / MIX_STEPS`` (``beta = 0`` without `rules`) whose largest ratio
+    ``mean |t - alpha p - beta rule| / mean |t|`` over the recordings is least (ties: the
+    first in the order alpha + beta, so grey wins a tie), and that ratio.
+
+    Args:
+        preds, targets: per recording (C, N_k) chroma; rules: per recording (N_k,) chroma of
+            the input's rank, or None (gains alone).
+
+    Returns:
+        (C,) network coefficients (the gains), (C,) rule coefficients (the input weights) and
+        (C,) worst ratios.
+    """
+    steps = np.arange(MIX_STEPS + 1) / MIX_STEPS
+    pairs = [(a, b) for total in range(MIX_STEPS + 1) for a, b in
+             ((steps[total - k], steps[k]) for k in range(total + 1))
+             if rules is not None or b == 0.0]
+    gains, weights, worst = [], [], []
+    for c in range(preds[0].shape[0]):
+        grey = [max(float(np.abs(t[c]).mean()), 1e-12) for t in targets]
+        best = None
+        for a, b in pairs:
+            ratio = max(
+                float(np.abs(t[c] - a * p[c] - (b * r if b else 0.0)).mean()) / g
+                for p, t, r, g in zip(preds, targets, rules or [None] * len(preds), grey,
+                                      strict=True))
+            if best is None or ratio < best[0] - 1e-12:
+                best = (ratio, float(a), float(b))
+        worst.append(best[0])
+        gains.append(best[1])
+        weights.append(best[2])
+    return gains, weights, worst
+
+
 def trained_names(datamodule: dict) -> set[str]:
     """Names of the recordings a run trained on (whole or in part), from its datamodule's
     hyper-parameters: its sources, its simulations, less the recordings held out whole."""
@@ -125,6 +169,24 @@ def trained_names(datamodule: dict) -> set[str]:
     return names - whole
 
 
+
+def _l1(gains: list, weights: list, pred, target, rule) -> list[float]:
+    """Per channel, the mean L1 (Lab units) of ``gain * pred + weight * rule`` (no rule:
+    None) against `target`, (C, N) chroma."""
+    return [float(np.abs(target[c] - gains[c] * pred[c] - (0.0 if rule is None else
+                                                         weights[c] * rule)).mean() * AB_UNIT)
+            for c in range(len(gains))]
+
+
+def _refitted(fitted: dict, gains: list, weights: list, pred, target, rule) -> dict:
+    """`fitted` (of :func:`fit_gains`) with other gains and input weights, its L1 after
+    recomputed over the pooled pixels."""
+    out = dict(fitted, gains=gains, l1_after=_l1(gains, weights, pred, target, rule))
+    if rule is not None:
+        out["input_weight"] = weights
+    return out
+
+
 def ranks_seen(net, spec) -> bool:
     """Whether `net` under `spec` sees ranks (range-rank or rank input): its input's rank
     contrast can then take part in its chroma."""
@@ -132,9 +194,14 @@ def ranks_seen(net, spec) -> bool:
 
 
 def calibrate(net, spec, recordings: list[tuple[str, Callable[[], Iterable]]],
-              progress: Callable[[str], None] = print, mix: bool = False) -> dict:
+              progress: Callable[[str], None] = print, mix: bool = False,
+              objective: str = "pooled") -> dict:
     """Fit the chroma gains of `net` on `recordings` [(name, frames factory)]; with `mix`
-    (a network that :func:`ranks_seen`), also the weights of its input's rank contrast."""
+    (a network that :func:`ranks_seen`), also the weights of its input's rank contrast.
+    `objective`: "pooled" (least L1 over all their pixels) or "worst" (least L1 over grey on
+    the worst recording, :func:`fit_worst_case`)."""
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective {objective!r}: expected one of {', '.join(OBJECTIVES)}")
     preds, targets, contrasts = [], [], []
     for name, frames in recordings:
         pred, target, contrast = predictions(net, spec, frames())
@@ -147,7 +214,18 @@ def calibrate(net, spec, recordings: list[tuple[str, Callable[[], Iterable]]],
         if not ranks_seen(net, spec):
             raise ValueError("an input mix needs a network that sees ranks")
         rule = np.concatenate(contrasts) * peak
-    fitted = fit_gains(np.concatenate(preds, axis=1), np.concatenate(targets, axis=1), rule)
+    pred, target = np.concatenate(preds, axis=1), np.concatenate(targets, axis=1)
+    fitted = fit_gains(pred, target, rule)
+    if objective == "worst":
+        rules = [c * peak for c in contrasts] if mix else None
+        gains, weights, worst = fit_worst_case(preds, targets, rules)
+        fitted = _refitted(fitted, gains, weights, pred, target, rule)
+        fitted["worst_ratio"] = worst
+        fitted["recording_l1"] = {
+            name: _l1(gains, weights, p, t, r)
+            for (name, _), p, t, r in zip(recordings, preds, targets, rules or [None] * len(preds),
+                                          strict=True)}
+    fitted["objective"] = objective
     if mix:  # Colorizer(input_chroma=...) multiplies the contrast itself
         fitted["input_chroma"] = [w * peak for w in fitted["input_weight"]]
     fitted["recordings"] = [name for name, _ in recordings]

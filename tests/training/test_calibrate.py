@@ -16,7 +16,9 @@ from lidarenh.training.calibrate import (
     MIX_STEPS,
     fit_gains,
     fit_mixes,
+    fit_worst_case,
     least_l1_gain,
+    predictions,
     trained_names,
 )
 from tests.conftest import load_script, shared_path
@@ -24,6 +26,7 @@ from tests.export.models import colorize_checkpoint
 
 LAB = "bags/os0-128-lab-2scans"
 CITY = "bags/os1-128-city-3scans.bag"
+OS0_32 = "ouster/OS-0-32-U1_v2.2.0_1024x10.pcap"
 
 
 def _grid_best(pred, target):
@@ -204,3 +207,65 @@ def test_mixed_calibration_on_a_real_recording(run_checkpoint, tmp_path, capsys)
     assert script.main([str(lum), str(tmp_path / "no.ckpt"), "--mix", "--on", city]) == 2
     message = capsys.readouterr().err.strip()
     assert "\n" not in message and "sees ranks" in message
+
+
+def _ratio(pred, target, rule, a, b):
+    return np.abs(target - a * pred - b * rule).mean() / np.abs(target).mean()
+
+
+def test_worst_case_fit_keeps_grey_where_one_recording_contradicts_the_rule():
+    """Channel a follows the rule on a large recording and runs against it on a small one:
+    the pooled fit takes the rule, the worst-case fit stays grey. Channel b follows the rule
+    on both: both fits take it. The worst-case pair is the grid's minimax, ties to grey."""
+    rng = np.random.default_rng(3)
+    sizes, signs = (6000, 1500), (1.0, -1.0)
+    rules = [rng.uniform(-0.45, 0.45, n) for n in sizes]
+    preds = [rng.normal(0, 0.2, (2, n)) for n in sizes]  # a network that knows nothing
+    targets = [np.stack([s * r + rng.laplace(0, 0.1, r.size), r + rng.laplace(0, 0.05, r.size)])
+               for s, r in zip(signs, rules, strict=True)]
+    _, pooled = fit_mixes(np.concatenate(preds, axis=1), np.concatenate(targets, axis=1),
+                          np.concatenate(rules))
+    gains, weights, worst = fit_worst_case(preds, targets, rules)
+    assert pooled[0] > 0.2 and gains[0] == 0.0 and weights[0] == 0.0 and worst[0] == 1.0
+    assert pooled[1] > 0.8 and weights[1] > 0.8
+    steps = np.arange(MIX_STEPS + 1) / MIX_STEPS
+    for c in range(2):
+        for a in steps:
+            for b in steps[steps <= 1 - a + 1e-9]:
+                other = max(_ratio(p[c], t[c], r, a, b)
+                            for p, t, r in zip(preds, targets, rules, strict=True))
+                assert worst[c] <= other + 1e-9
+    alone, no_rule, _ = fit_worst_case(preds, targets)  # gains alone: no rule term
+    assert no_rule == [0.0, 0.0] and all(0.0 <= g <= 1.0 for g in alone)
+
+
+def test_worst_case_calibration_on_two_real_recordings(run_checkpoint, tmp_path, capsys):
+    """--objective worst on the city bag and the OS0-32 pcap: the record keeps each
+    recording's L1 and the worst ratio over grey, which is no larger than the pooled fit's
+    worst recording (both recomputed here from the network's own predictions)."""
+    script = load_script("train/calibrate_chroma.py")
+    on = {"os1-128-city-3scans.bag": shared_path(CITY),
+          "OS-0-32-U1_v2.2.0_1024x10.pcap": shared_path(OS0_32)}
+    fits = {}
+    for objective in ("pooled", "worst"):
+        out = tmp_path / f"{objective}.ckpt"
+        assert script.main([str(run_checkpoint), str(out), "--mix", "--objective", objective,
+                            "--on", *map(str, on.values())]) == 0
+        fits[objective] = load_checkpoint(out)[1]["calibration"]
+    assert "worst recording's L1 over grey" in capsys.readouterr().out
+    assert fits["worst"]["objective"] == "worst" and fits["pooled"]["objective"] == "pooled"
+    assert set(fits["worst"]["recording_l1"]) == set(on)
+    net = load_checkpoint(run_checkpoint)[0].eval()
+    spec, peak = resolve_spec("lab3-range"), 60.0 / AB_UNIT
+    seen = {name: predictions(net, spec, iter(open_recording(path))) for name, path in on.items()}
+    for c in range(2):
+        worst = {}
+        for objective, fit in fits.items():
+            a, b = fit["gains"][c], fit["input_weight"][c]
+            worst[objective] = max(_ratio(p[c], t[c], peak * r, a, b) for p, t, r in seen.values())
+        assert fits["worst"]["worst_ratio"][c] == pytest.approx(worst["worst"], rel=1e-4)
+        assert worst["worst"] <= worst["pooled"] + 1e-6
+        for name, (p, t, r) in seen.items():
+            l1 = np.abs(t[c] - fits["worst"]["gains"][c] * p[c]
+                        - fits["worst"]["input_weight"][c] * peak * r).mean() * AB_UNIT
+            assert fits["worst"]["recording_l1"][name][c] == pytest.approx(l1, rel=1e-4)
