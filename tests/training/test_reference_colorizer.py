@@ -1,7 +1,7 @@
 """The committed reference colorizer: weights-only, spec version 4 (range-rank input, each
-scan's near field measured) documented in it, its calibration (gains and input mix) fitted on
-recordings it never trained on, the scans it never saw listed, and it beats the mean colour on
-one of them (the real city bag)."""
+scan's near field measured) documented in it, its calibration (gains and input mix) fitted by
+the worst of the recordings it never trained on, the scans it never saw listed, and it beats
+the mean colour on one of them (the real city bag)."""
 
 from __future__ import annotations
 
@@ -27,6 +27,9 @@ def test_reference_is_weights_only_and_documents_its_spec():
     assert args["chroma_gain"] == fit["gains"] and args["input_chroma"] == fit["input_chroma"]
     assert all(a <= b for a, b in zip(fit["l1_after"], fit["l1_before"], strict=True))
     assert not set(fit["recordings"]) & {"os1-128-city-3scans.bag", "os0-128-lab-2scans"}
+    # by the worst validation recording: no channel worse than grey on any of them
+    assert fit["objective"] == "worst" and set(fit["recording_l1"]) == set(fit["recordings"])
+    assert all(r <= 1.0 + 1e-6 for r in fit["worst_ratio"])
 
 
 def test_reference_beats_the_mean_colour_on_a_recording_it_never_saw(capsys):
