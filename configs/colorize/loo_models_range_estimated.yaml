@@ -17,6 +17,8 @@
 #   done
 # Trains nothing:
 #   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_range_estimated.yaml --panels docs/colour_loo_estimated
+# The reference colorizer is now the city fold calibrated by the worst validation scene instead
+# (--objective worst): configs/colorize/loo_models_range_worst.yaml.
 # The simulated scenes are those of leave_one_out.yaml's store (see loo_models_range_calibrated.yaml
 # for simulating each alone).
 recordings:
