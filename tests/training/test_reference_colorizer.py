@@ -40,3 +40,17 @@ def test_reference_beats_the_mean_colour_on_a_recording_it_never_saw(capsys):
                if line.startswith("os1-128-city-3scans.bag:2"))
     l1, grey, mean = (float(v) for v in row.split()[2:5])
     assert l1 < 0.95 * mean and mean > 25  # rank chroma: the mean colour is grey, ~30 Lab off
+
+
+def test_reference_holds_on_a_simulated_scene_it_never_saw(tmp_path, capsys):
+    """A forest of another seed and sensor than any scene its calibration saw (it trained on
+    no simulation): at most 0.7 x the mean colour, issue 14's target for an unseen scene."""
+    from lidarenh.sim.sequence import simulate_sequence
+
+    forest = simulate_sequence("forest", 1, sensor="os1-64", seed=5, out=tmp_path / "forest")
+    script = load_script("eval/colorize_holdout.py")
+    assert script.main([str(REFERENCE), str(forest)]) == 0
+    summary = next(line for line in capsys.readouterr().out.splitlines()
+                   if line.startswith("all:"))
+    ratio = float(summary.split("mean-baseline = ")[1].split(",")[0])
+    assert ratio <= 0.7
