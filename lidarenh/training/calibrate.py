@@ -104,20 +104,36 @@ def fit_gains(pred: np.ndarray, target: np.ndarray, rule: np.ndarray | None = No
         weights = [0.0] * len(gains)
     else:
         gains, weights = fit_mixes(pred, target, rule)
+    return fit_record(pred, target, rule, gains, weights)
 
-    def l1(gain, weight, c):
-        out = gain * pred[c] + (0.0 if rule is None else weight * rule)
-        return float(np.abs(target[c] - out).mean() * AB_UNIT)
 
+def fit_record(pred: np.ndarray, target: np.ndarray, rule: np.ndarray | None, gains: list,
+               weights: list) -> dict:
+    """The calibration record of per-channel `gains` (on the network's (C, N) chroma `pred`)
+    and `weights` (on the input's (N,) `rule` chroma; None: gains alone): the mean L1 (Lab
+    units) against `target` before, after and of grey, and the pixel count."""
+    ones, zeros = [1.0] * len(gains), [0.0] * len(gains)
     fitted = {"gains": gains,
-              "l1_before": [l1(1.0, 0.0, c) for c in range(len(gains))],
-              "l1_after": [l1(g, w, c)
-                           for c, (g, w) in enumerate(zip(gains, weights, strict=True))],
-              "l1_grey": [l1(0.0, 0.0, c) for c in range(len(gains))],
+              "l1_before": _l1(ones, zeros, pred, target, rule),
+              "l1_after": _l1(gains, weights, pred, target, rule),
+              "l1_grey": _l1(zeros, zeros, pred, target, rule),
               "pixels": int(pred.shape[1])}
     if rule is not None:
         fitted["input_weight"] = weights  # of the rule's chroma
     return fitted
+
+
+def _l1(gains: list, weights: list, pred, target, rule) -> list[float]:
+    """Per channel, the mean L1 (Lab units) of ``gain * pred + weight * rule`` (`rule` None:
+    no rule term) against `target`, (C, N) chroma."""
+    return [_channel_l1(gain, weight, pred[c], target[c], rule)
+            for c, (gain, weight) in enumerate(zip(gains, weights, strict=True))]
+
+
+def _channel_l1(gain: float, weight: float, pred, target, rule) -> float:
+    """The mean L1 (Lab units) of ``gain * pred + weight * rule`` against `target`, (N,)."""
+    colour = gain * pred + (0.0 if rule is None else weight * rule)
+    return float(np.abs(target - colour).mean() * AB_UNIT)
 
 
 def fit_worst_case(preds: list[np.ndarray], targets: list[np.ndarray],
@@ -140,14 +156,14 @@ def fit_worst_case(preds: list[np.ndarray], targets: list[np.ndarray],
              ((steps[total - k], steps[k]) for k in range(total + 1))
              if rules is not None or b == 0.0]
     gains, weights, worst = [], [], []
+    rules = rules or [None] * len(preds)
     for c in range(preds[0].shape[0]):
-        grey = [max(float(np.abs(t[c]).mean()), 1e-12) for t in targets]
+        grey = [max(_channel_l1(0.0, 0.0, p[c], t[c], r), 1e-12)
+                for p, t, r in zip(preds, targets, rules, strict=True)]
         best = None
         for a, b in pairs:
-            ratio = max(
-                float(np.abs(t[c] - a * p[c] - (b * r if b else 0.0)).mean()) / g
-                for p, t, r, g in zip(preds, targets, rules or [None] * len(preds), grey,
-                                      strict=True))
+            ratio = max(_channel_l1(a, b, p[c], t[c], r) / g
+                        for p, t, r, g in zip(preds, targets, rules, grey, strict=True))
             if best is None or ratio < best[0] - 1e-12:
                 best = (ratio, float(a), float(b))
         worst.append(best[0])
@@ -168,23 +184,6 @@ def trained_names(datamodule: dict) -> set[str]:
     whole = {name for name, scans in held.items() if scans is None}
     return names - whole
 
-
-
-def _l1(gains: list, weights: list, pred, target, rule) -> list[float]:
-    """Per channel, the mean L1 (Lab units) of ``gain * pred + weight * rule`` (no rule:
-    None) against `target`, (C, N) chroma."""
-    return [float(np.abs(target[c] - gains[c] * pred[c] - (0.0 if rule is None else
-                                                         weights[c] * rule)).mean() * AB_UNIT)
-            for c in range(len(gains))]
-
-
-def _refitted(fitted: dict, gains: list, weights: list, pred, target, rule) -> dict:
-    """`fitted` (of :func:`fit_gains`) with other gains and input weights, its L1 after
-    recomputed over the pooled pixels."""
-    out = dict(fitted, gains=gains, l1_after=_l1(gains, weights, pred, target, rule))
-    if rule is not None:
-        out["input_weight"] = weights
-    return out
 
 
 def ranks_seen(net, spec) -> bool:
@@ -215,11 +214,12 @@ def calibrate(net, spec, recordings: list[tuple[str, Callable[[], Iterable]]],
             raise ValueError("an input mix needs a network that sees ranks")
         rule = np.concatenate(contrasts) * peak
     pred, target = np.concatenate(preds, axis=1), np.concatenate(targets, axis=1)
-    fitted = fit_gains(pred, target, rule)
-    if objective == "worst":
+    if objective == "pooled":
+        fitted = fit_gains(pred, target, rule)
+    else:
         rules = [c * peak for c in contrasts] if mix else None
         gains, weights, worst = fit_worst_case(preds, targets, rules)
-        fitted = _refitted(fitted, gains, weights, pred, target, rule)
+        fitted = fit_record(pred, target, rule, gains, weights)
         fitted["worst_ratio"] = worst
         fitted["recording_l1"] = {
             name: _l1(gains, weights, p, t, r)
