@@ -107,11 +107,12 @@ def estimate_near_field_m(signal: np.ndarray, rng: np.ndarray, valid: np.ndarray
     step, l1, l2 = (np.concatenate(x) for x in (steps, first, second))
     if step.size < MIN_NEAR_FIELD_PAIRS:
         return float(fallback_m)
-    # log max(r, r0) = max(log r, log r0): no logarithm per candidate
-    misses = [np.abs(step + 2 * (np.maximum(l1, np.float32(np.log(r0)))
-                                 - np.maximum(l2, np.float32(np.log(r0))))).mean(dtype=np.float64)
-              if r0 > 0 else np.abs(step + 2 * (l1 - l2)).mean(dtype=np.float64)
-              for r0 in NEAR_FIELD_GRID_M]
+    # log max(r, r0) = max(log r, log r0): no logarithm per candidate (r0 = 0: log r0 = -inf)
+    misses = []
+    for r0 in NEAR_FIELD_GRID_M:
+        floor = np.float32(np.log(r0)) if r0 > 0 else np.float32(-np.inf)
+        law = 2 * (np.maximum(l1, floor) - np.maximum(l2, floor))
+        misses.append(np.abs(step + law).mean(dtype=np.float64))
     return float(NEAR_FIELD_GRID_M[int(np.argmin(misses))])
 
 
