@@ -202,20 +202,13 @@ class Colorizer(nn.Module):
         input_chroma: tuple[float, ...] | list[float] | None = None,
     ):
         super().__init__()
-        gain = None if chroma_gain is None else tuple(float(g) for g in chroma_gain)
-        mix = None if input_chroma is None else tuple(float(b) for b in input_chroma)
+        gain = _unit_factors("chroma_gain", chroma_gain, out_channels)
+        mix = _unit_factors("input_chroma", input_chroma, out_channels)
         cfg = ColorizerConfig(tuple(widths), tuple(blocks), stem, in_channels, out_channels,
                               attention_scale, spectral, bool(rank_input), gain, mix)
         if cfg.rank_input and cfg.in_channels != 1:
             raise ValueError(f"Colorizer: rank_input takes one luminance channel, found "
                              f"in_channels={cfg.in_channels}")
-        if gain is not None and (len(gain) != out_channels
-                                 or not all(0.0 <= g <= 1.0 for g in gain)):
-            raise ValueError(f"Colorizer: expected chroma_gain of {out_channels} factors in "
-                             f"[0, 1], found {list(gain)}")
-        if mix is not None and (len(mix) != out_channels or not all(0.0 <= b <= 1.0 for b in mix)):
-            raise ValueError(f"Colorizer: expected input_chroma of {out_channels} factors in "
-                             f"[0, 1], found {list(mix)}")
         if len(cfg.widths) != len(cfg.blocks) or len(cfg.widths) < 3:
             raise ValueError(
                 f"Colorizer: expected widths and blocks of equal length >= 3, found "
@@ -308,6 +301,17 @@ class Colorizer(nn.Module):
     def lab(self, luminance: torch.Tensor) -> torch.Tensor:
         """(B, 1, H, W) luminance -> (B, 3, H, W) (L, a, b) / (100, 128, 128); L is the input."""
         return torch.cat([luminance, self(luminance)], dim=1)
+
+
+def _unit_factors(name: str, values, channels: int) -> tuple[float, ...] | None:
+    """`values` as a tuple of `channels` floats in [0, 1] (None stays None); raises otherwise."""
+    if values is None:
+        return None
+    factors = tuple(float(v) for v in values)
+    if len(factors) != channels or not all(0.0 <= f <= 1.0 for f in factors):
+        raise ValueError(f"Colorizer: expected {name} of {channels} factors in [0, 1], found "
+                         f"{list(factors)}")
+    return factors
 
 
 def input_contrast(ranks: torch.Tensor) -> torch.Tensor:
