@@ -7,7 +7,9 @@
    binary body with numpy into (N, 3) xyz and (N,) intensity; the reader also finds every
    point's ring (levelled elevation rings), projects it and builds the images. The folder is
    opened (rings fitted) once, outside the timing, as a training loop would. The projection
-   must not cost more than 3x the plain read.
+   must not cost more than 3x the plain read. A floor is printed beside it: the plain read
+   and then only the frame's images written from pixels found beforehand (no ring, azimuth
+   or tilt), what any reader of the frame contract pays at least.
 
 The ratios say what the frames cost on top (time ratio: frames / plain).
 
@@ -70,6 +72,7 @@ def bench_cloud_folder(folder: Path, repeat: int) -> None:
     files = rec.files
     g = rec.geometry
     print(f"clouds: {folder.name}  scans: {len(rec)}  image: {g.H}x{g.W}  rows: {g.rows_from}")
+    pixels = [scan_pixels(f, g) for f in files]  # the floor's pixels, found outside its timing
     # wall time, and CPU time (on a shared machine a long loop is preempted more often)
     for clock, name in ((time.perf_counter, "wall"), (time.process_time, "cpu")):
         plain = best_rate(lambda: sum(1 for f in files if plain_pcd(f)[0].size), repeat, clock)
@@ -78,6 +81,37 @@ def bench_cloud_folder(folder: Path, repeat: int) -> None:
         print(f"lidarenh LidarFrames (folder open), {name:4s}    : {frames:8.1f} frames/s  "
               f"time ratio {plain / frames:.2f} (limit 3); the projection alone (frame minus "
               f"plain read) {plain / frames - 1:.2f}x the read")
+        floor = best_rate(lambda: sum(1 for f, px in zip(files, pixels, strict=True)
+                                      if image_writes(f, px, g)[0].size), repeat, clock)
+        print(f"  floor: the read + the frame's images written from known pixels, {name:4s}: "
+              f"{floor:8.1f} scans/s  time ratio {plain / floor:.2f}")
+
+
+def scan_pixels(path: Path, geometry) -> np.ndarray:
+    """(R,) int32 padded pixel of each return of a PCD scan, as the reader finds them."""
+    from lidarenh.sensor import pixel_kernels
+    from lidarenh.sensor.tilt import pixels_of_returns
+
+    x, y, _, slope, ranges, _, _ = pixel_kernels.split_returns(
+        *(np.ascontiguousarray(c) for c in plain_pcd(path)[0].T), np.empty(0))
+    w = geometry.W
+    phase = np.deg2rad(geometry.beam_azimuth_deg).astype(np.float32)
+    return pixels_of_returns(geometry.beam_altitude_deg, phase, w, w + pixel_kernels.ROW_PAD,
+                             x, y, slope, ranges)
+
+
+def image_writes(path: Path, pixels: np.ndarray, geometry):
+    """The plain read, then only what no projection can skip: the frame's images (point index,
+    range, xyz, signal) written from pixels known beforehand. A floor for any reader of the
+    frame contract (DESIGN.md: int64 point_index, float32 xyz, range and signal images)."""
+    from lidarenh.sensor import pixel_kernels
+
+    xyz, intensity = plain_pcd(path)
+    x, y, z = (np.append(xyz[:, k], np.float32(0)) for k in range(3))
+    ranges = np.sqrt(x * x + y * y + z * z)
+    return pixel_kernels.nearest_fill(pixels, np.empty(0, np.int64), ranges, x, y, z,
+                                      np.append(intensity, np.float32(0)), geometry.W,
+                                      geometry.H)
 
 
 def best_rate(fn, repeat: int, clock=time.perf_counter) -> float:
