@@ -41,9 +41,12 @@ from lidarenh.training.metrics import masked_mae, masked_psnr, masked_ssim
 METHODS = ("sr", "bicubic", "nearest")
 
 
-def score_scan(net, info: dict, frame) -> dict[str, tuple]:
-    """method -> (PSNR dB, SSIM, MAE sensor units, valid pixels, Chamfer m, flying share,
-    SR points) on one scan; the last three NaN, NaN, 0 for channels other than range."""
+def upsampled(net, info: dict, frame) -> dict:
+    """One scan degraded and upsampled as the checkpoint was trained: ``preds`` (method ->
+    (1, 1, H, W) normalised), ``hr`` (1, 1, H, W) normalised and ``hr_mask`` bool, ``lr``
+    normalised and ``lr_mask`` (1, 1, h, w), ``keep`` (H, W) bool (the output pixels whose LR
+    pixel has a return: what a user gets), the cropped sensor-unit ``image`` and ``valid``
+    (H, W), ``factors`` and ``norm``."""
     channel, scale = info["channel"], int(info["scale"])
     factors = tuple(info.get("factors", (scale, scale)))
     norm = ChannelNorm.from_dict(info["normalization"])
@@ -56,8 +59,18 @@ def score_scan(net, info: dict, frame) -> dict[str, tuple]:
     with torch.inference_mode():
         preds = {"sr": upsample_wrapped(net, lr, factors)}
     preds |= {m: upsample_image(lr, factors, m) for m in METHODS[1:]}
+    keep = upsample_image(lr_mask.float(), factors, "nearest")[0, 0] > 0.5
+    return dict(preds=preds, hr=hr, hr_mask=hr_mask, lr=lr, lr_mask=lr_mask, keep=keep,
+                image=image, valid=valid, factors=factors, norm=norm)
+
+
+def score_scan(net, info: dict, frame) -> dict[str, tuple]:
+    """method -> (PSNR dB, SSIM, MAE sensor units, valid pixels, Chamfer m, flying share,
+    SR points) on one scan; the last three NaN, NaN, 0 for channels other than range."""
+    up = upsampled(net, info, frame)
+    preds, hr, hr_mask, keep = up["preds"], up["hr"], up["hr_mask"], up["keep"]
+    image, valid, norm, channel = up["image"], up["valid"], up["norm"], info["channel"]
     count = int(valid.sum())
-    keep = upsample_image(lr_mask.float(), factors, "nearest")[0, 0] > 0.5  # what a user gets
     scores = {}
     for m, p in preds.items():
         cloud = {"chamfer_m": float("nan"), "flying": float("nan"), "points": 0}
