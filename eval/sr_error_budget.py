@@ -59,9 +59,10 @@ def window_stack(lr: torch.Tensor, lr_mask: torch.Tensor) -> tuple[torch.Tensor,
             torch.stack([valid[dy:dy + h, dx:dx + w] for dy, dx in shifts]))
 
 
-def oracle(up: dict) -> torch.Tensor:
-    """(1, 1, H, W): each HR pixel's 3 x 3 LR window depth nearest the truth (0: none)."""
-    values, valid = window_stack(up["lr"], up["lr_mask"])
+def oracle(up: dict, window: tuple[torch.Tensor, torch.Tensor]) -> torch.Tensor:
+    """(1, 1, H, W): each HR pixel's 3 x 3 LR window depth nearest the truth (0: none), of
+    the :func:`window_stack` `window`."""
+    values, valid = window
     factors = up["factors"]
     values = upsample_image(values[None], factors, "nearest")[0]
     valid = upsample_image(valid[None].float(), factors, "nearest")[0] > 0.5
@@ -70,10 +71,10 @@ def oracle(up: dict) -> torch.Tensor:
     return torch.where(valid.any(0, keepdim=True), best, torch.zeros_like(best))[None]
 
 
-def pixel_classes(up: dict) -> dict[str, torch.Tensor]:
-    """class -> (H, W) bool of the valid HR pixels in it."""
-    _, window_valid = window_stack(up["lr"], up["lr_mask"])
-    near = upsample_image(window_valid.any(0)[None, None].float(), up["factors"],
+def pixel_classes(up: dict, window: tuple[torch.Tensor, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """class -> (H, W) bool of the valid HR pixels in it, by the :func:`window_stack`
+    `window`."""
+    near = upsample_image(window[1].any(0)[None, None].float(), up["factors"],
                           "nearest")[0, 0] > 0.5
     valid, keep = up["valid"], up["keep"]
     return {"emitted": valid & keep, "empty+": valid & ~keep & near,
@@ -83,10 +84,11 @@ def pixel_classes(up: dict) -> dict[str, torch.Tensor]:
 def budget(up: dict) -> dict[str, dict]:
     """method -> {mse, per class (share, mse), worst (share of the emitted error carried by
     the worst WORST of the emitted pixels)}."""
-    classes = pixel_classes(up)
+    window = window_stack(up["lr"], up["lr_mask"])
+    classes = pixel_classes(up, window)
     truth, valid = up["hr"][0, 0], up["valid"]
     ceiling = torch.where(classes["alone"], torch.zeros_like(truth), truth)[None, None]
-    preds = dict(up["preds"], oracle=oracle(up), ceiling=ceiling)
+    preds = dict(up["preds"], oracle=oracle(up, window), ceiling=ceiling)
     out = {}
     for method in METHODS:
         err = (preds[method][0, 0] - truth) ** 2

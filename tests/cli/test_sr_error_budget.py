@@ -25,7 +25,7 @@ def city_budget():
 
 def test_classes_split_the_valid_pixels(city_budget):
     budget, up, rows, _ = city_budget
-    classes = budget.pixel_classes(up)
+    classes = budget.pixel_classes(up, budget.window_stack(up["lr"], up["lr_mask"]))
     total = sum(mask.to(torch.int64) for mask in classes.values())
     assert torch.equal(total.bool(), up["valid"]) and int(total.max()) == 1
     assert sum(rows["pixels"].values()) == int(up["valid"].sum())
