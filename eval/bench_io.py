@@ -81,23 +81,24 @@ def bench_cloud_folder(folder: Path, repeat: int) -> None:
         print(f"lidarenh LidarFrames (folder open), {name:4s}    : {frames:8.1f} frames/s  "
               f"time ratio {plain / frames:.2f} (limit 3); the projection alone (frame minus "
               f"plain read) {plain / frames - 1:.2f}x the read")
+        if any(px is None for px in pixels):
+            print("  floor: not measured (some points are not returns)")
+            continue
         floor = best_rate(lambda: sum(1 for f, px in zip(files, pixels, strict=True)
                                       if image_writes(f, px, g)[0].size), repeat, clock)
         print(f"  floor: the read + the frame's images written from known pixels, {name:4s}: "
               f"{floor:8.1f} scans/s  time ratio {plain / floor:.2f}")
 
 
-def scan_pixels(path: Path, geometry) -> np.ndarray:
-    """(R,) int32 padded pixel of each return of a PCD scan, as the reader finds them."""
+def scan_pixels(path: Path, geometry) -> np.ndarray | None:
+    """(N,) int32 padded pixel of each point of a PCD scan, as the reader finds them; None
+    when some point is not a return (the floor's pixels would not line up with its points)."""
     from lidarenh.sensor import pixel_kernels
-    from lidarenh.sensor.tilt import pixels_of_returns
+    from lidarenh.sensor.projection import return_pixels
 
-    x, y, _, slope, ranges, _, _ = pixel_kernels.split_returns(
+    returns = pixel_kernels.split_returns(
         *(np.ascontiguousarray(c) for c in plain_pcd(path)[0].T), np.empty(0))
-    w = geometry.W
-    phase = np.deg2rad(geometry.beam_azimuth_deg).astype(np.float32)
-    return pixels_of_returns(geometry.beam_altitude_deg, phase, w, w + pixel_kernels.ROW_PAD,
-                             x, y, slope, ranges)
+    return None if returns[6].size else return_pixels(geometry, returns)
 
 
 def image_writes(path: Path, pixels: np.ndarray, geometry):

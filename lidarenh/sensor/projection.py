@@ -342,9 +342,7 @@ def project_returns(geometry: SensorGeometry, returns: tuple, where: str = "clou
     if x.size < 2:
         raise LidarEnhError(f"{where}: cloud of points has no valid point")
     h, w = geometry.H, geometry.W
-    phase = np.deg2rad(geometry.beam_azimuth_deg).astype(np.float32)  # as plain_columns
-    pixel = pixels_of_returns(geometry.beam_altitude_deg, phase, w, w + pixel_kernels.ROW_PAD,
-                              x, y, slope, rng)
+    pixel = return_pixels(geometry, returns)
     point_index, range_image, xyz_image, signal_image = pixel_kernels.nearest_fill(
         pixel, index, rng, x, y, z, values, w, h)
     return Projection(
@@ -354,6 +352,17 @@ def project_returns(geometry: SensorGeometry, returns: tuple, where: str = "clou
         geometry=geometry,
         signal=signal_image.reshape(h, w) if values.size else None,
     )
+
+
+def return_pixels(geometry: SensorGeometry, returns: tuple) -> np.ndarray:
+    """(R,) int32 padded pixel ``row * (W + ROW_PAD) + column`` of each of the R returns
+    (:func:`lidarenh.sensor.pixel_kernels.split_returns`) under a :func:`plain_elevation`
+    geometry: what :func:`project_returns` fills its images by."""
+    x, y, _, slope, rng, _, _ = returns
+    w = geometry.W
+    phase = np.deg2rad(geometry.beam_azimuth_deg).astype(np.float32)  # as plain_columns
+    return pixels_of_returns(geometry.beam_altitude_deg, phase, w, w + pixel_kernels.ROW_PAD,
+                             x, y, slope, rng)
 
 
 def point_columns(geometry: SensorGeometry, xyz: np.ndarray,
