@@ -40,7 +40,7 @@ from lidarenh.sensor.rings import (
     ring_altitudes,
     ring_order,
 )
-from lidarenh.sensor.tilt import elevation_rows, pixels_of_returns, ring_sharpness, rows_of_points
+from lidarenh.sensor.tilt import elevation_rows, return_pixels, ring_sharpness, rows_of_points
 
 # Points within a quarter gap of their ring: ~0.5 for random elevations, >= 0.75 on every
 # real recording here (BALM's hand-held scans the lowest); below this there are no rings.
@@ -352,17 +352,6 @@ def project_returns(geometry: SensorGeometry, returns: tuple, where: str = "clou
         geometry=geometry,
         signal=signal_image.reshape(h, w) if values.size else None,
     )
-
-
-def return_pixels(geometry: SensorGeometry, returns: tuple) -> np.ndarray:
-    """(R,) int32 padded pixel ``row * (W + ROW_PAD) + column`` of each of the R returns
-    (:func:`lidarenh.sensor.pixel_kernels.split_returns`) under a :func:`plain_elevation`
-    geometry: what :func:`project_returns` fills its images by."""
-    x, y, _, slope, rng, _, _ = returns
-    w = geometry.W
-    phase = np.deg2rad(geometry.beam_azimuth_deg).astype(np.float32)  # as plain_columns
-    return pixels_of_returns(geometry.beam_altitude_deg, phase, w, w + pixel_kernels.ROW_PAD,
-                             x, y, slope, rng)
 
 
 def point_columns(geometry: SensorGeometry, xyz: np.ndarray,

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from lidarenh.sensor import azimuth as azimuths
-from lidarenh.sensor import kernels
+from lidarenh.sensor import kernels, pixel_kernels
 from lidarenh.sensor.beams import nearest_beam
 from lidarenh.sensor.rings import elevation_azimuth
 
@@ -80,6 +80,19 @@ def pixels_of_returns(altitude_deg: np.ndarray, phase_rad: np.ndarray, w: int, s
         tables = _no_tilt()
     return azimuths.pixels(x, y, slope, ranges, *tables, *_slope_table(altitude), phase_rad,
                            w, stride)
+
+
+def return_pixels(geometry, returns: tuple) -> np.ndarray:
+    """(R,) int32 padded pixel ``row * (W + ROW_PAD) + column`` of each of the R returns
+    (:func:`lidarenh.sensor.pixel_kernels.split_returns`) under a plain-elevation geometry
+    (:func:`lidarenh.sensor.projection.plain_elevation`): :func:`pixels_of_returns` with the
+    geometry's rings, azimuth phases and width, what
+    :func:`lidarenh.sensor.projection.project_returns` fills its images by."""
+    x, y, _, slope, rng, _, _ = returns
+    w = geometry.W
+    phase = np.deg2rad(geometry.beam_azimuth_deg).astype(np.float32)  # as plain_columns
+    return pixels_of_returns(geometry.beam_altitude_deg, phase, w, w + pixel_kernels.ROW_PAD,
+                             x, y, slope, rng)
 
 
 def _rows(altitude, x, y, slope, ranges):
