@@ -65,24 +65,24 @@ def special(x, y):
 
 
 @numba.njit(**_JIT)
-def pixels(x, y, slope, ranges, offset, gradient, low, per, table, phase, w, stride):
+def pixels(x, y, slope, ranges, tables, low, per, table, phase, w, stride):
     """(N,) int32 pixel of each point as :func:`ring_pixels` of the exact azimuths
     ``np.arctan2(y, x)``: of the approximate ones, and of the exact ones where those might
     give another."""
-    tables = (offset, gradient, low, per, table, phase, w, stride)
-    pixel, unsure = ring_pixels(slope, approximate(x, y), ranges, x, y, *tables, ULPS)
+    rest = (tables, low, per, table, phase, w, stride)
+    pixel, unsure = ring_pixels(slope, approximate(x, y), ranges, x, y, *rest, ULPS)
     redo = np.flatnonzero(unsure)
     exact = np.empty(redo.size, np.float32)
     for k in range(redo.size):
         exact[k] = math.atan2(y[redo[k]], x[redo[k]])
-    pixel[redo] = ring_pixels(slope[redo], exact, ranges[redo], x[redo], y[redo], *tables,
+    pixel[redo] = ring_pixels(slope[redo], exact, ranges[redo], x[redo], y[redo], *rest,
                               F32(0))[0]
     return pixel
 
 
 @numba.njit(**_JIT)
-def ring_pixels(slope, azimuth, ranges, x, y, offset, gradient, low, per, table, phase, w,
-                stride, ulps):
+def ring_pixels(slope, azimuth, ranges, x, y, tables, low, per, table, phase, w, stride,
+                ulps):
     """(N,) int32 pixel ``row * stride + column`` of each point, and (N,) bool whether it is
     not the same for every azimuth within `ulps` float32 steps of the given one, or the
     point's x, y are :func:`special`.
@@ -93,14 +93,14 @@ def ring_pixels(slope, azimuth, ranges, x, y, offset, gradient, low, per, table,
     (the given one for 0), without the (N,) int64 rows and float32 columns in between.
     Loops split at the table reads (as slope_rings)."""
     n = slope.size
-    shift = tilt(azimuth, ranges, offset, gradient)
+    shift = tilt(azimuth, ranges, slope, tables)
     slot = _levelled_slots(slope, shift, low, per, table.size - 1)
     # the tilts' array reused: the ring's phase of each point
     for i in range(n):
         row = table[slot[i]]
         slot[i] = row
         shift[i] = phase[row]
-    per_rad, top = F32(offset.size / (2 * np.pi)), F32(offset.size - 1)
+    per_rad, top = F32(tables.shape[1] / (2 * np.pi)), F32(tables.shape[1] - 1)
     col_per_rad, width, half = F32(w / (2 * np.pi)), F32(w), F32(w / 2)
     unsure = np.empty(n, np.bool_)
     for i in range(n):

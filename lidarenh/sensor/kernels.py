@@ -24,15 +24,21 @@ PI = F32(np.pi)
 
 
 @numba.njit(**_JIT)
-def tilt(azimuth, ranges, offset, slope):
-    """(N,) float32 elevation offset (deg) ``offset[bin] + slope[bin] / max(range, 0.5)`` of
-    each point, ``bin`` its azimuth's among ``len(offset)`` equal bins from -pi."""
-    bins = offset.size
+def tilt(azimuth, ranges, slope, tables):
+    """(N,) float32 elevation offset (deg) of each point from its ring, ``A + (B cos e + C sin
+    e) / max(range, 0.5) + D sin e`` (:mod:`lidarenh.sensor.ring_search`) with A..D the rows
+    of the (4, bins) `tables` at the bin of the point's azimuth among equal bins from -pi,
+    and e the elevation of the tangent `slope` (straight up or down: sin e = +-1)."""
+    bins = tables.shape[1]
     per_rad, top = F32(bins / (2 * np.pi)), F32(bins - 1)
     out = np.empty(azimuth.size, np.float32)
     for i in range(azimuth.size):
         slot = tilt_bin(azimuth[i], per_rad, top)
-        out[i] = offset[slot] + slope[slot] / max(ranges[i], F32(0.5))
+        t = min(max(slope[i], F32(-1e6)), F32(1e6))
+        cos = F32(1) / np.sqrt(F32(1) + t * t)
+        sin = t * cos
+        out[i] = tables[0, slot] + tables[3, slot] * sin \
+            + (tables[1, slot] * cos + tables[2, slot] * sin) / max(ranges[i], F32(0.5))
     return out
 
 
@@ -102,22 +108,6 @@ def _wrap(k, n):
     if k == -1:
         return n - 1
     return k if 0 <= k < n else k % n
-
-
-@numba.njit(**_JIT)
-def tilt_table(steps, a, b, bins):
-    """The tilt ``steps(azimuth) + a + b / range`` as two (bins,) float32 tables over azimuth
-    (bin k centred at -pi + (k + 0.5) 2 pi / bins): offset = the steps interpolated between
-    sector centres plus the bin's sector's `a`, gradient = its `b`."""
-    sectors = steps.size
-    offset, gradient = np.empty(bins, np.float32), np.empty(bins, np.float32)
-    for k in range(bins):
-        place = (k + 0.5) * (sectors / bins)
-        f, s, w = _between(place, sectors)
-        sector = min(int(place), sectors - 1)
-        offset[k] = steps[f] + (steps[s] - steps[f]) * w + a[sector]
-        gradient[k] = b[sector]
-    return offset, gradient
 
 
 @numba.njit(**_JIT)
@@ -290,20 +280,19 @@ def beyond_indices(ranges, min_range, count):
 
 
 @numba.njit(**_JIT)
-def slope_rings(slope, azimuth, ranges, offset, gradient, low, per, table):
+def slope_rings(slope, azimuth, ranges, tables, low, per, table):
     """(N,) int64 ring of each point by its levelled elevation tangent.
 
-    The tilt ``d = offset[bin] + gradient[bin] / max(range, 0.5)`` (deg; bin of the azimuth
-    among ``len(offset)`` from -pi) is removed as ``tan(e - d) = (t - tan d) / (1 + t tan d)``
-    (tan d by its Taylor series: |d| is a few degrees), then ``table[(tan(e - d) - low) *
-    per]``, the slot clamped to the table.
+    The tilt ``d`` of :func:`tilt` (deg, from the (4, bins) `tables`) is removed as
+    ``tan(e - d) = (t - tan d) / (1 + t tan d)`` (tan d by its Taylor series: |d| is a few
+    degrees), then ``table[(tan(e - d) - low) * per]``, the slot clamped to the table.
 
     Loops split at the table reads (the tilt's in :func:`tilt`, then the ring table's): a
     gather keeps a loop from being vectorized, so the arithmetic between them runs in a loop of
     its own, several points per instruction (~3x faster than one loop doing all).
     """
     n = slope.size
-    slot = _levelled_slots(slope, tilt(azimuth, ranges, offset, gradient), low, per,
+    slot = _levelled_slots(slope, tilt(azimuth, ranges, slope, tables), low, per,
                            table.size - 1)
     out = np.empty(n, np.int64)
     for i in range(n):

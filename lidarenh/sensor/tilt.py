@@ -1,9 +1,9 @@
 """Elevation rings: the row of each point of a cloud without a ring field or a firing order.
 
-A point's row is the ring nearest its elevation once the scan's own tilt is removed: a scan
+A point's row is the ring nearest its elevation once the scan's own tilt is removed. A scan
 taken while the sensor moves (hand-held, deskewed afterwards) has rings that are not cones
-about the cloud's origin (:func:`scan_tilt_deg`). Rows are numbered as the recording's rings,
-0 = the highest.
+about the cloud's origin (:func:`scan_tilt_deg`, :mod:`lidarenh.sensor.ring_search`). Rows
+are numbered as the recording's rings, 0 = the highest.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from lidarenh.sensor import azimuth as azimuths
-from lidarenh.sensor import kernels, pixel_kernels
+from lidarenh.sensor import kernels, pixel_kernels, ring_search
 from lidarenh.sensor.beams import nearest_beam
 from lidarenh.sensor.rings import elevation_azimuth
 
@@ -78,8 +78,8 @@ def pixels_of_returns(altitude_deg: np.ndarray, phase_rad: np.ndarray, w: int, s
                                 ranges[pick], tangents=True)
     else:
         tables = _no_tilt()
-    return azimuths.pixels(x, y, slope, ranges, *tables, *_slope_table(altitude), phase_rad,
-                           w, stride)
+    return azimuths.pixels(x, y, slope, ranges, tables, *_slope_table(altitude), phase_rad, w,
+                           stride)
 
 
 def return_pixels(geometry, returns: tuple) -> np.ndarray:
@@ -103,26 +103,30 @@ def _rows(altitude, x, y, slope, ranges):
 
 def _levelling(altitude, x, y, slope, ranges):
     """What the ring of a point needs besides its tangent: (azimuth, ranges, the scan's tilt
-    tables offset and gradient, the slope table low, per and table), the arguments of
-    :func:`kernels.slope_rings` after the tangent."""
+    tables, the slope table low, per and table), the arguments of :func:`kernels.slope_rings`
+    after the tangent."""
     azimuth = np.arctan2(y, x)  # numpy's SIMD arctan2 beats a compiled loop
-    offset, gradient = _tilt_tables(altitude, slope, azimuth, ranges, tangents=True)
-    return (azimuth, ranges, offset, gradient, *_slope_table(altitude))
+    tables = _tilt_tables(altitude, slope, azimuth, ranges, tangents=True)
+    return (azimuth, ranges, tables, *_slope_table(altitude))
 
 
 def scan_tilt_deg(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> np.ndarray:
     """(N,) float32 elevation offset (deg) of each point from its ring, from the scan's motion.
 
     A scan taken while the sensor moves (hand-held, deskewed afterwards) has rings that are
-    not cones about the cloud's origin: a turn tilts them, by up to a ring gap in some
-    directions (the same ``a(azimuth)`` for every ring, to first order), and a shift of the
-    origin moves near points more than far ones (``b(azimuth) / range``). Both are measured in
-    `TILT_SECTORS` azimuth sectors on up to `TILT_FIT_POINTS` far points: first the tilt
-    alone, as the circular mean of the offsets from the nearest ring (on the circle of one
-    ring gap, so a point nearer the next ring pulls the right way), interpolated between
-    sector centres and refined `TILT_ITERATIONS` times; then ``a + b / range`` per sector by
-    least squares on what is left. A scan seen from one still origin gets ~0. Invalid points
-    get 0.
+    not cones about the cloud's origin. A turn tilts them, by up to a ring gap in some
+    directions. A shift of the origin moves near points more than far ones. Both vary along
+    the sweep, and they jump at its seam. The offset is ``A + (B cos e + C sin e) / range +
+    D sin e``, with A..D varying over the azimuth (:mod:`lidarenh.sensor.ring_search`).
+
+    It is measured on up to `TILT_FIT_POINTS` far points, in `TILT_SECTORS` azimuth sectors:
+    - First guess: the circular mean, per sector, of the offsets from the nearest ring (on
+      the circle of one ring gap), interpolated between sector centres and refined
+      `TILT_ITERATIONS` times, then ``a + b / range`` by least squares.
+    - If that guess leaves the points off their rings, the ring pattern is searched and the
+      whole offset is fitted (:func:`lidarenh.sensor.ring_search.fit`).
+
+    A scan seen from one still origin gets ~0. Invalid points get 0.
     """
     delta = np.zeros(len(valid), dtype=np.float32)
     index = np.flatnonzero(valid)
@@ -149,13 +153,15 @@ def point_angles(p: np.ndarray):
 
 def _tilt(altitude, elevation, azimuth, ranges) -> np.ndarray:
     """(N,) float32 offset of each point's ring (see :func:`scan_tilt_deg`)."""
-    return kernels.tilt(azimuth, ranges, *_tilt_tables(altitude, elevation, azimuth, ranges))
+    slope = np.tan(np.radians(elevation)).astype(np.float32)
+    tables = _tilt_tables(altitude, elevation, azimuth, ranges)
+    return kernels.tilt(azimuth, ranges, slope, tables)
 
 
 def _tilt_tables(altitude, elevation, azimuth, ranges, tangents: bool = False):
-    """The scan's tilt ``offset[bin] + gradient[bin] / range`` (deg) as two (TILT_TABLE_BINS,)
-    float32 tables over azimuth (bin k from -pi + k 2 pi / bins); zeros when the scan or the
-    ring set is too small to fit. `elevation` is in degrees, or tangents when `tangents`."""
+    """The scan's tilt as (4, TILT_TABLE_BINS) float32 tables of A..D over azimuth (bin k from
+    -pi + k 2 pi / bins, see :func:`kernels.tilt`); zeros when the scan or the ring set is
+    too small to fit. `elevation` is in degrees, or tangents when `tangents`."""
     if not _fits(altitude, elevation):
         return _no_tilt()
     # every k-th far point, evenly through the file: all azimuths
@@ -171,8 +177,7 @@ def _fits(altitude, elevation) -> bool:
 
 def _no_tilt():
     """The tilt tables of a scan not fitted: zeros."""
-    zeros = np.zeros(TILT_TABLE_BINS, dtype=np.float32)
-    return zeros, zeros
+    return np.zeros((ring_search.FEATURES, TILT_TABLE_BINS), dtype=np.float32)
 
 
 def _fitted_tables(altitude, e, az, r, tangents: bool):
@@ -180,11 +185,13 @@ def _fitted_tables(altitude, e, az, r, tangents: bool):
     `tangents`), azimuths `az` (rad) and ranges `r` (m)."""
     e = np.degrees(np.arctan(e)) if tangents else e
     low, table, gap = _ring_table(altitude)
-    steps, a, b = kernels.fit_tilt(e, az, r, altitude, gap, low,
-                                   1.0 / RING_TABLE_STEP_DEG, table, TILT_SECTORS,
-                                   TILT_ITERATIONS, MIN_SECTOR_POINTS)
-    # a + b / range by a table over azimuth: the tilt moves < 0.01 deg within a bin
-    return kernels.tilt_table(steps, a, b, TILT_TABLE_BINS)
+    steps, a, b = kernels.fit_tilt(e, az, r, altitude, gap, low, 1.0 / RING_TABLE_STEP_DEG,
+                                   table, TILT_SECTORS, TILT_ITERATIONS, MIN_SECTOR_POINTS)
+    # the first guess (offsets modulo about a ring gap), then the search and the fit
+    params = ring_search.fit(e, az, r, altitude, steps + a, b, low, 1.0 / RING_TABLE_STEP_DEG,
+                             table)
+    # by tables over azimuth: the tilt moves < 0.01 deg within a bin
+    return ring_search.tables(params, TILT_TABLE_BINS)
 
 
 _RING_TABLES: dict[bytes, tuple[float, np.ndarray, float]] = {}

@@ -22,7 +22,7 @@ from lidarenh.io.clouds.pcd import write_pcd
 from lidarenh.sensor.projection import point_columns, point_rows
 from lidarenh.sensor.rings import ELEVATION, FIRING_BY_FIRING, RING_BY_RING, ring_order
 from lidarenh.sensor.tilt import scan_tilt_deg
-from tests.conftest import shared_path
+from tests.conftest import load_script, shared_path
 
 CLOUD_DTYPE = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("intensity", "<f4"),
                         ("t", "<u4"), ("ring", "<u2"), ("normal", "<f4", (3,))])
@@ -427,7 +427,6 @@ def one_ring_per_row(medians) -> bool:
     return bool(np.all(gaps > 0) and gaps.min() >= 0.5 * np.median(gaps))
 
 
-@pytest.mark.slow
 def ring_jumps(frame) -> float:
     """Share of a row's neighbouring far pixels (> 5 m) whose plain elevations differ by over
     half a ring gap: where a row switches from one ring to the next along the azimuth (a
@@ -441,22 +440,28 @@ def ring_jumps(frame) -> float:
 
 
 def test_balm_every_scan_keeps_95_percent_median_97(balm):
-    shares, levelled, plain, jumps = [], [], [], []
+    steps_off = load_script("eval/projection_quality.py").ring_steps_off
+    shares, levelled, plain, jumps, off = [], [], [], [], []
     for frame in balm:
         shares.append(kept_share(frame))
         levelled.append(one_ring_per_row(row_medians(frame, levelled=True)))
         plain.append(one_ring_per_row(row_medians(frame)))
         jumps.append(ring_jumps(frame))
-    assert min(shares) >= 0.95 and np.median(shares) >= 0.97
-    # rows follow one ring round the turn: on the median scan no row switches rings between
-    # far neighbours (with the tilt known only modulo a ring gap, 0.1 % of pairs did)
+        off.append(steps_off(frame))
+    assert min(shares) >= 0.97 and np.median(shares) >= 0.99
+    # rows follow one ring round the turn: no row switches rings between far neighbours on
+    # the median scan, and vertical neighbours are one ring apart on every scan (before the
+    # ring search, 16 turning scans had over 1 % of their pairs 0 or 2 rings apart, 11.5 %
+    # at worst: a fit from the nearest rings kept the next ring where the turn moved the
+    # rings by over half a gap)
     assert np.median(jumps) < 2e-4 and max(jumps) < 0.012
-    # from the plain elevations the issue asks one ring a row, in order, of every scan; on
-    # scans taken while the hand-held sensor turns, a ring's plain elevation swings by up to
-    # ~1.5 ring gaps around the turn, so its median follows where the row has far points and
-    # two rows' medians can meet although each row is one ring: it holds on 56 of 70, and on
-    # 67 of 70 from the levelled elevations (floors against regressions, not the Done-when)
-    assert sum(plain) >= 55 and sum(levelled) >= 66
+    assert np.median(off) < 0.01 and max(off) < 1.0
+    # one ring a row, in order, on every scan from the levelled elevations (the sensor's own
+    # frame). From the plain ones it holds on 64 of 70: on scans taken while the hand-held
+    # sensor turns, a ring's plain elevation swings by up to ~1.5 ring gaps around the turn,
+    # so its median follows where the row has far points, and two rows' medians can meet
+    # although each row is one ring (the steps above)
+    assert all(levelled) and sum(plain) >= 63
 
 
 def test_balm_info_says_2_hz_rows_and_points_kept(balm, capsys):

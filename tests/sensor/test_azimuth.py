@@ -39,11 +39,12 @@ def test_pixels_are_those_of_the_exact_azimuths():
     slope, ranges = pixel_kernels._tangents(x, y, z)
     keep = (ranges > 0) & np.isfinite(slope)  # what returns give
     x, y, slope, ranges = x[keep], y[keep], slope[keep], ranges[keep]
-    offset = rng.normal(0, 0.3, TILT_TABLE_BINS).astype(np.float32)  # a tilted scan
-    gradient = rng.normal(0, 0.1, TILT_TABLE_BINS).astype(np.float32)
+    # a moving scan's tilt tables A..D (lidarenh.sensor.kernels.tilt)
+    tilt = (rng.normal(0, 1, (4, TILT_TABLE_BINS)) * [[0.3], [0.1], [2.0], [0.5]])
+    tilt = np.ascontiguousarray(tilt, dtype=np.float32)
     phase = np.radians(rng.uniform(-1, 1, len(RINGS))).astype(np.float32)
     w, stride = 2048, 2048 + pixel_kernels.ROW_PAD
-    tables = (offset, gradient, *_slope_table(RINGS), phase, w, stride)
+    tables = (tilt, *_slope_table(RINGS), phase, w, stride)
     found = azimuth.pixels(x, y, slope, ranges, *tables)
     exact = azimuth.ring_pixels(slope, np.arctan2(y, x), ranges, x, y, *tables,
                                 np.float32(0))[0]
