@@ -8,9 +8,8 @@
 # Nothing to train first: the models are the reference checkpoints in checkpoints/reference/.
 # Measured on 2 CPU cores: 118 s with nothing else running, 319 s at load ~6-7, 1091 s at
 # load ~18;
-# tables in README "Real data: BALM and city" (made with the reference colorizer of then, the
-# calibrated range-rank one of spec version 3: git show 569d717:checkpoints/reference/colorize.ckpt;
-# the present one is spec version 4).
+# tables in README "Real data: BALM and city" (re-run at e199d41 with the ring search's BALM rows
+# and the present reference colorizer, spec version 4; 90 s on 2 idle cores).
 # BALM scans 52-69 (9 s, 7 m): the reference signal SR model trained on BALM 0-51 and never
 # saw these; the colorizer never saw BALM (nor the city bag). The whole 70-scan sequence
 # without models (native, raw, voxel, prior work; 47 s on a quiet machine):

@@ -28,7 +28,7 @@ end: the two sectors beside the seam can hold both ends. So their search is not 
 neighbours start them), and in the fit a point there that its own end's parameters leave off
 its ring may be fitted by the other end's. Rows are then given by the tables of the point's
 own azimuth alone, so the points carried across can take a wrong ring: on the simulated
-sweeps of tests/sensor/test_ring_search.py, 0.1 % of all points at a 20 deg/s turn and
+sweeps of tests/sensor/test_ring_search.py, 0.14 % of all points at a 20 deg/s turn and
 0.6 % at 60 deg/s, all of them carried across.
 
 :mod:`lidarenh.sensor.tilt` calls this with its sectors' first guess, and applies the result
