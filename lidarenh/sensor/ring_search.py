@@ -263,7 +263,7 @@ def refine(e, features, first, second, weight, other, params, altitude, low, per
                     near[q, a, b] += (1.0 - w) * (1.0 - w) * ff
                     cross[q, a, b] += (1.0 - w) * w * ff
                     far[r, a, b] += w * w * ff
-        normal = _assemble(near, cross, far, smooth, first, second)
+        normal = _assemble(near, cross, far, smooth)
         params = np.linalg.solve(normal, right.reshape(-1)).reshape(sectors, width)
     return params
 
@@ -281,7 +281,7 @@ def _off_ring(e, f, params, q, r, w, altitude, low, per_deg, table):
 
 
 @numba.njit(**_JIT)
-def _assemble(near, cross, far, smooth, first, second):
+def _assemble(near, cross, far, smooth):
     """The normal matrix from the blocks of :func:`refine` and the smoothness term (plus 1e-6
     on the diagonal: a sector without points takes its neighbours')."""
     sectors, width = near.shape[0], near.shape[1]
