@@ -233,7 +233,7 @@ def refine(e, features, first, second, weight, other, params, altitude, low, per
     the gate of their nearest ring once levelled by the last round's parameters. A point with
     an `other` centre (>= 0: next to the seam, see :func:`_seam`) is levelled by that
     centre's parameters alone where its own leave it over `SEAM_GATE_DEG` off its ring and
-    the other's put it nearer one (as :func:`lidarenh.sensor.kernels.seam_slots`)."""
+    the other's put it nearer one."""
     sectors, width = params.shape
     smooth = _smoothness(sectors, width) * ridge
     for gate in gates:
@@ -303,22 +303,12 @@ def _assemble(near, cross, far, smooth):
 def on_rings(e, features, first, second, weight, params, altitude, low, per_deg, table, gate):
     """Share of the points within `gate` (deg) of their nearest ring once levelled by the
     parameters `params` ((sectors, 4))."""
-    last, on = table.size - 1, 0
+    on = 0
     for i in range(e.size):
-        level = e[i] - _model(features[i], params[first[i]], params[second[i]], weight[i])
-        ring = table[int(min(max((level - low) * per_deg, 0.0), float(last)))]
-        on += abs(level - altitude[ring]) < gate
+        off = _off_ring(e[i], features[i], params, first[i], second[i], weight[i], altitude,
+                        low, per_deg, table)[0]
+        on += abs(off) < gate
     return on / max(e.size, 1)
-
-
-@numba.njit(inline="always", **_JIT)
-def _model(f, near, far, w):
-    """The offset (deg) of a point with features `f` between two centres' parameters."""
-    a, b = 0.0, 0.0
-    for k in range(f.size):
-        a += f[k] * near[k]
-        b += f[k] * far[k]
-    return (1.0 - w) * a + w * b
 
 
 @numba.njit(**_JIT)
