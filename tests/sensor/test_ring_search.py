@@ -11,19 +11,20 @@ from lidarenh.sensor.tilt import elevation_rows, nearest_ring
 
 # 64 rings with the OS0-64's uneven gaps (alternately ~1.1 and ~1.75 deg), top first
 RINGS = 45.0 - np.concatenate([[0.0], np.cumsum(np.tile([1.1, 1.75], 32)[:63])])
+EVEN = np.linspace(22.5, -22.5, 64)  # an OS1-64's even 0.7 deg gaps: no pattern to read
 
 
-def deskewed_scan(seed: int, speed, turn, columns: int = 1024):
+def deskewed_scan(seed: int, speed, turn, columns: int = 1024, rings=RINGS):
     """A 64-ring, 0.1 s sweep of a room (walls 3-15 m, the floor 1.5 m down) from a sensor
     moving at `speed` (m/s) and turning at `turn` (deg/s about x, y, z), each point moved to
     where the sweep ends as a deskew does: (N, 3) float32 points and (N,) the true rings. The
     sweep starts and ends at azimuth +-180 deg (an Ouster's seam)."""
     rng = np.random.default_rng(seed)
-    ring = np.repeat(np.arange(len(RINGS)), columns)
-    azimuth = np.tile(np.linspace(-np.pi, np.pi, columns, endpoint=False), len(RINGS))
-    e = np.radians(RINGS[ring] + rng.normal(0, 0.02, ring.size))
+    ring = np.repeat(np.arange(len(rings)), columns)
+    azimuth = np.tile(np.linspace(-np.pi, np.pi, columns, endpoint=False), len(rings))
+    e = np.radians(rings[ring] + rng.normal(0, 0.02, ring.size))
     d = np.stack([np.cos(e) * np.cos(azimuth), np.cos(e) * np.sin(azimuth), np.sin(e)], -1)
-    wall = np.tile(rng.uniform(3, 15, columns), len(RINGS))
+    wall = np.tile(rng.uniform(3, 15, columns), len(rings))
     floor = np.where(d[:, 2] < 0, 1.5 / np.maximum(-d[:, 2], 1e-6), np.inf)
     p = d * np.minimum(wall / np.cos(e), floor)[:, None]
     before_end = 0.1 * ((azimuth + np.pi) / (2 * np.pi) - 1.0)  # s, <= 0
@@ -32,15 +33,15 @@ def deskewed_scan(seed: int, speed, turn, columns: int = 1024):
     return p.astype(np.float32), ring
 
 
-def rows_of(p, first_guess_only: bool = False) -> np.ndarray:
+def rows_of(p, first_guess_only: bool = False, rings=RINGS) -> np.ndarray:
     """The rows elevation_rows gives, or those of the first guess alone (kept whatever its
     share of points on rings)."""
     valid = np.ones(len(p), bool)
     if not first_guess_only:
-        return elevation_rows(RINGS, p, valid)
+        return elevation_rows(rings, p, valid)
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(ring_search, "STILL_SHARE", 0.0)
-        return elevation_rows(RINGS, p, valid)
+        return elevation_rows(rings, p, valid)
 
 
 @pytest.mark.parametrize("seed, speed, turn", [
@@ -57,6 +58,16 @@ def test_a_deskewed_moving_scan_gets_its_rings(seed, speed, turn):
     # the rest lie beside the seam, where the turn carried points of the sweep's start
     azimuth = np.degrees(np.arctan2(p[:, 1], p[:, 0]))[rows != ring]
     assert np.all(np.abs(azimuth) > 180.0 - 360.0 / 32)
+
+
+def test_a_moving_scan_with_even_ring_gaps_gets_its_rings_too():
+    # no gap pattern tells one ring from the next; the ends of the ring set and the smoothness
+    # along the azimuth have to
+    p, ring = deskewed_scan(1, (1.2, 0.3, 0.0), (5.0, -5.0, 60.0), rings=EVEN)
+    elevation = np.degrees(np.arctan2(p[:, 2], np.hypot(p[:, 0], p[:, 1])))
+    assert np.mean(nearest_ring(EVEN, elevation) == ring) < 0.8
+    assert np.mean(rows_of(p, first_guess_only=True, rings=EVEN) == ring) < 0.95
+    assert np.mean(rows_of(p, rings=EVEN) == ring) > 0.985
 
 
 def test_a_scan_from_a_still_origin_keeps_the_first_guess():
