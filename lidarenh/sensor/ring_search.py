@@ -73,22 +73,24 @@ def fit(elevation, azimuth, ranges, altitude, guess, gradient, low, per_deg, tab
     sectors = guess.size
     place = (np.asarray(azimuth, dtype=np.float64) + np.pi) * (sectors / (2 * np.pi))
     first, second, weight = _hats(place - 0.5, sectors)
-    other = _seam(place, sectors)
+    sector = np.minimum(place.astype(np.int64), sectors - 1)
+    other = _seam(sector, sectors)
     start = np.zeros((sectors, FEATURES))
     start[:, 0], start[:, 1] = guess, gradient
     share = on_rings(e, features, first, second, weight, start, altitude, low, per_deg, table,
                      STILL_GATE_DEG)
     if share >= STILL_SHARE:
         return start
-    sector = np.minimum(place.astype(np.int64), sectors - 1)
     count = 2 * int(round(SEARCH_HALF_DEG / SEARCH_STEP_DEG)) + 1
     every = slice(None, None, SEARCH_EVERY)
-    score, shift = search(e[every], features[every, 2], sector[every], guess, altitude, SHIFTS,
+    # the end sectors may hold both ends of the sweep: not searched, their neighbours start
+    # them (their scores stay 0)
+    inner = np.arange(0, e.size, SEARCH_EVERY)
+    inner = inner[(sector[inner] > 0) & (sector[inner] < sectors - 1)]
+    score, shift = search(e[inner], features[inner, 2], sector[inner], guess, altitude, SHIFTS,
                           count, SEARCH_STEP_DEG, ON_RING_DEG, low, per_deg, table,
                           MIN_SECTOR_POINTS // SEARCH_EVERY)
     points = np.bincount(sector[every], minlength=sectors).astype(np.float64)
-    # the end sectors may hold both ends of the sweep: their neighbours start them
-    score[[0, -1]] = 0.0
     path = viterbi(score, points, SEARCH_STEP_DEG, SMOOTH, guess)
     start = np.zeros((sectors, FEATURES))
     start[:, 0] = guess + (path - (count - 1) // 2) * SEARCH_STEP_DEG
@@ -129,11 +131,10 @@ def _hats(place, sectors):
     return first, second, weight
 
 
-def _seam(place, sectors):
-    """(M,) int64 the other end's centre of points in the first or last sector (-1 for the
+def _seam(sector, sectors):
+    """(M,) int64 the other end's centre of points in the first or last `sector` (-1 for the
     rest): a turn during the sweep carries the points its start moved across the seam into
     the last sector (and its end's into the first), among points of the other end."""
-    sector = np.minimum(place.astype(np.int64), sectors - 1)
     return np.where(sector == 0, sectors - 1, np.where(sector == sectors - 1, 0, -1))
 
 
@@ -162,7 +163,6 @@ def search(e, s, sector, guess, altitude, shifts, count, step, tol, low, per_deg
     best, chosen = np.zeros((sectors, count)), np.zeros((sectors, count))
     order = np.argsort(sector)
     starts = np.searchsorted(sector[order], np.arange(sectors + 1))
-    last = table.size - 1
     steps = np.zeros(count + 1)
     per_step, tol_steps = 1.0 / step, tol / step
     for q in range(sectors):
@@ -173,7 +173,7 @@ def search(e, s, sector, guess, altitude, shifts, count, step, tol, low, per_deg
             steps[:] = 0.0
             for i in members:
                 u = e[i] - c * s[i] - guess[q]
-                j = table[int(min(max((u - low) * per_deg, 0.0), float(last)))]
+                j = _nearest_ring(u, low, per_deg, table)
                 while j > 0 and altitude[j - 1] - u < reach:
                     j -= 1  # the highest ring within reach
                 while j < altitude.size and u - altitude[j] < reach:
@@ -276,8 +276,14 @@ def _off_ring(e, f, params, q, r, w, altitude, low, per_deg, table):
     for k in range(f.size):
         d += f[k] * ((1.0 - w) * params[q, k] + w * params[r, k])
     level = e - d
-    ring = table[int(min(max((level - low) * per_deg, 0.0), float(table.size - 1)))]
+    ring = _nearest_ring(level, low, per_deg, table)
     return level - altitude[ring], ring
+
+
+@numba.njit(inline="always", **_JIT)
+def _nearest_ring(level, low, per_deg, table):
+    """The ring nearest elevation `level` (deg) by the lookup `table` (slot clamped)."""
+    return table[int(min(max((level - low) * per_deg, 0.0), float(table.size - 1)))]
 
 
 @numba.njit(**_JIT)
