@@ -68,7 +68,7 @@ def tag_detector(result: dict, detector: str) -> dict:
     rows = []
     for row in result["rows"]:
         row = dict(row)
-        if row["group"] != "baseline":
+        if row["group"] not in ("baseline", "sweep"):
             row["detector"] = detector
             row["model"] = f"{row['model']} [{detector}]"
         rows.append(row)
@@ -84,7 +84,7 @@ def tag_detector(result: dict, detector: str) -> dict:
 
 
 def _baselines(result: dict) -> set[str]:
-    return {r["method"] for r in result["rows"] if r["group"] == "baseline"}
+    return {r["method"] for r in result["rows"] if r["group"] in ("baseline", "sweep")}
 
 
 def merge_results(results: list[dict]) -> dict:

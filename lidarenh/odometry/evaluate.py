@@ -4,15 +4,19 @@ This typed function IS the config schema of ``eval/odometry.py`` (jsonargparse b
 and the YAML format from its signature; see configs/eval/*.yaml). Results folder::
 
     out/config.yaml                resolved configuration (rerun with --config out/config.yaml)
+    out/results.csv, results.json  every trajectory x baseline comparison, for programs
+                                   (lidarenh.odometry.results_files; docs/evaluation.md)
+    out/judged.md, leaderboard.md  intervals and paired verdicts (ties marked), for people
     out/metrics.json               every row (recording x model x method), notes, repeatability
-    out/errors.md|csv points.md|csv percent_of_raw.* rpe.* time.* repeatability.* leaderboard.md
+    out/errors.md|csv points.md|csv percent_of_raw.* rpe.* time.* repeatability.*
     out/<recording>_trajectory.png  XY ground truth vs methods;  <recording>_error.png APE(t)
+    out/<recording>_budgets.png    APE against points per frame (budget sweep, keypoint sets)
     out/<recording>/<model>/<method>.tum|.kitti   trajectories
+    out/partials/unit-*.json       each (recording, detector) unit's rows (lidarenh.odometry.shards)
 """
 
 from __future__ import annotations
 
-import json
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict
 from multiprocessing import get_context
@@ -21,22 +25,33 @@ from pathlib import Path
 from lidarenh.data.atomic import AtomicOutput, check_replaceable
 from lidarenh.errors import ConfigError
 from lidarenh.io.frame import CHANNELS
-from lidarenh.odometry.detectors import detector_settings, evaluate_detectors
+from lidarenh.odometry.bootstrap import BootstrapSettings
+from lidarenh.odometry.budgets import SAMPLERS, parse_budget
+from lidarenh.odometry.detectors import detector_settings, merge_results, tag_detector
+from lidarenh.odometry.equal_budget import BudgetPlan
+from lidarenh.odometry.judge import write_results
+from lidarenh.odometry.method_scores import safe_name
 from lidarenh.odometry.pipeline import (
     ModelSpec,
     OdometrySettings,
     RecordingSpec,
     SamplingSettings,
     build_enhancer,
+    evaluate_recording,
 )
-from lidarenh.odometry.report import TABLES, leaderboard, plot_recording, write_repeatability
-from lidarenh.odometry.report import write_table as _write_table
+from lidarenh.odometry.shards import (
+    copy_trajectories,
+    parse_shard,
+    read_shards,
+    units,
+    write_partial,
+)
 from lidarenh.sampling.combos import combos_from_mapping, load_combos, paper_combos
 from lidarenh.sampling.neighbourhood import PAPER_PRIOR_WORK, PriorWork
 
 
 def evaluate_odometry(
-    recordings: list[RecordingSpec],
+    recordings: list[RecordingSpec] | None = None,
     out: str = "results/odometry",
     models: list[ModelSpec] | None = None,
     combos: str | list[str] | dict | None = None,
@@ -46,6 +61,12 @@ def evaluate_odometry(
     odometry: OdometrySettings | None = None,
     workers: int = 1,
     detectors: list[dict] | None = None,
+    equal_budget: list[str] = SAMPLERS,
+    budgets: list[int | str] = (),
+    bootstrap: BootstrapSettings | None = None,
+    timings: bool = False,
+    shard: str | None = None,
+    merge: list[str] | None = None,
 ) -> dict:
     """Score keypoint sampling for KISS-ICP odometry on every recording (Algorithm 1).
 
@@ -61,18 +82,75 @@ def evaluate_odometry(
         prior_work: k_j neighbourhood settings "sig_rng" (paper: 4_7, 5_5, 7_5).
         sampling: detector and preprocessing settings.
         odometry: KISS-ICP settings shared by every method.
-        workers: recordings evaluated in parallel (processes).
+        workers: units (recording x detector) scored in parallel processes; the results
+            do not depend on it.
         detectors: overrides of `sampling`, one run of Algorithm 1 per entry, e.g. ORB and
             ALIKED (lidarenh.odometry.detectors); none = `sampling` alone.
+        equal_budget: subsamplers ("voxel", "random", "fps") that keep, on every frame, as
+            many raw points as each keypoint method kept (lidarenh.odometry.budgets); [] = none.
+        budgets: the budget sweep: points per frame (500) or percent of raw ("2%") at which
+            every `equal_budget` subsampler also runs, for the error-against-points plots.
+        bootstrap: block length, draws, seed and level of the intervals (the seed also
+            draws the random subsamples).
+        timings: write measured ms per frame into results.csv (they change from run to run,
+            so results.csv is then no longer byte-identical between runs).
+        shard: "K/N": score only the K-th of N shards of the units and write partial
+            results (lidarenh.odometry.shards); merge them with `merge`.
+        merge: results folders of the shards of one config: build the tables from their
+            partial results (every other option but `out` is read from them).
 
     Returns:
         {"rows": [...], "notes": [...], "out": path}.
     """
+    if merge:
+        return merge_shards(list(merge), out)
     models = list(models) if models else [ModelSpec()]
     sampling = sampling or SamplingSettings()
     odometry = odometry or OdometrySettings()
+    bootstrap = bootstrap or BootstrapSettings()
     if not recordings:
         raise ConfigError("evaluate_odometry: expected at least one recording, found none")
+    _check_options(recordings, sampling, baselines, equal_budget, budgets)
+    if combos is None:
+        combo_list = paper_combos()
+    elif isinstance(combos, (dict, list)):
+        combo_list = combos_from_mapping(combos)
+    else:
+        combo_list = load_combos(combos)
+    priors = [PriorWork.parse(p) for p in prior_work]
+    samplings = detector_settings(sampling, detectors)
+    mine = units(len(recordings), len(samplings), parse_shard(shard))
+    # loaded here, so a checkpoint of the wrong kind stops the run (exit 2) before any work
+    enhancers = [(model.name, build_enhancer(model, sampling, threads=1)) for model in models]
+    plan = BudgetPlan(list(equal_budget), list(budgets), bootstrap.seed)
+    out_dir = Path(out)
+    check_replaceable(out_dir, "config.yaml", "odometry results folder")  # before any work
+    # the results folder is built beside `out` and swapped in when complete: a killed run
+    # leaves the previous results as they were (lidarenh.data.atomic)
+    with AtomicOutput(out_dir, overwrite=True, what="odometry results folder") as staged:
+        staged.mkdir()
+        config = _write_config(
+            staged, recordings, models, combo_list, baselines, prior_work, sampling, odometry,
+            workers, detectors, shown=out_dir, extra={
+                "equal_budget": list(equal_budget), "budgets": list(budgets),
+                "bootstrap": asdict(bootstrap), "timings": timings, "shard": shard},
+        )
+        job = (recordings, models, combo_list, list(baselines), priors, samplings, odometry,
+               plan, staged)
+        found = _score_units(job, enhancers, mine, workers)
+        if shard is not None:
+            print(f"partial results of shard {shard} ({len(mine)} units) in {out_dir}; "
+                  "merge the shards with --merge")
+            return {"rows": [], "notes": [], "out": str(out_dir)}
+        summary = write_results(_by_recording(found, len(recordings), len(samplings)), staged,
+                                config)
+    print(f"results in {out_dir}")
+    return {**summary, "out": str(out_dir)}
+
+
+def _check_options(recordings, sampling, baselines, equal_budget, budgets) -> None:
+    """ConfigError (one sentence) for a signal channel, baseline, subsampler or budget that
+    cannot be."""
     intensity = [c for c in CHANNELS if c != "range"]
     for where, channel in [("sampling", sampling.signal_channel)] + [
         (spec.path, spec.signal_channel) for spec in recordings if spec.signal_channel
@@ -84,96 +162,79 @@ def evaluate_odometry(
     unknown = [b for b in baselines if b not in ("raw", "voxel")]
     if unknown:
         raise ConfigError(f"baselines: expected raw and/or voxel, found {unknown}")
-    if combos is None:
-        combo_list = paper_combos()
-    elif isinstance(combos, (dict, list)):
-        combo_list = combos_from_mapping(combos)
-    else:
-        combo_list = load_combos(combos)
-    priors = [PriorWork.parse(p) for p in prior_work]
-    samplings = detector_settings(sampling, detectors)
-    # loaded here, so a checkpoint of the wrong kind stops the run (exit 2) before any work
-    enhancers = [(model.name, build_enhancer(model, sampling, threads=1)) for model in models]
+    unknown = [s for s in equal_budget if s not in SAMPLERS]
+    if unknown:
+        raise ConfigError(f"equal_budget: expected some of {', '.join(SAMPLERS)}, found {unknown}")
+    if budgets and not equal_budget:
+        raise ConfigError("budgets: expected equal_budget samplers to sweep, found none")
+    for entry in budgets:
+        parse_budget(entry, 100)
+
+
+def merge_shards(folders: list[str], out: str) -> dict:
+    """Tables, plots and results files of a run from its shards' partial results."""
+    config, found = read_shards(folders)
     out_dir = Path(out)
-    check_replaceable(out_dir, "config.yaml", "odometry results folder")  # before any work
-    # the results folder is built beside `out` and swapped in when complete: a killed run
-    # leaves the previous results as they were (lidarenh.data.atomic)
+    check_replaceable(out_dir, "config.yaml", "odometry results folder")
     with AtomicOutput(out_dir, overwrite=True, what="odometry results folder") as staged:
         staged.mkdir()
-        _write_config(
-            staged, recordings, models, combo_list, baselines, prior_work, sampling, odometry,
-            workers, detectors, shown=out_dir,
-        )
-        rest = (combo_list, list(baselines), priors, samplings, odometry, staged)
-        results = _score_recordings(recordings, models, enhancers, rest, workers)
-        summary = write_results(results, staged)
-    print(f"results in {out_dir}")
+        full = {**config, "out": str(out_dir), "merged_from": [str(f) for f in folders]}
+        import yaml
+
+        (staged / "config.yaml").write_text(yaml.safe_dump(full, sort_keys=False))
+        copy_trajectories(folders, staged)
+        for unit, result in sorted(found.items()):
+            write_partial(staged, unit, result)
+        detectors = len(config.get("detectors") or [None])
+        summary = write_results(_by_recording(found, len(config["recordings"]), detectors),
+                                staged, full)
+    print(f"results in {out_dir} (merged from {len(folders)} shards)")
     return {**summary, "out": str(out_dir)}
 
 
-def _score_recordings(recordings, models, enhancers, rest: tuple, workers: int) -> list[dict]:
-    """evaluate_detectors on each recording, in `workers` processes when there are several;
-    `rest`: (combos, baselines, priors, samplings, odometry, folder written to)."""
-    if workers > 1 and len(recordings) > 1:
+def _by_recording(found: dict, recordings: int, detectors: int) -> list[dict]:
+    """One result per recording, its detectors' unit results merged in order."""
+    out = []
+    for r in range(recordings):
+        parts = [found[(r, d)] for d in range(detectors)]
+        out.append(parts[0] if detectors == 1 else merge_results(parts))
+    return out
+
+
+def _score_units(job: tuple, enhancers, mine: list[tuple[int, int]], workers: int) -> dict:
+    """unit -> result (as written to and read back from its partial file) of every unit in
+    `mine`, in `workers` processes when there are several."""
+    staged = job[-1]
+    if workers > 1 and len(mine) > 1:
         # networks with parametrizations (spectral norm) do not pickle: workers load the
         # checkpoints themselves from the model specs
-        args = [(spec, models, *rest, i) for i, spec in enumerate(recordings)]
-        with ProcessPoolExecutor(
-            min(workers, len(recordings)), mp_context=get_context("spawn")
-        ) as pool:
-            return list(pool.map(_evaluate_one, args))
-    return [evaluate_detectors(spec, enhancers, *rest, i) for i, spec in enumerate(recordings)]
+        with ProcessPoolExecutor(min(workers, len(mine)), mp_context=get_context("spawn")) as pool:
+            results = list(pool.map(_evaluate_unit, [(job, None, u, i) for i, u in
+                                                     enumerate(mine)]))
+    else:
+        results = [_evaluate_unit((job, enhancers, u, i)) for i, u in enumerate(mine)]
+    return {u: write_partial(staged, u, res) for u, res in zip(mine, results, strict=True)}
 
 
-def _evaluate_one(args: tuple) -> dict:
-    """Worker: load the model sets, then score one recording."""
-    spec, models, combos, baselines, priors, samplings, odometry, out_dir, position = args
-    enhancers = [(model.name, build_enhancer(model, samplings[0], threads=1)) for model in models]
-    return evaluate_detectors(
-        spec, enhancers, combos, baselines, priors, samplings, odometry, out_dir, position
-    )
-
-
-def write_results(results: list[dict], out_dir: Path) -> dict:
-    """metrics.json, every table, plots and the leaderboard; prints the tables."""
-    rows = [row for res in results for row in res["rows"]]
-    notes = [note for res in results for note in res["notes"]]
-    metrics = {
-        "rows": rows,
-        "notes": notes,
-        "recordings": [
-            {
-                k: res[k]
-                for k in (
-                    "recording",
-                    "path",
-                    "frames",
-                    "channels",
-                    "repeatability",
-                    "stage_seconds",
-                )
-            }
-            for res in results
-        ],
-    }
-    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=1))
-    texts = [_write_table(rows, name, out_dir) for name in TABLES]
-    texts.append(write_repeatability(results, out_dir))
-    texts.append(leaderboard(results, out_dir))
-    for res in results:
-        plot_recording(res, out_dir)
-    print("\n".join(texts))
-    if notes:
-        print("Notes:\n" + "\n".join(f"- {n}" for n in notes))
-    return {"rows": rows, "notes": notes, "out": str(out_dir)}
+def _evaluate_unit(args: tuple) -> dict:
+    """One (recording, detector) unit; loads the model sets when `enhancers` is None (a
+    worker process)."""
+    job, enhancers, (r, d), position = args
+    recordings, models, combos, baselines, priors, samplings, odometry, plan, staged = job
+    if enhancers is None:
+        enhancers = [(m.name, build_enhancer(m, samplings[0], threads=1)) for m in models]
+    where = staged if d == 0 else staged / safe_name(samplings[d].detector)
+    res = evaluate_recording(recordings[r], enhancers, combos, baselines if d == 0 else [],
+                             priors, samplings[d], odometry, where, position, plan)
+    return res if len(samplings) == 1 else tag_detector(res, samplings[d].detector)
 
 
 def _write_config(
     out_dir: Path, recordings, models, combos, baselines, prior_work, sampling, odometry, workers,
-    detectors=None, shown: Path | None = None,
-) -> None:
+    detectors=None, shown: Path | None = None, extra: dict | None = None,
+) -> dict:
     """out_dir/config.yaml: the resolved run; its ``out`` is `shown` (the final folder) when
-    out_dir is the staging folder being built."""
+    out_dir is the staging folder being built. Returns the config as written."""
     import yaml
 
     config = {
@@ -187,5 +248,7 @@ def _write_config(
         "odometry": asdict(odometry),
         "workers": workers,
         "detectors": [dict(d) for d in detectors] if detectors else None,
+        **(extra or {}),
     }
     (out_dir / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    return config

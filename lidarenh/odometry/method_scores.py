@@ -12,8 +12,9 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.io.trajectory import Trajectory, write_kitti, write_tum
-from lidarenh.odometry.metrics import trajectory_errors
+from lidarenh.odometry.metrics import error_series
 from lidarenh.odometry.registration import Registered
+from lidarenh.odometry.segments import segment_errors
 
 
 def safe_name(name: str) -> str:
@@ -50,6 +51,8 @@ def method_row(label: str, res: Registered, raw_points: list[int]) -> dict:
         "ms_per_frame_sampling": 1e3 * run.seconds / frames,
         "ms_per_frame_register": 1e3 * res.seconds_per_frame,
         "points_per_kind": {k: v / frames for k, v in run.counts.items()},
+        "budget": run.budget,
+        "series": {"points": [int(p) for p in run.points]},
     }
 
 
@@ -62,6 +65,10 @@ def score_methods(
     model_sets: int,
 ) -> tuple[list[dict], dict]:
     """(rows, plot) of a recording's methods; errors against `gt_rel` (N, 4, 4) when given.
+
+    Each row's ``series`` holds what its statistics are means of, for the bootstrap
+    (lidarenh.odometry.bootstrap): points per frame and, with ground truth, the per-frame APE,
+    per-pair RPE and per-start-frame segment errors (:func:`error_lists`).
 
     Plot data: ``gt`` and ``methods`` XY(Z) positions (m), ``errors`` per-frame APE (m),
     ``stamps_s`` from the first scan and ``alignment`` (evo's kinds used). Combinations are
@@ -77,13 +84,32 @@ def score_methods(
     for res in results:
         run, row = res.run, method_row(label, res, raw_points)
         key = run.method if run.group != "combo" or model_sets == 1 else f"{run.model}/{run.method}"
+        drawn = run.group not in ("equal_budget", "sweep")  # partners: in the budget plots
         if gt_rel is not None:
-            errors, aligned, per_frame = trajectory_errors(res.poses, gt_rel, plot["stamps_s"])
+            errors, aligned, series = error_series(res.poses, gt_rel, plot["stamps_s"])
             row.update(errors.to_dict())
-            plot["methods"][key] = aligned[:, :3, 3].tolist()
+            row["series"].update(error_lists(series, segment_errors(res.poses, gt_rel)))
             plot["alignment"] = sorted(set(plot.get("alignment", [])) | {errors.alignment})
-            plot["errors"][key] = per_frame.tolist()
-        else:
+            if drawn:
+                plot["methods"][key] = aligned[:, :3, 3].tolist()
+                plot["errors"][key] = series["ape"].tolist()
+        elif drawn:
             plot["methods"][key] = res.poses[:, :3, 3].tolist()
         rows.append(row)
     return rows, plot
+
+
+def error_lists(series: dict, segments) -> dict:
+    """Plain lists of a trajectory's per-unit errors (JSON-ready, exact floats): ``ape``,
+    ``rpe`` and the segments' per-start sums ``seg_trans`` / ``seg_rot`` and counts
+    ``seg_count``, with ``seg_lengths_m`` and ``path_m``."""
+    return {
+        "ape": series["ape"].tolist(),
+        "rpe": series["rpe"].tolist(),
+        "rpe_rot": series["rpe_rot"].tolist(),
+        "seg_trans": segments.trans_sum.tolist(),
+        "seg_rot": segments.rot_sum.tolist(),
+        "seg_count": segments.count.tolist(),
+        "seg_lengths_m": list(segments.lengths_m),
+        "path_m": segments.path_m,
+    }

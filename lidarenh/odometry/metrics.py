@@ -49,6 +49,20 @@ def trajectory_errors(
     Returns:
         (errors, aligned estimate (N, 4, 4), per-frame APE translation error (N,) metres).
     """
+    errors, aligned, series = error_series(estimate, reference, stamps_s)
+    return errors, aligned, series["ape"]
+
+
+def error_series(
+    estimate: np.ndarray, reference: np.ndarray, stamps_s: np.ndarray | None = None
+) -> tuple[TrajectoryErrors, np.ndarray, dict[str, np.ndarray]]:
+    """:func:`trajectory_errors` with every per-unit error the statistics are means of.
+
+    Returns:
+        (errors, aligned estimate (N, 4, 4), series): ``ape`` (N,) APE translation (m) per
+        frame, ``ape_rot`` (N,) deg, ``rpe`` / ``rpe_rot`` (N - 1,) m / deg per consecutive
+        pair, indexed by the pair's first frame.
+    """
     from evo.core import metrics
     from evo.core.geometry import GeometryException
 
@@ -92,7 +106,13 @@ def trajectory_errors(
         frames=len(est),
         alignment=alignment,
     )
-    return errors, np.stack(t_est.poses_se3), np.asarray(values["ape_trans"].error)
+    series = {
+        "ape": np.asarray(values["ape_trans"].error, float),
+        "ape_rot": np.asarray(values["ape_rot"].error, float),
+        "rpe": np.asarray(values["rpe_trans"].error, float),
+        "rpe_rot": np.asarray(values["rpe_rot"].error, float),
+    }
+    return errors, np.stack(t_est.poses_se3), series
 
 
 def _spans_a_plane(positions: np.ndarray, ratio: float = 0.05, min_extent_m: float = 0.2) -> bool:

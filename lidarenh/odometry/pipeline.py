@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from lidarenh.odometry.equal_budget import BudgetPlan, register_equal_budgets
 from lidarenh.odometry.keypoint_samples import sample_recording
 from lidarenh.odometry.method_scores import safe_name, score_methods, write_trajectories
 from lidarenh.odometry.registration import (  # noqa: F401 - re-exported for callers
@@ -49,9 +50,12 @@ def evaluate_recording(
     odometry: OdometrySettings,
     out: Path | None,
     position: int = 0,
+    budgets: BudgetPlan | None = None,
 ) -> dict:
     """Everything for one recording; writes its trajectories under ``out/<label>/`` (unless
     `out` is None). `enhancers`: (model-set name, Enhancer) pairs, see build_enhancer.
+    `budgets`: equal-budget partners of every keypoint method and, when `baselines` run here,
+    the budget sweep (lidarenh.odometry.equal_budget).
 
     Returns a plain dict: label, frames, notes, rows (one per model x method), repeatability,
     plot data (ground truth and aligned positions, per-frame APE), stage seconds.
@@ -66,6 +70,8 @@ def evaluate_recording(
     samples = sample_recording(rec.frames(), enhancers, combos, prior_work, sampling, gt_at,
                                f"{rec.label} sample", position, rec.scans)  # kept points
     results = register_runs(samples.runs.values(), odometry)  # KISS-ICP per method
+    results += register_equal_budgets(rec, list(samples.runs.values()), budgets or BudgetPlan(),
+                                      odometry, bool(baselines), position)  # same-k partners
     results += register_baselines(rec, baselines, odometry, position)  # raw, voxel
     if out is not None:
         write_trajectories(out / safe_name(rec.label), samples.stamps_ns, results)  # TUM/KITTI

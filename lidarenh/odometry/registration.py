@@ -27,9 +27,10 @@ from lidarenh.sampling.sampler import points_of
 class MethodRun:
     """What one method produced on one recording."""
 
-    method: str  # combination name, "raw", "voxel" or a prior-work name
-    group: str  # "combo" / "baseline" / "prior"
+    method: str  # combination name, "raw", "voxel", a prior-work name or a sampler name
+    group: str  # "combo" / "baseline" / "prior" / "equal_budget" / "sweep"
     model: str
+    budget: str = ""  # "" (its own count), "match:<method>" (equal budget) or a sweep entry
     clouds: list = field(default_factory=list)  # [(xyz (N, 3) m, t (N,) or None)] per frame
     points: list = field(default_factory=list)  # points per frame
     counts: dict = field(default_factory=lambda: defaultdict(int))  # image kind -> points
@@ -129,7 +130,7 @@ def _baseline_clouds(
     read = 0.0  # decoding the recording is not the baseline's cost
     for i in progress(range(n), n, f"{recording.label} {which}", position):
         t = time.perf_counter()
-        frame = recording.source[recording.start + i]
+        frame = recording.frame(i)
         t1 = time.perf_counter()
         cloud = baseline_cloud(frame, odometry, which)
         run.seconds += time.perf_counter() - t1

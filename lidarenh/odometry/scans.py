@@ -32,6 +32,7 @@ class OdometryRecording:
     first: LidarFrame  # the first evaluated scan, for the channel and point-time checks
     notes: list[str] = field(default_factory=list)
     start: int = 0  # index in `source` of the first evaluated scan (spec.first_scan)
+    stride: int = 1  # every stride-th scan from `start` (spec.stride)
 
     @property
     def label(self) -> str:
@@ -44,7 +45,11 @@ class OdometryRecording:
 
     def frames(self) -> Iterator[LidarFrame]:
         """The evaluated scans in order, decoded one at a time."""
-        return (self.source[i] for i in range(self.start, self.start + self.scans))
+        return (self.frame(i) for i in range(self.scans))
+
+    def frame(self, i: int) -> LidarFrame:
+        """The i-th evaluated scan (0 = the first), decoded."""
+        return self.source[self.start + i * self.stride]
 
     def pose_at(self, stamp_ns: int) -> np.ndarray:
         """Ground-truth pose (4, 4) at one scan stamp (the recording must have ground truth)."""
@@ -73,11 +78,13 @@ def open_for_odometry(spec: RecordingSpec, deskew: bool) -> OdometryRecording:
     if not 0 <= start < len(source):
         raise LidarEnhError(f"{spec.path}: expected first_scan in 0..{len(source) - 1}, "
                             f"found {start}")
-    left = len(source) - start
+    if spec.stride < 1:
+        raise LidarEnhError(f"{spec.path}: expected stride >= 1, found {spec.stride}")
+    left = -(-(len(source) - start) // spec.stride)  # scans from `start`, every stride-th
     n = left if spec.max_scans is None else min(left, spec.max_scans)
     if n < 2:
         raise LidarEnhError(f"{spec.path}: expected at least 2 scans for odometry, found {n}")
-    rec = OdometryRecording(spec, source, n, source[start], start=start)
+    rec = OdometryRecording(spec, source, n, source[start], start=start, stride=spec.stride)
     if deskew and not has_point_times(rec.first):
         rec.notes.append(
             f"{rec.label}: the clouds carry no per-point time, so scans are not deskewed"
@@ -85,8 +92,7 @@ def open_for_odometry(spec: RecordingSpec, deskew: bool) -> OdometryRecording:
     if rec.ground_truth is None:
         rec.notes.append(f"{rec.label}: no ground truth, so odometry is reported without errors")
     else:
-        ground_truth_poses(source, spec, [rec.first.stamp_ns,
-                                           source[start + n - 1].stamp_ns])
+        ground_truth_poses(source, spec, [rec.first.stamp_ns, rec.frame(n - 1).stamp_ns])
     return rec
 
 

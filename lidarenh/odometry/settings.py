@@ -24,6 +24,8 @@ class RecordingSpec:
         max_scans: evaluate only the first scans (None = all).
         first_scan: evaluate from this scan on (0 = the first), e.g. the scans a model held
             out; ``max_scans`` then counts from here.
+        stride: evaluate every stride-th scan from ``first_scan`` (1 = every scan); KISS-ICP
+            then sees stride times the motion between scans.
         gt_tolerance_s: largest gap between a scan stamp and the ground truth.
         signal_channel: frame channel used as the paper's signal image for this recording
             (None: ``sampling.signal_channel``), e.g. ``reflectivity`` for Ouster's
@@ -36,6 +38,7 @@ class RecordingSpec:
     ground_truth: str | None = None
     max_scans: int | None = None
     first_scan: int = 0
+    stride: int = 1
     gt_tolerance_s: float = 0.05
     signal_channel: str | None = None
     options: dict = field(default_factory=dict)

@@ -210,7 +210,7 @@ def test_killed_odometry_eval_keeps_the_old_results(tmp_path):
     cli = load_script("eval/odometry.py").cli_main
     assert cli(argv) == 0
     again = [*argv, "--baselines=[voxel, raw]"]
-    check_killed_run(tmp_path, [out], "lidarenh.odometry.evaluate:plot_recording",
+    check_killed_run(tmp_path, [out], "lidarenh.odometry.judge:plot_recording",
                      eval_in_child("eval/odometry.py", again), lambda: cli(again))
     assert (out / "city" / "baselines" / "raw.tum").is_file()  # the rerun's results
     assert f"out: {out}\n" in (out / "config.yaml").read_text()  # the final path, not staging
