@@ -72,9 +72,8 @@ def evaluate_odometry(
 
     Args:
         recordings: recordings with (or without) ground truth.
-        out: results folder, built beside its name and swapped in when complete (a killed
-            run leaves the previous results); replaces an earlier results folder (one
-            holding config.yaml) whole; a folder of other files is refused.
+        out: results folder, built beside it and swapped in when complete; replaces an
+            earlier results folder whole; a folder of other files is refused.
         models: SR / colorization checkpoint sets; none = native images only.
         combos: names of built-in combinations, a mapping name -> image kinds or a YAML file
             of one (default: all built-in ones, lidarenh.sampling.combos).
@@ -82,18 +81,16 @@ def evaluate_odometry(
         prior_work: k_j neighbourhood settings "sig_rng" (paper: 4_7, 5_5, 7_5).
         sampling: detector and preprocessing settings.
         odometry: KISS-ICP settings shared by every method.
-        workers: units (recording x detector) scored in parallel processes; the results
-            do not depend on it.
+        workers: units (recording x detector) scored in parallel processes.
         detectors: overrides of `sampling`, one run of Algorithm 1 per entry, e.g. ORB and
             ALIKED (lidarenh.odometry.detectors); none = `sampling` alone.
         equal_budget: subsamplers ("voxel", "random", "fps") that keep, on every frame, as
             many raw points as each keypoint method kept (lidarenh.odometry.budgets); [] = none.
         budgets: the budget sweep: points per frame (500) or percent of raw ("2%") at which
             every `equal_budget` subsampler also runs, for the error-against-points plots.
-        bootstrap: block length, draws, seed and level of the intervals (the seed also
-            draws the random subsamples).
-        timings: write measured ms per frame into results.csv (they change from run to run,
-            so results.csv is then no longer byte-identical between runs).
+        bootstrap: block length, draws, seed (also of the random subsamples), level.
+        timings: write measured ms per frame into results.csv (then no longer the same
+            bytes from run to run).
         shard: "K/N": score only the K-th of N shards of the units and write partial
             results (lidarenh.odometry.shards); merge them with `merge`.
         merge: results folders of the shards of one config: build the tables from their
@@ -104,19 +101,10 @@ def evaluate_odometry(
     """
     if merge:
         return merge_shards(list(merge), out)
-    models = list(models) if models else [ModelSpec()]
-    sampling = sampling or SamplingSettings()
-    odometry = odometry or OdometrySettings()
-    bootstrap = bootstrap or BootstrapSettings()
-    if not recordings:
-        raise ConfigError("evaluate_odometry: expected at least one recording, found none")
+    models, bootstrap = list(models or [ModelSpec()]), bootstrap or BootstrapSettings()
+    sampling, odometry = sampling or SamplingSettings(), odometry or OdometrySettings()
     _check_options(recordings, sampling, baselines, equal_budget, budgets)
-    if combos is None:
-        combo_list = paper_combos()
-    elif isinstance(combos, (dict, list)):
-        combo_list = combos_from_mapping(combos)
-    else:
-        combo_list = load_combos(combos)
+    combo_list = _combo_list(combos)
     priors = [PriorWork.parse(p) for p in prior_work]
     samplings = detector_settings(sampling, detectors)
     mine = units(len(recordings), len(samplings), parse_shard(shard))
@@ -125,32 +113,37 @@ def evaluate_odometry(
     plan = BudgetPlan(list(equal_budget), list(budgets), bootstrap.seed)
     out_dir = Path(out)
     check_replaceable(out_dir, "config.yaml", "odometry results folder")  # before any work
-    # the results folder is built beside `out` and swapped in when complete: a killed run
-    # leaves the previous results as they were (lidarenh.data.atomic)
+    # built beside `out`, swapped in when complete (lidarenh.data.atomic)
     with AtomicOutput(out_dir, overwrite=True, what="odometry results folder") as staged:
         staged.mkdir()
-        config = _write_config(
-            staged, recordings, models, combo_list, baselines, prior_work, sampling, odometry,
-            workers, detectors, shown=out_dir, extra={
-                "equal_budget": list(equal_budget), "budgets": list(budgets),
-                "bootstrap": asdict(bootstrap), "timings": timings, "shard": shard},
-        )
+        extra = {"equal_budget": list(equal_budget), "budgets": list(budgets),
+                 "bootstrap": asdict(bootstrap), "timings": timings, "shard": shard}
+        config = _write_config(staged, recordings, models, combo_list, baselines, prior_work,
+                               sampling, odometry, workers, detectors, out_dir, extra)
         job = (recordings, models, combo_list, list(baselines), priors, samplings, odometry,
                plan, staged)
         found = _score_units(job, enhancers, mine, workers)
-        if shard is not None:
-            print(f"partial results of shard {shard} ({len(mine)} units) in {out_dir}; "
-                  "merge the shards with --merge")
-            return {"rows": [], "notes": [], "out": str(out_dir)}
-        summary = write_results(_by_recording(found, len(recordings), len(samplings)), staged,
-                                config)
-    print(f"results in {out_dir}")
+        summary = {"rows": [], "notes": []} if shard else write_results(
+            _by_recording(found, len(recordings), len(samplings)), staged, config)
+    print(f"results in {out_dir}" if shard is None else f"partial results of shard {shard} "
+          f"({len(mine)} units) in {out_dir}; merge the shards with --merge")
     return {**summary, "out": str(out_dir)}
+
+
+def _combo_list(combos) -> list:
+    """The combinations a run scores: built-in names, a mapping or a YAML file (None: all)."""
+    if combos is None:
+        return paper_combos()
+    if isinstance(combos, (dict, list)):
+        return combos_from_mapping(combos)
+    return load_combos(combos)
 
 
 def _check_options(recordings, sampling, baselines, equal_budget, budgets) -> None:
     """ConfigError (one sentence) for a signal channel, baseline, subsampler or budget that
     cannot be."""
+    if not recordings:
+        raise ConfigError("evaluate_odometry: expected at least one recording, found none")
     intensity = [c for c in CHANNELS if c != "range"]
     for where, channel in [("sampling", sampling.signal_channel)] + [
         (spec.path, spec.signal_channel) for spec in recordings if spec.signal_channel
