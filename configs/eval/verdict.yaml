@@ -1,35 +1,33 @@
-# The verdict (issue 13): camera-pretrained vs lidar-trained models, ORB and the paper's ALIKED.
+# The verdict: native images vs camera-pretrained vs lidar-trained SR models, judged at equal
+# point budgets with paired block-bootstrap intervals (docs/evaluation.md).
+#   lidarenh simulate --scene hall --scans 40 --out outputs/sim/judge-hall40
+#   lidarenh simulate --scene corridor --scans 40 --out outputs/sim/judge-corridor40
 #   python eval/odometry.py --config configs/eval/verdict.yaml
-# Simulated sequences first (git-ignored outputs/, a few seconds each):
-#   lidarenh simulate --scene hall --scans 12 --out outputs/sim/verdict-hall12
-#   lidarenh simulate --scene corridor --scans 12 --out outputs/sim/verdict-corridor12
-# Model sets (nothing to train: every model is in the repository or in ../shared/weights):
+# Model sets (nothing to train: every model is in the repository):
 #   native         no model: rng and sig as the sensor gives them
-#   camera-carn-m  CARN-M pretrained on DIV2K camera photos (../shared/weights/carn_m-div2k.pth,
-#                  run as the paper did: 8-bit grey image, x2, back), exported to ONNX with
-#                  lidarenh export ../shared/weights/carn_m-div2k.pth --format onnx \
-#                      --out checkpoints/reference/camera-carn-m-x2
-#   lidar-trained  the shipped reference models, trained on lidar images (checkpoints/reference)
-# Combinations: rng_sig (native), comb_0 = rng + sig + sig_2r (the camera and lidar signal SR
-# models side by side), rng_rng2r and rng_sig_sr (every SR image; lidar-trained only: the
-# camera model super-resolves signal only). No colorization: no camera-pretrained colorizer
-# exists here, and ALIKED on three colour planes of 2x images would triple the run.
-# Scans: BALM 64-69 (6 of the 10 scans the reference signal SR model held out as its test
-# scans), the city bag's 3 (the range model trained on its scan 0), hall and corridor 6 each
-# (simulated, 10 Hz). Few scans: ALIKED runs on every image of every model set, and a 2x image
-# costs ~1.3 s of one core (CARN-M ONNX ~1.5 s per frame); one process per recording
-# (workers: 4). Measured on 2 CPU cores: 281 s with nothing else running, 309 s at load
-# ~6-7, 870 s (14.5 min) at load ~18-20; tables and answer in README "The verdict".
+#   camera-carn-m  CARN-M pretrained on DIV2K camera photos, run as the paper did (8-bit grey
+#                  image, x2, back), exported from ../shared/weights/carn_m-div2k.pth
+#   lidar-trained  the shipped reference SR models, trained on lidar images
+# Scans the models saw: the lidar-trained signal model trained on BALM 0-51 (52-57 chose its
+# settings, 60-69 are its test scans) and the range model on the city bag's scan 0; neither
+# saw the simulated hall or corridor. balm-0-69 is the whole real sequence with signal, so
+# its lidar-trained rows include the signal model's training scans; balm-52-69 is the part it
+# never trained on. The city bag's 3 scans are too short to rank anything (the tables say so).
+# ORB only: ALIKED costs ~1.3 s of one core per 2x image, too slow for 170 scans on 2 cores.
 recordings:
-  - {path: ../shared/data/real/balm-os0-64-70scans, name: balm, first_scan: 64}
-  - {path: outputs/sim/verdict-hall12, name: hall, max_scans: 6}
-  - {path: outputs/sim/verdict-corridor12, name: corridor, max_scans: 6}
+  - {path: ../shared/data/real/balm-os0-64-70scans, name: balm-0-69}
+  - {path: ../shared/data/real/balm-os0-64-70scans, name: balm-52-69, first_scan: 52}
+  - {path: outputs/sim/judge-hall40, name: hall}
+  - {path: outputs/sim/judge-corridor40, name: corridor}
   # the low-bandwidth profile has no signal: reflectivity is the signal image
   - {path: ../shared/data/bags/os1-128-city-3scans.bag, name: city, signal_channel: reflectivity}
 out: results/odometry/verdict
 combos: [rng_sig, comb_0, rng_rng2r, rng_sig_sr]   # built-in (lidarenh/sampling/combos.py)
 baselines: [raw, voxel]
 prior_work: []
+equal_budget: [voxel, random, fps]
+budgets: [100, 200, 400, 800, 1600, 3200, 6400]
+bootstrap: {block: 10, draws: 1000, seed: 0, level: 0.95, min_frames: 10}
 models:
   - {name: native}
   - {name: camera-carn-m, sr: [checkpoints/reference/camera-carn-m-x2]}
@@ -39,15 +37,8 @@ sampling:
   detector: orb
   max_keypoints: 500
   signal_channel: signal
-detectors:
-  - {}                                        # ORB, 500 per image plane
-  - detector: aliked                          # the paper's settings (configs/eval/aliked.yaml)
-    weights: ../shared/weights/aliked-n16.pth
-    max_keypoints: 1500
-    detection_threshold: 0.2
-    min_similarity: 0.8
 odometry:
   max_range: 100.0
   deskew: true
   threads: 1
-workers: 4
+workers: 2
