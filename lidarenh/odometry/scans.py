@@ -7,12 +7,14 @@ combinations that cannot run) becomes one note each.
 
 from __future__ import annotations
 
+import os
+import re
 from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from lidarenh.errors import LidarEnhError
+from lidarenh.errors import ConfigError, LidarEnhError
 from lidarenh.io.frame import LidarFrame
 from lidarenh.io.sources import open_recording
 from lidarenh.odometry.registration import has_point_times
@@ -63,14 +65,28 @@ class OdometryRecording:
         return np.linalg.inv(gt_poses[0]) @ gt_poses
 
 
+def expand_path(path: str | None, what: str) -> str | None:
+    """`path` with ``$VAR`` / ``${VAR}`` and ``~`` expanded (configs/eval/kitti.yaml names
+    ``${KITTI_ROOT}``); ConfigError naming the variable when one is not set."""
+    if path is None:
+        return None
+    out = os.path.expanduser(os.path.expandvars(path))
+    unset = re.findall(r"\$\{?([A-Za-z_][A-Za-z0-9_]*)", out)
+    if unset:
+        raise ConfigError(f"recording {what} {path}: expected the environment variable "
+                          f"{unset[0]} to be set (export {unset[0]}=/path/to/the/data), "
+                          "found it unset")
+    return out
+
+
 def open_for_odometry(spec: RecordingSpec, deskew: bool) -> OdometryRecording:
     """Open `spec`, check it has 2+ scans and ground truth overlapping them (when it has any).
 
     Raises LidarEnhError (one sentence) otherwise.
     """
     source = open_recording(
-        spec.path,
-        ground_truth=spec.ground_truth,
+        expand_path(spec.path, "path"),
+        ground_truth=expand_path(spec.ground_truth, "ground_truth"),
         gt_tolerance_s=spec.gt_tolerance_s,
         **spec.options,
     )

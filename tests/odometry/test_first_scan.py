@@ -47,3 +47,25 @@ def test_first_scan_outside_the_recording_is_one_sentence(first):
 def test_first_scan_leaving_one_scan_is_refused():
     with pytest.raises(LidarEnhError, match="at least 2 scans for odometry, found 1"):
         open_for_odometry(RecordingSpec(str(shared_path(CITY)), first_scan=2), deskew=False)
+
+
+def test_stride_takes_every_nth_scan_from_first_scan():
+    path = str(shared_path(BALM))
+    rec = open_for_odometry(RecordingSpec(path, first_scan=50, stride=7), deskew=False)
+    assert rec.scans == 3  # 50, 57, 64 (71 is past the 70 scans)
+    assert [f.stamp_ns for f in rec.frames()] == [rec.source[i].stamp_ns for i in (50, 57, 64)]
+    capped = open_for_odometry(RecordingSpec(path, stride=20, max_scans=2), deskew=False)
+    assert [f.index for f in capped.frames()] == [0, 20]
+    with pytest.raises(LidarEnhError, match="expected stride >= 1, found 0"):
+        open_for_odometry(RecordingSpec(path, stride=0), deskew=False)
+
+
+def test_paths_name_environment_variables(monkeypatch):
+    monkeypatch.setenv("LIDARENH_TEST_DATA", str(shared_path("bags")))
+    rec = open_for_odometry(RecordingSpec("${LIDARENH_TEST_DATA}/os1-128-city-3scans.bag"),
+                            deskew=False)
+    assert rec.scans == 3
+    monkeypatch.delenv("LIDARENH_TEST_DATA")
+    with pytest.raises(LidarEnhError, match="expected the environment variable "
+                       "LIDARENH_TEST_DATA to be set"):
+        open_for_odometry(RecordingSpec("${LIDARENH_TEST_DATA}/x.bag"), deskew=False)
