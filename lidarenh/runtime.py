@@ -86,8 +86,11 @@ class Backend:
     """
 
     def __init__(self, backend: str, path: Path, threads: int | None = None,
-                 optimization: str = "all"):
+                 optimization: str = "all", device: str = "cpu"):
+        from lidarenh.devices import ort_providers, resolve_device
+
         self.backend, self.path = backend, Path(path)
+        self.device = resolve_device(device, "onnx" if backend == "onnx" else "torch")
         try:
             if backend == "onnx":
                 import onnxruntime as ort
@@ -100,12 +103,12 @@ class Backend:
                 options.graph_optimization_level = getattr(
                     ort.GraphOptimizationLevel, level.get(optimization, "ORT_ENABLE_ALL"))
                 self._session = ort.InferenceSession(
-                    str(path), options, providers=["CPUExecutionProvider"]
+                    str(path), options, providers=ort_providers(self.device)
                 )
             else:
                 import torch
 
-                self._module = torch.jit.load(str(path), map_location="cpu").eval()
+                self._module = torch.jit.load(str(path), map_location=self.device).eval()
         except ImportError as exc:
             raise fail(path, f"the {exc.name} package to run it", "it is not installed "
                        '(pip install "lidarenh[export]")') from None
@@ -120,7 +123,7 @@ class Backend:
         import torch
 
         with torch.inference_mode():
-            return self._module(torch.from_numpy(x)).numpy()
+            return self._module(torch.from_numpy(x).to(self.device)).cpu().numpy()
 
 
 def fastest_optimization(path: Path, x: np.ndarray, repeat: int = 2) -> tuple[str, dict]:
@@ -148,7 +151,7 @@ def run_backend(backend: str, path: Path, x: np.ndarray) -> np.ndarray:
 class ExportedModel:
     """An exported model folder: its card and its graph, checked against each other."""
 
-    def __init__(self, folder: str | Path, threads: int | None = None):
+    def __init__(self, folder: str | Path, threads: int | None = None, device: str = "cpu"):
         self.folder = Path(folder)
         self.card = read_card(self.folder)
         model_path = self.folder / self.card["file"]
@@ -164,7 +167,7 @@ class ExportedModel:
         if level not in ORT_LEVELS:
             raise fail(self.folder / "model.json", "an onnxruntime graph_optimization of "
                        f"{', '.join(ORT_LEVELS)}", repr(level))
-        self.graph = Backend(self.card["backend"], model_path, threads, level)
+        self.graph = Backend(self.card["backend"], model_path, threads, level, device)
         self._check_shapes(model_path)
 
     def _check_shapes(self, model_path: Path) -> None:
@@ -225,8 +228,8 @@ def _denormalize(y: np.ndarray, norm: dict) -> np.ndarray:
 class ExportedSuperResolver:
     """An exported SR model with the call signature of enhance.SuperResolver."""
 
-    def __init__(self, folder: str | Path, threads: int | None = None):
-        self.model = ExportedModel(folder, threads)
+    def __init__(self, folder: str | Path, threads: int | None = None, device: str = "cpu"):
+        self.model = ExportedModel(folder, threads, device)
         if self.model.kind != "sr":
             raise fail(folder, "an exported 'sr' model", f"a {self.model.kind!r} model")
         self.info = self.model.card
@@ -253,8 +256,8 @@ class ExportedSuperResolver:
 class ExportedColorizer:
     """An exported colorization model with the call signature of enhance.ColorizerModel."""
 
-    def __init__(self, folder: str | Path, threads: int | None = None):
-        self.model = ExportedModel(folder, threads)
+    def __init__(self, folder: str | Path, threads: int | None = None, device: str = "cpu"):
+        self.model = ExportedModel(folder, threads, device)
         if self.model.kind != "colorize":
             raise fail(folder, "an exported 'colorize' model", f"a {self.model.kind!r} model")
         self.info = self.model.card

@@ -67,6 +67,7 @@ def evaluate_odometry(
     timings: bool = False,
     shard: str | None = None,
     merge: list[str] | None = None,
+    device: str = "auto",
 ) -> dict:
     """Score keypoint sampling for KISS-ICP odometry on every recording (Algorithm 1).
 
@@ -84,17 +85,17 @@ def evaluate_odometry(
         workers: units (recording x detector) scored in parallel processes.
         detectors: overrides of `sampling`, one run of Algorithm 1 per entry, e.g. ORB and
             ALIKED (lidarenh.odometry.detectors); none = `sampling` alone.
-        equal_budget: subsamplers ("voxel", "random", "fps") that keep, on every frame, as
-            many raw points as each keypoint method kept (lidarenh.odometry.budgets); [] = none.
+        equal_budget: subsamplers ("voxel", "random", "fps") keeping as many raw points as
+            each keypoint method kept, frame by frame (lidarenh.odometry.budgets).
         budgets: the budget sweep: points per frame (500) or percent of raw ("2%") at which
             every `equal_budget` subsampler also runs, for the error-against-points plots.
         bootstrap: block length, draws, seed (also of the random subsamples), level.
         timings: write measured ms per frame into results.csv (then no longer the same
             bytes from run to run).
-        shard: "K/N": score only the K-th of N shards of the units and write partial
-            results (lidarenh.odometry.shards); merge them with `merge`.
+        shard: "K/N": score the K-th of N shards of the units (lidarenh.odometry.shards).
         merge: results folders of the shards of one config: build the tables from their
             partial results (every other option but `out` is read from them).
+        device: where the models run: cpu, cuda or auto (CUDA when present).
 
     Returns:
         {"rows": [...], "notes": [...], "out": path}.
@@ -109,7 +110,7 @@ def evaluate_odometry(
     samplings = detector_settings(sampling, detectors)
     mine = units(len(recordings), len(samplings), parse_shard(shard))
     # loaded here, so a checkpoint of the wrong kind stops the run (exit 2) before any work
-    enhancers = [(model.name, build_enhancer(model, sampling, threads=1)) for model in models]
+    enhancers = [(m.name, build_enhancer(m, sampling, 1, device)) for m in models]
     plan = BudgetPlan(list(equal_budget), list(budgets), bootstrap.seed)
     out_dir = Path(out)
     check_replaceable(out_dir, "config.yaml", "odometry results folder")  # before any work
@@ -117,11 +118,12 @@ def evaluate_odometry(
     with AtomicOutput(out_dir, overwrite=True, what="odometry results folder") as staged:
         staged.mkdir()
         extra = {"equal_budget": list(equal_budget), "budgets": list(budgets),
-                 "bootstrap": asdict(bootstrap), "timings": timings, "shard": shard}
+                 "bootstrap": asdict(bootstrap), "timings": timings, "shard": shard,
+                 "device": device}
         config = _write_config(staged, recordings, models, combo_list, baselines, prior_work,
                                sampling, odometry, workers, detectors, out_dir, extra)
         job = (recordings, models, combo_list, list(baselines), priors, samplings, odometry,
-               plan, staged)
+               plan, staged, device)
         found = _score_units(job, enhancers, mine, workers)
         summary = {"rows": [], "notes": []} if shard else write_results(
             _by_recording(found, len(recordings), len(samplings)), staged, config)
@@ -197,7 +199,7 @@ def _by_recording(found: dict, recordings: int, detectors: int) -> list[dict]:
 def _score_units(job: tuple, enhancers, mine: list[tuple[int, int]], workers: int) -> dict:
     """unit -> result (as written to and read back from its partial file) of every unit in
     `mine`, in `workers` processes when there are several."""
-    staged = job[-1]
+    staged = job[-2]
     if workers > 1 and len(mine) > 1:
         # networks with parametrizations (spectral norm) do not pickle: workers load the
         # checkpoints themselves from the model specs
@@ -213,9 +215,9 @@ def _evaluate_unit(args: tuple) -> dict:
     """One (recording, detector) unit; loads the model sets when `enhancers` is None (a
     worker process)."""
     job, enhancers, (r, d), position = args
-    recordings, models, combos, baselines, priors, samplings, odometry, plan, staged = job
+    recordings, models, combos, baselines, priors, samplings, odometry, plan, staged, dev = job
     if enhancers is None:
-        enhancers = [(m.name, build_enhancer(m, samplings[0], threads=1)) for m in models]
+        enhancers = [(m.name, build_enhancer(m, samplings[0], 1, dev)) for m in models]
     where = staged if d == 0 else staged / safe_name(samplings[d].detector)
     res = evaluate_recording(recordings[r], enhancers, combos, baselines if d == 0 else [],
                              priors, samplings[d], odometry, where, position, plan)

@@ -105,22 +105,24 @@ class OdometrySettings:
         return self.voxel_size if self.voxel_size else self.max_range / 100.0
 
 
-def _load(path: str, kind: str, threads: int | None):
+def _load(path: str, kind: str, threads: int | None, device: str):
     """A checkpoint file or an exported folder of `kind` ("sr" / "colorize") as a model."""
     if Path(path).is_dir():  # these check the kind on the card themselves
-
-        return (ExportedSuperResolver if kind == "sr" else ExportedColorizer)(path, threads)
-    return load_super_resolver(path) if kind == "sr" else load_colorizer(path)
+        exported = ExportedSuperResolver if kind == "sr" else ExportedColorizer
+        return exported(path, threads, device)
+    return (load_super_resolver if kind == "sr" else load_colorizer)(path, device)
 
 
 def build_enhancer(
-    model: ModelSpec, sampling: SamplingSettings, threads: int | None = None
+    model: ModelSpec, sampling: SamplingSettings, threads: int | None = None,
+    device: str = "cpu",
 ) -> Enhancer:
     """Load a model set's checkpoints or exported folders (wrong kind / unreadable ->
-    LidarEnhError). `threads`: onnxruntime threads of exported ONNX models (None = all)."""
+    LidarEnhError). `threads`: onnxruntime threads of exported ONNX models (None = all);
+    `device`: where they run (lidarenh.devices: cpu, cuda, auto)."""
     resolvers = {}
     for path in model.sr:
-        sr = _load(path, "sr", threads)
+        sr = _load(path, "sr", threads, device)
         resolvers[sr.channel] = sr
-    colorizer = _load(model.colorizer, "colorize", threads) if model.colorizer else None
+    colorizer = _load(model.colorizer, "colorize", threads, device) if model.colorizer else None
     return Enhancer(resolvers, colorizer, sampling.signal_channel, dict(sampling.preprocess))

@@ -22,7 +22,7 @@ from lidarenh.errors import ConfigError, LidarEnhError
 
 PARTIALS = "partials"
 # config keys that may differ between the shards of one run
-SHARD_KEYS = ("out", "shard", "workers", "merge")
+SHARD_KEYS = ("out", "shard", "workers", "merge", "device")
 
 
 def parse_shard(shard: str | None) -> tuple[int, int] | None:

@@ -34,8 +34,8 @@ from lidarenh.sampling.combos import IMAGE_KINDS
 class SuperResolver:
     """An SR network from a checkpoint: (H, W) sensor units -> (sH, sW) sensor units."""
 
-    def __init__(self, net, info: dict, path: str = ""):
-        self.net, self.info, self.path = net, info, path
+    def __init__(self, net, info: dict, path: str = "", device: str = "cpu"):
+        self.net, self.info, self.path, self.device = net.to(device), info, path, device
         self.channel = info.get("channel", "range")
         self.scale = int(info.get("scale", 2))
         norm = info.get("normalization") or {}
@@ -54,7 +54,8 @@ class SuperResolver:
         x = torch.from_numpy(np.asarray(image, np.float32))[None, None]  # (1, 1, H, W)
         m = torch.from_numpy(np.asarray(valid, bool))[None, None]
         with torch.inference_mode():
-            y = self.net(normalize(x, self.transform, self.norm_scale, m))  # (1, 1, sH, sW)
+            x = normalize(x, self.transform, self.norm_scale, m).to(self.device)
+            y = self.net(x).cpu()  # (1, 1, sH, sW)
             y = denormalize(y, self.transform, self.norm_scale).clamp_min(0)
         keep = np.repeat(np.repeat(np.asarray(valid, bool), self.scale, 0), self.scale, 1)
         return (y[0, 0].numpy() * keep).astype(np.float32)
@@ -68,8 +69,9 @@ class ColorizerModel:
     (:func:`lidarenh.preprocess.colour_input.network_input`).
     """
 
-    def __init__(self, net, info: dict, path: str = "", spec=None):
-        self.net, self.info, self.path, self.spec = net, info, path, spec
+    def __init__(self, net, info: dict, path: str = "", spec=None, device: str = "cpu"):
+        self.net, self.info, self.path, self.spec = net.to(device), info, path, spec
+        self.device = device
 
     @property
     def needs_range(self) -> bool:
@@ -86,28 +88,33 @@ class ColorizerModel:
         if self.needs_range:
             seen = torch.from_numpy(source_input(self.spec, source, self.path))[None, None]
         with torch.inference_mode():
-            rgb = compose_rgb(lum, self.net(seen))[0]  # (3, H, W) in [0, 1]
+            rgb = compose_rgb(lum, self.net(seen.to(self.device)).cpu())[0]  # (3, H, W) in [0, 1]
         out = np.rint(rgb.permute(1, 2, 0).numpy() * 255.0).astype(np.uint8)
         out[np.asarray(image) == 0] = 0
         return out
 
 
-def load_super_resolver(path: str | Path) -> SuperResolver:
-    """An SR checkpoint (kind "sr") -> SuperResolver; wrong kind -> LidarEnhError."""
+def load_super_resolver(path: str | Path, device: str = "cpu") -> SuperResolver:
+    """An SR checkpoint (kind "sr") -> SuperResolver on `device` (lidarenh.devices); wrong
+    kind -> LidarEnhError."""
     from lidarenh.checkpoint import load_checkpoint  # deferred: torch
+    from lidarenh.devices import resolve_device
 
     net, info, _ = load_checkpoint(path, expected_kind="sr")
     if int(info.get("scale", 2)) != 2:
         raise fail(path, "a x2 super-resolution checkpoint", f"x{info.get('scale')}")
-    return SuperResolver(net, info, str(path))
+    return SuperResolver(net, info, str(path), resolve_device(device))
 
 
-def load_colorizer(path: str | Path) -> ColorizerModel:
-    """A colorization checkpoint (kind "colorize") -> ColorizerModel; wrong kind -> error."""
+def load_colorizer(path: str | Path, device: str = "cpu") -> ColorizerModel:
+    """A colorization checkpoint (kind "colorize") -> ColorizerModel on `device`; wrong kind
+    -> error."""
     from lidarenh.checkpoint import load_checkpoint  # deferred: torch
+    from lidarenh.devices import resolve_device
 
     net, info, _ = load_checkpoint(path, expected_kind="colorize")
-    return ColorizerModel(net, info, str(path), checkpoint_spec(info, str(path)))
+    return ColorizerModel(net, info, str(path), checkpoint_spec(info, str(path)),
+                          resolve_device(device))
 
 
 @dataclass
