@@ -1,4 +1,5 @@
-"""docs/architecture.md stays true: every file it names exists, and README links it."""
+"""docs/architecture.md stays true: every file it names exists; README links it and every other
+page under docs/, and every local link of README and the docs pages leads to a file."""
 
 from __future__ import annotations
 
@@ -33,3 +34,23 @@ def test_every_file_the_map_names_exists():
 def test_readme_links_the_map():
     assert "(docs/architecture.md)" in (ROOT / "README.md").read_text()
     assert not exists("io/bags/no_such_reader.py")
+
+
+def local_links(page: Path) -> set[Path]:
+    """Files the Markdown links and images of `page` point to (no URLs, no anchors)."""
+    targets = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", page.read_text())
+    return {(page.parent / t).resolve() for t in targets if "://" not in t}
+
+
+def test_readme_links_every_docs_page():
+    pages = sorted((ROOT / "docs").rglob("*.md"))
+    assert DOC in pages and len(pages) > 1
+    linked = local_links(ROOT / "README.md")
+    missing = [str(p.relative_to(ROOT)) for p in pages if p.resolve() not in linked]
+    assert not missing, f"README links no page {missing}"
+
+
+def test_local_links_lead_to_files():
+    for page in [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]:
+        broken = sorted(str(t) for t in local_links(page) if not t.exists())
+        assert not broken, f"{page.relative_to(ROOT)} links files that do not exist: {broken}"

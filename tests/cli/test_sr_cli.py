@@ -222,6 +222,6 @@ def test_sr_quality_reports_sr_bicubic_nearest(trained_ckpt, data_path, capsys):
     module = load_script("eval/sr_quality.py")
     assert module.main([str(trained_ckpt), f"{data_path(CITY_PCAP)}:2"]) == 0
     rows = [line.split() for line in capsys.readouterr().out.splitlines() if "bicubic" in line]
-    # bicubic on the held-out city scan: the number the README's quality claim is against
+    # bicubic on the held-out city scan: the baseline the SR quality claims are against
     psnr = float(next(r for r in rows if r[0].endswith(":2"))[2])
     assert 27.5 < psnr < 28.5

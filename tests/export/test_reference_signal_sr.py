@@ -1,6 +1,7 @@
 """The shipped reference signal SR model, checkpoints/reference/sr-signal-x2.ckpt: weights only,
 under 10 MB, trained by its committed config, taken by every SR consumer (upsample, export,
-sr_quality), its committed ONNX export the same model, and the quality claimed in README."""
+sr_quality), its committed ONNX export the same model, and the quality claimed in
+docs/model_zoo.md."""
 
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ def test_reference_is_weights_only_small_and_names_its_config():
     config = yaml.safe_load(CONFIG.read_text())
     assert info["held_out"] == config["data"]["holdout"]
     assert info["epoch"] == config["trainer"]["max_epochs"] - 1  # the end of the schedule
-    # the README's test images are among the scans the config never trained on
+    # the model zoo's test images are among the scans the config never trained on
     assert "tiers-os0-128-signal-png:200-299" in info["held_out"]
     assert "balm-os0-64-70scans:52-69" in info["held_out"]
     net, loaded, kind = load_checkpoint(CKPT, expected_kind="sr", scale=2)
@@ -45,7 +46,8 @@ def test_reference_is_weights_only_small_and_names_its_config():
 
 def test_validation_and_test_sets_are_disjoint_parts_of_the_hold_out():
     """eval/signal_sr_table.py's validation sets (where settings are chosen) and test sets
-    (README's table) are scans every stage's config holds out, and never the same scans."""
+    (docs/model_zoo.md's table) are scans every stage's config holds out, and never the same
+    scans."""
     script = load_script("eval/signal_sr_table.py")
     held = parse_holdout(yaml.safe_load(CONFIG.read_text())["data"]["holdout"])
     for stage in sorted(CONFIG.parent.glob("sr_signal_reference*.yaml")):
@@ -101,11 +103,11 @@ def test_sr_quality_and_upsample_take_it(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_readme_quality_table_on_held_out_real_signal():
-    """README's table: on the held-out TIERS block and BALM scans (each set and pooled) the
-    reference beats the better of bicubic and nearest and the camera-pretrained CARN-M, by the
-    margins README states: +1.0 dB pooled over the better interpolation (issue 13; this model
-    measures +1.10), and above the camera-pretrained CARN-M on every set."""
+def test_model_zoo_quality_table_on_held_out_real_signal():
+    """docs/model_zoo.md's table: on the held-out TIERS block and BALM scans (each set and
+    pooled) the reference beats the better of bicubic and nearest and the camera-pretrained
+    CARN-M, by the margins the model zoo states: +1.0 dB pooled over the better interpolation
+    (issue 13; this model measures +1.10), and above the camera-pretrained CARN-M on every set."""
     shared_path(TIERS), shared_path("real/balm-os0-64-70scans")
     camera = shared_path("carn_m-div2k.pth", WEIGHTS)
     script = load_script("eval/signal_sr_table.py")
@@ -118,7 +120,7 @@ def test_readme_quality_table_on_held_out_real_signal():
     ref = numbers["pooled"][script.METHODS[0]][0]
     pooled = numbers["pooled"]
     assert ref >= max(pooled["bicubic"][0], pooled["nearest"][0]) + 1.0, text
-    readme = (ROOT / "README.md").read_text()  # README shows the numbers this run measures
-    row = next(line for line in readme.splitlines()
+    zoo = (ROOT / "docs" / "model_zoo.md").read_text()  # it shows the numbers this run measures
+    row = next(line for line in zoo.splitlines()
                if line.startswith(f"| {script.METHODS[0]} | pooled |"))
     assert abs(float(row.split("|")[4]) - ref) <= 0.02, (row, ref)

@@ -39,7 +39,7 @@ def test_weights_only_small_and_held_out_scans_listed(name):
     assert info["trained_by"] == config
     assert info["held_out"] == stack_holdout(info)
     held = parse_holdout(info["held_out"])
-    for recording, scans in TEST_SCANS.items():  # the README's test scans never trained on
+    for recording, scans in TEST_SCANS.items():  # docs/model_zoo.md's test scans, never trained on
         assert set(scans) <= set(held[recording])
     net, info, kind = load_checkpoint(path, expected_kind="sr")
     assert kind == "sr" and tuple(info["factors"]) == factors == tuple(net.factors)
