@@ -38,9 +38,7 @@ from lidarenh.preprocess.normalize import ChannelNorm
 from lidarenh.quantize import Int8Settings
 from lidarenh.runtime import ExportedModel
 from lidarenh.training.metrics import masked_psnr
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from sr_quality import open_scan, scan_channel, scan_name  # noqa: E402  (a sibling script)
+from lidarenh.training.sr_quality import open_scan, scan_channel, scan_name
 
 VARIANTS = ("float", "int8 qdq", "int8 qoperator")
 

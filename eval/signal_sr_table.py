@@ -3,11 +3,11 @@
     python eval/signal_sr_table.py [--model checkpoints/reference/sr-signal-x2.ckpt]
         [--camera ../shared/weights/carn_m-div2k.pth] [--sets test|validation]
 
-Scores, with eval/sr_quality.py's ``score_scan`` (HR = the real image, LR = its area x2
-degradation, every method on the same LR): the lidar-trained reference model, the
-camera-pretrained CARN-M (DIV2K, run in the paper's 8-bit domain), bicubic and nearest, on the
-scans the reference config never saw and that were never used to choose anything:
-TIERS OS0-128 images 250-299 and BALM scans 60-69 (``TEST_SETS``). PSNR and SSIM are in
+Scores, with ``lidarenh.training.sr_quality.score_scan`` as eval/sr_quality.py does (HR = the
+real image, LR = its area x2 degradation, every method on the same LR): the lidar-trained
+reference model, the camera-pretrained CARN-M (DIV2K, run in the paper's 8-bit domain), bicubic
+and nearest, on the scans the reference config never saw and that were never used to choose
+anything: TIERS OS0-128 images 250-299 and BALM scans 60-69 (``TEST_SETS``). PSNR and SSIM are in
 lidarenh's signal units (log1p, 8192 photons = 1; both checkpoints share them, checked), MAE in
 photon counts. Pooled as sr_quality pools: mean PSNR/SSIM over images, pixel-weighted MAE.
 Prints one markdown table (method | set | PSNR | SSIM | MAE) and the reference model's gain
@@ -29,6 +29,7 @@ import torch
 
 from lidarenh.checkpoint import load_checkpoint
 from lidarenh.errors import LidarEnhError, fail
+from lidarenh.training.sr_quality import open_scan, score_scan
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
@@ -49,20 +50,9 @@ SETS = {"test": TEST_SETS, "validation": VALIDATION_SETS}
 METHODS = ("reference (lidar-trained)", "CARN-M (camera, DIV2K)", "bicubic", "nearest")
 
 
-def load_sr_quality():
-    """eval/sr_quality.py as a module (eval/ is not a package)."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("sr_quality", ROOT / "eval" / "sr_quality.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def score_sets(model: Path, camera: Path, sets: dict[str, list[str]]) -> dict:
     """set name -> method -> list of (PSNR dB, SSIM, MAE photons, valid pixels), one per image;
     no CARN-M rows when `camera` is None."""
-    quality = load_sr_quality()
     nets = {}
     for method, path in zip(METHODS[:2], (model, camera), strict=True):
         if path is None:
@@ -78,9 +68,9 @@ def score_sets(model: Path, camera: Path, sets: dict[str, list[str]]) -> dict:
     for name, items in sets.items():
         scores[name] = {m: [] for m in METHODS if m in nets or m in METHODS[2:]}
         for item in items:
-            frame = quality.open_scan(item)
+            frame = open_scan(item)
             for method, (net, info) in nets.items():
-                per = quality.score_scan(net, info, frame)
+                per = score_scan(net, info, frame)
                 scores[name][method].append(per["sr"][:4])
             for method in METHODS[2:]:  # the same LR for every checkpoint: take the last one's
                 scores[name][method].append(per[method][:4])

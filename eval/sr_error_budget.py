@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -38,9 +37,7 @@ import torch.nn.functional as F
 from lidarenh.checkpoint import load_checkpoint
 from lidarenh.errors import LidarEnhError
 from lidarenh.nets.carn import upsample_image
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from sr_quality import open_scan, scan_name, upsampled  # noqa: E402  (a sibling script)
+from lidarenh.training.sr_quality import open_scan, scan_name, upsampled
 
 CLASSES = ("emitted", "empty+", "alone")
 METHODS = ("sr", "bicubic", "nearest", "oracle", "ceiling")

@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from lidarenh.checkpoint import load_checkpoint
+from lidarenh.training.sr_quality import open_scan, score_scan, upsampled
 from tests.conftest import ROOT, load_script, shared_path
 
 CITY = "bags/os1-128-city-3scans.bag"
@@ -16,11 +17,10 @@ REFERENCE = ROOT / "checkpoints" / "reference" / "sr-range-x2.ckpt"
 @pytest.fixture(scope="module")
 def city_budget():
     budget = load_script("eval/sr_error_budget.py")
-    quality = load_script("eval/sr_quality.py")
     net, info, _ = load_checkpoint(str(REFERENCE), expected_kind="sr")
-    frame = quality.open_scan(f"{shared_path(CITY)}:1")  # the validation scan
-    up = quality.upsampled(net, info, frame)
-    return budget, up, budget.budget(up), quality.score_scan(net, info, frame)
+    frame = open_scan(f"{shared_path(CITY)}:1")  # the validation scan
+    up = upsampled(net, info, frame)
+    return budget, up, budget.budget(up), score_scan(net, info, frame)
 
 
 def test_classes_split_the_valid_pixels(city_budget):
