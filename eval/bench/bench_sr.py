@@ -1,8 +1,8 @@
 """Benchmark super-resolution: training samples/s and ms per full scan, CARN vs CARN-M vs EdgeSR.
 
-    python eval/bench_sr.py                # CPU: all variants, a few iterations each
-    python eval/bench_sr.py --no-compile   # skip torch.compile (its first call compiles)
-    python eval/bench_sr.py --nets carn32 edge --no-compile   # the edge-keeping model vs CARN
+    python eval/bench/bench_sr.py                # CPU: all variants, a few iterations each
+    python eval/bench/bench_sr.py --no-compile   # skip torch.compile (its first call compiles)
+    python eval/bench/bench_sr.py --nets carn32 edge --no-compile   # the edge-keeping model vs CARN
 
 In one run it measures, for CARN (64 features), CARN-M (64 features, groups 4), the range
 models of configs/sr/edge_x2_range*.yaml (``carn32``: CARN, 32 features, bicubic skip;

@@ -9,7 +9,8 @@ The target is 200 scans in under 2 minutes on 2 cores, i.e. >= 1.67 scans/s. ``s
 wall clock (what a user waits); ``per CPU s`` divides by the CPU time of the process and its
 workers, i.e. scans per second of one unloaded core when other jobs share the machine.
 
-    nice python eval/bench_sim.py [--scans 20] [--scenes hall road forest] [--layout ouster-ros]
+    nice python eval/bench/bench_sim.py [--scans 20] [--scenes hall road forest] \
+        [--layout ouster-ros]
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 Decodes the point data of real PCD scans (compressed here with lzf_compress, as PCL's
 binary_compressed stores them: field by field) with both decoders in the same run and prints
-MB/s and the ratio. Run: ``python eval/bench_lzf.py [--repeat 3] [CLOUD.pcd ...]``.
+MB/s and the ratio. Run: ``python eval/bench/bench_lzf.py [--repeat 3] [CLOUD.pcd ...]``.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from lidarenh.io.clouds.lzf import lzf_compress, lzf_decompress_reference
 from lidarenh.io.clouds.lzf import lzf_decompress_vectorised as vectorised
 
 DEFAULT = [
-    Path(__file__).resolve().parents[1] / "../shared/data/spinning" / name
+    Path(__file__).resolve().parents[2] / "../shared/data/spinning" / name
     for name in ("kitti-raw-intensity/clouds/0000000000.pcd", "nuscenes/clouds/0.pcd",
                  "hilti/clouds/0.pcd")
 ]

@@ -8,7 +8,7 @@ them, padding included) are timed on the same scan-sized input, interleaved, bes
 ``--repeat`` runs. Ratios are eager / exported, so > 1 means the export is faster. All
 backends use ``--threads`` CPU threads (default 1: the machine is shared).
 
-    python eval/bench_export.py [--repeat 5] [--threads 1] [--check-on RECORDING]
+    python eval/bench/bench_export.py [--repeat 5] [--threads 1] [--check-on RECORDING]
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 LAB = ROOT / ".." / "shared" / "data" / "bags" / "os0-128-lab-2scans"
 
 

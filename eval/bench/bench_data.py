@@ -5,7 +5,7 @@ area 2x degradation, normalisation) from the same recording in the same run. The
 decodes the scan from the recording for every sample, as training straight from bags would;
 the store side reads memory-mapped arrays, in-process and through a DataLoader with workers.
 
-    python eval/bench_data.py [RECORDING] [--samples N] [--workers 2]
+    python eval/bench/bench_data.py [RECORDING] [--samples N] [--workers 2]
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CITY = ROOT / ".." / "shared" / "data" / "bags" / "os1-128-city-3scans.bag"
 CROP = (64, 256)
 

@@ -1,4 +1,5 @@
-"""Colorizer inference speed and memory: ``python eval/bench_colorize.py [--presets tiny small]``.
+"""Colorizer inference speed and memory:
+``python eval/bench/bench_colorize.py [--presets tiny small]``.
 
 For each preset and image size (128 x 1024 and 256 x 2048 by default) it prints, in one run:
 parameters, ms per image with spectral norm as trained (parametrized, eval mode), ms per image

@@ -1,6 +1,6 @@
 """int8 against float for SR checkpoints: file size, ms per frame (one thread) and held-out PSNR.
 
-    python eval/bench_int8.py CKPT [CKPT ...] --check-on RECORDING \
+    python eval/bench/bench_int8.py CKPT [CKPT ...] --check-on RECORDING \
         --calibrate-on RECORDING[:A-B] ... \
         --scans RECORDING:SCAN|IMAGE_DIR?channel=C&scale=S:INDEX ... [--repeat 5]
 

@@ -13,7 +13,7 @@
 
 The ratios say what the frames cost on top (time ratio: frames / plain).
 
-    python eval/bench_io.py [BAG] [--clouds FOLDER] [--repeat N]
+    python eval/bench/bench_io.py [BAG] [--clouds FOLDER] [--repeat N]
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CITY = ROOT / ".." / "shared" / "data" / "bags" / "os1-128-city-3scans.bag"
 BALM = ROOT / ".." / "shared" / "data" / "real" / "balm-os0-64-70scans"
 PCD_TYPES = {"F": "f", "U": "u", "I": "i"}
