@@ -16,7 +16,7 @@ luminance channel without a fallback) is skipped with one line saying why; when 
 left the exit status is 2.
 
 ``--leave-one-out CONFIG`` trains nothing: CONFIG (YAML) lists, per real recording, a
-checkpoint that never saw it (eval/train_leave_one_out.sh trains them)::
+checkpoint that never saw it (eval/studies/train_leave_one_out.sh trains them)::
 
     recordings:
       - {name: city, recording: ../shared/data/bags/os1-128-city-3scans.bag,

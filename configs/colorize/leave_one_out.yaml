@@ -1,7 +1,7 @@
 # Colour spec version 2 (lab2: signal as the sampler sees it, per-scan percentile-rank chroma
 # of near-IR and reflectivity), trained on every real recording with near-IR and reflectivity
 # but one, and on simulated scenes of varied lighting (sun / indoor lamps) and sensor models,
-# with gain / gamma / noise / no-signal augmentations of L. eval/train_leave_one_out.sh runs
+# with gain / gamma / noise / no-signal augmentations of L. eval/studies/train_leave_one_out.sh runs
 # it once per real recording, holding that recording out (data.holdout, set on its command
 # line) together with the simulated forest:
 #   python train/colorize.py fit --config configs/trainer/default.yaml \

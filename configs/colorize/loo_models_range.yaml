@@ -1,7 +1,7 @@
 # Leave-one-recording-out of the range-rank colorizer (colour spec version 3: configs/colorize/
 # range_rank.yaml stacked on leave_one_out.yaml, real recordings only): per real recording with
 # near-IR and reflectivity, a checkpoint that never saw it; trained by
-#   FOREST= PREFIX=loo_range CONFIG2=configs/colorize/range_rank.yaml eval/train_leave_one_out.sh
+#   FOREST= PREFIX=loo_range CONFIG2=configs/colorize/range_rank.yaml eval/studies/train_leave_one_out.sh
 # Trains nothing:
 #   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_range.yaml --panels docs/colour_loo_range
 # The simulated forest (no fold trained on any simulation) is the one of leave_one_out.yaml's

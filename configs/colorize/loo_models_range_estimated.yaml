@@ -3,7 +3,7 @@
 # leave_one_out.yaml, real recordings only): calibrated with the input mix (--mix: the chosen
 # calibration, lower L1 on the validation scenes than gains alone for each fold), with gains
 # alone, and as trained. Trained by
-#   FOREST= PREFIX=loo_nfest CONFIG2=configs/colorize/range_rank_estimated.yaml eval/train_leave_one_out.sh
+#   FOREST= PREFIX=loo_nfest CONFIG2=configs/colorize/range_rank_estimated.yaml eval/studies/train_leave_one_out.sh
 # Chroma gains fitted, as loo_models_range_calibrated.yaml, on the 7 simulated scenes that no
 # fold trained on and that are not the held-out forest, before any row here was scored:
 #   VAL="corridor-5scans-sensoros1-64 hall-3scans-seed3-sensoros1-128 hall-5scans-sensoros0-64

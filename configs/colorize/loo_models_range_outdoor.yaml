@@ -2,7 +2,7 @@
 # added back (configs/colorize/range_rank_outdoor.yaml on range_rank.yaml on leave_one_out.yaml):
 # per real recording with near-IR and reflectivity, a checkpoint that never saw it; trained by
 #   FOREST= PREFIX=loo_range_road CONFIG2=configs/colorize/range_rank.yaml \
-#       eval/train_leave_one_out.sh --config configs/colorize/range_rank_outdoor.yaml
+#       eval/studies/train_leave_one_out.sh --config configs/colorize/range_rank_outdoor.yaml
 # Trains nothing:
 #   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_range_outdoor.yaml
 # The simulated forest (no fold trained on it) is the one of leave_one_out.yaml's store

@@ -1,7 +1,7 @@
 # Leave-one-recording-out of the rank-input colorizer (configs/colorize/rank_input.yaml stacked
 # on leave_one_out.yaml): per real recording with near-IR and reflectivity, a checkpoint that
 # never saw it, each fold holding out its recording and the simulated forest; trained by
-#   PREFIX=loo_rank_w CONFIG2=configs/colorize/rank_input.yaml eval/train_leave_one_out.sh
+#   PREFIX=loo_rank_w CONFIG2=configs/colorize/rank_input.yaml eval/studies/train_leave_one_out.sh
 # Trains nothing:
 #   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_rank.yaml --panels docs/colour_loo
 # The OSF/pcap copies of the city and lab scans are the same recordings as the bags: they are

@@ -13,7 +13,7 @@
 #   python train/colorize.py fit --config configs/trainer/default.yaml \
 #       --config configs/colorize/leave_one_out.yaml --config configs/colorize/range_rank_estimated.yaml \
 #       --trainer.logger.init_args.version loo_nfest_city      # the city fold (the reference)
-#   FOREST= PREFIX=loo_nfest CONFIG2=configs/colorize/range_rank_estimated.yaml eval/train_leave_one_out.sh  # all
+#   FOREST= PREFIX=loo_nfest CONFIG2=configs/colorize/range_rank_estimated.yaml eval/studies/train_leave_one_out.sh  # all
 #   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_range_estimated.yaml
 # Never trained on: the fold's recording (data.holdout, set by the script); no simulation.
 model:

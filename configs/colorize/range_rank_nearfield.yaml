@@ -1,13 +1,13 @@
 # Stacked on configs/colorize/leave_one_out.yaml: the range-rank colorizer (colour spec 3, as
 # configs/colorize/range_rank.yaml) trained on the real recordings AND the simulated scenes
 # again, now simulated with the 5 m signal near field that the real OS0s show
-# (lidarenh simulate --near-field-m; eval/colour_range_rule.py), so the simulations teach the
+# (lidarenh simulate --near-field-m; eval/studies/colour_range_rule.py), so the simulations teach the
 # range-rank input the law the real scans follow. An experiment of issue 14, not the reference.
 #   python train/colorize.py fit --config configs/trainer/default.yaml \
 #       --config configs/colorize/leave_one_out.yaml --config configs/colorize/range_rank_nearfield.yaml \
 #       --trainer.logger.init_args.version loo_nearfield_city      # the city fold
 #   FOREST="forest-3scans-near_field_m5.0-sensoros2-64, hall-3scans-near_field_m5.0-seed3-sensoros1-128, road-3scans-near_field_m5.0-seed7-sensoros2-128" \
-#     PREFIX=loo_nearfield FOLDS=city CONFIG2=configs/colorize/range_rank_nearfield.yaml eval/train_leave_one_out.sh
+#     PREFIX=loo_nearfield FOLDS=city CONFIG2=configs/colorize/range_rank_nearfield.yaml eval/studies/train_leave_one_out.sh
 # Held out (data.holdout, set by the script): the fold's real recording, the near-field forest
 # (the unseen scene) and two near-field scenes kept for fitting chroma gains
 # (train/calibrate_chroma.py): the seeded hall and road, whose unseeded twins train.

@@ -7,7 +7,7 @@
 #       --config configs/colorize/range_rank_tiny.yaml \
 #       --trainer.logger.init_args.version loo_range_tiny_city   # the city fold, 10.5 min on a core
 #   FOREST= PREFIX=loo_range_tiny CONFIG2=configs/colorize/range_rank.yaml \
-#       eval/train_leave_one_out.sh --config configs/colorize/range_rank_tiny.yaml  # every fold
+#       eval/studies/train_leave_one_out.sh --config configs/colorize/range_rank_tiny.yaml  # every fold
 # then its chroma gains on the 7 simulated validation scenes, exactly as the reference's
 # (configs/colorize/loo_models_range_calibrated.yaml's header, PREFIX loo_range_tiny), and
 #   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_range_tiny_calibrated.yaml

@@ -8,7 +8,7 @@
 #   python train/colorize.py fit --config configs/trainer/default.yaml \
 #       --config configs/colorize/leave_one_out.yaml --config configs/colorize/rank_input.yaml \
 #       --trainer.logger.init_args.version loo_rank_w_city      # the city fold
-#   PREFIX=loo_rank_w CONFIG2=configs/colorize/rank_input.yaml eval/train_leave_one_out.sh  # all
+#   PREFIX=loo_rank_w CONFIG2=configs/colorize/rank_input.yaml eval/studies/train_leave_one_out.sh  # all
 #   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_rank.yaml
 # The reference colorizer (checkpoints/reference/colorize.ckpt) is its city fold, the run above
 # with FOLDS=city (holding out the city bag and the simulated forest, as data.holdout below):

@@ -8,7 +8,7 @@
 # Inputs (git-ignored outputs/):
 #   lidarenh simulate --scene hall --scans 20 --out outputs/sim/hall20
 #   lidarenh simulate --scene corridor --scans 20 --out outputs/sim/corridor20
-#   FOLDS=city eval/train_leave_one_out.sh   # checkpoints/colorize/loo_city (the luminance one)
+#   FOLDS=city eval/studies/train_leave_one_out.sh   # checkpoints/colorize/loo_city (the luminance one)
 #   git show ef8068e:checkpoints/reference/colorize.ckpt > checkpoints/colorize/rank_reference.ckpt
 recordings:
   - {path: ../shared/data/real/balm-os0-64-70scans, name: balm, first_scan: 60}

@@ -9,7 +9,7 @@
 # Inputs (git-ignored outputs/ and checkpoints/colorize/):
 #   lidarenh simulate --scene hall --scans 20 --out outputs/sim/hall20
 #   lidarenh simulate --scene corridor --scans 20 --out outputs/sim/corridor20
-#   FOREST= PREFIX=loo_range FOLDS=city CONFIG2=configs/colorize/range_rank.yaml eval/train_leave_one_out.sh
+#   FOREST= PREFIX=loo_range FOLDS=city CONFIG2=configs/colorize/range_rank.yaml eval/studies/train_leave_one_out.sh
 #   git show ef8068e:checkpoints/reference/colorize.ckpt > checkpoints/colorize/rank_reference.ckpt
 #   git show 569d717:checkpoints/reference/colorize.ckpt > checkpoints/colorize/range_calibrated_reference.ckpt   # the reference of then (spec 3)
 recordings:

@@ -3,14 +3,14 @@
 # = minus their mean PSNR / 10, so the TIERS crops' small residuals count as much as the lab and
 # simulated scans' large ones), no edge loss, learning rate 3e-4 annealed to zero per step
 # (cosine over the 5 x 514 steps), TIERS repeated 6 times per epoch (BALM 3 times as in stage 2).
-# Same data, same hold-outs. Chosen on the validation scans (eval/signal_sr_table.py
+# Same data, same hold-outs. Chosen on the validation scans (eval/studies/signal_sr_table.py
 # --sets validation, see README) over MSE, 1 or 3 epochs and TIERS 3 times.
 #   python train/sr.py fit --config configs/trainer/default.yaml \
 #       --config configs/sr/sr_signal_reference.yaml \
 #       --config configs/sr/sr_signal_reference_stage2.yaml \
 #       --config configs/sr/sr_signal_reference_stage3.yaml
 # Validation inside the run is off (the validation scans are scored by
-# `python eval/signal_sr_table.py --sets validation`).
+# `python eval/studies/signal_sr_table.py --sets validation`).
 trainer:
   max_epochs: 5
   max_time: "00:01:00:00"     # a guard only; 2570 steps, 20 min on 2 busy shared cores

@@ -7,7 +7,7 @@
 ``max(range, near_field_m)^2``. The lab2 target's b is the per-scan rank of reflectivity, the
 sensor's range-calibrated return; signal x range^2 is that calibration's inverse-square part,
 and ``near_field_m`` stands for a return that stops growing as 1/range^2 closer than it (on
-the real OS0 recordings here; ``eval/colour_range_rule.py`` measures it). Ranks of the float
+the real OS0 recordings here; ``eval/studies/colour_range_rule.py`` measures it). Ranks of the float
 signal, not of the 8-bit L, whose ties and clipped top lose order. A scan whose L is the
 fallback channel (reflectivity, already calibrated) is ranked as it is. Any gain or exposure
 gives the same input, as with ``rank_input``.

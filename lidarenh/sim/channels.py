@@ -7,7 +7,8 @@ Model (one 865 nm laser pulse per pixel, a photon-counting receiver):
   Lambert's cosine law), ``K = SIGNAL_GAIN``. With a near field ``r0`` (off by default) the
   signal stops growing closer than ``r0``: ``R^2`` becomes ``max(R, r0)^2``, the receiver
   seeing only part of a near spot. On the real OS0 recordings here signal x max(R, 5 m)^2
-  follows the calibrated reflectivity better than signal x R^2 (``eval/colour_range_rule.py``).
+  follows the calibrated reflectivity better than signal x R^2
+  (``eval/studies/colour_range_rule.py``).
   Retroreflectors (albedo > 1) send light back towards the source almost independently of the
   incidence: ``S = K * g * cos(i)^0.2 / R^2`` with a gain ``g = 1 + 20 (a - 1)``. The
   measured signal is Poisson (shot noise) around S.

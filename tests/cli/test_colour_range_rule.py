@@ -1,5 +1,5 @@
-"""eval/colour_range_rule.py on a real lab scan: the rule's b is exact when reflectivity is signal
-x max(range, r0)^2 at that r0 and not at the others; r0 = inf is the plain signal rank; a
+"""eval/studies/colour_range_rule.py on a real lab scan: the rule's b is exact when reflectivity
+is signal x max(range, r0)^2 at that r0 and not at the others; r0 = inf is the plain signal rank; a
 recording without signal is skipped scan by scan and exits 2 in one sentence."""
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from tests.conftest import load_script, shared_path
 
 @pytest.fixture(scope="module")
 def script():
-    return load_script("eval/colour_range_rule.py")
+    return load_script("eval/studies/colour_range_rule.py")
 
 
 @pytest.fixture(scope="module")

@@ -45,10 +45,10 @@ def test_reference_is_weights_only_small_and_names_its_config():
 
 
 def test_validation_and_test_sets_are_disjoint_parts_of_the_hold_out():
-    """eval/signal_sr_table.py's validation sets (where settings are chosen) and test sets
+    """eval/studies/signal_sr_table.py's validation sets (where settings are chosen) and test sets
     (docs/model_zoo.md's table) are scans every stage's config holds out, and never the same
     scans."""
-    script = load_script("eval/signal_sr_table.py")
+    script = load_script("eval/studies/signal_sr_table.py")
     held = parse_holdout(yaml.safe_load(CONFIG.read_text())["data"]["holdout"])
     for stage in sorted(CONFIG.parent.glob("sr_signal_reference*.yaml")):
         holdout = yaml.safe_load(stage.read_text()).get("data", {}).get("holdout")
@@ -110,7 +110,7 @@ def test_model_zoo_quality_table_on_held_out_real_signal():
     (issue 13; this model measures +1.10), and above the camera-pretrained CARN-M on every set."""
     shared_path(TIERS), shared_path("real/balm-os0-64-70scans")
     camera = shared_path("carn_m-div2k.pth", WEIGHTS)
-    script = load_script("eval/signal_sr_table.py")
+    script = load_script("eval/studies/signal_sr_table.py")
     torch.set_num_threads(min(2, torch.get_num_threads()))
     text, numbers = script.table(script.score_sets(CKPT, camera, script.TEST_SETS))
     for by_method in numbers.values():

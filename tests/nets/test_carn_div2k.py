@@ -39,7 +39,7 @@ def test_published_weights_load_strictly_every_tensor_used(carn_path):
 
 @pytest.mark.slow
 def test_photo_gains_match_the_published_ones(carn_path):
-    check = load_script("eval/camera_sr_check.py")
+    check = load_script("eval/studies/camera_sr_check.py")
     net = check.load_reference_net(carn_path)
     photos = shared_path("photos")
     torch.set_num_threads(min(2, torch.get_num_threads()))

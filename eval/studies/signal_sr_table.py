@@ -1,6 +1,6 @@
 """Signal x2 SR on held-out real images: lidar-trained vs camera-pretrained vs interpolation.
 
-    python eval/signal_sr_table.py [--model checkpoints/reference/sr-signal-x2.ckpt]
+    python eval/studies/signal_sr_table.py [--model checkpoints/reference/sr-signal-x2.ckpt]
         [--camera ../shared/weights/carn_m-div2k.pth] [--sets test|validation]
 
 Scores, with ``lidarenh.training.sr_quality.score_scan`` as eval/sr_quality.py does (HR = the
@@ -31,7 +31,7 @@ from lidarenh.checkpoint import load_checkpoint
 from lidarenh.errors import LidarEnhError, fail
 from lidarenh.training.sr_quality import open_scan, score_scan
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT.parent / "shared" / "data"
 REFERENCE = ROOT / "checkpoints" / "reference" / "sr-signal-x2.ckpt"
 CAMERA = ROOT.parent / "shared" / "weights" / "carn_m-div2k.pth"

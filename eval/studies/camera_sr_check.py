@@ -1,6 +1,6 @@
 """Check the camera-pretrained CARN-M against its published behaviour on camera photos.
 
-    python eval/camera_sr_check.py [--weights ../shared/weights/carn_m-div2k.pth] \\
+    python eval/studies/camera_sr_check.py [--weights ../shared/weights/carn_m-div2k.pth] \\
         [--photos ../shared/data/photos]
 
 Each photo is degraded the way DIV2K's LR images were made (antialiased bicubic downscaling
@@ -23,7 +23,7 @@ import torch
 
 from lidarenh.errors import LidarEnhError, fail
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 WEIGHTS = ROOT / ".." / "shared" / "weights" / "carn_m-div2k.pth"
 PHOTOS = ROOT / ".." / "shared" / "data" / "photos"
 PUBLISHED_GAIN_DB = {"astronaut": 4.47, "chelsea": 1.85, "coffee": 3.53}

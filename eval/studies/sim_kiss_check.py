@@ -5,7 +5,7 @@ back with ``open_recording``, runs KISS-ICP on all points with per-point timesta
 voxelization and deskewing), aligns the estimate to the ground truth (Umeyama SE(3), no scale,
 positions) and prints APE translation RMSE against the distance travelled.
 
-    nice -n 10 python eval/sim_kiss_check.py --scans 100 --scenes hall corridor
+    nice -n 10 python eval/studies/sim_kiss_check.py --scans 100 --scenes hall corridor
 """
 
 from __future__ import annotations

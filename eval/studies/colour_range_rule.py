@@ -1,6 +1,6 @@
 """How far a range-corrected signal rank alone predicts the lab2 colour target: no network.
 
-    python eval/colour_range_rule.py ../shared/data/bags/os0-128-lab-2scans \
+    python eval/studies/colour_range_rule.py ../shared/data/bags/os0-128-lab-2scans \
         ../shared/data/ouster/OS-0-32-U1_v2.2.0_1024x10.pcap --score-only outputs/sim/forest
 
 The lab2 target's b is each pixel's rank of reflectivity within its scan, and reflectivity is

@@ -1,8 +1,8 @@
 """Where an SR checkpoint's squared error lies, and what a perfect choice among the window's
 low-resolution depths would leave.
 
-    python eval/sr_error_budget.py CKPT RECORDING:SCAN [RECORDING:SCAN ...]
-    python eval/sr_error_budget.py checkpoints/reference/sr-range-x2.ckpt \\
+    python eval/studies/sr_error_budget.py CKPT RECORDING:SCAN [RECORDING:SCAN ...]
+    python eval/studies/sr_error_budget.py checkpoints/reference/sr-range-x2.ckpt \\
         ../shared/data/bags/os1-128-city-3scans.bag:1
 
 The scan is degraded and upsampled exactly as eval/sr_quality.py does (PSNR there is over every

@@ -2,13 +2,13 @@
 # Train one colorizer per real recording, each holding that recording out (with the simulated
 # forest, the unseen scene), so that eval/colorize_holdout.py --leave-one-out can score every
 # recording with a model that never saw it:
-#   eval/train_leave_one_out.sh [EXTRA TRAIN ARGS...]
+#   eval/studies/train_leave_one_out.sh [EXTRA TRAIN ARGS...]
 #   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models.yaml
 # Checkpoints: checkpoints/colorize/loo_<fold>/checkpoints/last.ckpt (what loo_models.yaml
 # lists). FOLDS=city,lab picks folds; CONFIG picks the training config, CONFIG2 an optional
 # config stacked on it, PREFIX the run names (default loo: checkpoints/colorize/PREFIX_<fold>).
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 CONFIG=${CONFIG:-configs/colorize/leave_one_out.yaml}
 PREFIX=${PREFIX:-loo}
 STACKED=()
