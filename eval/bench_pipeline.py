@@ -20,7 +20,8 @@ rng_sig (native images, no model) and every built-in combination the given model
 it prints the stage table of rng_sig and of the fastest combination that uses a model, and
 ends with the line ``realtime: comb_N enhance+detect+match+register X ms/frame, KISS-ICP raw
 Y ms/frame, ratio X/Y`` (X includes the native preprocessing). ``--pyramid-levels N`` runs
-ORB on N scale levels instead of OpenCV's 8 (README: the price in accuracy of 2).
+ORB on N scale levels instead of OpenCV's 8 (the price in accuracy of 2:
+docs/reports/2026-12-24-sensor-rate.md).
 """
 
 from __future__ import annotations

@@ -39,7 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "0.8); binary ones (ORB) stay Hamming")
     parser.add_argument("--pyramid-levels", type=int, default=None,
                         help="ORB scale levels (default OpenCV's 8; fewer cost less, see "
-                             "README: at sensor rate on one CPU core)")
+                             "docs/reports/2026-12-24-sensor-rate.md)")
     parser.add_argument("--signal-channel", default="signal",
                         help="frame channel used as the signal image (default signal)")
     parser.add_argument("--scans", type=int, default=None, help="only the first N scans")
