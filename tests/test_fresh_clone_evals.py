@@ -69,7 +69,7 @@ def test_model_sets_load_as_their_kind(config):
         assert (enhancer.colorizer is not None) == expected["colorizer"], model.name
 
 
-def test_verdict_compares_camera_and_lidar_models_with_orb_and_aliked():
+def test_verdict_compares_camera_and_lidar_models_at_equal_budgets():
     init = load_eval_config([ROOT / "configs/eval/verdict.yaml"])
     names = [m.name for m in init.models]
     assert names[0] == "native" and not init.models[0].sr and not init.models[0].colorizer
@@ -79,6 +79,8 @@ def test_verdict_compares_camera_and_lidar_models_with_orb_and_aliked():
     assert "carn_m-div2k.pth" in card and '"channel": "signal"' in card
     lidar = next(m for m in init.models if m.name == "lidar-trained")
     assert all(p.startswith("checkpoints/reference/") for p in lidar.sr)
-    assert [d.get("detector", init.sampling.detector) for d in init.detectors] == ["orb", "aliked"]
+    assert {"voxel", "random", "fps"} <= set(init.equal_budget) and init.budgets
+    whole = [s for s in init.recordings if s.label == "balm-0-69"]
+    assert whole and whole[0].first_scan == 0 and whole[0].max_scans is None  # all 70 scans
     labels = {spec.label for spec in init.recordings}
-    assert {"balm", "city", "hall", "corridor"} <= labels, labels
+    assert {"balm-52-69", "city", "hall", "corridor"} <= labels, labels
