@@ -109,7 +109,7 @@ def write_panel(folder: str, name: str, tensors: tuple) -> None:
     import cv2
     import numpy as np
 
-    from lidarenh.data.atomic import AtomicOutput
+    from lidarenh.io.atomic import AtomicOutput
     from lidarenh.training.colorize import colour_panel
 
     out = Path(folder)

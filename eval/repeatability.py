@@ -39,8 +39,8 @@ def evaluate_repeatability(
     """
     import torch
 
-    from lidarenh.data.atomic import check_replaceable
     from lidarenh.errors import LidarEnhError
+    from lidarenh.io.atomic import check_replaceable
     from lidarenh.io.sources import open_recording
     from lidarenh.odometry.pipeline import SamplingSettings, build_enhancer
     from lidarenh.odometry.repeatability import sequence_repeatability
@@ -100,7 +100,7 @@ def write_results(out: Path, config: dict, table: dict, labels: list[str]) -> st
     import numpy as np
     import yaml
 
-    from lidarenh.data.atomic import AtomicOutput
+    from lidarenh.io.atomic import AtomicOutput
     from lidarenh.odometry.report import write_grid
 
     grid = [(key, [row.get(label, float("nan")) for label in labels]) for key, row in table.items()]

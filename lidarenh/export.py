@@ -20,7 +20,7 @@ and crops back, exactly as the eager network does internally.
 Before anything is written, the exported model is run on a real scan (or, when none is given,
 a simulated one) and compared with the eager network: if the largest absolute difference
 exceeds ``PARITY_TOLERANCE`` (normalised units) nothing is written and LidarEnhError is raised.
-The output folder appears atomically (:class:`lidarenh.data.atomic.AtomicOutput`): it is built
+The output folder appears atomically (:class:`lidarenh.io.atomic.AtomicOutput`): it is built
 beside its final name and renamed onto it when complete; an older export stays until then.
 """
 
@@ -43,8 +43,8 @@ from torch import nn
 
 import lidarenh
 from lidarenh.checkpoint import load_checkpoint, read_checkpoint
-from lidarenh.data.atomic import AtomicOutput
 from lidarenh.errors import ConfigError, LidarEnhError
+from lidarenh.io.atomic import AtomicOutput
 from lidarenh.io.frame import LidarFrame
 from lidarenh.io.sources import open_recording
 from lidarenh.nets.colorizer import remove_spectral_norm

@@ -37,8 +37,8 @@ import torch
 
 from lidarenh.checkpoint import load_checkpoint, read_checkpoint
 from lidarenh.cli.colorize import checkpoint_spec
-from lidarenh.data.atomic import AtomicOutput
 from lidarenh.errors import LidarEnhError, fail
+from lidarenh.io.atomic import AtomicOutput
 from lidarenh.io.sources import open_recording
 from lidarenh.preprocess.colour import describe_spec
 from lidarenh.training.calibrate import OBJECTIVES, calibrate, ranks_seen, trained_names

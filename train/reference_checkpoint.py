@@ -27,8 +27,8 @@ import torch
 import yaml
 
 from lidarenh.checkpoint import load_checkpoint, read_checkpoint
-from lidarenh.data.atomic import AtomicOutput
 from lidarenh.errors import LidarEnhError, fail
+from lidarenh.io.atomic import AtomicOutput
 
 LIMIT_BYTES = 10 * 2**20  # reference checkpoints are committed: each under 10 MB
 

@@ -21,8 +21,8 @@ import argparse
 import json
 from pathlib import Path
 
-from lidarenh.data.atomic import AtomicOutput, check_replaceable
 from lidarenh.errors import ConfigError, fail
+from lidarenh.io.atomic import AtomicOutput, check_replaceable
 from lidarenh.io.sources import open_recording
 from lidarenh.preprocess.colour_input import needs_range, network_input
 
@@ -78,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     check_replaceable(out, MANIFEST, "colorize output")
     # the whole --out folder is built beside it and swapped in when complete: a killed run
-    # leaves the previous output as it was (lidarenh.data.atomic)
+    # leaves the previous output as it was (lidarenh.io.atomic)
     with AtomicOutput(out, overwrite=True, what="colorize output") as staged:
         staged.mkdir()
         written = []

@@ -29,9 +29,9 @@ import json
 from pathlib import Path
 
 from lidarenh.cli.upsample_clouds import write_clouds
-from lidarenh.data.atomic import AtomicOutput, check_replaceable
 from lidarenh.data.store import channel_valid
 from lidarenh.errors import ConfigError, fail
+from lidarenh.io.atomic import AtomicOutput, check_replaceable
 from lidarenh.io.sources import open_recording
 
 RANGE_PNG_UNIT_M = 0.004  # metres per PNG count for range, like the Ouster range image
@@ -106,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
         return (norm.inverse(y[0, 0]).clamp_min(0) * keep).numpy().astype(np.float32)
 
     # the whole --out folder is built beside it and swapped in when complete: a killed run
-    # leaves the previous output as it was (lidarenh.data.atomic)
+    # leaves the previous output as it was (lidarenh.io.atomic)
     with AtomicOutput(out, overwrite=True, what="upsample output") as staged:
         staged.mkdir()
         if args.format != "npy":

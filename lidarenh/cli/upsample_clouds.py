@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lidarenh.data.atomic import AtomicOutput
 from lidarenh.errors import LidarEnhError
+from lidarenh.io.atomic import AtomicOutput
 from lidarenh.io.upsampled import (
     UpsampledBagWriter,
     scan_points,

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.cli.info import add_source_arguments, open_from_args
-from lidarenh.data.atomic import AtomicOutput
 from lidarenh.errors import LidarEnhError
+from lidarenh.io.atomic import AtomicOutput
 from lidarenh.io.frame import CHANNELS, LidarFrame
 
 LABEL_HEIGHT = 22

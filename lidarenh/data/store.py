@@ -27,12 +27,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from lidarenh import __version__
-from lidarenh.data.atomic import clean_stale, staging_dir, swap_into_place
 from lidarenh.data.fingerprint import fingerprint
 from lidarenh.data.image_store import image_source_entry, write_image_recording
 from lidarenh.data.manifest import MANIFEST, STORE_FORMAT, ScanRef, StoredRecording
 from lidarenh.data.split import Holdout, assign_split, check_names, parse_holdout
 from lidarenh.errors import LidarEnhError, fail
+from lidarenh.io.atomic import clean_stale, staging_dir, swap_into_place
 from lidarenh.io.frame import CHANNELS, LidarFrame
 from lidarenh.io.images import ImageSource, parse_image_source
 from lidarenh.io.paths import split_query

@@ -31,7 +31,7 @@ folder, rosbags 0.9 - 0.11):
 keypoint table above), ``pose`` (4x4, NaN without ground truth), plus ``OUT/sampler.json``
 and ``OUT/ground_truth.tum`` when there is ground truth.
 
-Outputs appear atomically (:class:`lidarenh.data.atomic.AtomicOutput`): they are written
+Outputs appear atomically (:class:`lidarenh.io.atomic.AtomicOutput`): they are written
 beside their final name and renamed onto it when complete; an older output stays until then.
 :func:`read_sampled` reads either format back.
 """
@@ -129,7 +129,7 @@ class SampledBagWriter(RosBagWriter):
     """Write sampled scans as a ROS1 (``.bag``) or ROS2 (folder) bag; see the module docstring.
 
     Args:
-        path: where to write (must not exist; :class:`lidarenh.data.atomic.AtomicOutput`
+        path: where to write (must not exist; :class:`lidarenh.io.atomic.AtomicOutput`
             gives an atomic one).
         cloud_topic: topic of the sampled clouds.
         gt_topic: topic of the ground-truth poses (None: no ground truth).

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lidarenh.data.atomic import AtomicOutput
 from lidarenh.errors import ConfigError, LidarEnhError
+from lidarenh.io.atomic import AtomicOutput
 from lidarenh.io.sampled import (
     DEFAULT_CLOUD_TOPIC,
     SampledBagWriter,

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lidarenh.data.atomic import clean_stale, remove, staging_dir, swap_into_place
 from lidarenh.errors import ConfigError
+from lidarenh.io.atomic import clean_stale, remove, staging_dir, swap_into_place
 from lidarenh.io.bags.write import GT_NAME, LAYOUTS, BagWriter
 from lidarenh.io.trajectory import Trajectory, write_tum
 from lidarenh.sensor.geometry import SensorGeometry
@@ -104,7 +104,7 @@ def simulate_sequence(
         `out`. Ground truth (sensor pose at each scan's first column) is in the bag on
         ``/vrpn_client_node/lidarenh_sim/pose`` and in the TUM file :func:`tum_path` (out).
         Built in a ``NAME.tmp-<pid>-XXXX`` sibling and swapped in when complete
-        (lidarenh.data.atomic): a killed run leaves the previous `out` and TUM file as they
+        (lidarenh.io.atomic): a killed run leaves the previous `out` and TUM file as they
         were, and the next run removes its leftovers.
     """
     out = Path(out)

@@ -1,8 +1,8 @@
-"""Every command replaces its output through lidarenh.data.atomic: a run SIGKILLed mid-write
+"""Every command replaces its output through lidarenh.io.atomic: a run SIGKILLed mid-write
 leaves the previous output byte for byte, and the next run leaves no staging leftovers.
 
 Each test runs the command once for real, then again in a child process that is paused by a
-patched writer function (tests/data/test_atomic.py: kill_mid_write) after part of the new
+patched writer function (tests/io/test_atomic.py: kill_mid_write) after part of the new
 output is written and SIGKILLed there, then once more to completion.
 """
 
@@ -18,7 +18,7 @@ from lidarenh.cli import main
 from lidarenh.errors import ConfigError
 from lidarenh.sim.sequence import tum_path
 from tests.conftest import load_script, shared_path
-from tests.data.test_atomic import ROOT, kill_at_marker, kill_mid_write
+from tests.io.test_atomic import ROOT, kill_at_marker, kill_mid_write
 
 LAB_BAG = "bags/os0-128-lab-2scans"  # ROS2, 2 scans of 128 x 1024, signal, no poses
 CITY_BAG = "bags/os1-128-city-3scans.bag"  # ROS1, 3 scans with ground-truth poses

@@ -25,11 +25,9 @@ def test_sampler_from_exported_models_imports_no_lightning_or_training_code(expo
         rec = open_recording({str(lab)!r})
         counts = [len(sampler(frame)) for frame in rec]
         assert min(counts) > 0, counts
-        # lidarenh.data.atomic (stdlib-only atomic outputs) is I/O, not training code
         training = [m for m in sys.modules if m.split(".")[0] in ("lightning", "torchmetrics")
                     or m.startswith(("lidarenh.training", "lidarenh.checkpoint", "lidarenh.export",
-                                     "lidarenh.nets", "lidarenh.data."))
-                    and m != "lidarenh.data.atomic"]
+                                     "lidarenh.nets", "lidarenh.data."))]
         assert not training, training
         print("ok", counts)
     """)

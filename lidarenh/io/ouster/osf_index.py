@@ -14,7 +14,7 @@ import os
 import shutil
 from pathlib import Path
 
-from lidarenh.data.atomic import AtomicOutput
+from lidarenh.io.atomic import AtomicOutput
 from lidarenh.io.paths import sha256_file
 
 INDEX_FOLDER = "osf-index"
@@ -44,7 +44,7 @@ def readable_osf(sdk, path: Path) -> Path:
     if target.is_file():
         return target
     # whole or absent: built beside `target` and renamed onto it; the next run removes what
-    # a killed one left (lidarenh.data.atomic)
+    # a killed one left (lidarenh.io.atomic)
     with AtomicOutput(target, overwrite=True, what="indexed OSF copy") as staging:
         shutil.copyfile(path, staging)  # content only: a read-only mode is not copied
         sdk.open_source(str(staging), collate=False, sensor_idx=0, index=True).close()

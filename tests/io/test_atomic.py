@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from lidarenh.data.atomic import AtomicOutput, clean_stale, swap_into_place
 from lidarenh.errors import ConfigError
+from lidarenh.io.atomic import AtomicOutput, clean_stale, swap_into_place
 from tests.conftest import shared_path
 
 ROOT = Path(__file__).resolve().parents[2]
