@@ -57,8 +57,7 @@ def load_model(checkpoint: str):
     """(net, ColourSpec, mean chroma (1, 2, 1, 1)) of a colorize checkpoint."""
     import torch
 
-    from lidarenh.checkpoint import load_checkpoint
-    from lidarenh.cli.colorize import checkpoint_spec
+    from lidarenh.checkpoint import checkpoint_spec, load_checkpoint
 
     net, info, _ = load_checkpoint(checkpoint, expected_kind="colorize")
     mean = torch.tensor(info["mean_chroma"]).view(1, 2, 1, 1)

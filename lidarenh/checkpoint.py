@@ -18,6 +18,7 @@ use it without the training code::
 file without that dict it accepts is the published CARN-M DIV2K state dict,
 ``carn_m-div2k.pth``, which becomes an 8-bit-domain signal x2 SR model, see
 :mod:`lidarenh.nets.carn_div2k`);
+:func:`checkpoint_spec` reads a colorization checkpoint's colour spec;
 :func:`load_weights` is the weights-only load used for fine-tuning (``init_from``). Every
 problem with the file (missing, unreadable, not a lidarenh checkpoint, wrong kind, scale not
 trained, shapes that disagree) is a :class:`~lidarenh.errors.LidarEnhError` with one sentence.
@@ -133,6 +134,26 @@ def load_checkpoint(
         raise fail(path, "a checkpoint with a state_dict", "none")
     load_state(net, state, info.get("state_prefix", ""), path)
     return net.eval(), info, kind
+
+
+def checkpoint_spec(info: dict, path: str):
+    """The checkpoint's ColourSpec; unknown keys or bad values are one sentence naming it."""
+    from dataclasses import fields
+
+    from lidarenh.preprocess.colour import ColourSpec  # deferred: kornia
+
+    spec = info.get("spec", {})
+    if not isinstance(spec, dict):
+        raise fail(path, "a colour spec (a mapping) in the checkpoint", type(spec).__name__)
+    known = [f.name for f in fields(ColourSpec)]
+    unknown = sorted(set(spec) - set(known))
+    if unknown:
+        raise fail(path, f"a colour spec with keys among {', '.join(known)}",
+                   f"the unknown key {unknown[0]!r} (a checkpoint of another lidarenh version?)")
+    try:
+        return ColourSpec(**spec)
+    except ValueError as exc:
+        raise fail(path, "a valid colour spec", str(exc)) from None
 
 
 def _as_lidarenh(ckpt: dict, path: str | Path) -> dict:

@@ -35,8 +35,7 @@ from pathlib import Path
 
 import torch
 
-from lidarenh.checkpoint import load_checkpoint, read_checkpoint
-from lidarenh.cli.colorize import checkpoint_spec
+from lidarenh.checkpoint import checkpoint_spec, load_checkpoint, read_checkpoint
 from lidarenh.errors import LidarEnhError, fail
 from lidarenh.io.atomic import AtomicOutput
 from lidarenh.io.sources import open_recording

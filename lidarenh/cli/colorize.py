@@ -70,7 +70,7 @@ def _images(args) -> list[tuple[str, dict]]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from lidarenh.checkpoint import load_checkpoint  # deferred: torch, not for --help
+    from lidarenh.checkpoint import checkpoint_spec, load_checkpoint  # deferred: torch
 
     net, info, _ = load_checkpoint(args.checkpoint, expected_kind="colorize")
     spec = checkpoint_spec(info, args.checkpoint)
@@ -143,26 +143,6 @@ def colour_image(net, spec, name: str, item: dict, out: Path, side_by_side: bool
         _write_rgb(out / f"{name}_panel.png", panel)
         files.append(f"{name}_panel.png")
     return files
-
-
-def checkpoint_spec(info: dict, path: str):
-    """The checkpoint's ColourSpec; unknown keys or bad values are one sentence naming it."""
-    from dataclasses import fields
-
-    from lidarenh.preprocess.colour import ColourSpec  # deferred: kornia and torch
-
-    spec = info.get("spec", {})
-    if not isinstance(spec, dict):
-        raise fail(path, "a colour spec (a mapping) in the checkpoint", type(spec).__name__)
-    known = [f.name for f in fields(ColourSpec)]
-    unknown = sorted(set(spec) - set(known))
-    if unknown:
-        raise fail(path, f"a colour spec with keys among {', '.join(known)}",
-                   f"the unknown key {unknown[0]!r} (a checkpoint of another lidarenh version?)")
-    try:
-        return ColourSpec(**spec)
-    except ValueError as exc:
-        raise fail(path, "a valid colour spec", str(exc)) from None
 
 
 def _write_rgb(path: Path, rgb) -> None:

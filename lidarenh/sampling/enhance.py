@@ -23,7 +23,6 @@ from pathlib import Path
 
 import numpy as np
 
-from lidarenh.cli.colorize import checkpoint_spec
 from lidarenh.errors import fail
 from lidarenh.io.frame import LidarFrame
 from lidarenh.preprocess.colour_input import needs_range, source_input
@@ -104,7 +103,7 @@ def load_super_resolver(path: str | Path) -> SuperResolver:
 
 def load_colorizer(path: str | Path) -> ColorizerModel:
     """A colorization checkpoint (kind "colorize") -> ColorizerModel; wrong kind -> error."""
-    from lidarenh.checkpoint import load_checkpoint  # deferred: torch
+    from lidarenh.checkpoint import checkpoint_spec, load_checkpoint  # deferred: torch
 
     net, info, _ = load_checkpoint(path, expected_kind="colorize")
     return ColorizerModel(net, info, str(path), checkpoint_spec(info, str(path)))

@@ -12,7 +12,7 @@ from dataclasses import asdict
 import numpy as np
 import pytest
 
-from lidarenh.cli.colorize import checkpoint_spec
+from lidarenh.checkpoint import checkpoint_spec
 from lidarenh.io.sources import open_recording
 from lidarenh.preprocess.colour import SPECS, ColourSpec, describe_spec, pseudo_colour
 from lidarenh.preprocess.colour_input import (
