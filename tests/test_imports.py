@@ -22,8 +22,13 @@ HEAVY = {"torch", "torchvision", "lightning", "kornia", "cv2", "onnxruntime", "o
 # modules exempt from the cycle checks: none left (the sensor/ and io/clouds/ cycles of issue
 # 17 are broken: metadata reading in sensor.ouster_json, KITTI calib in io.clouds.kitti_calib)
 ALLOWED_MODULES: set[str] = set()
-# (importing module, imported module) pairs exempt from the deferred-import check: none
-IN_FLIGHT: set[tuple[str, str]] = set()
+# (importing module, imported module) pairs exempt from the deferred-import check, each with
+# why the import waits for the call although it defers nothing heavy
+DEFERRED_ON_PURPOSE: dict[tuple[str, str], str] = {
+    # data may import sim (sim sits below data), but a run that trains on recordings alone
+    # need not load the simulator's scenes (issue 31): only a config with `simulate` runs it
+    ("lidarenh.data.datamodule", "lidarenh.sim"): "the simulator, for `simulate` configs only",
+}
 
 
 def module_files() -> dict[str, Path]:
@@ -121,7 +126,8 @@ def test_function_level_imports_only_defer_heavy_packages():
         f"{MODULES[module].relative_to(ROOT)}:{line} imports {target}"
         for module, line, target in inner
         if target in MODULES and module not in ALLOWED_MODULES
-        and (module, target) not in IN_FLIGHT and not heavy(top, target) - heavy(top, module)
+        and (module, target) not in DEFERRED_ON_PURPOSE
+        and not heavy(top, target) - heavy(top, module)
     ]
     assert not needless, "imports inside functions that defer nothing heavy:\n" + "\n".join(
         needless

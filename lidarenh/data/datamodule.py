@@ -20,7 +20,6 @@ from lidarenh.io.frame import CHANNELS
 from lidarenh.io.images import source_text
 from lidarenh.preprocess.degrade import scale_factors
 from lidarenh.preprocess.normalize import ChannelNorm
-from lidarenh.sim import simulate_sequence
 
 
 def simulation_name(simulate: dict) -> str:
@@ -171,6 +170,9 @@ class LidarImageDataModule(L.LightningDataModule):
             return out
         from rich.console import Console
         from rich.progress import Progress
+
+        # deferred: data runs the simulator only for a config with a simulate section
+        from lidarenh.sim import simulate_sequence
 
         out.parent.mkdir(parents=True, exist_ok=True)
         console = Console(stderr=True)
