@@ -1,7 +1,8 @@
-"""Shared test fixtures: where the real recordings are, and an isolated HOME for evo."""
+"""Shared test fixtures: where the real recordings are, an isolated HOME for evo, info lines."""
 
 from __future__ import annotations
 
+import logging
 import os
 from pathlib import Path
 
@@ -42,6 +43,19 @@ def shared_path(relative: str, root: Path = DATA) -> Path:
 def data_path():
     """Function fixture: data_path('bags/os1-128-city-3scans.bag') -> Path or skip."""
     return shared_path
+
+
+@pytest.fixture
+def info_lines():
+    """The lines Lightning's rank-zero info logger (``rank_zero_info``) writes in the test,
+    whether or not Lightning's own handler prints them."""
+    lines: list[str] = []
+    handler = logging.Handler(logging.INFO)
+    handler.emit = lambda record: lines.append(record.getMessage())
+    logger = logging.getLogger("lightning.pytorch.utilities.rank_zero")
+    logger.addHandler(handler)
+    yield lines
+    logger.removeHandler(handler)
 
 
 @pytest.fixture(autouse=True, scope="session")

@@ -5,6 +5,8 @@ A thin LightningCLI over :class:`lidarenh.training.colorize.ColorizeModule` (gen
 critic injected by ``model.net`` / ``model.critic`` class paths, NoGAN phases in
 ``model.phases``) and :class:`lidarenh.data.colour_pairs.ColourDataModule` (the pseudo-colour
 spec is ``data.spec``). The resolved config is written as ``config.yaml`` beside the run.
+``--data.sources='[PATH]'`` runs a shipped config on your own recording, with the hold-out
+rules of train/sr.py.
 
 Resume with ``--ckpt_path last`` (same config: the phase follows from the epoch); fine-tune
 with ``--model.init_from PATH`` (generator weights only) and freeze the encoder by adding the

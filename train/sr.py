@@ -9,6 +9,11 @@ the degradation, 1 for ``beams``), the channel, the
 degradation, and the normalisation constants the datamodule uses (read from the instantiated
 datamodule). The resolved config is written as ``config.yaml`` beside the run's checkpoints.
 
+A shipped config trains on your own recording with one flag, ``--data.sources='[PATH]'``: the
+config's hold-out of recordings you do not have is left out (one line says so), and a run with
+no validation scan holds out the last ones of each recording itself and names them
+(:class:`~lidarenh.data.datamodule.LidarImageDataModule`, ``holdout`` and ``val_fraction``).
+
 Resume a run with ``--ckpt_path last`` (same config: the run folder is named by
 ``trainer.logger.init_args.version``); fine-tune from other weights with
 ``--model.init_from PATH`` (weights only, new optimizer and step count).

@@ -9,11 +9,12 @@ import warnings
 from pathlib import Path
 
 import lightning as L
+from lightning.pytorch.utilities.rank_zero import rank_zero_info
 from torch.utils.data import DataLoader, Dataset
 
 from lidarenh.data.datasets import SRPairs
 from lidarenh.data.distributed import evaluation_sampler
-from lidarenh.data.split import assign_split, check_names, parse_holdout
+from lidarenh.data.split import assign_split, parse_holdout, present_names, tail_holdout
 from lidarenh.data.store import MANIFEST, PreparedStore, ScanRef, prepare_store
 from lidarenh.errors import ConfigError
 from lidarenh.io.frame import CHANNELS
@@ -63,8 +64,15 @@ class LidarImageDataModule(L.LightningDataModule):
         batch_size: training batch size (validation too when full scans share a size).
         num_workers: DataLoader worker processes (persistent when > 0).
         holdout: validation scans/recordings, e.g. ``["os1-128-city-3scans.bag:2",
-            "os0-128-lab-2scans:1"]`` or ``{"os1-128-city-3scans.bag": [2]}``.
-        val_fraction: tail fraction of every other recording used for validation.
+            "os0-128-lab-2scans:1"]`` or ``{"os1-128-city-3scans.bag": [2]}``. Names of
+            recordings that are not among the sources are left out (one line says so), so a
+            shipped config runs on the user's own recording; a scan that the named recording
+            lacks is an error.
+        val_fraction: tail fraction of every other recording used for validation. When the
+            hold-out and `val_fraction` give no validation scan, the last
+            ``min(2, usable // 2)`` scans of each recording are held out (one line names them,
+            :func:`lidarenh.data.split.tail_holdout`); with a single usable scan in every
+            recording, one line says there is no validation and how to give some.
         store_dir: working folder: ``store/`` (prepared store) and ``sim/`` (simulated
             sequences); default a cache folder named by a hash of the inputs.
         simulate: keyword arguments of :func:`lidarenh.sim.simulate_sequence` (``scene``,
@@ -80,7 +88,8 @@ class LidarImageDataModule(L.LightningDataModule):
         source_weights: recording name (as in `holdout`) -> how many times each of its
             training scans is drawn per epoch relative to the others (default 1), e.g.
             ``{"os0-128-lab-2scans": 4}`` so that one real scan is not outweighed by many
-            simulated ones. Validation scans are never repeated.
+            simulated ones. Validation scans are never repeated. Names of recordings that are
+            not among the sources are left out, as in `holdout`.
     """
 
     def __init__(
@@ -203,11 +212,11 @@ class LidarImageDataModule(L.LightningDataModule):
             paths.append(self.store_dir / "store")
         self.stores = [PreparedStore(p) for p in paths]
         recs = [(s, r) for s, store in enumerate(self.stores) for r in store.recordings]
-        labels = assign_split(
-            [(r.names, r.shape[0]) for _, r in recs], self.holdout, self.val_fraction
-        )
-        check_names(self.source_weights, [r.names for _, r in recs], "source_weights")
-        self._splits = {"train": [], "val": []}
+        names = [r.names for _, r in recs]
+        holdout, left_out = present_names(self.holdout, names)
+        weights, unweighted = present_names(self.source_weights, names, "source_weights")
+        labels = assign_split([(r.names, r.shape[0]) for _, r in recs], holdout, self.val_fraction)
+        used = []
         for (s, rec), rec_labels in zip(recs, labels, strict=True):
             lacking = [c for c in self.required_channels() if c not in rec.channels]
             if lacking and self.skip_missing_channel:
@@ -215,8 +224,14 @@ class LidarImageDataModule(L.LightningDataModule):
                     f"{rec.source}: left out, it lacks {', '.join(lacking)}", stacklevel=2
                 )
                 continue
-            weight = max([self.source_weights[n] for n in rec.names if n in self.source_weights],
-                         default=1)
+            used.append((s, rec, rec_labels))
+        picked = tail_holdout([(rec.names, rec_labels, rec.empty) for _, rec, rec_labels in used])
+        for line in (left_out, unweighted, picked):
+            if line:
+                rank_zero_info(line)
+        self._splits = {"train": [], "val": []}
+        for s, rec, rec_labels in used:
+            weight = max([weights[n] for n in rec.names if n in weights], default=1)
             for i, label in enumerate(rec_labels):
                 if i not in rec.empty:
                     copies = weight if label == "train" else 1

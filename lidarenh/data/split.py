@@ -13,6 +13,11 @@ A recording is named by its file or folder name, with or without suffix, or by i
 store. ``val_fraction`` then moves the LAST ``fraction * N`` scans (rounded half up) of every
 recording that is not entirely held out into validation: neighbouring scans are
 near-duplicates, so a contiguous tail leaks less than a random pick.
+
+A training run (:class:`lidarenh.data.datamodule.LidarImageDataModule`) applies a hold-out
+only to the recordings it has (:func:`present_names`: a config's hold-out of a recording the
+run lacks is left out, with one line), and when the hold-out and ``val_fraction`` leave it no
+validation scan it holds out the last ones of each recording itself (:func:`tail_holdout`).
 """
 
 from __future__ import annotations
@@ -26,6 +31,8 @@ from lidarenh.errors import ConfigError
 # recording name -> scan indices, or None for every scan
 Holdout = dict[str, list[int] | None]
 _BLOCK = re.compile(r"^\s*(\d+)\s*-\s*(\d+)\s*$")  # "250-299": first and last scan
+# scans a run without validation data holds out of each recording (its last usable ones)
+AUTO_VAL_SCANS = 2
 
 
 def parse_holdout(spec: str | Sequence[str] | dict | None) -> Holdout:
@@ -94,6 +101,61 @@ def check_names(
             raise ConfigError(f"{what} {name!r} names no recording; known: {', '.join(known)}")
 
 
+def present_names(
+    mapping: dict, recordings: Sequence[Iterable[str]], what: str = "hold-out"
+) -> tuple[dict, str]:
+    """(the entries of `mapping`, keyed by recording name, that name one of `recordings`
+    (each a set of names), one line naming the keys left out or "" when none is).
+
+    For a shipped config run on the user's own recording: its hold-out (or source weights,
+    `what`) of recordings the run does not have are left out, not an error."""
+    named = [set(names) for names in recordings]
+    kept = {k: v for k, v in mapping.items() if any(k in names for names in named)}
+    absent = [repr(k) for k in mapping if k not in kept]
+    if not absent:
+        return kept, ""
+    have = ", ".join(sorted(short_name(names) for names in recordings))
+    return kept, f"{what} {', '.join(absent)} left out: not among this run's recordings ({have})"
+
+
+def tail_holdout(recordings: Sequence[tuple[Iterable[str], list[str], Iterable[int]]]) -> str:
+    """Validation scans for a split that has none; "" when it has some.
+
+    `recordings`: (names, per-scan labels, empty scans) each. Without a "val" label on a
+    non-empty scan, the last ``min(AUTO_VAL_SCANS, usable // 2)`` usable (non-empty) scans of
+    each recording are labelled "val" in place (never more than half of a recording, none of
+    one with a single usable scan), and the line returned names them; when no recording has
+    two usable scans, the line says that the run has no validation and how to give it some.
+
+    The last scans, as with ``val_fraction``: a contiguous tail leaks less than a random
+    pick, though the scans next to it still train (hold out a block or a whole recording for
+    a score on scans far from every training one).
+    """
+    recs = [(list(names), labels, set(empty)) for names, labels, empty in recordings]
+    if any(label == "val" for _, labels, empty in recs for i, label in enumerate(labels)
+           if i not in empty):
+        return ""
+    chosen = []
+    for names, labels, empty in recs:
+        usable = [i for i in range(len(labels)) if i not in empty]
+        picks = usable[len(usable) - min(AUTO_VAL_SCANS, len(usable) // 2):]
+        for i in picks:
+            labels[i] = "val"
+        if picks:
+            chosen.append(f"{short_name(names)}:{','.join(map(str, picks))}")
+    if not chosen:
+        return ("no validation scans: no recording has two usable scans, so this run trains "
+                "without validation (no val/* metrics, no best checkpoint); hold out a whole "
+                "recording with --data.holdout='[NAME]' or add a recording")
+    return (f"no validation scans in the hold-out or val_fraction: holding out "
+            f"{' '.join(chosen)} (the last of each recording; --data.holdout chooses others)")
+
+
+def short_name(names: Iterable[str]) -> str:
+    """The shortest name of a recording (its stem, ``os1-128-city-3scans``), for messages."""
+    return min(names, key=len)
+
+
 def assign_split(
     recordings: Sequence[tuple[Iterable[str], int]],
     holdout: Holdout,
@@ -119,16 +181,14 @@ def assign_split(
     splits = []
     for names, n in named:
         labels = ["train"] * n
-        held = [holdout[name] for name in names if name in holdout]
-        if any(h is None for h in held):
+        held = {name: holdout[name] for name in sorted(names) if name in holdout}
+        if any(h is None for h in held.values()):
             splits.append(["val"] * n)
             continue
-        for indices in held:
+        for name, indices in held.items():  # the name as the hold-out wrote it
             for i in indices:
                 if not -n <= i < n:
-                    raise ConfigError(
-                        f"hold-out {sorted(names)[0]}:{i}: the recording has {n} scans"
-                    )
+                    raise ConfigError(f"hold-out {name}:{i}: the recording has {n} scans")
                 labels[i] = "val"
         tail = math.floor(val_fraction * n + 0.5)  # rounded half up
         for i in range(n - tail, n):

@@ -180,9 +180,41 @@ def test_source_weights_repeat_training_scans_only(store):
     assert len(dm.train_dataloader().dataset) == 9
 
 
-def test_source_weights_name_a_recording(store):
-    dm = LidarImageDataModule([str(store)], source_weights={"c.bag": 2})
-    with pytest.raises(ConfigError, match="source_weights 'c.bag' names no recording"):
-        dm.setup("fit")
+def test_names_of_absent_recordings_are_left_out_with_one_line(store, info_lines):
+    """A config's hold-out and source weights for recordings this run lacks (a shipped config
+    on other sources) do nothing, and one line each says so; present names still apply."""
+    dm = LidarImageDataModule([str(store)], num_workers=0, val_fraction=0.0,
+                              holdout=["city.bag:2", "a.bag:1"],
+                              source_weights={"c.bag": 2, "b.bag": 3})
+    dm.setup("fit")
+    assert info_lines == [
+        "hold-out 'city.bag' left out: not among this run's recordings (a, b)",
+        "source_weights 'c.bag' left out: not among this run's recordings (a, b)",
+    ]
+    assert dm.scans("val") == [(0, ScanRef("00-a", 1))]
+    assert dm.scans("train").count((0, ScanRef("01-b", 0))) == 3
     with pytest.raises(ConfigError, match="expected a whole number >= 1"):
         LidarImageDataModule([str(store)], source_weights={"b.bag": 0})
+
+
+def test_a_missing_scan_of_a_present_recording_stays_an_error(store):
+    dm = LidarImageDataModule([str(store)], num_workers=0, holdout=["city.bag:2", "b.bag:7"])
+    with pytest.raises(ConfigError, match="hold-out b.bag:7: the recording has 2 scans"):
+        dm.setup("fit")
+
+
+def test_a_run_without_validation_holds_out_the_last_scans(synthetic, tmp_path, info_lines):
+    recs = [synthetic("a.bag", n=5, empty_at=(4,)), synthetic("b.bag", n=2, seed=1),
+            synthetic("c.bag", n=1, seed=2)]
+    out = prepare_store(recs, tmp_path / "s", progress=False)
+    dm = LidarImageDataModule([str(out)], num_workers=0, holdout=["city.bag"], val_fraction=0)
+    dm.setup("fit")
+    # a: the last 2 usable scans (4 is empty), b: 1 of 2, c: its only scan trains
+    assert [(ref.recording, ref.index) for _, ref in dm.scans("val")] == [
+        ("00-a", 2), ("00-a", 3), ("01-b", 1)]
+    assert [(ref.recording, ref.index) for _, ref in dm.scans("train")] == [
+        ("00-a", 0), ("00-a", 1), ("01-b", 0), ("02-c", 0)]
+    assert info_lines[1] == ("no validation scans in the hold-out or val_fraction: holding out "
+                             "a:2,3 b:1 (the last of each recording; --data.holdout chooses "
+                             "others)")
+    assert len(dm.val_dataloader().dataset) == 3

@@ -1,8 +1,8 @@
-"""Hold-out parsing and per-scan split."""
+"""Hold-out parsing, per-scan split, names of absent recordings, the split of last resort."""
 
 import pytest
 
-from lidarenh.data.split import assign_split, parse_holdout
+from lidarenh.data.split import assign_split, parse_holdout, present_names, tail_holdout
 from lidarenh.errors import ConfigError
 
 RECS = [
@@ -46,3 +46,33 @@ def test_bad_holdouts():
         assign_split(RECS, parse_holdout("os0-128-lab-2scans:5"), 0.0)
     with pytest.raises(ConfigError):
         assign_split(RECS, {}, 1.0)
+
+
+def test_present_names_keeps_what_names_a_recording():
+    names = [names for names, _ in RECS]
+    kept, line = present_names(parse_holdout(["kitti:0", "os0-128-lab-2scans:1", "hilti"]), names)
+    assert kept == {"os0-128-lab-2scans": [1]}
+    assert line == ("hold-out 'kitti', 'hilti' left out: not among this run's recordings "
+                    "(os0-128-lab-2scans, os1-128-city-3scans, road-20scans)")
+    assert present_names({"road-20scans": 2}, names, "source_weights") == ({"road-20scans": 2}, "")
+
+
+def test_tail_holdout_takes_the_last_usable_scans_only_without_validation():
+    labels = [["train"] * 5, ["train"] * 3, ["train"]]
+    line = tail_holdout([(["a.bag", "a"], labels[0], [4]), (["b"], labels[1], []),
+                         (["c"], labels[2], [])])
+    assert labels == [["train", "train", "val", "val", "train"],  # scan 4 is empty
+                      ["train", "train", "val"],  # never more than half
+                      ["train"]]  # a single scan trains
+    assert "holding out a:2,3 b:2 (" in line
+    held = [["train", "val"]]
+    assert tail_holdout([(["a"], held[0], [])]) == "" and held == [["train", "val"]]
+    empty_val = ["train", "train", "val"]  # a "val" label on an empty scan is no validation
+    assert "holding out a:1 (" in tail_holdout([(["a"], empty_val, [2])])
+
+
+def test_tail_holdout_says_when_it_can_hold_out_nothing():
+    labels = [["train"], ["train", "train"]]
+    line = tail_holdout([(["a"], labels[0], []), (["b"], labels[1], [0])])
+    assert labels == [["train"], ["train", "train"]]
+    assert line.startswith("no validation scans: no recording has two usable scans")
