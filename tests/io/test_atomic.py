@@ -116,16 +116,16 @@ def kill_mid_write(target: str, run: str, marker: Path) -> None:
 def kill_at_marker(code: str, marker: Path) -> None:
     """Run `code` in a child (argv[1] = `marker`); SIGKILL it once it has written `marker`."""
     env = dict(os.environ, OMP_NUM_THREADS="1")
-    proc = subprocess.Popen([sys.executable, "-c", code, str(marker)], cwd=ROOT, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    deadline = time.monotonic() + 120
-    while not marker.exists():  # event-driven: waits for the child, not for a time
-        if proc.poll() is not None or time.monotonic() > deadline:
-            proc.kill()
-            pytest.fail(f"the child never paused: {proc.communicate()[0][-2000:]}")
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait(timeout=30)
+    with subprocess.Popen([sys.executable, "-c", code, str(marker)], cwd=ROOT, env=env,
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True) as proc:
+        deadline = time.monotonic() + 120
+        while not marker.exists():  # event-driven: waits for the child, not for a time
+            if proc.poll() is not None or time.monotonic() > deadline:
+                proc.kill()
+                pytest.fail(f"the child never paused: {proc.communicate()[0][-2000:]}")
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)  # leaving the block closes its output pipe
 
 
 @pytest.mark.parametrize("fmt, patched", [

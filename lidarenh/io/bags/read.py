@@ -181,8 +181,14 @@ class BagRecording:
     # --- resources ---------------------------------------------------------------------------
     def close(self) -> None:
         """Close the bag file."""
-        if self._reader is not None and reader_is_open(self._reader):
-            self._reader.close()
+        reader = getattr(self, "_reader", None)  # None too when __init__ failed before it
+        if reader is not None and reader_is_open(reader):
+            reader.close()
+
+    def __del__(self) -> None:
+        # a recording dropped without close() (most callers just read it) closes its file
+        # rather than leaving it to the garbage collector's ResourceWarning
+        self.close()
 
     def __enter__(self) -> BagRecording:
         return self
