@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import os
+import sys
 from pathlib import Path
 
 import pytest
@@ -43,6 +44,16 @@ def shared_path(relative: str, root: Path = DATA) -> Path:
 def data_path():
     """Function fixture: data_path('bags/os1-128-city-3scans.bag') -> Path or skip."""
     return shared_path
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _program_argv():
+    """Entry points run in-process (``cli_main(args)``, also in module fixtures) see only their
+    own arguments, as from a shell, not pytest's (LightningCLI warns when given both)."""
+    argv = sys.argv
+    sys.argv = argv[:1]
+    yield
+    sys.argv = argv
 
 
 @pytest.fixture

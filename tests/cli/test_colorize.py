@@ -24,7 +24,7 @@ def checkpoint(tmp_path_factory):
                           root / "store", progress=False)
     module = load_script("train/colorize.py")
     module.cli_main([
-        "fit", "--trainer.accelerator=cpu", "--trainer.logger=false",
+        "fit", "--seed_everything=0", "--trainer.accelerator=cpu", "--trainer.logger=false",
         "--trainer.enable_progress_bar=false", "--trainer.enable_model_summary=false",
         f"--trainer.default_root_dir={root}", "--trainer.max_epochs=1",
         "--trainer.limit_train_batches=1", "--trainer.limit_val_batches=0",

@@ -42,6 +42,7 @@ def fast(tmp_path: Path, sources: str) -> list[str]:
         "--data.num_workers=0",
         "--trainer.max_steps=1",
         "--trainer.limit_val_batches=1",
+        "--trainer.log_every_n_steps=1",
         f"--trainer.logger.init_args.save_dir={tmp_path}",
         f"--trainer.default_root_dir={tmp_path}",
         "--trainer.enable_progress_bar=false",

@@ -106,8 +106,10 @@ def signal_ckpt(tiers, tmp_path_factory) -> Path:
     """An SR checkpoint trained 2 steps on the TIERS images (a mapping entry in data.sources)."""
     run = tmp_path_factory.mktemp("sr")
     source = f"{{path: {tiers}, channel: signal, scale: 256}}"
-    cli = load_script("train/sr.py").cli_main(sr_args(source, run, "--trainer.max_steps=2",
-                                                      "--trainer.limit_val_batches=1"))
+    # one epoch of 2 steps, so that its validation runs (val/psnr for the best checkpoint)
+    cli = load_script("train/sr.py").cli_main(sr_args(
+        source, run, "--trainer.max_epochs=1", "--trainer.limit_train_batches=2",
+        "--trainer.limit_val_batches=1", "--trainer.log_every_n_steps=1"))
     assert cli.trainer.global_step == 2
     assert cli.datamodule.scans("val") and len(cli.datamodule.scans("train")) == 7
     return next(run.rglob("last.ckpt"))

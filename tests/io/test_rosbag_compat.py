@@ -69,8 +69,13 @@ def test_simulator_ros2_bag_is_format_8_on_any_rosbags(tmp_path):
 def test_sampled_ros2_bag_is_format_8_on_any_rosbags(tmp_path):
     """SampledBagWriter's ROS2 output: same format version, no warnings, clouds read back."""
     folder = tmp_path / "sampled_ros2"
-    cloud = np.zeros(50, dtype=[("x", "<f4"), ("y", "<f4"), ("z", "<f4")])
-    cloud["x"] = np.linspace(1.0, 10.0, 50)
+    # kept points of a small scan: 64 azimuths on 4 rings (-6, -2, 2, 6 deg) at 5 m
+    azimuth, elevation = np.meshgrid(np.linspace(-np.pi, np.pi, 64, endpoint=False),
+                                     np.radians([-6.0, -2.0, 2.0, 6.0]))
+    cloud = np.zeros(azimuth.size, dtype=[("x", "<f4"), ("y", "<f4"), ("z", "<f4")])
+    cloud["x"] = (5 * np.cos(elevation) * np.cos(azimuth)).ravel()
+    cloud["y"] = (5 * np.cos(elevation) * np.sin(azimuth)).ravel()
+    cloud["z"] = (5 * np.sin(elevation)).ravel()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         with SampledBagWriter(folder, cloud_topic="/ouster/points", gt_topic=None,

@@ -65,6 +65,7 @@ def test_rank_input_network_is_gain_invariant_and_rebuilds(data_path):
 
 def test_rank_input_exports_to_onnx(tmp_path):
     ort = pytest.importorskip("onnxruntime")
+    from lidarenh.export import _write_model
     from lidarenh.nets.colorizer import remove_spectral_norm
 
     torch.manual_seed(0)
@@ -72,8 +73,7 @@ def test_rank_input_exports_to_onnx(tmp_path):
     x = (torch.rand(1, 1, 32, 256) * 255).round() / 255
     x[x < 0.3] = 0
     path = tmp_path / "c.onnx"
-    torch.onnx.export(net, (x,), str(path), input_names=["input"], output_names=["output"],
-                      dynamic_axes={"input": {2: "H", 3: "W"}}, opset_version=17, dynamo=False)
+    _write_model(net, x, "onnx", path)  # as `lidarenh export` writes it
     other = (torch.rand(1, 1, 64, 512) * 255).round() / 255
     other[other < 0.3] = 0
     got = ort.InferenceSession(str(path)).run(None, {"input": other.numpy()})[0]

@@ -154,17 +154,20 @@ def outcome(function, *args, **kwargs):
 
 
 def test_to_uint8_and_preprocessing_equal_the_numpy_formulas(balm_images):
-    for name, image, valid in balm_images + edge_images():
-        for q in (99.0, 50, 100.0):
-            expected = outcome(old_to_uint8, image, valid, percentile=q)
-            found = outcome(to_uint8, image, valid, percentile=q)
-            assert found is expected if isinstance(expected, type) else np.array_equal(
-                found, expected), (name, q)
-        if valid is None or valid.dtype == bool:
-            sig = preprocess_signal(image, valid)
-            assert sig.dtype == np.uint8 and np.array_equal(
-                sig, old_preprocess_signal(image, valid)), name
-        assert np.array_equal(preprocess_range(image), old_gamma(old_to_uint8(image))), name
+    # the corner cases (NaN, inf, a subnormal scale) overflow the numpy formulas on purpose:
+    # both paths must give the same bytes for them
+    with np.errstate(over="ignore", invalid="ignore"):
+        for name, image, valid in balm_images + edge_images():
+            for q in (99.0, 50, 100.0):
+                expected = outcome(old_to_uint8, image, valid, percentile=q)
+                found = outcome(to_uint8, image, valid, percentile=q)
+                assert found is expected if isinstance(expected, type) else np.array_equal(
+                    found, expected), (name, q)
+            if valid is None or valid.dtype == bool:
+                sig = preprocess_signal(image, valid)
+                assert sig.dtype == np.uint8 and np.array_equal(
+                    sig, old_preprocess_signal(image, valid)), name
+            assert np.array_equal(preprocess_range(image), old_gamma(old_to_uint8(image))), name
     lit = preprocess_signal(balm_images[0][1], balm_images[0][2])
     assert 0 < (lit > 0).mean() <= balm_images[0][2].mean()  # not all black, black where empty
 

@@ -34,7 +34,8 @@ def test_the_approximation_is_within_a_few_steps_of_arctan2():
 def test_pixels_are_those_of_the_exact_azimuths():
     x, y = random_points(400_000, seed=1)
     rng = np.random.default_rng(2)
-    z = (rng.uniform(-0.4, 0.4, x.size) * np.hypot(x, y)).astype(np.float32)
+    with np.errstate(over="ignore"):  # the extreme points' hypot is inf on purpose
+        z = (rng.uniform(-0.4, 0.4, x.size) * np.hypot(x, y)).astype(np.float32)
     z[:12] = 0.0
     slope, ranges = pixel_kernels._tangents(x, y, z)
     keep = (ranges > 0) & np.isfinite(slope)  # what returns give

@@ -67,7 +67,7 @@ def test_no_valid_pixel_gives_a_zero_loss_with_a_gradient():
     sr = sr[3:].clone().requires_grad_()
     loss = pixel_loss("log_l2", sr, hr[3:], mask[3:])
     loss.backward()
-    assert float(loss) == 0 and sr.grad is not None
+    assert float(loss.detach()) == 0 and sr.grad is not None
 
 
 def test_unknown_loss_is_one_config_error():
