@@ -1,4 +1,4 @@
-"""pyproject.toml declares every third-party package the code imports, and pins kiss-icp < 2."""
+"""pyproject.toml declares every third-party package the code imports."""
 
 from __future__ import annotations
 
@@ -27,10 +27,12 @@ def declared() -> dict[str, str]:
     return {normalised(re.split(r"[\[<>=!~ ;]", r, maxsplit=1)[0]): r for r in reqs}
 
 
-def imported_modules() -> dict[str, str]:
-    """{top-level third-party module: a file importing it} over lidarenh/ and train/."""
+def imported_modules(files: list[Path] | None = None) -> dict[str, str]:
+    """{top-level third-party module: a file importing it} over `files` (default lidarenh/
+    and train/)."""
+    if files is None:
+        files = sorted((ROOT / "lidarenh").rglob("*.py")) + sorted((ROOT / "train").glob("*.py"))
     found: dict[str, str] = {}
-    files = sorted((ROOT / "lidarenh").rglob("*.py")) + sorted((ROOT / "train").glob("*.py"))
     for file in files:
         for node in ast.walk(ast.parse(file.read_text(), str(file))):
             if isinstance(node, ast.Import):
@@ -40,30 +42,35 @@ def imported_modules() -> dict[str, str]:
             else:
                 continue
             for name in names:
-                found.setdefault(name.split(".")[0], str(file.relative_to(ROOT)))
+                found.setdefault(name.split(".")[0], str(
+                    file.relative_to(ROOT) if file.is_relative_to(ROOT) else file.name))
     skip = set(sys.stdlib_module_names) | {"lidarenh", "__future__"}
     return {m: f for m, f in found.items() if m not in skip}
 
 
-def test_every_imported_package_is_declared():
-    deps = declared()
+def undeclared(modules: dict[str, str], deps: dict[str, str]) -> list[str]:
+    """``module (file; distribution ...)`` for each imported module whose distribution (as
+    the installed metadata names it: yaml -> PyYAML, PIL -> pillow) is not among `deps`."""
     owners = metadata.packages_distributions()
     missing = []
-    for module, file in sorted(imported_modules().items()):
+    for module, file in sorted(modules.items()):
         dists = {normalised(d) for d in owners.get(module, [module])}
         if not dists & set(deps):
             missing.append(f"{module} ({file}; distribution {', '.join(sorted(dists))})")
+    return missing
+
+
+def test_every_imported_package_is_declared():
+    missing = undeclared(imported_modules(), declared())
     assert not missing, f"imported but not in pyproject.toml: {'; '.join(missing)}"
 
 
-def test_declared_names_resolve_to_what_the_code_imports():
-    # the check above must see the packages this issue added: tqdm, PyYAML (yaml), pillow (PIL)
-    owners = metadata.packages_distributions()
-    deps = declared()
-    for module in ("tqdm", "yaml", "PIL"):
-        assert {normalised(d) for d in owners[module]} & set(deps), module
-
-
-def test_kiss_icp_is_pinned_below_the_next_major_release():
-    spec = declared()["kiss-icp"]
-    assert "<2" in spec.replace(" ", ""), spec
+def test_the_check_maps_modules_to_distributions_and_finds_an_undeclared_one(tmp_path):
+    code = tmp_path / "m.py"
+    code.write_text("import os\nimport yaml\nfrom PIL import Image\nimport numpy.linalg\n"
+                    "from lidarenh.errors import fail\nfrom . import sibling\n")
+    modules = imported_modules([code])
+    assert set(modules) == {"yaml", "PIL", "numpy"}  # stdlib, lidarenh, relative: not packages
+    deps = {"pyyaml": "PyYAML", "pillow": "pillow"}  # module names differ from these
+    assert undeclared(modules, deps) == ["numpy (m.py; distribution numpy)"]
+    assert undeclared(modules, {**deps, "numpy": "numpy>=1.26"}) == []

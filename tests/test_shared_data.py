@@ -6,13 +6,15 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from tests.conftest import ROOT, shared_path
 
 
 def run_pytest_without_shared(tmp_path, ci: str, *select: str) -> subprocess.CompletedProcess:
     """This file's own tests in a child pytest (collection only unless `select`ed) with the
     real-data root pointed at `tmp_path`."""
-    env = dict(os.environ, CI=ci, LIDARENH_SHARED=str(tmp_path))
+    env = dict(os.environ, CI=ci, LIDARENH_SHARED=str(tmp_path), LIDARENH_CHILD_PYTEST="1")
     return subprocess.run(
         [sys.executable, "-m", "pytest", "-q", "-p", "no:randomly", *(select or ["--co"]),
          __file__],
@@ -32,8 +34,10 @@ def test_without_ci_a_missing_shared_only_skips(tmp_path):
     assert run.returncode == 0, run.stdout + run.stderr
 
 
+@pytest.mark.skipif(os.environ.get("LIDARENH_CHILD_PYTEST") != "1",
+                    reason="a probe for the child pytest of the test below, whose data root "
+                           "lacks the file (here it could only pass)")
 def test_real_data_lookup():
-    """Also run by the test below in a child pytest whose data root lacks the file."""
     assert shared_path("bags/os0-128-lab-2scans").is_dir()
 
 
