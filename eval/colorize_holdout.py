@@ -57,8 +57,7 @@ def load_model(checkpoint: str):
     """(net, ColourSpec, mean chroma (1, 2, 1, 1)) of a colorize checkpoint."""
     import torch
 
-    from lidarenh.checkpoint import load_checkpoint
-    from lidarenh.cli.colorize import checkpoint_spec
+    from lidarenh.checkpoint import checkpoint_spec, load_checkpoint
 
     net, info, _ = load_checkpoint(checkpoint, expected_kind="colorize")
     mean = torch.tensor(info["mean_chroma"]).view(1, 2, 1, 1)
@@ -109,7 +108,7 @@ def write_panel(folder: str, name: str, tensors: tuple) -> None:
     import cv2
     import numpy as np
 
-    from lidarenh.data.atomic import AtomicOutput
+    from lidarenh.io.atomic import AtomicOutput
     from lidarenh.training.colorize import colour_panel
 
     out = Path(folder)

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lidarenh.devices import ort_providers, resolve_device
 from lidarenh.errors import fail
 from lidarenh.io.paths import sha256_file
 from lidarenh.preprocess.colour_input import needs_range, source_input, stored_spec
@@ -87,8 +88,6 @@ class Backend:
 
     def __init__(self, backend: str, path: Path, threads: int | None = None,
                  optimization: str = "all", device: str = "cpu"):
-        from lidarenh.devices import ort_providers, resolve_device
-
         self.backend, self.path = backend, Path(path)
         self.device = resolve_device(device, "onnx" if backend == "onnx" else "torch")
         try:

@@ -21,8 +21,8 @@ import argparse
 import json
 from pathlib import Path
 
-from lidarenh.data.atomic import AtomicOutput, check_replaceable
 from lidarenh.errors import ConfigError, fail
+from lidarenh.io.atomic import AtomicOutput, check_replaceable
 from lidarenh.io.sources import open_recording
 from lidarenh.preprocess.colour_input import needs_range, network_input
 
@@ -70,7 +70,7 @@ def _images(args) -> list[tuple[str, dict]]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from lidarenh.checkpoint import load_checkpoint  # deferred: torch, not for --help
+    from lidarenh.checkpoint import checkpoint_spec, load_checkpoint  # deferred: torch
 
     net, info, _ = load_checkpoint(args.checkpoint, expected_kind="colorize")
     spec = checkpoint_spec(info, args.checkpoint)
@@ -78,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     check_replaceable(out, MANIFEST, "colorize output")
     # the whole --out folder is built beside it and swapped in when complete: a killed run
-    # leaves the previous output as it was (lidarenh.data.atomic)
+    # leaves the previous output as it was (lidarenh.io.atomic)
     with AtomicOutput(out, overwrite=True, what="colorize output") as staged:
         staged.mkdir()
         written = []
@@ -143,26 +143,6 @@ def colour_image(net, spec, name: str, item: dict, out: Path, side_by_side: bool
         _write_rgb(out / f"{name}_panel.png", panel)
         files.append(f"{name}_panel.png")
     return files
-
-
-def checkpoint_spec(info: dict, path: str):
-    """The checkpoint's ColourSpec; unknown keys or bad values are one sentence naming it."""
-    from dataclasses import fields
-
-    from lidarenh.preprocess.colour import ColourSpec  # deferred: kornia and torch
-
-    spec = info.get("spec", {})
-    if not isinstance(spec, dict):
-        raise fail(path, "a colour spec (a mapping) in the checkpoint", type(spec).__name__)
-    known = [f.name for f in fields(ColourSpec)]
-    unknown = sorted(set(spec) - set(known))
-    if unknown:
-        raise fail(path, f"a colour spec with keys among {', '.join(known)}",
-                   f"the unknown key {unknown[0]!r} (a checkpoint of another lidarenh version?)")
-    try:
-        return ColourSpec(**spec)
-    except ValueError as exc:
-        raise fail(path, "a valid colour spec", str(exc)) from None
 
 
 def _write_rgb(path: Path, rgb) -> None:

@@ -22,8 +22,8 @@ from dataclasses import asdict
 from multiprocessing import get_context
 from pathlib import Path
 
-from lidarenh.data.atomic import AtomicOutput, check_replaceable
 from lidarenh.errors import ConfigError
+from lidarenh.io.atomic import AtomicOutput, check_replaceable
 from lidarenh.io.frame import CHANNELS
 from lidarenh.odometry.bootstrap import BootstrapSettings
 from lidarenh.odometry.budgets import SAMPLERS, parse_budget
@@ -114,7 +114,7 @@ def evaluate_odometry(
     plan = BudgetPlan(list(equal_budget), list(budgets), bootstrap.seed)
     out_dir = Path(out)
     check_replaceable(out_dir, "config.yaml", "odometry results folder")  # before any work
-    # built beside `out`, swapped in when complete (lidarenh.data.atomic)
+    # built beside `out`, swapped in when complete (lidarenh.io.atomic)
     with AtomicOutput(out_dir, overwrite=True, what="odometry results folder") as staged:
         staged.mkdir()
         extra = {"equal_budget": list(equal_budget), "budgets": list(budgets),

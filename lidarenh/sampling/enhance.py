@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lidarenh.cli.colorize import checkpoint_spec
+from lidarenh.devices import resolve_device
 from lidarenh.errors import fail
 from lidarenh.io.frame import LidarFrame
 from lidarenh.preprocess.colour_input import needs_range, source_input
@@ -98,7 +98,6 @@ def load_super_resolver(path: str | Path, device: str = "cpu") -> SuperResolver:
     """An SR checkpoint (kind "sr") -> SuperResolver on `device` (lidarenh.devices); wrong
     kind -> LidarEnhError."""
     from lidarenh.checkpoint import load_checkpoint  # deferred: torch
-    from lidarenh.devices import resolve_device
 
     net, info, _ = load_checkpoint(path, expected_kind="sr")
     if int(info.get("scale", 2)) != 2:
@@ -109,8 +108,7 @@ def load_super_resolver(path: str | Path, device: str = "cpu") -> SuperResolver:
 def load_colorizer(path: str | Path, device: str = "cpu") -> ColorizerModel:
     """A colorization checkpoint (kind "colorize") -> ColorizerModel on `device`; wrong kind
     -> error."""
-    from lidarenh.checkpoint import load_checkpoint  # deferred: torch
-    from lidarenh.devices import resolve_device
+    from lidarenh.checkpoint import checkpoint_spec, load_checkpoint  # deferred: torch
 
     net, info, _ = load_checkpoint(path, expected_kind="colorize")
     return ColorizerModel(net, info, str(path), checkpoint_spec(info, str(path)),
