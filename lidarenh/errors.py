@@ -7,6 +7,8 @@ that sentence and exits with status 2; it never shows a traceback for bad input.
 
 from __future__ import annotations
 
+import warnings
+
 
 class LidarEnhError(Exception):
     """Bad input: a file, argument or checkpoint that lidarenh cannot use.
@@ -22,6 +24,29 @@ class InputFileError(LidarEnhError):
 
 class ConfigError(LidarEnhError):
     """An argument or configuration value is out of range or inconsistent."""
+
+
+class LidarEnhWarning(UserWarning):
+    """Input that lidarenh reads but that the user should know is off: a skipped scan, a
+    ring count that is not stable, a projection that loses points. Shown as one line."""
+
+
+def warn(message: str) -> None:
+    """Warn the user in one line (``warning: <message>`` on stderr, once per message)."""
+    warnings.warn(LidarEnhWarning(message), stacklevel=2)
+
+
+_plain_format = warnings.formatwarning
+
+
+def _one_line(message, category, filename, lineno, line=None):
+    """A LidarEnhWarning as ``warning: <message>``; any other warning as Python formats it."""
+    if issubclass(category, LidarEnhWarning):
+        return f"warning: {message}\n"
+    return _plain_format(message, category, filename, lineno, line)
+
+
+warnings.formatwarning = _one_line
 
 
 def fail(path: object, expected: str, found: str) -> InputFileError:

@@ -173,6 +173,7 @@ def persistent_rings(
     elevations_deg: list[np.ndarray],
     ranges_m: list[np.ndarray],
     *,
+    beams: int | None = None,
     min_range_m: float = 2.0,
     share: float = 0.4,
     min_separation_deg: float = 0.3,
@@ -188,9 +189,13 @@ def persistent_rings(
     Args:
         elevations_deg: per scan, (N,) elevation of each valid point, degrees.
         ranges_m: per scan, (N,) range of each point; nearer than `min_range_m` is left out.
+        beams: the ring count when it is known: the `beams` places most scans agree on (any
+            place a twentieth of the scans have a peak at is a candidate); when fewer are
+            found, the missing ones go below the lowest at the median gap (as
+            :func:`fit_beam_altitudes`).
 
     Returns:
-        (K,) float64 ring altitudes, degrees, descending; K = the rings found.
+        (K,) float64 ring altitudes, degrees, descending; K = the rings found (`beams`).
     """
     peaks = []
     for e, r in zip(elevations_deg, ranges_m, strict=True):
@@ -207,9 +212,16 @@ def persistent_rings(
     # smoothed counts scaled so one scan's peak adds ~1 at its centre
     votes = gaussian_filter1d(hist.astype(np.float64), sigma, mode="constant")
     votes *= np.sqrt(2 * np.pi) * sigma
-    found, _ = find_peaks(votes, height=share * len(peaks),
-                          distance=max(1, int(round(min_separation_deg / _BIN_DEG))))
+    least = share if beams is None else 0.05
+    found, props = find_peaks(votes, height=least * len(peaks),
+                              distance=max(1, int(round(min_separation_deg / _BIN_DEG))))
+    if beams is not None and len(found) > beams:
+        found = np.sort(found[np.argsort(props["peak_heights"])[::-1][:beams]])
     centres = _refine(pooled, edges[found] + _BIN_DEG / 2)
+    if beams is not None and 0 < len(centres) < beams:
+        step = float(np.median(np.diff(centres))) if len(centres) > 1 else 1.0
+        centres = np.concatenate([centres[0] - step * np.arange(beams - len(centres), 0, -1),
+                                  centres])
     return centres[::-1].copy()
 
 

@@ -2,7 +2,7 @@
 
 Rows are rings, found in this order of evidence (:mod:`lidarenh.sensor.rings`): a ring/laser
 field; else the cloud's firing order (ring by ring or firing by firing); else elevation rings
-fitted over scans spread across the recording (:func:`lidarenh.sensor.beams.persistent_rings`).
+fitted over scans spread across the recording (:mod:`lidarenh.sensor.ring_fit`).
 The geometry says which (``SensorGeometry.rows_from``). Columns come from the azimuth, shifted
 per ring by a fitted phase (stored as the ring's ``beam_azimuth_deg``, a fraction of a column)
 that puts the ring's points mid-column, so neighbours do not collide. Pixel ``(r, c)`` holds
@@ -22,17 +22,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lidarenh.errors import LidarEnhError
+from lidarenh.errors import LidarEnhError, warn
 from lidarenh.sensor import pixel_kernels
 from lidarenh.sensor import rings as ring_methods
 from lidarenh.sensor.beams import (
     estimate_columns,
     fit_beam_altitudes,
     nearest_beam,
-    persistent_rings,
     ring_phases_deg,
 )
 from lidarenh.sensor.geometry import SensorGeometry
+from lidarenh.sensor.ring_fit import recording_rings
 from lidarenh.sensor.rings import (
     ORDER_METHODS,
     elevation_azimuth,
@@ -191,13 +191,14 @@ def _rings_from_elevation(scans, valids, rows, where):
     """
     elevations = [elevation_azimuth(p)[0] for p in scans]
     ranges = [np.linalg.norm(p, axis=1) for p in scans]
-    if rows is None:
-        altitude = persistent_rings([e[v] for e, v in zip(elevations, valids, strict=True)],
-                                    [r[v] for r, v in zip(ranges, valids, strict=True)])
-    else:
-        pick = np.concatenate(valids)
-        altitude = fit_beam_altitudes(np.concatenate(elevations)[pick], rows,
-                                      ranges_m=np.concatenate(ranges)[pick])
+    if rows is not None and len(scans) == 1:
+        pick = valids[0]
+        altitude = fit_beam_altitudes(elevations[0][pick], rows, ranges_m=ranges[0][pick])
+    else:  # rings that recur over the scans once each is levelled (ring_fit)
+        altitude = recording_rings([e[v] for e, v in zip(elevations, valids, strict=True)],
+                                   [r[v] for r, v in zip(ranges, valids, strict=True)],
+                                   [p[v] for p, v in zip(scans, valids, strict=True)],
+                                   rows, where)
     if not 1 <= len(altitude) <= ring_methods.MAX_RINGS:
         raise LidarEnhError(
             f"{where}: expected rings (a ring field, a firing order or a comb of elevations), "
@@ -246,6 +247,10 @@ def point_rows(geometry: SensorGeometry, xyz: np.ndarray, valid: np.ndarray,
         found = "no firing order" if order is None else f"{order.count} rings {order.method}"
         raise LidarEnhError(f"{where}: expected {geometry.H} rings in {geometry.rows_from} as "
                             f"the recording's other scans, found {found}")
+    if order.mended:
+        warn(f"{where}: {order.count + order.mended} rings in the firing order, mended to "
+             f"{order.count} ({order.mended} short piece(s) of a laser's turn past the scan's "
+             f"start merged into their laser)")
     return order.rows
 
 
