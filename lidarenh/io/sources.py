@@ -44,12 +44,17 @@ from lidarenh.io.trajectory import Trajectory, detect_format, read_trajectory
 EXPECTED = "a recording (ROS1 .bag, ROS2 bag folder, Ouster .pcap/.osf, or point cloud files)"
 PCAP_MAGIC = (b"\xd4\xc3\xb2\xa1", b"\xa1\xb2\xc3\xd4", b"\x4d\x3c\xb2\xa1", b"\xa1\xb2\x3c\x4d",
               b"\x0a\x0d\x0d\x0a")
+# Options of the unorganized-cloud readers: the ring count the user names (beams, or the
+# sensor: a model name or {beams: N}), and the scans the ring model is fitted on / the
+# recording holds, or a ring model fitted elsewhere (open_cloud_folder)
+RING_OPTIONS = ("beams", "sensor", "fit_on", "scans", "geometry")
 # What each reader accepts besides the path (anything else given is a ConfigError).
 READER_OPTIONS = {
     "bag": ("topic", "layout", "metadata", "gt_topic", "columns"),
     "ouster": ("metadata",),
-    "clouds": ("rows", "columns", "poses", "frequency_hz", "fit_scans"),
-    "kitti": ("sequence", "rows", "columns", "poses", "frequency_hz", "fit_scans"),
+    "clouds": ("rows", "columns", "poses", "frequency_hz", "fit_scans", *RING_OPTIONS),
+    "kitti": ("sequence", "rows", "columns", "poses", "frequency_hz", "fit_scans",
+              *RING_OPTIONS),
 }
 # Query keys of a path string (``dataset?seq=00``) -> the option they set.
 QUERY_OPTIONS = {"seq": "sequence", "sequence": "sequence"}
@@ -76,7 +81,8 @@ def open_recording(
         gt_tolerance_s: largest gap between a scan stamp and the poses that consumers
             (and the cloud-folder reader) accept; kept as ``rec.gt_tolerance_s``.
         options: reader-specific (bags: gt_topic, columns; clouds: rows, columns,
-            frequency_hz, fit_scans).
+            frequency_hz, fit_scans, beams, sensor, fit_on, scans, geometry; see
+            :func:`lidarenh.io.clouds.folder.open_cloud_folder`).
 
     Raises:
         LidarEnhError: no such path, an empty folder, content no reader knows, an option the

@@ -69,3 +69,42 @@ def nominal_fields(name: str, columns: int = 1024, frequency_hz: float = 10.0) -
         "model": f"OS-{family[2]}-{beams}",
         "source": "model table",
     }
+
+
+# beams of spinning lidars other than Ouster's, by the name a user would write (lower case,
+# without spaces, dashes or underscores)
+SPINNING_BEAMS = {
+    "hdl32e": 32, "hdl64e": 64, "hdl64es2": 64, "hdl64es3": 64, "vlp16": 16, "puck": 16,
+    "vlp32c": 32, "vlp32": 32, "vls128": 128, "alphaprime": 128,
+    "pandar40": 40, "pandar40p": 40, "pandar64": 64, "pandarqt": 64, "pandarqt64": 64,
+    "pandarqt128": 128, "qt128": 128, "pandarxt32": 32, "xt32": 32, "pandarxt16": 16,
+    "pandar128": 128, "at128": 128, "rs16": 16, "rs32": 32, "rsbpearl": 32, "rshelios": 32,
+    "rsruby": 128,
+}
+
+
+def beam_count(sensor: str | dict) -> int:
+    """The ring count of a sensor named by the user: a model name (``"OS0-64"``, ``"HDL-64E"``,
+    ``"VLP-16"``, ``"Pandar64"``, ``"QT128"``, ...), or ``{beams: N}`` / ``{model: name}``."""
+    if isinstance(sensor, dict):
+        unknown = sorted(set(sensor) - {"beams", "model"})
+        if unknown or not sensor:
+            raise LidarEnhError(f"sensor: expected {{beams: N}} or {{model: name}}, found keys "
+                                f"{', '.join(unknown) or 'none'}")
+        if "beams" in sensor:
+            try:
+                return int(sensor["beams"])
+            except (TypeError, ValueError):
+                raise LidarEnhError(f"sensor: expected beams as a whole number, found "
+                                    f"{sensor['beams']!r}") from None
+        sensor = str(sensor["model"])
+    key = re.sub(r"[\s_\-]", "", str(sensor).lower())
+    if key in SPINNING_BEAMS:
+        return SPINNING_BEAMS[key]
+    try:
+        return parse_model_name(str(sensor))[1]
+    except LidarEnhError:
+        known = "OS0/OS1/OS2-32/64/128, HDL-32E, HDL-64E, VLP-16, VLP-32C, VLS-128, Pandar64, " \
+                "QT128, XT32, ..."
+        raise LidarEnhError(f"unknown sensor {sensor!r}: expected a model ({known}) or "
+                            f"{{beams: N}}") from None

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lidarenh.errors import LidarEnhError
+from lidarenh.errors import LidarEnhError, LidarEnhWarning
 from lidarenh.io.clouds.files import read_cloud
 from lidarenh.io.clouds.folder import open_cloud_folder
 from lidarenh.io.clouds.lzf import (
@@ -282,10 +282,12 @@ def test_folder_errors_are_one_sentence(tmp_path):
     with pytest.raises(LidarEnhError, match=r"one pose per scan \(4 scans\), found 3 poses"):
         open_cloud_folder(folder)
     (folder / "clouds" / "2.pcd").write_bytes(b"\x00\x01garbage" * 30)
-    rec = open_cloud_folder(folder, poses=False, fit_scans=1)
-    assert rec.ground_truth is None
-    with pytest.raises(LidarEnhError, match="2.pcd: expected"):
-        rec[2]
+    # a corrupt scan is left out with one warning naming it, the others read
+    with pytest.warns(LidarEnhWarning, match="2.pcd: scan skipped .*PCD header") as seen:
+        rec = open_cloud_folder(folder, poses=False, fit_scans=1)
+    assert len(seen) == 1 and rec.ground_truth is None
+    assert len(rec) == 3 and [f.name for f, _ in rec.skipped] == ["2.pcd"]
+    assert "1 unreadable scan(s): 2.pcd" in rec.describe()["skipped"]
     with pytest.raises(LidarEnhError, match="no such path"):
         open_cloud_folder(tmp_path / "nothing")
 
@@ -314,7 +316,12 @@ def assert_exact_round_trip(frame):
     firing_col = point_columns(frame.geometry, cloud, returns)
     if firing_col is not None:
         c = firing_col[index]
-    np.testing.assert_array_equal(np.rint(c).astype(np.int64) % frame.geometry.W, cols)
+    # a column exactly half way between two (in float64; the frame's columns are rounded in
+    # float32) may go either way: 1 point in 22 k of Hilti's scans 0 and 29
+    tie = np.abs(np.abs(c - np.floor(c)) - 0.5) < 1e-3
+    again = np.rint(c).astype(np.int64) % frame.geometry.W
+    np.testing.assert_array_equal(again[~tie], cols[~tie])
+    assert np.all(np.abs((again[tie] - cols[tie] + 1) % frame.geometry.W - 1) <= 1)
     np.testing.assert_array_equal(frame.xyz[rows, cols], xyz.astype(np.float32))
     np.testing.assert_allclose(frame.range[rows, cols], rng, rtol=1e-6)
 

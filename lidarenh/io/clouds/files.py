@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.errors import LidarEnhError, fail
-from lidarenh.io.clouds.pcd import read_pcd
+from lidarenh.io.clouds.pcd import pcd_problem, read_pcd
 from lidarenh.io.clouds.ply import read_ply
 
 CLOUD_SUFFIXES = (".pcd", ".bin", ".ply")
@@ -48,6 +48,27 @@ def read_cloud(path: str | Path) -> np.ndarray:
     except OSError as exc:
         found = exc.strerror or type(exc).__name__
         raise fail(path, "a readable point cloud file", found) from None
+
+
+def cloud_problem(path: str | Path) -> str | None:
+    """Why a cloud file cannot be whole, from its size and header alone (no point is read),
+    or None: empty, unreadable, a KITTI .bin not of 16-byte points, a PCD whose binary data
+    is shorter than its header says. Other damage shows when the file is read."""
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        if size == 0:
+            return "an empty file"
+        if path.suffix.lower() == ".bin":
+            return None if size % KITTI_DTYPE.itemsize == 0 else \
+                f"{size} bytes, not a multiple of 16 (a truncated KITTI .bin)"
+        if path.suffix.lower() == ".pcd":
+            return pcd_problem(path, size)
+    except OSError as exc:
+        return exc.strerror or type(exc).__name__
+    except LidarEnhError as exc:
+        return str(exc).partition(": ")[2] or str(exc)
+    return None
 
 
 def read_kitti_bin(path: str | Path) -> np.ndarray:

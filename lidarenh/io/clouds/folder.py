@@ -25,18 +25,17 @@ counts agree.
 
 from __future__ import annotations
 
-import datetime as dt
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
-from lidarenh.errors import LidarEnhError, fail
-from lidarenh.io.clouds.files import CLOUD_SUFFIXES, cloud_xyz, read_cloud
+from lidarenh.errors import ConfigError, LidarEnhError, fail, warn
+from lidarenh.io.clouds.files import CLOUD_SUFFIXES, cloud_problem, cloud_xyz, read_cloud
 from lidarenh.io.clouds.kitti_calib import read_camera_pose_folder
+from lidarenh.io.clouds.stamps import scan_rate, scan_stamps
 from lidarenh.io.clouds.to_frame import (
     RING_FIELDS,
-    TIME_FIELDS,
     channel_fields,
     find_field,
     unorganized_frame,
@@ -45,6 +44,7 @@ from lidarenh.io.frame import CHANNELS, LidarFrame
 from lidarenh.io.paths import natural_sorted
 from lidarenh.io.trajectory import Trajectory, detect_format, read_trajectory
 from lidarenh.sensor.geometry import SensorGeometry
+from lidarenh.sensor.models import beam_count
 from lidarenh.sensor.projection import fit_geometry
 
 CLOUD_SUBFOLDERS = ("clouds", "velodyne", "velodyne_points/data", "pointclouds", "pcd", "points",
@@ -68,14 +68,19 @@ class CloudFolderRecording:
         self.stamps_source = stamps_source
         self.ground_truth = ground_truth
         self.poses_source = poses_source
+        self.skipped: list[tuple[Path, str]] = []  # (file, why) left out at opening
         self._fields: tuple[str, ...] | None = None
 
     def __len__(self) -> int:
         return len(self.files)
 
     def __iter__(self) -> Iterator[LidarFrame]:
+        """Every scan; one that cannot be read or projected is skipped with a warning."""
         for i in range(len(self)):
-            yield self[i]
+            try:
+                yield self[i]
+            except LidarEnhError as exc:
+                warn(f"{self.files[i]}: scan skipped ({exc})")
 
     def __getitem__(self, index: int) -> LidarFrame:
         if not -len(self) <= index < len(self):
@@ -124,6 +129,9 @@ class CloudFolderRecording:
             "shape": [self.geometry.H, self.geometry.W],
             "frequency_hz": self.geometry.frequency_hz,
             "scans": len(self),
+            "skipped": (f"{len(self.skipped)} unreadable scan(s): "
+                        + "; ".join(f"{f.name} ({why})" for f, why in self.skipped[:3])
+                        + ("; ..." if len(self.skipped) > 3 else "")) if self.skipped else None,
             "geometry": f"{self.geometry.source} ({len(self.geometry.beam_altitude_deg)} beams, "
                         f"{self.geometry.beam_altitude_deg.min():.2f} .. "
                         f"{self.geometry.beam_altitude_deg.max():.2f} deg)",
@@ -148,7 +156,12 @@ def open_cloud_folder(
     columns: int | None = None,
     frequency_hz: float | None = None,
     gt_tolerance_s: float = 0.05,
-    fit_scans: int = 12,
+    fit_scans: int = 24,
+    beams: int | None = None,
+    sensor: str | dict | None = None,
+    fit_on: object = None,
+    scans: object = None,
+    geometry: SensorGeometry | None = None,
 ) -> CloudFolderRecording:
     """Open a folder of point cloud files (or one cloud file) as a recording.
 
@@ -157,24 +170,33 @@ def open_cloud_folder(
             single ``.pcd`` / ``.bin`` / ``.ply`` file.
         poses: ground-truth side file or per-scan pose folder; None looks beside the clouds
             (``POSE_NAMES`` in the folder and one level up); False means no ground truth.
-        rows, columns: image size; None = estimated from the data.
+        rows, columns: image size; None = estimated from the data (`rows` is the ring count).
         frequency_hz: scan rate for nominal stamps and column timestamps; None = from the
             scan stamps when the files have them (BALM keyframes: 2 Hz), else 10 Hz.
         gt_tolerance_s: how far a scan stamp may be from a stamped pose file's span.
-        fit_scans: how many scans, spread over the folder, the beam fit uses.
+        fit_scans: how many scans, spread over the fit scans, the ring fit uses.
+        beams, sensor: the ring count, or the sensor that says it (a model name from
+            :func:`lidarenh.sensor.models.beam_count`'s table, or ``{beams: N}`` /
+            ``{model: name}``); the same as `rows`.
+        fit_on: the scans the ring model (count, elevations, azimuth phases, width) is
+            fitted on (:func:`scan_selection`: ``"0-34"``, a list, a range); None = all.
+        scans: the scans the recording holds (the same forms), e.g. the other half.
+        geometry: a ring model fitted elsewhere (another recording's ``.geometry``): no fit.
+
+    Unreadable scan files (truncated, corrupt) are left out with one warning each and listed
+    in ``rec.skipped``; a folder where no scan reads is an error.
 
     Raises:
-        LidarEnhError: no such path, no cloud files, an unreadable cloud, or poses that do not
+        LidarEnhError: no such path, no cloud files, no readable one, or poses that do not
             match the scans.
     """
     path = Path(path)
     if not path.exists():
         raise fail(path, "a folder of point clouds or a cloud file", "no such path")
+    rows = ring_count(path, rows, beams, sensor)
     cloud_dir, files = find_cloud_files(path)
-    stamps, stamps_source = _scan_stamps(cloud_dir, files, frequency_hz or 10.0)
-    frequency_hz, rate_source = _scan_rate(stamps, stamps_source, frequency_hz)
-    geometry = fit_folder_geometry(path, files, rows=rows, columns=columns,
-                                   frequency_hz=frequency_hz, fit_scans=fit_scans)
+    stamps, stamps_source = scan_stamps(cloud_dir, files, frequency_hz or 10.0)
+    frequency_hz, rate_source = scan_rate(stamps, stamps_source, frequency_hz)
     if poses is False:
         pose_path = None
     else:
@@ -185,39 +207,106 @@ def open_cloud_folder(
                                              frequency_hz)
         if matched is not stamps:
             stamps, stamps_source = matched, f"from the stamps of {pose_path.name}"
-    rec = CloudFolderRecording(path, files, geometry, stamps, stamps_source, ground_truth,
-                               str(pose_path or ""))
+    readable, skipped = readable_scans(path, files)
+    held = [i for i in scan_selection(scans, len(files), path, "scans") if i in readable]
+    if geometry is None:
+        fit = [i for i in scan_selection(fit_on, len(files), path, "fit_on") if i in readable]
+        geometry = fit_folder_geometry(path, [files[i] for i in fit], rows=rows,
+                                       columns=columns, frequency_hz=frequency_hz,
+                                       fit_scans=fit_scans)
+    if not held:
+        raise fail(path, "a scan to read", "none left of the scans asked for")
+    rec = CloudFolderRecording(path, [files[i] for i in held], geometry, stamps[held],
+                               stamps_source, ground_truth, str(pose_path or ""))
+    rec.skipped = skipped
     rec.rate_source = rate_source
     return rec
+
+
+def ring_count(path: Path, rows: int | None, beams: int | None,
+               sensor: str | dict | None) -> int | None:
+    """The ring count the user named by `rows`, `beams` or `sensor` (None: estimated)."""
+    named = {k: v for k, v in (("rows", rows), ("beams", beams),
+                               ("sensor", None if sensor is None else beam_count(sensor)))
+             if v is not None}
+    if len(set(named.values())) > 1:
+        shown = ", ".join(f"{k} {v}" for k, v in named.items())
+        raise ConfigError(f"{path}: expected one ring count, found {shown}")
+    count = next(iter(named.values()), None)
+    if count is not None and not 1 <= int(count) <= 256:
+        raise ConfigError(f"{path}: expected 1 to 256 beams, found {count}")
+    return None if count is None else int(count)
+
+
+def scan_selection(value: object, count: int, path: Path, name: str) -> list[int]:
+    """Scan numbers (0-based, into the folder's sorted files) from `value`: None = all,
+    ``"a-b"`` (inclusive) or ``"a:b"`` (a slice), an int, a range or a list of ints."""
+    if value is None:
+        return list(range(count))
+    try:
+        if isinstance(value, str):
+            text = value.replace(" ", "")
+            if ":" in text:
+                parts = [int(t) if t else None for t in text.split(":")]
+                picks = list(range(count))[slice(*parts)]
+            else:
+                first, _, last = text.partition("-")
+                picks = list(range(int(first), int(last or first) + 1))
+        elif isinstance(value, int):
+            picks = [value]
+        else:
+            picks = [int(v) for v in value]
+    except (TypeError, ValueError):
+        raise ConfigError(f"{path}: expected {name} as scans 'a-b', 'a:b' or a list of scan "
+                          f"numbers, found {value!r}") from None
+    if not picks or min(picks) < 0 or max(picks) >= count:
+        raise ConfigError(f"{path}: expected {name} within scans 0-{count - 1}, found "
+                          f"{value!r}")
+    return sorted(set(picks))
+
+
+def readable_scans(path: Path, files: list[Path]) -> tuple[set[int], list[tuple[Path, str]]]:
+    """(scans whose files look whole, (file, why) of the others): a warning for each file
+    left out (:func:`lidarenh.io.clouds.files.cloud_problem`); none readable is an error."""
+    readable, skipped = set(), []
+    for i, file in enumerate(files):
+        problem = cloud_problem(file)
+        if problem is None:
+            readable.add(i)
+        else:
+            skipped.append((file, problem))
+            warn(f"{file}: scan skipped ({problem})")
+    if not readable:
+        raise fail(path, "at least one readable point cloud file",
+                   f"{len(files)} unreadable ones ({skipped[0][0].name}: {skipped[0][1]})")
+    return readable, skipped
 
 
 def fit_folder_geometry(path: Path, files: list[Path], *, rows: int | None,
                         columns: int | None, frequency_hz: float,
                         fit_scans: int) -> SensorGeometry:
-    """One geometry for the folder, its rings found on `fit_scans` scans spread over it
-    (ring field, else firing order, else elevation rings that recur over the scans)."""
+    """One geometry for the folder, its rings found on `fit_scans` scans spread over `files`
+    (ring field, else firing order, else elevation rings that recur over the scans); a
+    file that does not read is skipped with a warning."""
+    if not files:
+        raise fail(path, "scans to fit the rings on", "none readable among those asked for")
     pick = np.unique(np.linspace(0, len(files) - 1, min(fit_scans, len(files))).round())
-    sample = [read_cloud(files[int(i)]) for i in pick]
+    sample, used = [], []
+    for i in pick.astype(int):
+        try:
+            sample.append(read_cloud(files[i]))
+            used.append(i)
+        except LidarEnhError as exc:
+            warn(f"{files[i]}: scan left out of the ring fit ({exc})")
+    if not sample:
+        raise fail(path, "a readable scan to fit the rings on", "none")
     ring_name = find_field(sample[0].dtype.names, RING_FIELDS)
     ring = None
     if ring_name is not None and all(ring_name in s.dtype.names for s in sample):
         ring = [s[ring_name] for s in sample]
-    xyz = [cloud_xyz(s, files[int(i)]) for s, i in zip(sample, pick, strict=True)]
+    xyz = [cloud_xyz(s, files[i]) for s, i in zip(sample, used, strict=True)]
     return fit_geometry(xyz, ring=ring, rows=rows, columns=columns, frequency_hz=frequency_hz,
                         where=str(path))
-
-
-def _scan_rate(stamps: np.ndarray, stamps_source: str,
-               given_hz: float | None) -> tuple[float, str]:
-    """(scans per second, where it came from): given, else the median stamp gap, else 10."""
-    if given_hz is not None:
-        return float(given_hz), "given"
-    if stamps_source.startswith("nominal") or len(stamps) < 2:
-        return 10.0, "nominal, the scans carry no stamps"
-    gap_s = float(np.median(np.diff(stamps))) * 1e-9
-    if gap_s <= 0:
-        return 10.0, "nominal, the stamps do not advance"
-    return round(1.0 / gap_s, 2), "from the scan stamps"
 
 
 def find_cloud_files(path: Path) -> tuple[Path, list[Path]]:
@@ -249,80 +338,6 @@ def find_poses(path: Path, cloud_dir: Path) -> Path | None:
             candidate = folder / name
             if candidate.is_file() or (candidate.is_dir() and any(candidate.glob("*.txt"))):
                 return candidate
-    return None
-
-
-def _scan_stamps(cloud_dir: Path, files: list[Path], frequency_hz: float):
-    """(N,) int64 scan stamps and a phrase saying where they came from."""
-    for folder in (cloud_dir, cloud_dir.parent):
-        for name in ("timestamps.txt", "times.txt"):
-            side = folder / name
-            if side.is_file():
-                stamps = _read_stamp_file(side)
-                if len(stamps) != len(files):
-                    raise fail(side, f"one stamp per scan ({len(files)})", f"{len(stamps)} stamps")
-                return stamps, f"from {side.name}"
-    from_names = [_stamp_from_name(f.stem) for f in files]
-    if all(s is not None for s in from_names):
-        stamps = np.array(from_names, dtype=np.int64)
-        if len(stamps) == 1 or np.all(np.diff(stamps) > 0):
-            return stamps, "from the file names"
-    first = _absolute_point_time_ns(read_cloud(files[0]))
-    if first is not None:
-        stamps = np.array([first] + [_absolute_point_time_ns(read_cloud(f)) or 0
-                                     for f in files[1:]], dtype=np.int64)
-        if len(stamps) == 1 or np.all(np.diff(stamps) > 0):
-            return stamps, "from the earliest per-point time of each cloud"
-    nominal = np.round(np.arange(len(files)) * (1e9 / frequency_hz)).astype(np.int64)
-    return nominal, f"nominal (index / {frequency_hz:g} Hz; the files carry no stamps)"
-
-
-def _absolute_point_time_ns(points: np.ndarray) -> int | None:
-    """Earliest per-point time (ns since the epoch) when the cloud's time field is absolute
-    (integer ns or float seconds after 1973, as Hesai and Livox exports write); else None."""
-    for name in (n for n in TIME_FIELDS if n in (points.dtype.names or ())):
-        values = points[name]
-        if values.dtype.shape != () or len(values) == 0:
-            continue
-        if values.dtype.kind in "iu":
-            earliest = int(values.min())
-            if earliest > 10**17:
-                return earliest
-            continue
-        finite = values[np.isfinite(values)].astype(np.float64)
-        if finite.size and finite.min() > 1e8:
-            return int(round(float(finite.min()) * 1e9))
-    return None
-
-
-def _read_stamp_file(path: Path) -> np.ndarray:
-    """KITTI raw ``2011-09-26 13:02:25.964389445`` lines or KITTI odometry seconds."""
-    stamps = []
-    for line in path.read_text().split("\n"):
-        line = line.strip()
-        if not line:
-            continue
-        try:
-            if "-" in line[1:] and ":" in line:
-                day, _, frac = line.partition(".")
-                base = dt.datetime.strptime(day, "%Y-%m-%d %H:%M:%S")
-                base = base.replace(tzinfo=dt.timezone.utc)
-                stamps.append(int(base.timestamp()) * 10**9 + int((frac + "0" * 9)[:9]))
-            else:
-                stamps.append(int(round(float(line) * 1e9)))
-        except ValueError:
-            raise fail(path, "one stamp per line (seconds or a date)", f"{line[:40]!r}") from None
-    return np.array(stamps, dtype=np.int64)
-
-
-def _stamp_from_name(stem: str) -> int | None:
-    """ns since the epoch if the file name is a stamp: 1634567890.123 (s) or 13/16/19 digits."""
-    if stem.isdigit():
-        scale = {13: 10**6, 16: 10**3, 19: 1}.get(len(stem))
-        return int(stem) * scale if scale else None
-    whole, dot, frac = stem.partition(".")
-    if dot and whole.isdigit() and frac.isdigit() and len(whole) == 10:
-        return int(whole) * 10**9 + int((frac + "0" * 9)[:9])
     return None
 
 

@@ -54,6 +54,25 @@ def read_pcd(path: str | Path) -> np.ndarray:
     return _drop_padding(points, names)
 
 
+def pcd_problem(path: Path, size: int) -> str | None:
+    """Why the PCD at `path` (of `size` bytes) cannot be whole, from its header: binary data
+    shorter than POINTS x the point size, a compressed block shorter than its size field."""
+    with path.open("rb") as file:
+        head = file.read(HEAD_BYTES)
+    header, offset = _parse_header(path, head)
+    _, file_dtype = _file_dtype(path, header)
+    count = _point_count(path, header)
+    kind = header["DATA"][0].lower()
+    body = size - offset
+    if kind == "binary" and body < count * file_dtype.itemsize:
+        return f"{body} bytes of data for {count} points of {file_dtype.itemsize} (truncated)"
+    if kind == "binary_compressed" and len(head) >= offset + 8:
+        packed = struct.unpack_from("<I", head, offset)[0]
+        if body < 8 + packed:
+            return f"{body - 8} bytes of LZF data, the header says {packed} (truncated)"
+    return None
+
+
 def _read_writable(path: Path) -> np.ndarray:
     """The file's bytes, read once into a writable uint8 array (a bytearray would be zeroed
     first: a tenth of a BALM frame's read)."""
