@@ -137,7 +137,7 @@ def nearest_beam(altitude_deg: np.ndarray, elevation_deg: np.ndarray) -> np.ndar
     return order[pick]
 
 
-def estimate_columns(azimuth_rad: np.ndarray, rows: np.ndarray) -> int:
+def estimate_columns(azimuth_rad: np.ndarray, rows: np.ndarray, every_firing: bool = False) -> int:
     """Image width for a scan: the smallest multiple of 64 that holds its firings per turn.
 
     Firings per turn = 2 pi over the azimuth step, the step of a beam being the median gap
@@ -146,6 +146,11 @@ def estimate_columns(azimuth_rad: np.ndarray, rows: np.ndarray) -> int:
     points would not. Rounding UP (with 0.5% slack, so an exact 2048 stays 2048) gives every
     firing a column of its own: KITTI's HDL-64E ~2002 -> 2048, nuScenes' HDL-32E at 20 Hz
     1084 -> 1088, a Hesai XT32's 2000 -> 2048; the price is a few empty pixels per row.
+
+    With `every_firing` the firings per turn are counted instead (median over beams): a
+    beam's points plus the firings missing in its gaps over 1.5 steps. A median step misses
+    firings that come off the beat: KITTI's HDL-64E fires every 7th time half a step after
+    the last, 2140 times a turn where its median step says 2002 (-> 2176 columns).
 
     Args:
         azimuth_rad: (N,) azimuth of each point of ONE scan, radians.
@@ -156,14 +161,18 @@ def estimate_columns(azimuth_rad: np.ndarray, rows: np.ndarray) -> int:
     az, beam = azimuth_rad[order], rows[order]
     gaps = np.diff(az)
     same = (beam[1:] == beam[:-1]) & (gaps > 0)
-    steps = []
+    steps, firings = [], []
     for b in np.unique(beam):
         g = gaps[same & (beam[1:] == b)]
         if g.size >= 50:
             steps.append(np.median(g))
+            dropped = np.maximum(np.rint(g[g > 1.5 * steps[-1]] / steps[-1]) - 1, 0)
+            firings.append(g.size + 1 + dropped.sum())
     if not steps:
         return 1024
     per_revolution = 2 * np.pi / float(np.median(steps))
+    if every_firing:
+        per_revolution = max(per_revolution, float(np.median(firings)))
     # capped: a damaged or random cloud has tiny azimuth gaps and would ask for a gigapixel image
     per_revolution = min(per_revolution, MAX_COLUMNS)
     return max(COLUMN_STEP, COLUMN_STEP * int(np.ceil(per_revolution * 0.995 / COLUMN_STEP)))

@@ -185,3 +185,35 @@ def split_returns(x, y, z, v):
     px, py, pz = px[:r + 1], py[:r + 1], pz[:r + 1]
     slope, ranges = _tangents(px, py, pz)
     return px, py, pz, slope, ranges, pv[:r + 1], index
+
+
+@numba.njit(**_JIT)
+def sequence_columns(rows, cols, w):
+    """(N,) float64 whole columns of points kept ring by ring, in file order: each point's
+    rounded column, except that a point whose ring's previous point (in the file) holds that
+    column moves one column on in the turn's sense when that is within one column of its own
+    (a laser's successive firings are successive columns; an HDL-64E fires every 7th time
+    half a step after the last, which rounding puts on the last one's column).
+
+    Args:
+        rows: (N,) int64 ring of each point; cols: (N,) float column; w: image width.
+    """
+    n = rows.size
+    out = np.empty(n, np.float64)
+    # the turn's sense: the median sign of the column steps along each ring
+    up = 0
+    for i in range(1, n):
+        if rows[i] == rows[i - 1]:
+            d = (cols[i] - cols[i - 1] + w / 2) % w - w / 2
+            up += 1 if d > 0 else -1 if d < 0 else 0
+    sense = 1 if up >= 0 else -1
+    last_row, last_col = -1, -1
+    for i in range(n):
+        c = int(np.rint(cols[i])) % w
+        if rows[i] == last_row and c == last_col:
+            moved = (c + sense) % w
+            if abs((cols[i] - moved + w / 2) % w - w / 2) <= 1.0:
+                c = moved
+        out[i] = c
+        last_row, last_col = rows[i], c
+    return out

@@ -2,19 +2,16 @@
 
 Rows are rings, found in this order of evidence (:mod:`lidarenh.sensor.rings`): a ring/laser
 field; else the cloud's firing order (ring by ring or firing by firing); else elevation rings
-fitted over scans spread across the recording (:mod:`lidarenh.sensor.ring_fit`).
-The geometry says which (``SensorGeometry.rows_from``). Columns come from the azimuth, shifted
-per ring by a fitted phase (stored as the ring's ``beam_azimuth_deg``, a fraction of a column)
-that puts the ring's points mid-column, so neighbours do not collide. Pixel ``(r, c)`` holds
-the NEAREST of the points that fall into it, and ``point_index[r, c]`` says which point.
+fitted over scans spread across the recording (:mod:`lidarenh.sensor.ring_fit`), as
+``SensorGeometry.rows_from`` says. Columns come from the azimuth, shifted per ring by a
+fitted phase (the ring's ``beam_azimuth_deg``) that puts its points mid-column. Pixel
+``(r, c)`` holds the NEAREST of the points that fall into it (``point_index[r, c]``).
 
-The pixel of a point is, by construction, ``projection.geometry.project(point, rows=row)``
-with ``row`` its ring (:func:`point_rows`): for elevation rings that is the nearest beam,
-i.e. plain ``project(point)``. A cloud kept firing by firing has its firings as columns
-instead (:func:`point_columns`, as a Velodyne driver organizes a scan): the azimuth of its
-near points, not seen from the sensor's origin, would send lasers of one firing far apart.
-The geometry has zero stagger and identity transforms.
-"""
+The pixel of a point is ``geometry.project(point, rows=row)`` with ``row`` its ring
+(:func:`point_rows`; for elevation rings, plain ``project(point)``), except where the file
+order gives the columns (:func:`point_columns`): a cloud kept firing by firing has its
+firings as columns, one kept ring by ring its successive points on successive columns.
+The geometry has zero stagger and identity transforms."""
 
 from __future__ import annotations
 
@@ -118,12 +115,12 @@ def fit_geometry(
     Raises:
         LidarEnhError: no valid point, scans whose firing orders disagree, or no rings found.
     """
-    scans = [np.asarray(p, dtype=np.float64).reshape(-1, 3) for p in _as_list(xyz)]
+    scans = [np.asarray(p, dtype=np.float64).reshape(-1, 3) for p in _listed(xyz)]
     valids = [np.isfinite(p).all(axis=1) & (np.abs(p).sum(axis=1) > 0) for p in scans]
     if not any(v.any() for v in valids):
         raise LidarEnhError(f"{where}: expected points to fit rings to, found no valid point")
     if ring is not None:
-        rings = [np.asarray(r).reshape(-1).astype(np.int64) for r in _as_list(ring)]
+        rings = [np.asarray(r).reshape(-1).astype(np.int64) for r in _listed(ring)]
         altitude, scan_rows, rows_from = _rings_from_field(scans, rings, valids, rows)
     else:
         altitude, scan_rows, rows_from = _rings_from_order(scans, valids, rows, where)
@@ -132,8 +129,8 @@ def fit_geometry(
             rows_from = ring_methods.ELEVATION
     azimuths = [elevation_azimuth(p[v])[1] for p, v in zip(scans, valids, strict=True)]
     picked = [r[v] for r, v in zip(scan_rows, valids, strict=True)]
-    if columns is None:
-        columns = estimate_columns(azimuths[0], picked[0])
+    if columns is None:  # ring by ring: every firing of the turn, dropped ones included
+        columns = estimate_columns(azimuths[0], picked[0], rows_from == ring_methods.RING_BY_RING)
     phase = ring_phases_deg(np.concatenate(azimuths), np.concatenate(picked), len(altitude),
                             columns)
     source = f"rows from the {rows_from}"
@@ -143,7 +140,7 @@ def fit_geometry(
                               azimuth_deg=phase, rows_from=rows_from)
 
 
-def _as_list(values) -> list:
+def _listed(values) -> list:
     return list(values) if isinstance(values, list | tuple) else [values]
 
 
@@ -320,9 +317,9 @@ def project_unorganized(
     p64 = xyz.astype(np.float64)
     row_of = point_rows(geometry, p64, returns, ring, where)
     beam, col, rng = geometry.project(p64[valid], rows=None if row_of is None else row_of[valid])
-    firing_col = point_columns(geometry, p64, returns)
-    if firing_col is not None:
-        col = firing_col[valid]
+    order_col = point_columns(geometry, p64, returns, row_of)
+    if order_col is not None:
+        col = order_col[valid]
     return _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity)
 
 
@@ -359,25 +356,28 @@ def project_returns(geometry: SensorGeometry, returns: tuple, where: str = "clou
     )
 
 
-def point_columns(geometry: SensorGeometry, xyz: np.ndarray,
-                  valid: np.ndarray) -> np.ndarray | None:
-    """(N,) float64 column of each point when the columns are firings, else None (azimuth).
-
-    A cloud kept firing by firing (Velodyne drivers, the nuScenes sweeps) says more than the
-    azimuth: firing k of the scan is column ``c0 + k`` (``c0 - k`` for a counter-clockwise
-    sensor), as a Velodyne driver organizes a scan, with ``c0`` the circular mean over the
-    points farther than 2 m of their azimuth column minus their firing's step. Each laser of
-    a firing then has a pixel of its own even where the sweep holds exact copies of another
-    laser's point in the same firing (~10 % of a nuScenes sweep) or points seen from another
-    origin; a scan of up to W firings puts every point on a distinct pixel.
+def point_columns(geometry: SensorGeometry, xyz: np.ndarray, valid: np.ndarray,
+                  rows: np.ndarray | None = None) -> np.ndarray | None:
+    """(N,) float64 column of each point when the file order says more than the azimuth,
+    else None. Firing by firing (nuScenes): firing k is column ``c0 + k``
+    (:func:`lidarenh.sensor.rings.firing_columns`), so each laser of a firing has a pixel of
+    its own even for exact copies. Ring by ring (KITTI raw): the azimuth's column, successive
+    points of a laser's turn on successive columns (:func:`pixel_kernels.sequence_columns`).
 
     Args:
-        xyz: (N, 3) points in file order, metres (N a multiple of ``geometry.H``).
-        valid: (N,) bool returns.
+        xyz: (N, 3) points in file order, metres; valid: (N,) bool returns.
+        rows: (N,) the points' rows when known (ring by ring), else found again.
     """
-    if geometry.rows_from != ring_methods.FIRING_BY_FIRING or len(xyz) % geometry.H:
+    if geometry.rows_from == ring_methods.FIRING_BY_FIRING and len(xyz) % geometry.H == 0:
+        return firing_columns(xyz, valid, geometry.H, geometry.W)
+    if geometry.rows_from != ring_methods.RING_BY_RING:
         return None
-    return firing_columns(xyz, valid, geometry.H, geometry.W)
+    rows = point_rows(geometry, xyz, valid) if rows is None else rows
+    index = np.flatnonzero(valid)
+    _, col, _ = geometry.project(xyz[index], rows=rows[index])
+    out = np.full(len(xyz), np.nan)
+    out[index] = pixel_kernels.sequence_columns(rows[index], col, geometry.W)
+    return out
 
 
 def _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity) -> Projection:

@@ -44,12 +44,15 @@ class RingOrder:
         rows: (N,) int64 row of each point, 0 = top ring; -1 for invalid points.
         count: number of rings.
         altitude_deg: (count,) float64 median elevation of each row's points, descending.
+        mended: pieces of a laser's turn merged into the laser they belong to (a revolution's
+            wrap or a duplicated firing gave one ring too many in the order).
     """
 
     method: str
     rows: np.ndarray
     count: int
     altitude_deg: np.ndarray
+    mended: int = 0
 
 
 def elevation_azimuth(xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -89,16 +92,45 @@ def _ring_by_ring(elevation: np.ndarray, azimuth: np.ndarray, valid: np.ndarray)
     step = np.median(np.abs(steps[np.abs(steps) < np.pi])) if steps.size else 0.0
     from_start = np.mod(az - (az[0] - 0.5 * step), 2 * np.pi)
     cuts = np.flatnonzero(np.diff(from_start) < -np.pi) + 1
-    count = len(cuts) + 1
-    if not MIN_RINGS <= count <= MAX_RINGS:
+    if not MIN_RINGS <= len(cuts) + 1 <= MAX_RINGS:
         return None
     piece = np.zeros(index.size, dtype=np.int64)
     piece[cuts] = 1
     piece = np.cumsum(piece)
-    sizes = np.bincount(piece, minlength=count)
-    if np.median(sizes) < MIN_POINTS_PER_RING:
+    if np.median(np.bincount(piece)) < MIN_POINTS_PER_RING:
         return None
-    return _ordered_rings(RING_BY_RING, index, piece, count, elevation, len(valid))
+    piece, mended = _merge_stubs(piece, elevation[index])
+    order = _ordered_rings(RING_BY_RING, index, piece, int(piece[-1]) + 1, elevation, len(valid))
+    if order is not None:
+        order.mended = mended
+    return order
+
+
+STUB_SHARE = 0.25  # a piece under this share of the median piece is not a laser's turn
+
+
+def _merge_stubs(piece: np.ndarray, elevation: np.ndarray) -> tuple[np.ndarray, int]:
+    """Pieces (consecutive numbers along the file) with each short one merged into the
+    neighbour piece nearest its median elevation: the turn of a laser that runs past the
+    scan's start azimuth (the revolution's wrap) is cut there, leaving a stub of a few
+    points that would be a ring of its own. Returns the pieces renumbered and how many."""
+    sizes = np.bincount(piece)
+    stubs = np.flatnonzero(sizes < STUB_SHARE * np.median(sizes))
+    if stubs.size == 0 or stubs.size >= len(sizes) // 2:
+        return piece, 0
+    starts = np.r_[0, np.flatnonzero(np.diff(piece)) + 1]
+    median = np.array([np.median(g) for g in np.split(elevation, starts[1:])])
+    whole = np.setdiff1d(np.arange(len(sizes)), stubs)
+    half_gap = 0.5 * float(np.median(np.abs(np.diff(median[whole])))) if whole.size > 1 else 0
+    into = np.arange(len(sizes))
+    for s in stubs:
+        near = [n for n in (s - 1, s + 1) if 0 <= n < len(sizes) and n not in stubs
+                and abs(median[n] - median[s]) < half_gap]  # only a stub of that laser's
+        if near:
+            into[s] = min(near, key=lambda n: abs(median[n] - median[s]))
+    # the merged pieces' labels, renumbered in file order
+    label = np.unique(into, return_inverse=True)[1]
+    return label[piece], int(np.sum(into != np.arange(len(sizes))))
 
 
 def _firing_by_firing(elevation: np.ndarray, valid: np.ndarray):

@@ -50,7 +50,7 @@ def test_view_writes_the_four_labelled_channels(tmp_path, capsys):
                  "--out", str(out)]) == 0
     image = cv2.imread(str(out), cv2.IMREAD_GRAYSCALE)
     # 64 rows repeated twice to 128 per panel, plus a 22-pixel label band, four times
-    assert image.shape == (4 * (22 + 128), 2048)
+    assert image.shape == (4 * (22 + 128), 2176)  # the HDL-64E's ~2140 firings a turn
     panels = [image[i * 150 + 22 : (i + 1) * 150] for i in range(4)]
     range_panel, signal_panel, near_ir_panel, reflectivity_panel = panels
     assert range_panel.std() > 20 and signal_panel.std() > 20

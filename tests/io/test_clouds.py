@@ -484,10 +484,13 @@ def test_balm_info_says_2_hz_rows_and_points_kept(balm, capsys):
 def test_kitti_raw_rows_are_its_64_lasers_in_firing_order():
     rec = open_cloud_folder(shared_path("spinning/kitti-raw-intensity"))
     g = rec.geometry
-    assert (g.H, g.W, g.rows_from) == (64, 2048, RING_BY_RING)
+    # 2176 columns: the HDL-64E fires ~2140 times a turn (every 7th firing half a step after
+    # the last), successive points of a laser on successive columns: 99.6 % kept (was 92.7 %
+    # at 2048 columns by the median step and rounding alone)
+    assert (g.H, g.W, g.rows_from) == (64, 2176, RING_BY_RING)
     for scan in (0, 21):
         frame = rec[scan].validate()
-        assert kept_share(frame) >= 0.92
+        assert kept_share(frame) >= 0.99
         assert_exact_round_trip(frame)
         # row k holds the k-th laser of the file: pieces between azimuth returns to the start
         order = ring_order(np.stack([frame.points[n] for n in "xyz"], axis=-1))

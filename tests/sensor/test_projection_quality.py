@@ -13,15 +13,15 @@ def projection_quality():
 
 
 @pytest.mark.slow  # ~8 s on 2 shared cores: fits 12 KITTI scans of 120 k points
-def test_kitti_raw_lines_say_64_laser_rows_and_92_percent_kept(capsys):
+def test_kitti_raw_lines_say_64_laser_rows_and_99_percent_kept(capsys):
     module = projection_quality()
     assert module.main([str(shared_path("spinning/kitti-raw-intensity")), "--scans", "2"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert "64 x 2048, rows from firing order, ring by ring" in lines[0]
+    assert "64 x 2176, rows from firing order, ring by ring" in lines[0]
     scans = [line.split() for line in lines[2:4]]
     assert [s[0] for s in scans] == ["0", "21"]
     for s in scans:
-        assert s[1] == "64" and float(s[2]) >= 92.0 and s[4] == "yes"
+        assert s[1] == "64" and float(s[2]) >= 99.0 and s[4] == "yes"
     assert lines[-1].startswith("summary: rows 64 (firing order, ring by ring)")
 
 
