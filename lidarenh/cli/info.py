@@ -14,6 +14,7 @@ from lidarenh.io.sources import open_recording
 LABEL_WIDTH = 14
 # describe() keys some readers add (cloud folders: how rows were found, points kept, stamps)
 EXTRA_FACTS = (("rows_from", "rows from"), ("points_kept", "points kept"),
+               ("ring_check", "ring check"), ("skipped", "skipped"),
                ("scan_rate", "scan rate"), ("stamps", "stamps"))
 
 
@@ -31,12 +32,18 @@ def add_source_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--metadata", default=None, help="Ouster sensor metadata JSON")
     parser.add_argument("--ground-truth", default=None,
                         help="side file of poses (TUM, KITTI, TIERS csv) or pose folder")
+    parser.add_argument("--beams", type=int, default=None,
+                        help="unorganized clouds: the sensor's ring count (default: estimated)")
+    parser.add_argument("--sensor", default=None,
+                        help="unorganized clouds: the sensor model (OS0-64, HDL-64E, VLP-16, "
+                             "Pandar64, ...), which says the ring count")
 
 
 def open_from_args(args: argparse.Namespace):
     """The recording named by the shared source arguments."""
     return open_recording(args.path, topic=args.topic, layout=args.layout,
-                          metadata=args.metadata, ground_truth=args.ground_truth)
+                          metadata=args.metadata, ground_truth=args.ground_truth,
+                          beams=args.beams, sensor=args.sensor)
 
 
 def run(args: argparse.Namespace) -> int:

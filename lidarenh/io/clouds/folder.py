@@ -33,6 +33,7 @@ import numpy as np
 from lidarenh.errors import ConfigError, LidarEnhError, fail, warn
 from lidarenh.io.clouds.files import CLOUD_SUFFIXES, cloud_problem, cloud_xyz, read_cloud
 from lidarenh.io.clouds.kitti_calib import read_camera_pose_folder
+from lidarenh.io.clouds.quality import ScanWatch
 from lidarenh.io.clouds.stamps import scan_rate, scan_stamps
 from lidarenh.io.clouds.to_frame import (
     RING_FIELDS,
@@ -69,6 +70,7 @@ class CloudFolderRecording:
         self.ground_truth = ground_truth
         self.poses_source = poses_source
         self.skipped: list[tuple[Path, str]] = []  # (file, why) left out at opening
+        self.watch = ScanWatch(str(path))  # rows, kept, steps off of each scan made
         self._fields: tuple[str, ...] | None = None
 
     def __len__(self) -> int:
@@ -89,9 +91,11 @@ class CloudFolderRecording:
         file = self.files[index]
         # The same frame builder as unorganized clouds in bags: channels and column times
         # from the cloud's fields, pixels by the recording's one geometry.
-        return unorganized_frame(read_cloud(file), geometry=self.geometry,
-                                 stamp_ns=int(self.stamps_ns[index]), source=str(file),
-                                 index=index)
+        frame = unorganized_frame(read_cloud(file), geometry=self.geometry,
+                                  stamp_ns=int(self.stamps_ns[index]), source=str(file),
+                                  index=index)
+        self.watch.check(index, frame, file.name)  # one warning at the first broken scan
+        return frame
 
     def fields(self) -> tuple[str, ...]:
         """Field names of the first cloud (all scans of a folder are assumed alike)."""
@@ -99,7 +103,7 @@ class CloudFolderRecording:
             self._fields = read_cloud(self.files[0]).dtype.names
         return self._fields
 
-    def points_kept(self, scans: int = 3) -> str:
+    def points_kept(self, scans: int = 5) -> str:
         """Share of valid points on a pixel of their own, on scans spread over the folder
         (and of the distinct points, when some are exact copies of others)."""
         shares, distinct = [], []
@@ -141,6 +145,7 @@ class CloudFolderRecording:
             "stagger": "none (spherical projection: zero shift per row)",
             "rows_from": self.geometry.rows_from,
             "points_kept": self.points_kept(),
+            "ring_check": self.watch.summary(),
             "stamps": self.stamps_source,
             "scan_rate": f"{self.geometry.frequency_hz:g} Hz ({self.rate_source})",
             "ground_truth": None if gt is None else f"{self.poses_source} ({len(gt)} poses)",
