@@ -20,21 +20,25 @@ For every scan of each recording (a folder of clouds, or anything `lidarenh info
   the turn shows there as a step of 0 or 2 gaps;
 * row fill: share of a row's columns with a point, median and smallest over the rows.
 
-    python eval/projection_quality.py RECORDING... [--scans N] [--columns W]
+A scan that keeps under 95 % of its points, or (rows from elevation rings) has over 1 % of
+its ring steps off, is flagged on its line and in one warning line per recording.
+
+    python eval/projection_quality.py RECORDING... [--scans N] [--columns W] [--beams N]
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 
 from lidarenh.errors import exit_status
+from lidarenh.io.clouds.quality import FAR_M, MAX_STEPS_OFF, MIN_KEPT, ring_steps_off
 from lidarenh.io.sources import open_recording
 from lidarenh.sensor.rings import ELEVATION
 from lidarenh.sensor.tilt import scan_tilt_deg
 
-FAR_M = 5.0
 MIN_ROW_POINTS = 20  # a row median from fewer far points is noise, not a ring
 
 
@@ -74,22 +78,6 @@ def scan_quality(frame) -> dict:
     }
 
 
-def ring_steps_off(frame) -> float:
-    """Percent of vertically adjacent far pixel pairs whose elevation step is under 0.5 or
-    over 1.5 times their rows' ring gap (see the module docstring); NaN without pairs."""
-    p = frame.xyz.astype(np.float64)
-    elevation = np.degrees(np.arctan2(p[..., 2], np.hypot(p[..., 0], p[..., 1])))
-    far = (frame.point_index >= 0) & (frame.range > FAR_M)
-    pairs = far[:-1] & far[1:]
-    gap = -np.diff(np.asarray(frame.geometry.beam_altitude_deg, dtype=np.float64))[:, None]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        step = (elevation[:-1] - elevation[1:]) / gap
-    if not pairs.any():
-        return float("nan")
-    off = (step < 0.5) | (step > 1.5)
-    return float(100.0 * off[pairs].mean())
-
-
 def row_order(rows: np.ndarray, elevation: np.ndarray, count: int):
     """(strictly ordered?, smallest gap / median gap, per-row IQR list) of row medians."""
     median, spread = [], []
@@ -104,9 +92,11 @@ def row_order(rows: np.ndarray, elevation: np.ndarray, count: int):
     return ordered, ratio, spread
 
 
-def report(path: str, scans: int | None, columns: int | None) -> list[dict]:
+def report(path: str, scans: int | None, columns: int | None, beams: int | None = None,
+           sensor: str | None = None) -> list[dict]:
     """Print one line per scan of the recording at `path`; returns the figures."""
-    options = {} if columns is None else {"columns": columns}
+    options = {k: v for k, v in (("columns", columns), ("beams", beams), ("sensor", sensor))
+               if v is not None}
     rec = open_recording(path, **options)
     geo = rec.geometry
     picks = range(len(rec)) if scans is None else np.unique(
@@ -123,7 +113,8 @@ def report(path: str, scans: int | None, columns: int | None) -> list[dict]:
               f"{_yes(q['ordered']):7s}"
               f"  {q['gap_ratio']:14.2f}  {_yes(q['level_ordered']):>16s}"
               f" {q['level_gap_ratio']:5.2f}  {q['spread_median']:8.2f} / {q['spread_max']:5.2f}"
-              f"     {q['fill_median']:.2f} / {q['fill_min']:.2f}  {q['steps_off']:11.3f}")
+              f"     {q['fill_median']:.2f} / {q['fill_min']:.2f}  {q['steps_off']:11.3f}"
+              f"{'  BROKEN' if _broken(q, geo) else ''}")
     kept = np.array([q["kept"] for q in figures])
     distinct = np.array([q["kept_distinct"] for q in figures])
     steps = np.array([q["steps_off"] for q in figures])
@@ -138,7 +129,21 @@ def report(path: str, scans: int | None, columns: int | None) -> list[dict]:
           f"{min(q['level_gap_ratio'] for q in figures):.2f}; ring steps off (no tilt model): "
           f"median {np.nanmedian(steps):.3f} %, largest {np.nanmax(steps):.2f} %, over 1 % on "
           f"{int(np.sum(steps > 1.0))} scans")
+    broken = [int(i) for i, q in zip(picks, figures, strict=True) if _broken(q, geo)]
+    if broken:
+        shown = ", ".join(map(str, broken[:8])) + (", ..." if len(broken) > 8 else "")
+        print(f"warning: {path}: {len(broken)} of {len(figures)} scans broken (kept < "
+              f"{MIN_KEPT:g} % or, rows from {ELEVATION}, ring steps off > {MAX_STEPS_OFF:g} "
+              f"%): scans {shown}; name the sensor with --beams N if {geo.H} rows is not its "
+              f"ring count", file=sys.stderr)
     return figures
+
+
+def _broken(q: dict, geo) -> bool:
+    """Whether a scan's figures say its image is broken (as lidarenh.io.clouds.quality)."""
+    kept = q["kept"] if q["kept"] >= MIN_KEPT else q["kept_distinct"]
+    steps = q["steps_off"] if geo.rows_from == ELEVATION else 0.0
+    return kept < MIN_KEPT or steps > MAX_STEPS_OFF
 
 
 def _one_ring_each(figures: list[dict], kind: str) -> int:
@@ -156,13 +161,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scans", type=int, default=None, help="scans spread over each "
                         "recording (default: every scan)")
     parser.add_argument("--columns", type=int, default=None, help="image width override")
+    parser.add_argument("--beams", type=int, default=None,
+                        help="the sensor's ring count (default: estimated)")
+    parser.add_argument("--sensor", default=None,
+                        help="the sensor model (OS0-64, HDL-64E, ...), which says the rings")
     args = parser.parse_args(argv)
     return exit_status("projection_quality", _report_all, args)
 
 
 def _report_all(args: argparse.Namespace) -> None:
     for path in args.recordings:
-        report(path, args.scans, args.columns)
+        report(path, args.scans, args.columns, args.beams, args.sensor)
 
 
 if __name__ == "__main__":

@@ -33,6 +33,7 @@ from lidarenh.data.image_store import image_source_entry, write_image_recording
 from lidarenh.data.manifest import MANIFEST, STORE_FORMAT, ScanRef, StoredRecording
 from lidarenh.data.split import Holdout, assign_split, check_names, parse_holdout
 from lidarenh.errors import LidarEnhError, fail
+from lidarenh.io.clouds.quality import ring_check_note
 from lidarenh.io.frame import CHANNELS, LidarFrame
 from lidarenh.io.images import ImageSource, parse_image_source
 from lidarenh.io.paths import split_query
@@ -262,6 +263,9 @@ def _write_recording(
         raise fail(path, "scans with returns", f"{n} empty scans")
     if empty:
         bar.console.print(f"{path.name}: {len(empty)} empty scans kept out of training: {empty}")
+    note = ring_check_note(rec, path.name)  # unorganized clouds: rows, kept, steps off
+    if note:
+        bar.console.print(note)
     for a in arrays.values():
         a.flush()
     del arrays

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from lidarenh.io.clouds.quality import ring_check_note
 from lidarenh.odometry.keypoint_samples import sample_recording
 from lidarenh.odometry.method_scores import safe_name, score_methods, write_trajectories
 from lidarenh.odometry.registration import (  # noqa: F401 - re-exported for callers
@@ -65,6 +66,7 @@ def evaluate_recording(
     gt_at = rec.pose_at if rec.ground_truth is not None else None
     samples = sample_recording(rec.frames(), enhancers, combos, prior_work, sampling, gt_at,
                                f"{rec.label} sample", position, rec.scans)  # kept points
+    rec.notes += filter(None, [ring_check_note(rec.source, rec.label)])  # rows, kept, steps
     results = register_runs(samples.runs.values(), odometry)  # KISS-ICP per method
     results += register_baselines(rec, baselines, odometry, position)  # raw, voxel
     if out is not None:

@@ -66,7 +66,7 @@ def levelled_rings(elevations: list[np.ndarray], ranges: list[np.ndarray],
     for _ in range(ROUNDS):
         if len(altitude) < 3:  # no ring pattern to level by
             break
-        levelled = [e - scan_tilt_deg(altitude, p, np.ones(len(p), bool))
+        levelled = [e - _tilt_about_median(altitude, p)
                     for e, p in zip(elevations, points, strict=True)]
         new = persistent_rings(levelled, ranges, beams=beams)
         settled = len(new) == len(altitude) and np.abs(new - altitude).max() < SETTLED_DEG
@@ -75,6 +75,14 @@ def levelled_rings(elevations: list[np.ndarray], ranges: list[np.ndarray],
         if settled:
             break
     return RingEstimate(altitude, counts, scans or range(len(points)))
+
+
+def _tilt_about_median(altitude: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(N,) a scan's tilt (:func:`scan_tilt_deg`) less its median: the tilt's constant part
+    is free (any offset of the rings is taken up by it), so without this the rings would
+    wander from round to round; anchored, they keep the scans' median elevation."""
+    tilt = scan_tilt_deg(altitude, points, np.ones(len(points), bool))
+    return tilt - np.median(tilt) if tilt.size else tilt
 
 
 def recording_rings(elevations: list[np.ndarray], ranges: list[np.ndarray],
@@ -109,14 +117,17 @@ def recording_rings(elevations: list[np.ndarray], ranges: list[np.ndarray],
 def agreed_count(estimates: list[RingEstimate], elevations, ranges, points) -> int | None:
     """The ring count the runs of scans agree on, or None.
 
-    They agree when their estimates have one count; or when one estimate's count comes back
+    They agree when their estimates have one count and one pattern (:func:`_same_pattern`);
+    or, counts differing, when one estimate's count comes back
     from each other run's scans levelled by its rings (those scans, levelled better, find
     the same rings: BALM's moving scans settle on 83 -> 71 rings alone, and on 64 when
     levelled by the still scans' rings); if several counts come back so, none is agreed.
     """
     counts = {len(e.altitude_deg) for e in estimates}
     if len(counts) == 1:
-        return counts.pop()
+        first = estimates[0].altitude_deg
+        same = all(_same_pattern(first, e.altitude_deg) for e in estimates[1:])
+        return counts.pop() if same else None
     confirmed = set()
     for e in estimates:
         others = [o for o in estimates if o is not e]
@@ -129,6 +140,19 @@ def agreed_count(estimates: list[RingEstimate], elevations, ranges, points) -> i
                for o in others):
             confirmed.add(len(e.altitude_deg))
     return confirmed.pop() if len(confirmed) == 1 else None
+
+
+def _same_pattern(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two ring sets of one count agree: each ring within a quarter gap of the other's
+    once ``A + D sin e`` is fitted out of their difference: each scan's tilt takes up that
+    much of the rings (:mod:`lidarenh.sensor.ring_search`), so rings fitted on scans that
+    moved differently may differ by it (BALM's moving runs: up to 0.8 deg at -45 deg)."""
+    if len(a) < 3:
+        return True
+    design = np.stack([np.ones(len(a)), np.sin(np.radians(a))], axis=1)
+    coef = np.linalg.lstsq(design, a - b, rcond=None)[0]
+    residual = a - b - design @ coef
+    return bool(np.abs(residual).max() < 0.25 * float(np.median(np.abs(np.diff(a)))))
 
 
 BLIND_SHARE = 0.05  # a ring with this share of a run's mean points a ring is not seen there

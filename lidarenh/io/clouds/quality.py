@@ -19,6 +19,7 @@ broken scan of a recording.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -125,4 +126,19 @@ class ScanWatch:
                 f"{kept.max():.1f} % of the points; ring steps off at most "
                 f"{np.nanmax(steps) if np.isfinite(steps).any() else float('nan'):.2f} %; "
                 f"{broken} of {len(self.figures)} scans checked broken (kept < {MIN_KEPT:g} % "
-                f"or steps off > {MAX_STEPS_OFF:g} %)")
+                f"or, on elevation rows, steps off > {MAX_STEPS_OFF:g} %)")
+
+
+@runtime_checkable
+class ScanChecked(Protocol):
+    """A recording that checks the scans it projects (the cloud-folder reader)."""
+
+    watch: ScanWatch
+
+
+def ring_check_note(recording: object, label: str) -> str | None:
+    """``"<label>: unorganized clouds, <rows, kept, steps off>"`` for a recording whose scans
+    were projected from unorganized clouds, else None."""
+    if not isinstance(recording, ScanChecked) or not recording.watch.figures:
+        return None
+    return f"{label}: unorganized clouds, {recording.watch.summary()}"

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lidarenh.errors import fail
+from lidarenh.errors import LidarEnhError, fail
 from lidarenh.io.clouds.files import read_cloud
 from lidarenh.io.clouds.to_frame import TIME_FIELDS
 
@@ -46,19 +46,24 @@ def scan_stamps(cloud_dir: Path, files: list[Path], frequency_hz: float):
         stamps = np.array(from_names, dtype=np.int64)
         if len(stamps) == 1 or np.all(np.diff(stamps) > 0):
             return stamps, "from the file names"
-    first = _absolute_point_time_ns(read_cloud(files[0]))
+    first = _absolute_point_time_ns(files[0])
     if first is not None:
-        stamps = np.array([first] + [_absolute_point_time_ns(read_cloud(f)) or 0
-                                     for f in files[1:]], dtype=np.int64)
+        stamps = np.array([first] + [_absolute_point_time_ns(f) or 0 for f in files[1:]],
+                          dtype=np.int64)
         if len(stamps) == 1 or np.all(np.diff(stamps) > 0):
             return stamps, "from the earliest per-point time of each cloud"
     nominal = np.round(np.arange(len(files)) * (1e9 / frequency_hz)).astype(np.int64)
     return nominal, f"nominal (index / {frequency_hz:g} Hz; the files carry no stamps)"
 
 
-def _absolute_point_time_ns(points: np.ndarray) -> int | None:
+def _absolute_point_time_ns(file: Path) -> int | None:
     """Earliest per-point time (ns since the epoch) when the cloud's time field is absolute
-    (integer ns or float seconds after 1973, as Hesai and Livox exports write); else None."""
+    (integer ns or float seconds after 1973, as Hesai and Livox exports write); else None
+    (also for a file that does not read: the reader skips it later, with a warning)."""
+    try:
+        points = read_cloud(file)
+    except LidarEnhError:
+        return None
     for name in (n for n in TIME_FIELDS if n in (points.dtype.names or ())):
         values = points[name]
         if values.dtype.shape != () or len(values) == 0:
