@@ -7,6 +7,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from lidarenh.cli import main as lidarenh_main
+from lidarenh.errors import LidarEnhWarning
 from lidarenh.io.clouds.files import KITTI_DTYPE, read_cloud
 from lidarenh.io.clouds.folder import open_cloud_folder
 from lidarenh.io.clouds.kitti import camera_poses_to_lidar, read_calib_tr
@@ -96,6 +97,18 @@ def test_a_sequence_folder_opens_with_lidar_poses(kitti_dataset):
     facts = rec.describe()
     assert "KITTI odometry sequence 04" in facts["format"]
     assert "lidar frame" in facts["ground_truth"]
+
+
+def test_a_truncated_scan_is_skipped_and_the_poses_stay_with_their_scans(kitti_dataset):
+    dataset, lidar, _ = kitti_dataset
+    scan = dataset / "sequences" / "04" / "velodyne" / "000001.bin"
+    scan.write_bytes(scan.read_bytes()[:-5])  # half a point short: cut while being written
+    with pytest.warns(LidarEnhWarning, match="000001.bin: scan skipped .*multiple of 16"):
+        rec = open_recording(dataset / "sequences" / "04")
+    assert len(rec) == SCANS - 1 and [f.name for f, _ in rec.skipped] == ["000001.bin"]
+    kept = [i for i in range(SCANS) if i != 1]
+    np.testing.assert_allclose(rec.ground_truth.poses, lidar[kept], atol=1e-6)
+    assert rec[1].source.endswith("000002.bin")
 
 
 def test_the_dataset_folder_opens_with_a_sequence_option(kitti_dataset):

@@ -70,6 +70,8 @@ class CloudFolderRecording:
         self.ground_truth = ground_truth
         self.poses_source = poses_source
         self.skipped: list[tuple[Path, str]] = []  # (file, why) left out at opening
+        self.numbers = list(range(len(files)))  # each scan's place among the folder's files
+        self.folder_scans = len(files)  # cloud files in the folder, skipped ones included
         self.watch = ScanWatch(str(path))  # rows, kept, steps off of each scan made
         self._fields: tuple[str, ...] | None = None
 
@@ -223,7 +225,7 @@ def open_cloud_folder(
         raise fail(path, "a scan to read", "none left of the scans asked for")
     rec = CloudFolderRecording(path, [files[i] for i in held], geometry, stamps[held],
                                stamps_source, ground_truth, str(pose_path or ""))
-    rec.skipped = skipped
+    rec.skipped, rec.numbers, rec.folder_scans = skipped, held, len(files)
     rec.rate_source = rate_source
     return rec
 

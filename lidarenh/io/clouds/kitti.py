@@ -130,6 +130,8 @@ def open_kitti_odometry(path: str | Path, *, sequence: str | int | None = None,
     if not pose_file.is_file():
         return KittiOdometryRecording(scans, seq, None, f"none ({pose_file} is absent)")
     camera = read_trajectory(pose_file, "kitti").poses
+    if len(camera) == scans.folder_scans:  # one a file: those of the scans held
+        camera = camera[scans.numbers]
     if len(camera) != len(scans):
         raise fail(pose_file, f"one camera pose per scan ({len(scans)} scans in "
                    f"{seq / 'velodyne'})", f"{len(camera)} poses")
