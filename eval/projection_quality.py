@@ -24,6 +24,7 @@ A scan that keeps under 95 % of its points, or (rows from elevation rings) has o
 its ring steps off, is flagged on its line and in one warning line per recording.
 
     python eval/projection_quality.py RECORDING... [--scans N] [--columns W] [--beams N]
+        [--sensor MODEL]
 """
 
 from __future__ import annotations

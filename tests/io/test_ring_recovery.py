@@ -158,3 +158,13 @@ def test_a_broken_projection_warns_once_with_its_cause_and_a_good_one_does_not()
     assert len(lines) == 1 and "points lost to pixel collisions" in lines[0]
     assert "32 rows" in lines[0] and "--beams" in lines[0]
     assert "2 of 2 scans checked broken" in broken.describe()["ring_check"]
+
+
+def test_an_eval_config_names_the_sensor_through_the_recording_options():
+    from lidarenh.odometry.scans import open_for_odometry
+    from lidarenh.odometry.settings import RecordingSpec
+
+    spec = RecordingSpec(str(shared_path(BALM)), max_scans=2,
+                         options={"sensor": {"beams": 64}, "fit_on": "0-3", "scans": "4-5"})
+    rec = open_for_odometry(spec, deskew=False)
+    assert rec.source.geometry.H == 64 and rec.scans == 2

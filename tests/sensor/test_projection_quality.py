@@ -62,3 +62,17 @@ def test_a_missing_recording_is_one_sentence_and_exit_2(tmp_path, capsys):
     assert projection_quality().main([str(tmp_path / "absent")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("projection_quality: error: ") and len(err.splitlines()) == 1
+
+
+def test_broken_scans_are_flagged_in_one_warning_line_and_good_ones_are_not(capsys):
+    module = projection_quality()
+    hilti = str(shared_path("spinning/hilti"))
+    assert module.main([hilti, "--scans", "2"]) == 0
+    captured = capsys.readouterr()
+    assert "warning" not in captured.err and "BROKEN" not in captured.out
+    # 16 rows for 32 rings: two rings a row, points lost to collisions on every scan
+    assert module.main([hilti, "--scans", "2", "--beams", "16"]) == 0
+    captured = capsys.readouterr()
+    assert sum(line.endswith("BROKEN") for line in captured.out.splitlines()) == 2
+    flagged = [line for line in captured.err.splitlines() if "scans broken" in line]
+    assert len(flagged) == 1 and "2 of 2 scans broken" in flagged[0] and "--beams" in flagged[0]
