@@ -59,28 +59,34 @@ def returns_of(points: np.ndarray) -> np.ndarray:
     return xyz[np.isfinite(xyz).all(axis=1) & (np.abs(xyz).sum(axis=1) > 0)]
 
 
+def return_count(points: np.ndarray) -> int:
+    """How many points of a structured cloud are returns (finite, not at the origin)."""
+    x, y, z = (np.asarray(points[n], dtype=np.float32).reshape(-1) for n in "xyz")
+    return int(np.count_nonzero(np.isfinite(x + y + z) & ((x != 0) | (y != 0) | (z != 0))))
+
+
 def kept_percent(frame, distinct: bool = True) -> float:
     """Percent of the frame's returns on a pixel of their own (of the distinct ones, else of
     all)."""
-    returns = returns_of(frame.points)
-    count = len(np.unique(returns, axis=0)) if distinct else len(returns)
-    return 100.0 * float((frame.point_index >= 0).sum()) / max(1, count)
+    count = len(np.unique(returns_of(frame.points), axis=0)) if distinct \
+        else return_count(frame.points)
+    return 100.0 * float(np.count_nonzero(frame.point_index >= 0)) / max(1, count)
 
 
 def ring_steps_off(frame) -> float:
     """Percent of vertically adjacent far pixel pairs whose elevation step is under 0.5 or
     over 1.5 times their rows' ring gap (see the module docstring); NaN without pairs."""
-    p = frame.xyz.astype(np.float64)
-    elevation = np.degrees(np.arctan2(p[..., 2], np.hypot(p[..., 0], p[..., 1])))
     far = (frame.point_index >= 0) & (frame.range > FAR_M)
     pairs = far[:-1] & far[1:]
-    gap = -np.diff(np.asarray(frame.geometry.beam_altitude_deg, dtype=np.float64))[:, None]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        step = (elevation[:-1] - elevation[1:]) / gap
     if not pairs.any():
         return float("nan")
+    p = frame.xyz  # float32: a step is 0.5 ring gaps (~0.2 deg or more) from either bound
+    elevation = np.degrees(np.arctan2(p[..., 2], np.hypot(p[..., 0], p[..., 1])))
+    gap = -np.diff(np.asarray(frame.geometry.beam_altitude_deg, dtype=np.float32))[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        step = (elevation[:-1] - elevation[1:]) / gap
     off = (step < 0.5) | (step > 1.5)
-    return float(100.0 * off[pairs].mean())
+    return float(100.0 * np.count_nonzero(off & pairs) / np.count_nonzero(pairs))
 
 
 def scan_figures(frame) -> ScanFigures:
