@@ -4,7 +4,8 @@ For every scan of each recording (a folder of clouds, or anything `lidarenh info
 
 * rows and how they were found (ring field, firing order, elevation rings);
 * points kept: valid points on a pixel of their own (the rest lost a collision), percent of
-  all valid points and of the distinct ones (exact copies of a point counted once);
+  all valid points, and distinct points on a pixel over the distinct valid points (exact
+  copies of a point counted once: a nuScenes sweep holds ~10 %);
 * ring order: the median elevations of the rows, from points farther than 5 m, must fall in
   strict order with no gap under half the median gap (one ring per row); printed as the
   smallest gap over the median gap, from the plain elevations and, for elevation rings, from
@@ -24,7 +25,7 @@ A scan that keeps under 95 % of its points, or (rows from elevation rings) has o
 its ring steps off, is flagged on its line and in one warning line per recording.
 
     python eval/projection_quality.py RECORDING... [--scans N] [--columns W] [--beams N]
-        [--sensor MODEL]
+        [--sensor MODEL] [--fit-on A-B --held C-D]
 """
 
 from __future__ import annotations
@@ -51,7 +52,8 @@ def scan_quality(frame) -> dict:
     kept = 100.0 * hit.sum() / max(1, valid.sum())
     # exact copies of a point (nuScenes sweeps hold ~10 %) can never have pixels of their own
     distinct = len(np.unique(xyz[valid], axis=0))
-    kept_distinct = 100.0 * hit.sum() / max(1, distinct)
+    on_pixels = len(np.unique(frame.xyz[hit].astype(np.float64), axis=0))
+    kept_distinct = 100.0 * on_pixels / max(1, distinct)
     far = hit & (frame.range > FAR_M)
     rows = np.nonzero(far)[0]
     p = frame.xyz[far].astype(np.float64)
@@ -94,16 +96,19 @@ def row_order(rows: np.ndarray, elevation: np.ndarray, count: int):
 
 
 def report(path: str, scans: int | None, columns: int | None, beams: int | None = None,
-           sensor: str | None = None) -> list[dict]:
+           sensor: str | None = None, fit_on: str | None = None,
+           held: str | None = None) -> list[dict]:
     """Print one line per scan of the recording at `path`; returns the figures."""
-    options = {k: v for k, v in (("columns", columns), ("beams", beams), ("sensor", sensor))
-               if v is not None}
+    options = {k: v for k, v in (("columns", columns), ("beams", beams), ("sensor", sensor),
+                                 ("fit_on", fit_on), ("scans", held)) if v is not None}
     rec = open_recording(path, **options)
     geo = rec.geometry
     picks = range(len(rec)) if scans is None else np.unique(
         np.linspace(0, len(rec) - 1, min(scans, len(rec))).round().astype(int))
     print(f"{path}: {geo.H} x {geo.W}, rows from {geo.rows_from or 'nearest beam'}, "
-          f"{geo.frequency_hz:g} Hz")
+          f"{geo.frequency_hz:g} Hz" + (f"; ring model fitted on scans {fit_on}" if fit_on
+                                       else "") + (f"; scans {held} (numbered from 0 below)"
+                                                   if held else ""))
     print(" scan  rows  kept%  distinct%  ordered  min/median gap  levelled: ordered  gap  "
           "spread med/max deg  fill med/min  steps off %")
     figures = []
@@ -166,13 +171,17 @@ def main(argv: list[str] | None = None) -> int:
                         help="the sensor's ring count (default: estimated)")
     parser.add_argument("--sensor", default=None,
                         help="the sensor model (OS0-64, HDL-64E, ...), which says the rings")
+    parser.add_argument("--fit-on", default=None, help="cloud folders: the scans the ring "
+                        "model is fitted on, e.g. 0-34 (default: all)")
+    parser.add_argument("--held", default=None, help="cloud folders: the scans judged, e.g. "
+                        "35-69 (default: all); with --fit-on, held out by construction")
     args = parser.parse_args(argv)
     return exit_status("projection_quality", _report_all, args)
 
 
 def _report_all(args: argparse.Namespace) -> None:
     for path in args.recordings:
-        report(path, args.scans, args.columns, args.beams, args.sensor)
+        report(path, args.scans, args.columns, args.beams, args.sensor, args.fit_on, args.held)
 
 
 if __name__ == "__main__":

@@ -108,7 +108,7 @@ def fit_geometry(
             median elevation; without it rings come from the firing order, else elevations.
         rows: ring count for an elevation fit; None = the rings found. A firing order or ring
             field that disagrees with it is an error.
-        columns: image width; None = from the points per ring per revolution (first scan).
+        columns: image width; None = from the firings per ring per revolution (median scan).
         frequency_hz: scan rate stored in the geometry.
         where: the recording, for messages.
 
@@ -129,8 +129,9 @@ def fit_geometry(
             rows_from = ring_methods.ELEVATION
     azimuths = [elevation_azimuth(p[v])[1] for p, v in zip(scans, valids, strict=True)]
     picked = [r[v] for r, v in zip(scan_rows, valids, strict=True)]
-    if columns is None:  # ring by ring: every firing of the turn, dropped ones included
-        columns = estimate_columns(azimuths[0], picked[0], rows_from == ring_methods.RING_BY_RING)
+    if columns is None:  # the median scan's (a turning one's deskewed steps are off)
+        columns = int(np.median([estimate_columns(a, r, rows_from == ring_methods.RING_BY_RING)
+                                 for a, r in zip(azimuths, picked, strict=True)]) // 64 * 64)
     phase = ring_phases_deg(np.concatenate(azimuths), np.concatenate(picked), len(altitude),
                             columns)
     source = f"rows from the {rows_from}"

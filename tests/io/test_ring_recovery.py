@@ -39,6 +39,13 @@ def test_balm_rings_fitted_on_one_half_hold_on_the_other(fit_on, held):
     assert min(kept) >= 97.0 and max(steps) <= 1.0
 
 
+def test_the_width_holds_when_the_fit_scans_are_all_moving():
+    # scans 53-69 turn while they sweep: the first one's deskewed azimuth steps said 2112
+    # columns; the median scan's says the sensor's 2048
+    rec = open_recording(shared_path(BALM), fit_on="53-69", scans="0")
+    assert (rec.geometry.H, rec.geometry.W) == (64, 2048)
+
+
 def test_a_ring_model_fitted_on_some_scans_is_applied_to_others():
     fitted = open_recording(shared_path(BALM), fit_on="0-3", scans="0:4")
     other = open_recording(shared_path(BALM), geometry=fitted.geometry, scans=[60, 61])
