@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from lidarenh.io.clouds.quality import ring_check_note
 from lidarenh.odometry.equal_budget import BudgetPlan, register_equal_budgets
 from lidarenh.odometry.keypoint_samples import sample_recording
 from lidarenh.odometry.method_scores import safe_name, score_methods, write_trajectories
@@ -69,6 +70,7 @@ def evaluate_recording(
     gt_at = rec.pose_at if rec.ground_truth is not None else None
     samples = sample_recording(rec.frames(), enhancers, combos, prior_work, sampling, gt_at,
                                f"{rec.label} sample", position, rec.scans)  # kept points
+    rec.notes += filter(None, [ring_check_note(rec.source, rec.label)])  # rows, kept, steps
     results = register_runs(samples.runs.values(), odometry)  # KISS-ICP per method
     results += register_equal_budgets(rec, list(samples.runs.values()), budgets or BudgetPlan(),
                                       odometry, bool(baselines), position)  # same-k partners

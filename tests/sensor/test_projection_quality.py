@@ -13,15 +13,15 @@ def projection_quality():
 
 
 @pytest.mark.slow  # ~8 s on 2 shared cores: fits 12 KITTI scans of 120 k points
-def test_kitti_raw_lines_say_64_laser_rows_and_92_percent_kept(capsys):
+def test_kitti_raw_lines_say_64_laser_rows_and_99_percent_kept(capsys):
     module = projection_quality()
     assert module.main([str(shared_path("spinning/kitti-raw-intensity")), "--scans", "2"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert "64 x 2048, rows from firing order, ring by ring" in lines[0]
+    assert "64 x 2176, rows from firing order, ring by ring" in lines[0]
     scans = [line.split() for line in lines[2:4]]
     assert [s[0] for s in scans] == ["0", "21"]
     for s in scans:
-        assert s[1] == "64" and float(s[2]) >= 92.0 and s[4] == "yes"
+        assert s[1] == "64" and float(s[2]) >= 99.0 and s[4] == "yes"
     assert lines[-1].startswith("summary: rows 64 (firing order, ring by ring)")
 
 
@@ -62,3 +62,17 @@ def test_a_missing_recording_is_one_sentence_and_exit_2(tmp_path, capsys):
     assert projection_quality().main([str(tmp_path / "absent")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("projection_quality: error: ") and len(err.splitlines()) == 1
+
+
+def test_broken_scans_are_flagged_in_one_warning_line_and_good_ones_are_not(capsys):
+    module = projection_quality()
+    hilti = str(shared_path("spinning/hilti"))
+    assert module.main([hilti, "--scans", "2"]) == 0
+    captured = capsys.readouterr()
+    assert "warning" not in captured.err and "BROKEN" not in captured.out
+    # 16 rows for 32 rings: two rings a row, points lost to collisions on every scan
+    assert module.main([hilti, "--scans", "2", "--beams", "16"]) == 0
+    captured = capsys.readouterr()
+    assert sum(line.endswith("BROKEN") for line in captured.out.splitlines()) == 2
+    flagged = [line for line in captured.err.splitlines() if "scans broken" in line]
+    assert len(flagged) == 1 and "2 of 2 scans broken" in flagged[0] and "--beams" in flagged[0]
