@@ -57,6 +57,19 @@ def approximate(x, y):
     return out
 
 
+@numba.njit(**_JIT)
+def exact(x, y):
+    """(N,) float32 azimuths ``atan2f(y, x)`` of (N,) float32 x, y: the C library's, the one
+    :func:`pixels` falls back on. numpy's float32 ``arctan2`` is that same call on most
+    machines, but on AVX-512 ones a SIMD loop that rounds a few azimuths one step
+    differently, which moves a point lying on a column boundary to the next column; every
+    path that decides a pixel takes its exact azimuths from here."""
+    out = np.empty(x.size, np.float32)
+    for i in range(x.size):
+        out[i] = math.atan2(y[i], x[i])
+    return out
+
+
 @numba.njit(inline="always", **_JIT)
 def special(x, y):
     """Whether :func:`approximate` may miss ``atan2f(y, x)`` by more than its bound: x or y
@@ -67,8 +80,8 @@ def special(x, y):
 @numba.njit(**_JIT)
 def pixels(x, y, slope, ranges, tables, low, per, table, phase, w, stride):
     """(N,) int32 pixel of each point as :func:`ring_pixels` of the exact azimuths
-    ``np.arctan2(y, x)``: of the approximate ones, and of the exact ones where those might
-    give another."""
+    (:func:`exact`): of the approximate ones, and of the exact ones where those might give
+    another."""
     rest = (tables, low, per, table, phase, w, stride)
     pixel, unsure = ring_pixels(slope, approximate(x, y), ranges, x, y, *rest, ULPS)
     redo = np.flatnonzero(unsure)

@@ -105,7 +105,7 @@ def _levelling(altitude, x, y, slope, ranges):
     """What the ring of a point needs besides its tangent: (azimuth, ranges, the scan's tilt
     tables, the slope table low, per and table), the arguments of :func:`kernels.slope_rings`
     after the tangent."""
-    azimuth = np.arctan2(y, x)  # numpy's SIMD arctan2 beats a compiled loop
+    azimuth = azimuths.exact(x, y)  # the fast path's atan2f (numpy's differs on AVX-512)
     tables = _tilt_tables(altitude, slope, azimuth, ranges, tangents=True)
     return (azimuth, ranges, tables, *_slope_table(altitude))
 

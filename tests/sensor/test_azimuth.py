@@ -1,4 +1,4 @@
-"""The pixels of approximate azimuths are those of np.arctan2's (lidarenh.sensor.azimuth)."""
+"""Approximate azimuths give the pixels of the exact ones (atan2f): lidarenh.sensor.azimuth."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ def random_points(n: int, seed: int = 0):
 
 def test_the_approximation_is_within_a_few_steps_of_arctan2():
     x, y = random_points(1_000_000)
-    exact = np.arctan2(y, x)
+    exact = azimuth.exact(x, y)
     found = azimuth.approximate(x, y)
     steps = np.abs(found.astype(np.float64) - exact) / np.spacing(np.abs(exact))
     plain = ~((x == 0) | (y == 0) | (np.abs(x) > azimuth.BIG) | (np.abs(y) > azimuth.BIG))
@@ -47,7 +47,7 @@ def test_pixels_are_those_of_the_exact_azimuths():
     w, stride = 2048, 2048 + pixel_kernels.ROW_PAD
     tables = (tilt, *_slope_table(RINGS), phase, w, stride)
     found = azimuth.pixels(x, y, slope, ranges, *tables)
-    exact = azimuth.ring_pixels(slope, np.arctan2(y, x), ranges, x, y, *tables,
+    exact = azimuth.ring_pixels(slope, azimuth.exact(x, y), ranges, x, y, *tables,
                                 np.float32(0))[0]
     assert np.array_equal(found, exact)
     approximate = azimuth.ring_pixels(slope, azimuth.approximate(x, y), ranges, x, y,
