@@ -1,4 +1,4 @@
-"""Error against points per frame, one PNG per recording (log x axis).
+"""Error against points per frame, one PNG per recording (log axes).
 
 The budget sweep's voxel / random / FPS subsamples draw one curve each; every keypoint row is
 a marker at its own points per frame (one colour per model set), ``voxel`` (KISS-ICP's voxel
@@ -52,8 +52,9 @@ def plot_budgets(label: str, scored: list[Scored], out: Path) -> Path | None:
             ax.errorbar([x], [y], yerr=[[lo], [hi]], fmt="s" if s.row["method"] == "voxel"
                         else "*", ms=7, color="k", capsize=2, label=s.row["method"])
     ax.set_xscale("log")
+    ax.set_yscale("log")  # errors span a failed registration (metres) to centimetres
     ax.set_xlabel("points per frame (log)")
-    ax.set_ylabel("APE translation RMSE (m), 95 % interval")
+    ax.set_ylabel("APE translation RMSE (m, log), 95 % interval")
     ax.set_title(f"{label}: odometry error against point budget")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
