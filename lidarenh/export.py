@@ -370,6 +370,8 @@ def _card(checkpoint, ckpt, info, kind, fmt, model_path, multiple, x, y) -> dict
         "pad_multiple": multiple,
         **io,
         "net": info.get("net"),
+        # the training data's units and range (lidarenh.data.value_stats), for the unit check
+        "value_statistics": info.get("value_statistics"),
         "training": {"data": info.get("data"), "degradation": info.get("degradation"),
                      "phases": info.get("phases"), "epoch": ckpt.get("epoch"),
                      "global_step": ckpt.get("global_step")},

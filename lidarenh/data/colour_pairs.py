@@ -246,6 +246,13 @@ class ColourDataModule(LidarImageDataModule):
             self.store_dir = default_store_dir(self.sources, [simulate, self.simulations])
         self._mean_chroma: torch.Tensor | None = None
 
+    # the colorizer reads the paper's per-scan 8-bit image (99th percentile -> 255)
+    STATISTICS_SCALE_INVARIANT = True
+
+    def statistics_channels(self) -> list[str]:
+        """The intensity channels L and the pseudo-colour target are made of."""
+        return ["signal", "near_ir", "reflectivity"]
+
     def _recording_sources(self) -> list[str]:
         """Recordings, `simulate`'s sequence and every one of `simulations` (simulated once)."""
         return [*super()._recording_sources(), *(str(self._simulated(s)) for s in self.simulations)]

@@ -15,6 +15,7 @@ from lidarenh.data.datasets import SRPairs
 from lidarenh.data.distributed import evaluation_sampler
 from lidarenh.data.split import assign_split, check_names, parse_holdout
 from lidarenh.data.store import MANIFEST, PreparedStore, ScanRef, prepare_store
+from lidarenh.data.value_stats import store_statistics
 from lidarenh.errors import ConfigError
 from lidarenh.io.frame import CHANNELS
 from lidarenh.io.images import source_text
@@ -223,6 +224,25 @@ class LidarImageDataModule(L.LightningDataModule):
     def required_channels(self) -> list[str]:
         """Channels every recording must have for :meth:`make_dataset`'s samples."""
         return [self.channel]
+
+    def statistics_channels(self) -> list[str]:
+        """Channels whose training values a checkpoint records (the one the model reads)."""
+        return [self.channel]
+
+    # False: the model reads the channel in fixed (normalised) sensor units, so its training
+    # range is a range of sensor values; True: it rescales every image itself first
+    STATISTICS_SCALE_INVARIANT = False
+
+    def training_statistics(self) -> dict:
+        """The value statistics of the training split (lidarenh.data.value_stats), measured
+        once after :meth:`setup`; a checkpoint records them so a recording in other units is
+        named before a model runs on it."""
+        if getattr(self, "_training_statistics", None) is None:
+            self._training_statistics = store_statistics(
+                self.stores, self.scans("train"), self.statistics_channels(),
+                None if self.STATISTICS_SCALE_INVARIANT else self.normalization,
+                self.STATISTICS_SCALE_INVARIANT)
+        return self._training_statistics
 
     def scans(self, split: str) -> list[tuple[int, ScanRef]]:
         """(store number, scan) pairs of ``"train"`` or ``"val"`` (after :meth:`setup`)."""

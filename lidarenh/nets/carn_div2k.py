@@ -34,6 +34,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from lidarenh.data.value_stats import value_statistics
 from lidarenh.preprocess.normalize import DEFAULT_NORMS
 from lidarenh.preprocess.paper import DEFAULT_GAMMA
 
@@ -252,5 +253,20 @@ def reference_checkpoint(state: dict) -> dict:
         "degradation": "area",  # how sr_quality makes LR lidar scans, as for lidar-trained SR
         "domain": "paper 8-bit: 99th percentile = 255, gamma, grey RGB",
         "data": {"source": SOURCE, "photos": "DIV2K"},
+        "value_statistics": camera_statistics(),
     }
     return {"lidarenh": info, "state_dict": {f"carn.{k}": v for k, v in state.items()}}
+
+
+def camera_statistics() -> dict:
+    """The ``value_statistics`` (lidarenh.data.value_stats) of the DIV2K model: 8-bit photos,
+    reached from any sensor unit by the per-scan mapping of :class:`CameraCARNM`."""
+    transform, scale = DEFAULT_NORMS["signal"]
+    channel = {"units": "8-bit grey (DIV2K camera photos as grey RGB, 0-255)", "range": [0, 255],
+               "pooled": None, "sources": {}}
+    of = ("not measured here (DIV2K is not available); every scan is mapped to 8 bits by its "
+          "own 99th percentile of valid pixels before the network, so any sensor unit reaches "
+          "it in its training range")
+    return value_statistics({"signal": channel},
+                            {"channel": "signal", "transform": transform, "scale": float(scale)},
+                            scale_invariant=True, of=of)

@@ -41,6 +41,7 @@ from torch import nn
 from torchmetrics import MeanMetric
 
 from lidarenh.checkpoint import inference_spec, load_weights
+from lidarenh.data.value_stats import training_statistics
 from lidarenh.errors import ConfigError
 from lidarenh.preprocess.colour import (
     ColourSpec,
@@ -324,6 +325,7 @@ class ColorizeModule(L.LightningModule):
     def on_save_checkpoint(self, checkpoint: dict) -> None:
         """Add the inference facts (lidarenh.checkpoint): `lidarenh colorize` needs no more."""
         spec = self.spec or asdict(resolve_spec("lab"))
+        dm = getattr(self.trainer, "datamodule", None) if self._trainer is not None else None
         checkpoint["lidarenh"] = inference_spec(
             "colorize",
             self.net,
@@ -333,6 +335,7 @@ class ColorizeModule(L.LightningModule):
             spec_doc=describe_spec(ColourSpec(**spec)),
             mean_chroma=[float(v) for v in self.mean_chroma],
             phases=[asdict(p) for p in self.phases],
+            **training_statistics(dm),
         )
 
 

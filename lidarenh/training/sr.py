@@ -33,6 +33,7 @@ from torch import nn
 from torchmetrics import MeanMetric
 
 from lidarenh.checkpoint import inference_spec, load_weights
+from lidarenh.data.value_stats import training_statistics
 from lidarenh.errors import ConfigError
 from lidarenh.nets.carn import upsample_image
 from lidarenh.preprocess.degrade import scale_factors
@@ -318,6 +319,7 @@ class SRModule(L.LightningModule):
             normalization=dict(self.hparams.normalization),
             degradation=self.hparams.degradation,
             data=_plain(dict(getattr(dm, "hparams", {}) or {})),
+            **training_statistics(dm),
         )
 
 
