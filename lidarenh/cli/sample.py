@@ -12,9 +12,11 @@ one or more folders).
 from __future__ import annotations
 
 import argparse
+import sys
 
 from lidarenh.io.sources import open_recording
 from lidarenh.sampling.runner import write_samples
+from lidarenh.sampling.units import models_mismatch
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -64,6 +66,10 @@ def run(args: argparse.Namespace) -> int:
     recording = open_recording(args.input, topic=args.topic, metadata=args.metadata,
                                ground_truth=args.ground_truth)
     total = len(recording) if args.scans is None else min(args.scans, len(recording))
+    if len(recording):  # a channel far outside a model's training values: said before running
+        for text in models_mismatch(sampler.enhancer.super_resolvers.values(), recording[0],
+                                    str(args.input), sampler.enhancer.signal_channel):
+            print(f"warning: {text}", file=sys.stderr)
     columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
                TimeRemainingColumn())
     with Progress(*columns, transient=True) as bar:

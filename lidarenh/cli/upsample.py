@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from lidarenh.cli.upsample_clouds import write_clouds
@@ -33,6 +34,7 @@ from lidarenh.data.atomic import AtomicOutput, check_replaceable
 from lidarenh.data.store import channel_valid
 from lidarenh.errors import ConfigError, fail
 from lidarenh.io.sources import open_recording
+from lidarenh.sampling.units import unit_mismatch
 
 RANGE_PNG_UNIT_M = 0.004  # metres per PNG count for range, like the Ouster range image
 MANIFEST = "upsample.json"  # marks a folder as an upsample output, which a rerun may replace
@@ -84,6 +86,11 @@ def run(args: argparse.Namespace) -> int:
         )
     out = Path(args.out)
     check_replaceable(out, MANIFEST, "upsample output")  # before any work
+    first = recording[scans[0]]  # a channel far outside the training values: said first
+    mismatch = unit_mismatch(info, first.channel(channel), channel_valid(first, channel),
+                             recording=str(args.input), model=str(args.checkpoint))
+    if mismatch:
+        print(f"warning: {mismatch}", file=sys.stderr)
     stem = Path(args.input).name.split(".")[0]
     margin = DEFAULT_MARGIN if args.margin is None else args.margin
     multi = len(getattr(net, "scales", (scale,))) > 1  # a multi-scale net is told the factor

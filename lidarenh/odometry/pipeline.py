@@ -38,6 +38,7 @@ from lidarenh.odometry.settings import (  # noqa: F401 - re-exported for callers
 from lidarenh.sampling.combos import Combination
 from lidarenh.sampling.enhance import Enhancer
 from lidarenh.sampling.neighbourhood import PriorWork
+from lidarenh.sampling.units import check_judge_units
 
 
 def evaluate_recording(
@@ -65,6 +66,7 @@ def evaluate_recording(
     torch.set_num_threads(1)  # recordings run one per worker process; tables reproducible
     rec = open_for_odometry(spec, odometry.deskew)  # scans, ground-truth overlap, notes
     enhancers = with_signal_channel(rec, enhancers)  # the recording's own signal image
+    rec.notes += check_judge_units(rec.label, rec.first, enhancers, spec.allow_unit_mismatch)
     note_skipped(rec, enhancers, combos, prior_work)  # combinations that cannot run here
     gt_at = rec.pose_at if rec.ground_truth is not None else None
     samples = sample_recording(rec.frames(), enhancers, combos, prior_work, sampling, gt_at,

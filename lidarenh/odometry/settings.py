@@ -31,6 +31,8 @@ class RecordingSpec:
             (None: ``sampling.signal_channel``), e.g. ``reflectivity`` for Ouster's
             low-bandwidth profile, which records no signal.
         options: extra keyword arguments for open_recording (topic, layout, metadata...).
+        allow_unit_mismatch: run SR models on a channel far outside their training values
+            (lidarenh.sampling.units) instead of refusing the recording.
     """
 
     path: str
@@ -42,6 +44,7 @@ class RecordingSpec:
     gt_tolerance_s: float = 0.05
     signal_channel: str | None = None
     options: dict = field(default_factory=dict)
+    allow_unit_mismatch: bool = False
 
     @property
     def label(self) -> str:
