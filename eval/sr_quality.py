@@ -26,7 +26,9 @@ import numpy as np
 import torch
 
 from lidarenh.checkpoint import load_checkpoint
+from lidarenh.data.store import channel_valid
 from lidarenh.errors import LidarEnhError
+from lidarenh.sampling.units import unit_mismatch
 from lidarenh.training.sr_quality import METHODS, open_scan, scan_name, score_scan
 
 
@@ -42,6 +44,11 @@ def main(argv: list[str] | None = None) -> int:
         rows = []
         for item in args.scans:
             frame = open_scan(item)
+            channel = info["channel"]  # a scan far outside the training values: said first
+            mismatch = unit_mismatch(info, frame.channel(channel), channel_valid(frame, channel),
+                                     recording=item, model=args.checkpoint)
+            if mismatch:
+                print(f"warning: {mismatch}", file=sys.stderr)
             rows.append((scan_name(item), score_scan(net, info, frame)))
     except LidarEnhError as exc:
         print(f"sr_quality: error: {exc}", file=sys.stderr)

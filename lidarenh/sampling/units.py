@@ -59,7 +59,7 @@ def unit_mismatch(model_info: dict, channel_image: np.ndarray, valid: np.ndarray
         far = "all zero, unlike"
     else:
         far = f"{lo / p99:.3g} times below" if p99 < lo else f"{p99 / hi:.3g} times above"
-    return (f"{recording}: its {channel} (p99 {p99:.4g} on the first scan) is {far} what "
+    return (f"{recording}: its {channel} (p99 {p99:.4g} of its valid pixels) is {far} what "
             f"{model} was trained on (p99 {trained} in sensor units): a unit mismatch, the "
             f"model would answer in its training scale; rescale the channel or fine-tune")
 
