@@ -119,3 +119,21 @@ def test_the_tool_reproduces_the_reference_signal_statistics(tmp_path):
         os.chdir(cwd)
     assert torch.load(REFERENCE / "sr-signal-x2.ckpt", weights_only=True)["lidarenh"][
         "value_statistics"]["channels"]["signal"]["sources"]["balm-os0-64-70scans"]["p99"] == 386
+
+
+def test_colour_training_statistics_cover_its_intensity_channels_and_are_scale_invariant(tmp_path):
+    from lidarenh.data.colour_pairs import ColourDataModule
+    from lidarenh.data.value_stats import training_statistics
+
+    lab = shared_path("bags/os0-128-lab-2scans")
+    dm = ColourDataModule([str(lab)], holdout=["os0-128-lab-2scans:1"], val_fraction=0.0,
+                          num_workers=0, store_dir=str(tmp_path / "store"))
+    assert training_statistics(dm) == {}  # not set up: nothing measured, nothing invented
+    dm.setup("fit")
+    stats = training_statistics(dm)["value_statistics"]
+    assert stats["scale_invariant"] and stats["normalization"] is None
+    assert set(stats["channels"]) == {"signal", "near_ir", "reflectivity"}
+    frame = open_recording(lab)[0]
+    near_ir = stats["channels"]["near_ir"]["pooled"]
+    expected = np.percentile(scan_sample(frame.near_ir, channel_valid(frame, "near_ir")), 50)
+    assert near_ir["scans"] == 1 and near_ir["p50"] == pytest.approx(expected)
