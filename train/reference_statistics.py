@@ -31,8 +31,8 @@ import torch
 import yaml
 
 from lidarenh.checkpoint import read_checkpoint
-from lidarenh.data.atomic import AtomicOutput
 from lidarenh.errors import LidarEnhError, fail
+from lidarenh.io.atomic import AtomicOutput
 from lidarenh.runtime import read_card, sha256_file
 
 LIMIT_BYTES = 10 * 2**20  # reference checkpoints are committed: each under 10 MB

@@ -74,7 +74,9 @@ def test_column_tiles_equal_whole_scan_and_rebuild_from_spec():
     with torch.no_grad():
         whole = upsample_wrapped(net, x, 2)
         tiled = upsample_wrapped(net, x, 2, tile_columns=32)
-    torch.testing.assert_close(tiled, whole)
+    # float32 sums of another order: on AVX-512 oneDNN picks other kernels for a narrower
+    # tile (2.7e-5 on values ~0.3); a seam would be off by the size of the values
+    torch.testing.assert_close(tiled, whole, atol=1e-4, rtol=1e-4)
     again = build_net(net_spec(net), "test")
     again.load_state_dict(net.state_dict())
     with torch.no_grad():
