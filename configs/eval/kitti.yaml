@@ -8,8 +8,9 @@
 # (the devkit reports deg/m x 100 as deg/100 m).
 # The lidar-trained signal SR model answers in the photon-count scale it was trained on, not
 # in KITTI's remission in [0, 1], so it is not in this config; the range SR model is.
-# Runtime: measured on this project's 2-core machine on KITTI raw HDL-64E scans, see
-# docs/evaluation.md ("Runtime"); 11 sequences hold 23,201 scans. Spread it over a job array:
+# Runtime: about 60-70 min per 1000 scans per process on a 2-core machine (timed on the KITTI
+# raw HDL-64E scans in shared/, docs/reports/2026-12-24-downstream-judge.md); 11 sequences
+# hold 23,201 scans (about a day in one process). Spread it over a job array:
 #   python eval/odometry.py --config configs/eval/kitti.yaml --shard $K/11 --out results/kitti-$K
 #   python eval/odometry.py --merge results/kitti-* --out results/kitti
 recordings:
