@@ -12,7 +12,7 @@ and the YAML format from its signature; see configs/eval/*.yaml). Results folder
     out/<recording>_trajectory.png  XY ground truth vs methods;  <recording>_error.png APE(t)
     out/<recording>_budgets.png    APE against points per frame (budget sweep, keypoint sets)
     out/<recording>/<model>/<method>.tum|.kitti   trajectories
-    out/partials/unit-*.json       each (recording, detector) unit's rows (lidarenh.odometry.shards)
+    out/partials/unit-*.json       each unit's rows (lidarenh.odometry.shards)
 """
 
 from __future__ import annotations
@@ -82,7 +82,7 @@ def evaluate_odometry(
         prior_work: k_j neighbourhood settings "sig_rng" (paper: 4_7, 5_5, 7_5).
         sampling: detector and preprocessing settings.
         odometry: KISS-ICP settings shared by every method.
-        workers: units (recording x detector) scored in parallel processes.
+        workers: units (recording x detector x model set) scored in parallel processes.
         detectors: overrides of `sampling`, one run of Algorithm 1 per entry, e.g. ORB and
             ALIKED (lidarenh.odometry.detectors); none = `sampling` alone.
         equal_budget: subsamplers ("voxel", "random", "fps") keeping as many raw points as
@@ -108,7 +108,7 @@ def evaluate_odometry(
     combo_list = _combo_list(combos)
     priors = [PriorWork.parse(p) for p in prior_work]
     samplings = detector_settings(sampling, detectors)
-    mine = units(len(recordings), len(samplings), parse_shard(shard))
+    mine = units(len(recordings), len(samplings), len(models), parse_shard(shard))
     # loaded here, so a checkpoint of the wrong kind stops the run (exit 2) before any work
     enhancers = [(m.name, build_enhancer(m, sampling, 1, device)) for m in models]
     plan = BudgetPlan(list(equal_budget), list(budgets), bootstrap.seed)
@@ -126,7 +126,7 @@ def evaluate_odometry(
                plan, staged, device)
         found = _score_units(job, enhancers, mine, workers)
         summary = {"rows": [], "notes": []} if shard else write_results(
-            _by_recording(found, len(recordings), len(samplings)), staged, config)
+            _by_recording(found, len(recordings), len(samplings), len(models)), staged, config)
     print(f"results in {out_dir}" if shard is None else f"partial results of shard {shard} "
           f"({len(mine)} units) in {out_dir}; merge the shards with --merge")
     return {**summary, "out": str(out_dir)}
@@ -181,22 +181,23 @@ def merge_shards(folders: list[str], out: str) -> dict:
         for unit, result in sorted(found.items()):
             write_partial(staged, unit, result)
         detectors = len(config.get("detectors") or [None])
-        summary = write_results(_by_recording(found, len(config["recordings"]), detectors),
-                                staged, full)
+        summary = write_results(_by_recording(found, len(config["recordings"]), detectors,
+                                              len(config["models"])), staged, full)
     print(f"results in {out_dir} (merged from {len(folders)} shards)")
     return {**summary, "out": str(out_dir)}
 
 
-def _by_recording(found: dict, recordings: int, detectors: int) -> list[dict]:
-    """One result per recording, its detectors' unit results merged in order."""
+def _by_recording(found: dict, recordings: int, detectors: int, models: int) -> list[dict]:
+    """One result per recording: each detector's model-set units merged, then its detectors."""
     out = []
     for r in range(recordings):
-        parts = [found[(r, d)] for d in range(detectors)]
+        parts = [merge_results([found[(r, d, m)] for m in range(models)]) if models > 1
+                 else found[(r, d, 0)] for d in range(detectors)]
         out.append(parts[0] if detectors == 1 else merge_results(parts))
     return out
 
 
-def _score_units(job: tuple, enhancers, mine: list[tuple[int, int]], workers: int) -> dict:
+def _score_units(job: tuple, enhancers, mine: list[tuple], workers: int) -> dict:
     """unit -> result (as written to and read back from its partial file) of every unit in
     `mine`, in `workers` processes when there are several."""
     staged = job[-2]
@@ -212,15 +213,18 @@ def _score_units(job: tuple, enhancers, mine: list[tuple[int, int]], workers: in
 
 
 def _evaluate_unit(args: tuple) -> dict:
-    """One (recording, detector) unit; loads the model sets when `enhancers` is None (a
-    worker process)."""
-    job, enhancers, (r, d), position = args
+    """One (recording, detector, model set) unit; loads its model set when `enhancers` is
+    None (a worker process). The first model set's unit also runs the native combinations and
+    the prior work, and with the first detector the baselines and the budget sweep."""
+    job, enhancers, (r, d, m), position = args
     recordings, models, combos, baselines, priors, samplings, odometry, plan, staged, dev = job
-    if enhancers is None:
-        enhancers = [(m.name, build_enhancer(m, samplings[0], 1, dev)) for m in models]
+    enhancer = (enhancers[m] if enhancers is not None
+                else (models[m].name, build_enhancer(models[m], samplings[0], 1, dev)))
+    mine = combos if m == 0 else [c for c in combos if c.needs_sr or c.needs_colour]
     where = staged if d == 0 else staged / safe_name(samplings[d].detector)
-    res = evaluate_recording(recordings[r], enhancers, combos, baselines if d == 0 else [],
-                             priors, samplings[d], odometry, where, position, plan)
+    res = evaluate_recording(recordings[r], [enhancer], mine,
+                             baselines if d == m == 0 else [], priors if m == 0 else [],
+                             samplings[d], odometry, where, position, plan, len(models))
     return res if len(samplings) == 1 else tag_detector(res, samplings[d].detector)
 
 

@@ -53,11 +53,13 @@ def evaluate_recording(
     out: Path | None,
     position: int = 0,
     budgets: BudgetPlan | None = None,
+    model_sets: int | None = None,
 ) -> dict:
     """Everything for one recording; writes its trajectories under ``out/<label>/`` (unless
     `out` is None). `enhancers`: (model-set name, Enhancer) pairs, see build_enhancer.
     `budgets`: equal-budget partners of every keypoint method and, when `baselines` run here,
-    the budget sweep (lidarenh.odometry.equal_budget).
+    the budget sweep (lidarenh.odometry.equal_budget). `model_sets`: how many model sets the
+    whole run scores (names combinations ``model/method`` in the plots when over 1).
 
     Returns a plain dict: label, frames, notes, rows (one per model x method), repeatability,
     plot data (ground truth and aligned positions, per-frame APE), stage seconds.
@@ -81,7 +83,7 @@ def evaluate_recording(
         write_trajectories(out / safe_name(rec.label), samples.stamps_ns, results)  # TUM/KITTI
     gt_rel = rec.relative_ground_truth(samples.stamps_ns)  # (N, 4, 4) from the first, or None
     rows, plot = score_methods(rec.label, results, samples.stamps_ns, samples.raw_points,
-                               gt_rel, len(enhancers))  # evo APE/RPE, points, ms per frame
+                               gt_rel, model_sets or len(enhancers))  # evo APE/RPE, points, ms
     return {
         "recording": rec.label,
         "path": spec.path,

@@ -1,11 +1,12 @@
 """The judge's grid in units, shards of it, and partial results merged into one run.
 
-A *unit* is one recording scored with one detector: every model set, combination,
-equal-budget partner and (with the first detector) baseline and budget sweep of that
-recording share its pass over the scans. Unit i of a run's units (recordings in config
-order, detectors within each) belongs to shard ``K/N`` when ``i % N == K - 1``. Each unit's
-result is written as ``partials/unit-<recording>-<detector>.json``; a whole run writes all of
-them and merges them itself, a shard writes its own, and ``--merge DIR...`` merges the
+A *unit* is one recording scored with one detector and one model set: its combinations and
+their equal-budget partners share the unit's pass over the scans; the first model set's unit
+also runs the native combinations and the prior work, and with the first detector the
+baselines and the budget sweep. Unit i of a run's units (recordings in config order, then
+detectors, then model sets) belongs to shard ``K/N`` when ``i % N == K - 1``. Each unit's
+result is written as ``partials/unit-<recording>-<detector>-<model>.json``; a whole run
+writes all of them and merges them itself, a shard writes its own, and ``--merge DIR...`` merges the
 partials of every shard of one config (all units, each once) into the tables and plots.
 Partials keep exact floats (JSON ``repr``), so merged shards give the bytes of a whole run.
 """
@@ -38,9 +39,10 @@ def parse_shard(shard: str | None) -> tuple[int, int] | None:
     return k, n
 
 
-def units(recordings: int, detectors: int, shard: tuple[int, int] | None) -> list[tuple[int, int]]:
-    """(recording, detector) indices of the units this run scores."""
-    grid = [(r, d) for r in range(recordings) for d in range(detectors)]
+def units(recordings: int, detectors: int, models: int,
+          shard: tuple[int, int] | None) -> list[tuple[int, int, int]]:
+    """(recording, detector, model set) indices of the units this run scores."""
+    grid = [(r, d, m) for r in range(recordings) for d in range(detectors) for m in range(models)]
     if shard is None:
         return grid
     k, n = shard
@@ -56,10 +58,10 @@ def _plain(value):
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
-def write_partial(folder: Path, unit: tuple[int, int], result: dict) -> dict:
+def write_partial(folder: Path, unit: tuple[int, int, int], result: dict) -> dict:
     """Write one unit's result under folder/partials/ and return it as read back (the exact
     values a merge of shards sees, so a whole run and merged shards agree)."""
-    path = folder / PARTIALS / f"unit-{unit[0]:04d}-{unit[1]:02d}.json"
+    path = folder / PARTIALS / f"unit-{unit[0]:04d}-{unit[1]:02d}-{unit[2]:02d}.json"
     path.parent.mkdir(exist_ok=True)
     text = json.dumps({"unit": list(unit), "result": result}, default=_plain)
     path.write_text(text)
@@ -71,7 +73,7 @@ def job_config(config: dict) -> dict:
     return {k: v for k, v in config.items() if k not in SHARD_KEYS}
 
 
-def read_shards(folders: list[str]) -> tuple[dict, dict[tuple[int, int], dict]]:
+def read_shards(folders: list[str]) -> tuple[dict, dict[tuple[int, int, int], dict]]:
     """(the shards' shared config, unit -> result) of the partial results in `folders`.
 
     Raises LidarEnhError (one sentence) when a folder is not a results folder, the folders
@@ -97,11 +99,11 @@ def read_shards(folders: list[str]) -> tuple[dict, dict[tuple[int, int], dict]]:
                 raise LidarEnhError(f"{path}: unit {unit} is also in another shard")
             found[unit] = doc["result"]
     detectors = len(config.get("detectors") or [None])
-    want = units(len(config["recordings"]), detectors, None)
+    want = units(len(config["recordings"]), detectors, len(config["models"]), None)
     missing = [u for u in want if u not in found]
     if missing:
         raise LidarEnhError(f"{', '.join(folders)}: expected every unit of the grid, missing "
-                            f"(recording, detector) {missing}")
+                            f"(recording, detector, model set) {missing}")
     return job_config(config), found
 
 

@@ -99,4 +99,4 @@ def test_merging_an_incomplete_set_of_shards_is_one_sentence(tmp_path, capsys):
     rc = load_script("eval/odometry.py").cli_main(
         ["--merge", str(tmp_path / "part1"), f"--out={tmp_path / 'm'}"])
     assert rc == 2 and not (tmp_path / "m").exists()
-    assert "missing (recording, detector) [(1, 0)]" in capsys.readouterr().err
+    assert "missing (recording, detector, model set) [(1, 0, 0)]" in capsys.readouterr().err
