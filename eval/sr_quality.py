@@ -26,10 +26,9 @@ import numpy as np
 import torch
 
 from lidarenh.checkpoint import load_checkpoint
-from lidarenh.data.store import channel_valid
 from lidarenh.errors import LidarEnhError
 from lidarenh.sampling.units import unit_mismatch
-from lidarenh.training.sr_quality import METHODS, open_scan, scan_name, score_scan
+from lidarenh.training.sr_quality import METHODS, open_scan, scan_channel, scan_name, score_scan
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -45,8 +44,8 @@ def main(argv: list[str] | None = None) -> int:
         for item in args.scans:
             frame = open_scan(item)
             channel = info["channel"]  # a scan far outside the training values: said first
-            mismatch = unit_mismatch(info, frame.channel(channel), channel_valid(frame, channel),
-                                     recording=item, model=args.checkpoint)
+            image, valid = scan_channel(frame, channel)  # a LidarFrame or an ImageScan
+            mismatch = unit_mismatch(info, image, valid, recording=item, model=args.checkpoint)
             if mismatch:
                 print(f"warning: {mismatch}", file=sys.stderr)
             rows.append((scan_name(item), score_scan(net, info, frame)))
