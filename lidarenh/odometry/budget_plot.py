@@ -1,8 +1,10 @@
 """Error against points per frame, one PNG per recording (log axes).
 
 The budget sweep's voxel / random / FPS subsamples draw one curve each; every keypoint row is
-a marker at its own points per frame (one colour per model set), ``voxel`` (KISS-ICP's voxel
-size) and ``raw`` are black markers; every point carries its 95 % interval as an error bar.
+a marker at its own points per frame (one colour per model set), and a combination run under
+several detector settings (``detectors:`` entries at several ``max_keypoints``, each with its
+own ``label``) is joined into its curve; ``voxel`` (KISS-ICP's voxel size) and ``raw`` are
+black markers; every point carries its 95 % interval as an error bar.
 """
 
 from __future__ import annotations
@@ -18,6 +20,16 @@ from lidarenh.odometry.results import KEYPOINT_GROUPS, Scored
 def _bar(s: Scored) -> tuple[float, float, float, float]:
     """(x, y, below, above) of a row with ground truth."""
     return (s.row["points_per_frame"], s.ape.value, s.ape.value - s.ape.lo, s.ape.hi - s.ape.value)
+
+
+def _keypoint_curves(rows: list[Scored]) -> list[np.ndarray]:
+    """(x, y) of each method run under several detector settings (e.g. ``detectors:`` entries
+    of one detector at several ``max_keypoints``, labelled apart), sorted by points."""
+    by_method: dict[str, list[Scored]] = {}
+    for s in rows:
+        by_method.setdefault(s.row["method"], []).append(s)
+    return [np.array(sorted(_bar(s)[:2] for s in runs))
+            for runs in by_method.values() if len({s.detector for s in runs}) > 1]
 
 
 def plot_budgets(label: str, scored: list[Scored], out: Path) -> Path | None:
@@ -46,6 +58,8 @@ def plot_budgets(label: str, scored: list[Scored], out: Path) -> Path | None:
         pts = np.array([_bar(s) for s in mine])
         ax.errorbar(pts[:, 0], pts[:, 1], yerr=pts[:, 2:].T, fmt="^", ms=5, capsize=2,
                     color=colour, label=f"{model} keypoint sets ({len(mine)})")
+        for curve in _keypoint_curves(mine):  # one method under several detector settings
+            ax.plot(curve[:, 0], curve[:, 1], "-", lw=0.8, color=colour, alpha=0.6)
     for s in rows:
         if s.row["group"] == "baseline":
             x, y, lo, hi = _bar(s)

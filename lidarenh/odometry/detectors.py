@@ -40,9 +40,10 @@ def detector_settings(sampling: SamplingSettings, detectors: list[dict] | None):
             raise ConfigError(f"detectors[{i}]: expected keys of sampling ({', '.join(known)}), "
                               f"found {unknown or overrides!r}")
         out.append(replace(sampling, **overrides))
-    names = [s.detector for s in out]
+    names = [s.name for s in out]
     if len(set(names)) < len(names):
-        raise ConfigError(f"detectors: expected each detector once, found {names}")
+        raise ConfigError(f"detectors: expected each detector (or label) once, found {names}; "
+                          "give entries of one detector a label each")
     return out
 
 
@@ -55,10 +56,10 @@ def evaluate_detectors(spec, enhancers, combos, baselines, priors, samplings, od
                                   odometry, out, position)
     results = []
     for i, sampling in enumerate(samplings):
-        where = out if i == 0 or out is None else Path(out) / safe_name(sampling.detector)
+        where = out if i == 0 or out is None else Path(out) / safe_name(sampling.name)
         res = evaluate_recording(spec, enhancers, combos, baselines if i == 0 else [], priors,
                                  sampling, odometry, where, position)
-        results.append(tag_detector(res, sampling.detector))
+        results.append(tag_detector(res, sampling.name))
     return merge_results(results)
 
 

@@ -221,11 +221,11 @@ def _evaluate_unit(args: tuple) -> dict:
     enhancer = (enhancers[m] if enhancers is not None
                 else (models[m].name, build_enhancer(models[m], samplings[0], 1, dev)))
     mine = combos if m == 0 else [c for c in combos if c.needs_sr or c.needs_colour]
-    where = staged if d == 0 else staged / safe_name(samplings[d].detector)
+    where = staged if d == 0 else staged / safe_name(samplings[d].name)
     res = evaluate_recording(recordings[r], [enhancer], mine,
                              baselines if d == m == 0 else [], priors if m == 0 else [],
                              samplings[d], odometry, where, position, plan, len(models))
-    return res if len(samplings) == 1 else tag_detector(res, samplings[d].detector)
+    return res if len(samplings) == 1 else tag_detector(res, samplings[d].name)
 
 
 def _write_config(

@@ -76,7 +76,8 @@ class SamplingSettings:
     score threshold (None: 0.2), optional MNN descriptor-distance bound, optional cosine MNN
     bound for float descriptors (ALIKED: the paper's 0.8; ORB stays Hamming), the frame
     channel used as the paper's signal, ORB's scale levels (None: OpenCV's 8; fewer cost
-    less)."""
+    less), and the name its rows carry when a run has several (`label`, default the
+    detector's: two entries of one detector at two caps need two labels)."""
 
     detector: str = "orb"
     max_keypoints: int = 500
@@ -87,6 +88,12 @@ class SamplingSettings:
     signal_channel: str = "signal"
     preprocess: dict = field(default_factory=dict)
     pyramid_levels: int | None = None
+    label: str | None = None
+
+    @property
+    def name(self) -> str:
+        """The name of this detector setting in the tables: `label`, else the detector."""
+        return self.label or self.detector
 
 
 @dataclass

@@ -100,3 +100,34 @@ def test_merging_an_incomplete_set_of_shards_is_one_sentence(tmp_path, capsys):
         ["--merge", str(tmp_path / "part1"), f"--out={tmp_path / 'm'}"])
     assert rc == 2 and not (tmp_path / "m").exists()
     assert "missing (recording, detector, model set) [(1, 0, 0)]" in capsys.readouterr().err
+
+
+@pytest.mark.realdata
+def test_one_detector_at_two_caps_gives_a_keypoint_curve(tmp_path):
+    out = tmp_path / "res"
+    _run(out, "--equal_budget=[fps]", "--budgets=[300]", "--detectors=[{label: orb-100, "
+         "max_keypoints: 100}, {label: orb-400, max_keypoints: 400}]")
+    own = {r["detector"]: float(r["points_per_frame"]) for r in _rows(out)
+           if r["method"] == "rng_only" and r["baseline"] == "fps_eq"}
+    assert set(own) == {"orb-100", "orb-400"} and own["orb-100"] < own["orb-400"]
+    from lidarenh.odometry.bootstrap import BootstrapSettings
+    from lidarenh.odometry.budget_plot import _keypoint_curves
+    from lidarenh.odometry.results import score_recording
+
+    rows = json.loads((out / "metrics.json").read_text())["rows"]
+    assert all("series" not in r for r in rows)  # metrics.json stays small
+    parts = [json.loads(p.read_text())["result"] for p in sorted((out / "partials").iterdir())]
+    scored = score_recording([r for p in parts for r in p["rows"]], BootstrapSettings(), "orb")
+    (curve,) = _keypoint_curves([s for s in scored if s.row["group"] == "combo"])
+    assert curve.shape == (2, 2) and curve[0, 0] < curve[1, 0]
+
+
+def test_two_entries_of_one_detector_need_labels():
+    from lidarenh.errors import ConfigError
+    from lidarenh.odometry.detectors import detector_settings
+    from lidarenh.odometry.settings import SamplingSettings
+
+    with pytest.raises(ConfigError, match="give entries of one detector a label each"):
+        detector_settings(SamplingSettings(), [{"max_keypoints": 100}, {"max_keypoints": 400}])
+    two = detector_settings(SamplingSettings(), [{"label": "a"}, {"label": "b"}])
+    assert [s.name for s in two] == ["a", "b"]
