@@ -63,7 +63,7 @@ def test_detector_settings_from_overrides():
     assert detector_settings(base, None) == [base]
     with pytest.raises(ConfigError, match="detectors\\[1\\]"):
         detector_settings(base, [{}, {"detektor": "aliked"}])
-    with pytest.raises(ConfigError, match="each detector once"):
+    with pytest.raises(ConfigError, match=r"each detector \(or label\) once"):
         detector_settings(base, [{}, {"max_keypoints": 10}])
 
 
