@@ -17,9 +17,14 @@ import numpy as np
 
 from lidarenh.odometry.budgets import BudgetSampler, budget_label, parse_budget
 from lidarenh.odometry.progress import progress
-from lidarenh.odometry.registration import MethodRun, Registered, kiss_times, register_runs
+from lidarenh.odometry.registration import (
+    MethodRun,
+    Registered,
+    kiss_times,
+    pixel_points,
+    register_runs,
+)
 from lidarenh.odometry.settings import OdometrySettings
-from lidarenh.sampling.sampler import points_of
 
 
 @dataclass
@@ -37,8 +42,7 @@ class BudgetPlan:
 
 def window_points(frame, odometry: OdometrySettings) -> tuple[np.ndarray, np.ndarray]:
     """(xyz (N, 3), t (N,)) of the frame's returns inside KISS-ICP's range window."""
-    idx = np.unique(frame.point_index[frame.point_index >= 0])
-    xyz, t = points_of(frame, idx)
+    xyz, t = pixel_points(frame)  # the raw baseline's points
     r = np.linalg.norm(xyz, axis=1)
     keep = (r <= odometry.max_range) & (r >= odometry.min_range)
     return xyz[keep], t[keep]

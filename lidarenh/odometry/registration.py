@@ -70,10 +70,14 @@ def voxel_sample(xyz: np.ndarray, voxel: float) -> np.ndarray:
     return np.sort(first)
 
 
+def pixel_points(frame: LidarFrame) -> tuple[np.ndarray, np.ndarray]:
+    """(xyz (N, 3), t (N,)) of every cloud point that has a pixel, in cloud order."""
+    return points_of(frame, np.unique(frame.point_index[frame.point_index >= 0]))
+
+
 def baseline_cloud(frame: LidarFrame, odometry: OdometrySettings, which: str):
     """(xyz, t) of baseline ``raw`` (every point with a pixel) or ``voxel`` for one frame."""
-    idx = np.unique(frame.point_index[frame.point_index >= 0])
-    xyz, t = points_of(frame, idx)
+    xyz, t = pixel_points(frame)
     if which == "voxel":
         keep = voxel_sample(xyz, odometry.voxel)
         xyz, t = xyz[keep], t[keep]
