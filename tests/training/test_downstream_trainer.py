@@ -1,6 +1,6 @@
 """configs/sr/downstream_scored.yaml under a real Trainer: DownstreamScore logs downstream/*
-on the real city bag, the odometry-best checkpoint is kept, and `lidarenh export` of it puts
-the figures in model.json's `downstream` field."""
+with the judge's intervals on real BALM scans, the checkpoint the judge chose is kept, and
+`lidarenh export` of it puts the figures in model.json's `downstream` field."""
 
 from __future__ import annotations
 
@@ -15,8 +15,10 @@ from tests.conftest import load_script, shared_path
 ROOT = Path(__file__).resolve().parents[2]
 CITY_PCAP = "ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap"
 CITY_BAG = "bags/os1-128-city-3scans.bag"
+BALM = "real/balm-os0-64-70scans"
 FIGURES = ("ape_trans_rmse", "ape_trans_mean", "ape_rot_mean", "rpe_trans_rmse",
-           "points_per_frame", "repeatability")
+           "points_per_frame", "repeatability", "ape_lo", "ape_hi", "vs_fps_eq", "vs_fps_eq_lo",
+           "vs_fps_eq_hi", "selections", "best_epoch")
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +33,7 @@ def city_store(tmp_path_factory):
 
 @pytest.mark.slow
 def test_shipped_config_scores_training_and_export_carries_it(city_store, tmp_path, monkeypatch):
-    shared_path(CITY_BAG)  # the recording the shipped config scores on
+    shared_path(BALM)  # the recording the shipped config scores on
     monkeypatch.chdir(ROOT)  # the config names ../shared relative to the repository
     cli = load_script("train/sr.py").cli_main([
         "fit",
@@ -43,6 +45,7 @@ def test_shipped_config_scores_training_and_export_carries_it(city_store, tmp_pa
         "--data.crop=[32, 128]", "--data.crops_per_scan=4", "--data.batch_size=2",
         "--data.num_workers=0", "--model.net.init_args.features=8",
         "--trainer.max_epochs=2", "--model.scheduler.init_args.T_max=2",
+        "--trainer.log_every_n_steps=1",
         f"--trainer.logger.init_args.save_dir={tmp_path}",
         f"--trainer.default_root_dir={tmp_path}",
         "--trainer.enable_model_summary=false", "--trainer.enable_progress_bar=false",
@@ -53,12 +56,15 @@ def test_shipped_config_scores_training_and_export_carries_it(city_store, tmp_pa
               if k.startswith("downstream/")}
     assert set(FIGURES) <= set(logged)
     assert math.isfinite(logged["ape_trans_rmse"]) and logged["points_per_frame"] > 0
+    assert logged["ape_lo"] <= logged["ape_trans_rmse"] <= logged["ape_hi"]
+    assert logged["vs_fps_eq_lo"] <= logged["vs_fps_eq"] <= logged["vs_fps_eq_hi"]
     scorer = next(c for c in trainer.callbacks if type(c).__name__ == "DownstreamScore")
-    assert scorer.every_n_epochs == 5 and scorer.spec.path.endswith(CITY_BAG)
-    best = next(c for c in trainer.checkpoint_callbacks
-                if c.monitor == "downstream/ape_trans_rmse")
-    assert Path(best.best_model_path).is_file()
-    assert float(best.best_model_score) == pytest.approx(logged["ape_trans_rmse"])
+    assert scorer.every_n_epochs == 5 and scorer.spec.path.endswith(BALM)
+    assert scorer.judged.frames == 30  # BALM scans 0-29
+    # scored once (epoch 0, re-logged at epoch 1): chosen once, and that is the kept checkpoint
+    assert logged["selections"] == 1.0 and logged["best_epoch"] == 0.0
+    best = next(c for c in trainer.checkpoint_callbacks if c.monitor == "downstream/selections")
+    assert Path(best.best_model_path).is_file() and "epoch000" in best.best_model_path
 
     from lidarenh.cli import main
 
