@@ -14,7 +14,9 @@ normalised units, MAE in sensor units (metres for range). For range, the SR and 
 Chamfer distance in metres and the share of flying points (farther than 0.1 m and 1 % of their
 range from every real point); the SR cloud is every output pixel whose LR pixel has a return.
 The last row pools all scans (pixel-weighted MAE, mean PSNR/SSIM/Chamfer, flying share over all
-SR points, as val/* in training).
+SR points, as val/* in training). A scan whose channel lies far outside the checkpoint's training
+values (lidarenh.sampling.units, e.g. KITTI remission for a photon-count model) stops the run
+before scoring, in one sentence, unless ``--allow-unit-mismatch``.
 """
 
 from __future__ import annotations
@@ -36,6 +38,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("checkpoint")
     parser.add_argument("scans", nargs="+", help="RECORDING:SCAN (0-based scan number), or "
                         "IMAGE_DIR?channel=C&scale=S:INDEX")
+    parser.add_argument("--allow-unit-mismatch", action="store_true",
+                        help="score scans far outside the model's training values (the "
+                        "figures then measure the unit mismatch); by default such a scan "
+                        "stops the run before scoring")
     args = parser.parse_args(argv)
     torch.set_num_threads(min(2, torch.get_num_threads()))
     try:
@@ -46,6 +52,9 @@ def main(argv: list[str] | None = None) -> int:
             channel = info["channel"]  # a scan far outside the training values: said first
             image, valid = scan_channel(frame, channel)  # a LidarFrame or an ImageScan
             mismatch = unit_mismatch(info, image, valid, recording=item, model=args.checkpoint)
+            if mismatch and not args.allow_unit_mismatch:
+                raise LidarEnhError(f"{mismatch}; nothing scored (--allow-unit-mismatch "
+                                    f"scores it anyway)")
             if mismatch:
                 print(f"warning: {mismatch}", file=sys.stderr)
             rows.append((scan_name(item), score_scan(net, info, frame)))

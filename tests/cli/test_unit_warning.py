@@ -36,3 +36,23 @@ def test_sample_warns_once_on_kitti(tmp_path, capsys):
     assert main(argv) == 0
     found = _warnings(capsys)
     assert len(found) == 1 and "sr-signal-x2-fast" in found[0] and "times below" in found[0]
+
+
+def test_sr_quality_stops_before_scoring_a_unit_mismatch_unless_told(capsys):
+    from tests.conftest import load_script
+
+    model = REFERENCE / "sr-signal-x2-fast.ckpt"
+    scan = f"{shared_path(KITTI)}:0"
+    main_ = load_script("eval/sr_quality.py").main
+    assert main_([str(model), scan]) == 2
+    out = capsys.readouterr()
+    errors = out.err.strip().splitlines()
+    assert len(errors) == 1 and "unit mismatch" in errors[0] and "nothing scored" in errors[0]
+    assert "PSNR" not in out.out  # no table
+    assert main_([str(model), scan, "--allow-unit-mismatch"]) == 0
+    out = capsys.readouterr()
+    assert "PSNR" in out.out and len(_warnings_of(out.err)) == 1
+
+
+def _warnings_of(err: str) -> list[str]:
+    return [line for line in err.splitlines() if line.startswith("warning:")]
