@@ -29,12 +29,6 @@ MAX_COLUMNS = 16384  # no spinning lidar fires more often per turn (Ouster: 2048
 _BIN_DEG = 0.02
 
 
-def point_elevation_deg(xyz: np.ndarray) -> np.ndarray:
-    """(N,) float64 elevation of each (N, 3) point above the xy plane, degrees."""
-    xyz = np.asarray(xyz, dtype=np.float64).reshape(-1, 3)
-    return np.degrees(np.arctan2(xyz[:, 2], np.hypot(xyz[:, 0], xyz[:, 1])))
-
-
 def elevation_peaks(elevation_deg: np.ndarray, min_separation_deg: float = 0.1):
     """Peaks of the smoothed elevation histogram.
 
@@ -122,19 +116,6 @@ def _refine(e: np.ndarray, centres: np.ndarray) -> np.ndarray:
     counts = hi - lo
     refined = np.where(counts > 0, (cumsum[hi] - cumsum[lo]) / np.maximum(counts, 1), centres)
     return np.sort(refined)
-
-
-def nearest_beam(altitude_deg: np.ndarray, elevation_deg: np.ndarray) -> np.ndarray:
-    """(N,) int64 index of the beam (any order of `altitude_deg`) nearest each elevation."""
-    altitude_deg = np.asarray(altitude_deg, dtype=np.float64)
-    order = np.argsort(altitude_deg)
-    sorted_alt = altitude_deg[order]
-    if len(sorted_alt) == 1:
-        return np.zeros(len(elevation_deg), dtype=np.int64)
-    pos = np.clip(np.searchsorted(sorted_alt, elevation_deg), 1, len(sorted_alt) - 1)
-    below, above = sorted_alt[pos - 1], sorted_alt[pos]
-    pick = np.where(np.abs(elevation_deg - below) <= np.abs(above - elevation_deg), pos - 1, pos)
-    return order[pick]
 
 
 def estimate_columns(azimuth_rad: np.ndarray, rows: np.ndarray, every_firing: bool = False) -> int:

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lidarenh.errors import LidarEnhError
+from lidarenh.sensor.elevation import nearest_ring
 from lidarenh.sensor.models import nominal_fields
 from lidarenh.sensor.ouster_json import metadata_fields, shifts_from_azimuth
 
@@ -212,7 +213,7 @@ class SensorGeometry:
             v = pl - origin
             if not known:
                 elev = np.arctan2(v[:, 2], np.hypot(v[:, 0], v[:, 1]))
-                rows = _nearest_angle_index(alt, elev)
+                rows = nearest_ring(alt, elev)
             theta_e = np.arctan2(v[:, 1], v[:, 0]) + az[rows]
         origin = np.stack(
             [bx * np.cos(theta_e), bx * np.sin(theta_e), np.full_like(theta_e, bz)], -1
@@ -345,14 +346,3 @@ class SensorGeometry:
             rows_from=d.get("rows_from", ""),
         )
 
-
-def _nearest_angle_index(angles: np.ndarray, query: np.ndarray) -> np.ndarray:
-    """Index of the entry of `angles` (any order) nearest to each `query` value."""
-    order = np.argsort(angles)
-    sorted_a = angles[order]
-    pos = np.clip(np.searchsorted(sorted_a, query), 1, len(sorted_a) - 1)
-    left, right = sorted_a[pos - 1], sorted_a[pos]
-    pick = np.where(np.abs(query - left) <= np.abs(right - query), pos - 1, pos)
-    if len(angles) == 1:
-        pick = np.zeros_like(pick)
-    return order[pick]

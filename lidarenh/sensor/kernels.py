@@ -50,18 +50,6 @@ def tilt_bin(azimuth, per_rad, top):
 
 
 @numba.njit(**_JIT)
-def ring_lookup(elevation, low, per_deg, table):
-    """(N,) int64 ring of each elevation: ``table[(elevation - low) * per_deg]``, the slot
-    clamped to the table (NaN -> the first slot)."""
-    last = table.size - 1
-    out = np.empty(elevation.size, np.int64)
-    for i in range(elevation.size):
-        slot = (elevation[i] - low) * per_deg
-        out[i] = table[int(min(max(slot, 0.0), float(last)))] if slot == slot else table[0]
-    return out
-
-
-@numba.njit(**_JIT)
 def plain_columns(azimuth, rows, phase, w):
     """(N,) float32 column in [0, W) of a plain spherical geometry:
     ``((pi - azimuth - phase[row]) W / 2 pi + W / 2) mod W``."""

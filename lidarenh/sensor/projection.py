@@ -25,14 +25,13 @@ from lidarenh.sensor import rings as ring_methods
 from lidarenh.sensor.beams import (
     estimate_columns,
     fit_beam_altitudes,
-    nearest_beam,
     ring_phases_deg,
 )
+from lidarenh.sensor.elevation import nearest_ring, point_angles
 from lidarenh.sensor.geometry import SensorGeometry
 from lidarenh.sensor.ring_fit import recording_rings
 from lidarenh.sensor.rings import (
     ORDER_METHODS,
-    elevation_azimuth,
     firing_columns,
     ring_altitudes,
     ring_order,
@@ -127,7 +126,7 @@ def fit_geometry(
         if altitude is None:
             altitude, scan_rows = _rings_from_elevation(scans, valids, rows, where)
             rows_from = ring_methods.ELEVATION
-    azimuths = [elevation_azimuth(p[v])[1] for p, v in zip(scans, valids, strict=True)]
+    azimuths = [point_angles(p[v])[1] for p, v in zip(scans, valids, strict=True)]
     picked = [r[v] for r, v in zip(scan_rows, valids, strict=True)]
     if columns is None:  # the median scan's (a turning one's deskewed steps are off)
         columns = int(np.median([estimate_columns(a, r, rows_from == ring_methods.RING_BY_RING)
@@ -147,7 +146,7 @@ def _listed(values) -> list:
 
 def _rings_from_field(scans, rings, valids, rows):
     """Beams = the rings' median elevations (descending); rows of each scan's points."""
-    elevations = [elevation_azimuth(p)[0] for p in scans]
+    elevations = [point_angles(p)[0] for p in scans]
     ring_all = np.concatenate([r[v] for r, v in zip(rings, valids, strict=True)])
     if ring_all.min() < 0:
         raise LidarEnhError(f"ring values must be >= 0, found {ring_all.min()}")
@@ -187,7 +186,7 @@ def _rings_from_elevation(scans, valids, rows, where):
         LidarEnhError: no comb of rings in the elevations (fewer than 2 or more than
             ``MAX_RINGS`` peaks, or points no nearer their rings than random ones).
     """
-    elevations = [elevation_azimuth(p)[0] for p in scans]
+    elevations = [point_angles(p)[0] for p in scans]
     ranges = [np.linalg.norm(p, axis=1) for p in scans]
     if rows is not None and len(scans) == 1:
         pick = valids[0]
@@ -219,7 +218,7 @@ def _ring_field_rows(altitude, elevation, ring, valid) -> np.ndarray:
     rows = np.full(len(ring), -1, dtype=np.int64)
     if valid.any():
         ring_alt = ring_altitudes(elevation[valid], ring[valid], int(ring[valid].max()) + 1)
-        rows[valid] = nearest_beam(altitude, ring_alt)[ring[valid]]
+        rows[valid] = nearest_ring(altitude, ring_alt)[ring[valid]]
     return rows
 
 
@@ -234,7 +233,7 @@ def point_rows(geometry: SensorGeometry, xyz: np.ndarray, valid: np.ndarray,
         LidarEnhError: a scan whose rings cannot be found the way the recording's were.
     """
     if ring is not None:
-        elevation = elevation_azimuth(xyz)[0]
+        elevation = point_angles(xyz)[0]
         return _ring_field_rows(geometry.beam_altitude_deg, elevation, ring, valid)
     if geometry.rows_from == ring_methods.ELEVATION:
         return elevation_rows(geometry.beam_altitude_deg, xyz, valid)

@@ -66,7 +66,7 @@ def fit(elevation, azimuth, ranges, altitude, guess, gradient, low, per_deg, tab
             fit modulo about one ring gap). Where it already puts `STILL_SHARE` of the points
             within `STILL_GATE_DEG` of their rings (a scan from a still origin), it is the
             answer, with C = D = 0.
-        low, per_deg, table: the nearest-ring lookup (:func:`lidarenh.sensor.tilt.nearest_ring`).
+        low, per_deg, table: the nearest-ring lookup (:func:`lidarenh.sensor.elevation.ring_table`).
     """
     e = np.asarray(elevation, dtype=np.float64)
     features = _features(e, np.asarray(ranges, dtype=np.float64))

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lidarenh.errors import LidarEnhError
+from lidarenh.sensor.elevation import point_angles
 
 RING_BY_RING = "firing order, ring by ring"
 FIRING_BY_FIRING = "firing order, firing by firing"
@@ -55,13 +56,6 @@ class RingOrder:
     mended: int = 0
 
 
-def elevation_azimuth(xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(N,) float64 elevation (deg) and azimuth (rad, counter-clockwise from +x) of (N, 3)."""
-    p = np.asarray(xyz, dtype=np.float64).reshape(-1, 3)
-    horizontal = np.hypot(p[:, 0], p[:, 1])
-    return np.degrees(np.arctan2(p[:, 2], horizontal)), np.arctan2(p[:, 1], p[:, 0])
-
-
 def ring_order(xyz: np.ndarray, valid: np.ndarray | None = None) -> RingOrder | None:
     """Rings from the point order (ring by ring, else firing by firing), or None.
 
@@ -72,7 +66,7 @@ def ring_order(xyz: np.ndarray, valid: np.ndarray | None = None) -> RingOrder | 
     xyz = np.asarray(xyz, dtype=np.float64).reshape(-1, 3)
     if valid is None:
         valid = np.isfinite(xyz).all(axis=1) & (np.abs(xyz).sum(axis=1) > 0)
-    elevation, azimuth = elevation_azimuth(xyz)
+    elevation, azimuth = point_angles(xyz)
     return (_ring_by_ring(elevation, azimuth, valid)
             or _firing_by_firing(elevation, valid))
 
@@ -203,7 +197,7 @@ def firing_columns(xyz: np.ndarray, valid: np.ndarray, size: int, w: int) -> np.
     far = np.flatnonzero(valid & (np.hypot(xyz[:, 0], xyz[:, 1]) > FIRING_FIT_MIN_M))
     if far.size < 2:
         far = np.flatnonzero(valid)
-    azimuth = np.arctan2(xyz[far, 1], xyz[far, 0])
+    azimuth = point_angles(xyz[far])[1]
     column = np.mod(-azimuth * w / (2 * np.pi), w)
     k = firing[far].astype(np.float64)
     # columns per firing: +-1 to start with (azimuth falling: columns climb with firings)

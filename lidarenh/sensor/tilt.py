@@ -12,8 +12,13 @@ import numpy as np
 
 from lidarenh.sensor import azimuth as azimuths
 from lidarenh.sensor import kernels, pixel_kernels, ring_search
-from lidarenh.sensor.beams import nearest_beam
-from lidarenh.sensor.rings import elevation_azimuth
+from lidarenh.sensor.elevation import (
+    RING_TABLE_STEP_DEG,
+    nearest_ring,
+    point_angles,
+    ring_table,
+    slope_table,
+)
 
 # The scan's own tilt, as an elevation offset that varies with azimuth.
 TILT_SECTORS = 32
@@ -78,7 +83,7 @@ def pixels_of_returns(altitude_deg: np.ndarray, phase_rad: np.ndarray, w: int, s
                                 ranges[pick], tangents=True)
     else:
         tables = _no_tilt()
-    return azimuths.pixels(x, y, slope, ranges, tables, *_slope_table(altitude), phase_rad, w,
+    return azimuths.pixels(x, y, slope, ranges, tables, *slope_table(altitude), phase_rad, w,
                            stride)
 
 
@@ -107,7 +112,7 @@ def _levelling(altitude, x, y, slope, ranges):
     after the tangent."""
     azimuth = azimuths.exact(x, y)  # the fast path's atan2f (numpy's differs on AVX-512)
     tables = _tilt_tables(altitude, slope, azimuth, ranges, tangents=True)
-    return (azimuth, ranges, tables, *_slope_table(altitude))
+    return (azimuth, ranges, tables, *slope_table(altitude))
 
 
 def scan_tilt_deg(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> np.ndarray:
@@ -137,18 +142,10 @@ def scan_tilt_deg(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) 
 
 def _angles(xyz: np.ndarray, index: np.ndarray):
     """float32 elevation (deg), azimuth (rad) and range (m) of the points `index`."""
-    return point_angles(np.asarray(xyz)[index].astype(np.float32))
-
-
-def point_angles(p: np.ndarray):
-    """(N,) float32 elevation (deg), azimuth (rad) and range (m) of (N, 3) float32 points."""
-    x, y, z = (np.ascontiguousarray(p[:, axis]) for axis in range(3))
-    squared = x * x + y * y
-    horizontal = np.sqrt(squared)
-    elevation = np.arctan2(z, horizontal)  # numpy's SIMD arctan2 beats a compiled loop
-    elevation *= np.float32(180.0 / np.pi)
-    squared += z * z
-    return elevation, np.arctan2(y, x), np.sqrt(squared)
+    p = np.asarray(xyz)[index].astype(np.float32)
+    elevation, azimuth = point_angles(p, np.float32)
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    return elevation, azimuth, np.sqrt(x * x + y * y + z * z)
 
 
 def _tilt(altitude, elevation, azimuth, ranges) -> np.ndarray:
@@ -184,7 +181,7 @@ def _fitted_tables(altitude, e, az, r, tangents: bool):
     """The tilt tables fitted on the far points' elevations `e` (degrees, or tangents when
     `tangents`), azimuths `az` (rad) and ranges `r` (m)."""
     e = np.degrees(np.arctan(e)) if tangents else e
-    low, table, gap = _ring_table(altitude)
+    low, table, gap = ring_table(altitude)
     steps, a, b = kernels.fit_tilt(e, az, r, altitude, gap, low, 1.0 / RING_TABLE_STEP_DEG,
                                    table, TILT_SECTORS, TILT_ITERATIONS, MIN_SECTOR_POINTS)
     # the first guess (offsets modulo about a ring gap), then the search and the fit
@@ -194,68 +191,10 @@ def _fitted_tables(altitude, e, az, r, tangents: bool):
     return ring_search.tables(params, TILT_TABLE_BINS)
 
 
-_RING_TABLES: dict[bytes, tuple[float, np.ndarray, float]] = {}
-RING_TABLE_STEP_DEG = 0.002  # the lookup's resolution: rows differ from exact nearest only
-# for points within a thousandth of a degree of the midpoint between two rings
-
-
-def nearest_ring(altitude_deg: np.ndarray, elevation_deg: np.ndarray) -> np.ndarray:
-    """(N,) int64 index of the ring nearest each elevation (deg), by a lookup table.
-
-    :func:`lidarenh.sensor.beams.nearest_beam` by binary search costs more than the rest of
-    a scan's rows; a table of the nearest ring every `RING_TABLE_STEP_DEG` (built once per
-    ring set) answers in one gather.
-    """
-    low, table, _ = _ring_table(altitude_deg)
-    elevation = np.asarray(elevation_deg)
-    return kernels.ring_lookup(elevation.reshape(-1), low, 1.0 / RING_TABLE_STEP_DEG,
-                               table).reshape(elevation.shape)
-
-
-def _ring_table(altitude_deg: np.ndarray) -> tuple[float, np.ndarray, float]:
-    """(low, table, gap): the nearest ring of elevation ``low + (k + 0.5) *
-    RING_TABLE_STEP_DEG`` is ``table[k]``, and the median ring gap (deg), for `altitude_deg`
-    (built once per ring set)."""
-    altitude = np.asarray(altitude_deg, dtype=np.float64)
-    key = altitude.tobytes()
-    if key not in _RING_TABLES:
-        if len(_RING_TABLES) > 64:
-            _RING_TABLES.clear()
-        low = float(altitude.min()) - 5.0
-        centres = low + (np.arange(int((np.ptp(altitude) + 10.0) / RING_TABLE_STEP_DEG) + 1)
-                         + 0.5) * RING_TABLE_STEP_DEG
-        _RING_TABLES[key] = (low, nearest_beam(altitude, centres).astype(np.int64),
-                             float(np.median(np.abs(np.diff(altitude)))))
-    return _RING_TABLES[key]
-
-
-_SLOPE_TABLES: dict[bytes, tuple[float, float, np.ndarray]] = {}
-STEEPEST_DEG = 85.0  # the slope table's end: points steeper than this take its last rows
-
-
-def _slope_table(altitude_deg: np.ndarray) -> tuple[float, float, np.ndarray]:
-    """(low, per, table): the nearest ring of the elevation whose tangent is
-    ``low + (k + 0.5) / per`` is ``table[k]`` (int32), one entry every
-    ``tan(RING_TABLE_STEP_DEG)``: at most that step in elevation anywhere (d tan e >= d e)."""
-    altitude = np.asarray(altitude_deg, dtype=np.float64)
-    key = altitude.tobytes()
-    if key not in _SLOPE_TABLES:
-        if len(_SLOPE_TABLES) > 64:
-            _SLOPE_TABLES.clear()
-        bottom = max(float(altitude.min()) - 5.0, -STEEPEST_DEG)
-        top = min(float(altitude.max()) + 5.0, STEEPEST_DEG)
-        low, step = np.tan(np.radians(bottom)), np.radians(RING_TABLE_STEP_DEG)
-        count = int((np.tan(np.radians(top)) - low) / step) + 1
-        centres = np.degrees(np.arctan(low + (np.arange(count) + 0.5) * step))
-        _SLOPE_TABLES[key] = (float(low), 1.0 / step,
-                              nearest_beam(altitude, centres).astype(np.int32))
-    return _SLOPE_TABLES[key]
-
-
 def ring_sharpness(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> float:
     """Share of a scan's valid points within a quarter ring gap of their nearest ring, once
     levelled (:func:`lidarenh.sensor.tilt.scan_tilt_deg`): ~1 for rings, 0.5 for random."""
-    elevation, _ = elevation_azimuth(xyz)
+    elevation, _ = point_angles(xyz)
     if not valid.any():
         return 0.0
     levelled = elevation[valid] - scan_tilt_deg(altitude_deg, xyz, valid)[valid]

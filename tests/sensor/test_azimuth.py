@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from lidarenh.sensor import azimuth, pixel_kernels
-from lidarenh.sensor.tilt import TILT_TABLE_BINS, _slope_table
+from lidarenh.sensor.elevation import slope_table
+from lidarenh.sensor.tilt import TILT_TABLE_BINS
 
 RINGS = np.linspace(22.0, -22.0, 32)  # deg, top first
 
@@ -45,7 +46,7 @@ def test_pixels_are_those_of_the_exact_azimuths():
     tilt = np.ascontiguousarray(tilt, dtype=np.float32)
     phase = np.radians(rng.uniform(-1, 1, len(RINGS))).astype(np.float32)
     w, stride = 2048, 2048 + pixel_kernels.ROW_PAD
-    tables = (tilt, *_slope_table(RINGS), phase, w, stride)
+    tables = (tilt, *slope_table(RINGS), phase, w, stride)
     found = azimuth.pixels(x, y, slope, ranges, *tables)
     exact = azimuth.ring_pixels(slope, azimuth.exact(x, y), ranges, x, y, *tables,
                                 np.float32(0))[0]

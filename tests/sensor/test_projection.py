@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from lidarenh.errors import LidarEnhError
-from lidarenh.sensor.beams import estimate_beam_count, fit_beam_altitudes, point_elevation_deg
+from lidarenh.sensor.beams import estimate_beam_count, fit_beam_altitudes
+from lidarenh.sensor.elevation import point_angles
 from lidarenh.sensor.projection import fit_geometry, project_unorganized
 
 # A non-uniform 32-beam sensor: a coarse lower block and a fine upper block (like VLP-32C or
@@ -65,7 +66,7 @@ def test_beam_count_is_estimated_when_not_given():
         alt = np.linspace(10.0, -20.0, beams)
         pts, _, _ = synthetic_scan(alt, columns=512)
         ranges = np.linalg.norm(pts, axis=1)
-        assert estimate_beam_count(point_elevation_deg(pts), ranges) == beams
+        assert estimate_beam_count(point_angles(pts)[0], ranges) == beams
 
 
 def test_columns_are_estimated_from_points_per_beam():
@@ -82,7 +83,7 @@ def test_missing_lowest_beams_are_placed_below_at_the_median_spacing():
     uniform = np.linspace(15.0, -16.0, 32)  # 1 deg spacing, like a Hesai XT32
     xyz, beam, _ = synthetic_scan(uniform)
     seen = beam < 28  # the platform blocks the lowest four beams
-    altitude = fit_beam_altitudes(point_elevation_deg(xyz[seen]), 32)
+    altitude = fit_beam_altitudes(point_angles(xyz[seen])[0], 32)
     np.testing.assert_allclose(altitude, uniform, atol=1e-3)
 
 
