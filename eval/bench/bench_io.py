@@ -94,7 +94,7 @@ def scan_pixels(path: Path, geometry) -> np.ndarray | None:
     """(N,) int32 padded pixel of each point of a PCD scan, as the reader finds them; None
     when some point is not a return (the floor's pixels would not line up with its points)."""
     from lidarenh.sensor import pixel_kernels
-    from lidarenh.sensor.tilt import return_pixels
+    from lidarenh.sensor.pixels import return_pixels
 
     returns = pixel_kernels.split_returns(
         *(np.ascontiguousarray(c) for c in plain_pcd(path)[0].T), np.empty(0))

@@ -24,8 +24,6 @@ from scipy.signal import find_peaks
 from lidarenh.errors import LidarEnhError
 
 STANDARD_BEAMS = (16, 32, 64, 128)
-COLUMN_STEP = 64  # image widths are multiples of this (crops and 2x models need even sizes)
-MAX_COLUMNS = 16384  # no spinning lidar fires more often per turn (Ouster: 2048)
 _BIN_DEG = 0.02
 
 
@@ -118,47 +116,6 @@ def _refine(e: np.ndarray, centres: np.ndarray) -> np.ndarray:
     return np.sort(refined)
 
 
-def estimate_columns(azimuth_rad: np.ndarray, rows: np.ndarray, every_firing: bool = False) -> int:
-    """Image width for a scan: the smallest multiple of 64 that holds its firings per turn.
-
-    Firings per turn = 2 pi over the azimuth step, the step of a beam being the median gap
-    between its sorted point azimuths (median over beams with at least 50 points); this
-    holds for clouds cropped to an azimuth window, or with dropped returns, where counting
-    points would not. Rounding UP (with 0.5% slack, so an exact 2048 stays 2048) gives every
-    firing a column of its own: KITTI's HDL-64E ~2002 -> 2048, nuScenes' HDL-32E at 20 Hz
-    1084 -> 1088, a Hesai XT32's 2000 -> 2048; the price is a few empty pixels per row.
-
-    With `every_firing` the firings per turn are counted instead (median over beams): a
-    beam's points plus the firings missing in its gaps over 1.5 steps. A median step misses
-    firings that come off the beat: KITTI's HDL-64E fires every 7th time half a step after
-    the last, 2140 times a turn where its median step says 2002 (-> 2176 columns).
-
-    Args:
-        azimuth_rad: (N,) azimuth of each point of ONE scan, radians.
-        rows: (N,) beam of each point.
-    """
-    azimuth_rad, rows = np.asarray(azimuth_rad, dtype=np.float64), np.asarray(rows)
-    order = np.lexsort((azimuth_rad, rows))
-    az, beam = azimuth_rad[order], rows[order]
-    gaps = np.diff(az)
-    same = (beam[1:] == beam[:-1]) & (gaps > 0)
-    steps, firings = [], []
-    for b in np.unique(beam):
-        g = gaps[same & (beam[1:] == b)]
-        if g.size >= 50:
-            steps.append(np.median(g))
-            dropped = np.maximum(np.rint(g[g > 1.5 * steps[-1]] / steps[-1]) - 1, 0)
-            firings.append(g.size + 1 + dropped.sum())
-    if not steps:
-        return 1024
-    per_revolution = 2 * np.pi / float(np.median(steps))
-    if every_firing:
-        per_revolution = max(per_revolution, float(np.median(firings)))
-    # capped: a damaged or random cloud has tiny azimuth gaps and would ask for a gigapixel image
-    per_revolution = min(per_revolution, MAX_COLUMNS)
-    return max(COLUMN_STEP, COLUMN_STEP * int(np.ceil(per_revolution * 0.995 / COLUMN_STEP)))
-
-
 def persistent_rings(
     elevations_deg: list[np.ndarray],
     ranges_m: list[np.ndarray],
@@ -213,28 +170,3 @@ def persistent_rings(
         centres = np.concatenate([centres[0] - step * np.arange(beams - len(centres), 0, -1),
                                   centres])
     return centres[::-1].copy()
-
-
-def ring_phases_deg(azimuth_rad: np.ndarray, rows: np.ndarray, beams: int,
-                    columns: int) -> np.ndarray:
-    """(beams,) per-ring azimuth phase, degrees, that puts each ring's points mid-column.
-
-    A ring fires at fixed azimuths; when they sit near column edges, ``rint`` sends
-    neighbours to one pixel. The phase is the circular mean of the fractional column of the
-    ring's points (column ``(2 pi - azimuth) W / 2 pi``, as :meth:`SensorGeometry.project`
-    with zero beam azimuth), given in the geometry's beam-azimuth sense, so the projected
-    column ``col - phase * W / 360`` of each point lands near a whole number.
-
-    Args:
-        azimuth_rad: (N,) azimuth of each point, radians (counter-clockwise from +x).
-        rows: (N,) row of each point; rows outside [0, beams) are ignored.
-    """
-    rows = np.asarray(rows).reshape(-1)
-    keep = (rows >= 0) & (rows < beams)
-    column = np.mod(-np.asarray(azimuth_rad, dtype=np.float64)[keep] * columns / (2 * np.pi),
-                    columns)
-    turn = np.exp(2j * np.pi * column)  # the fractional column on a circle
-    sums = (np.bincount(rows[keep], weights=turn.real, minlength=beams)
-            + 1j * np.bincount(rows[keep], weights=turn.imag, minlength=beams))
-    fraction = np.where(np.abs(sums) > 0, np.angle(sums) / (2 * np.pi), 0.0)
-    return fraction * 360.0 / columns

@@ -1,92 +1,53 @@
-"""Spherical projection of an unorganized cloud of any spinning lidar into a lidar image.
+"""The spherical projection of an unorganized cloud of any spinning lidar: the recipe.
 
-Rows are rings, found in this order of evidence (:mod:`lidarenh.sensor.rings`): a ring/laser
-field; else the cloud's firing order (ring by ring or firing by firing); else elevation rings
-fitted over scans spread across the recording (:mod:`lidarenh.sensor.ring_fit`), as
-``SensorGeometry.rows_from`` says. Columns come from the azimuth, shifted per ring by a
-fitted phase (the ring's ``beam_azimuth_deg``) that puts its points mid-column. Pixel
-``(r, c)`` holds the NEAREST of the points that fall into it (``point_index[r, c]``).
+A recording's ring model (a :class:`SensorGeometry` with zero stagger and identity
+transforms) is fitted once, on scans spread over it (:func:`fit_geometry`):
 
-The pixel of a point is ``geometry.project(point, rows=row)`` with ``row`` its ring
-(:func:`point_rows`; for elevation rings, plain ``project(point)``), except where the file
-order gives the columns (:func:`point_columns`): a cloud kept firing by firing has its
-firings as columns, one kept ring by ring its successive points on successive columns.
-The geometry has zero stagger and identity transforms."""
+1. the returns of each fit scan;
+2. the rings, in this order of evidence: a ring field (:func:`rings.field_rings`); else the
+   file's firing order, ring by ring or firing by firing (:func:`rings.order_rings`); else
+   elevation rings (:mod:`ring_fit`):
+   a. their count: given, or agreed over disjoint runs of the scans;
+   b. their elevations: peaks of the elevation comb (:mod:`beams`) that recur over the scans
+      once each scan is levelled by its tilt (:mod:`tilt`, :mod:`ring_search`);
+   c. a check that they are rings: points near them;
+3. the row of each fit point (:mod:`rows`): its ring's beam, its place in the firing order,
+   or the ring nearest its elevation once the scan's tilt is removed;
+4. the columns (:mod:`columns`): the width from the firings per turn, and a phase per ring
+   (the ring's ``beam_azimuth_deg``) that puts its points mid-column.
+
+Each scan is then projected under it (:func:`project_unorganized`): 1, the returns; 3, the
+row of each point as the recording's were found (``SensorGeometry.rows_from``); 4, its
+column, the azimuth's (``geometry.project``) unless the file order gives it (a cloud kept
+firing by firing has its firings as columns, one kept ring by ring its successive points
+on successive columns); 5, the images, pixel ``(r, c)`` holding the NEAREST of the points
+that fall into it (``point_index[r, c]``, :mod:`pixels`). Under a geometry of levelled
+elevation rings the usual file (no ring field) takes 3-5 in one compiled pass over its
+returns (:func:`project_returns`). 6, how well each scan became an image (points kept, rows
+off their rings) is checked by the reader of the recording (:mod:`lidarenh.io.clouds.quality`).
+
+(Module names above are those of :mod:`lidarenh.sensor`.)
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from lidarenh.errors import LidarEnhError, warn
-from lidarenh.sensor import pixel_kernels
-from lidarenh.sensor import rings as ring_methods
-from lidarenh.sensor.beams import (
-    estimate_columns,
-    fit_beam_altitudes,
-    ring_phases_deg,
-)
-from lidarenh.sensor.elevation import nearest_ring, point_angles
+from lidarenh.errors import LidarEnhError
+from lidarenh.sensor.columns import point_columns, recording_width, ring_phases_deg
+from lidarenh.sensor.elevation import point_angles
 from lidarenh.sensor.geometry import SensorGeometry
-from lidarenh.sensor.ring_fit import recording_rings
+from lidarenh.sensor.pixels import Projection, fill_returns, nearest_per_pixel, return_pixels
+from lidarenh.sensor.ring_fit import check_rings, ring_count, ring_elevations
 from lidarenh.sensor.rings import (
-    ORDER_METHODS,
-    firing_columns,
-    ring_altitudes,
-    ring_order,
+    ELEVATION,
+    FIRING_BY_FIRING,
+    RING_BY_RING,
+    RING_FIELD,
+    field_rings,
+    order_rings,
 )
-from lidarenh.sensor.tilt import elevation_rows, return_pixels, ring_sharpness, rows_of_points
-
-# Points within a quarter gap of their ring: ~0.5 for random elevations, >= 0.75 on every
-# real recording here (BALM's hand-held scans the lowest); below this there are no rings.
-MIN_RING_SHARPNESS = 0.65
-
-
-@dataclass
-class Projection:
-    """A cloud projected to an H x W image.
-
-    Attributes:
-        range: (H, W) float32 metres, 0 = no point.
-        xyz: (H, W, 3) float32 metres, the kept point of each pixel, 0 where none.
-        point_index: (H, W) int64 index of the kept point in the input cloud, -1 where none.
-        geometry: the sensor geometry the pixels are defined by.
-        signal: (H, W) float32 intensity of the kept point, when intensities were given.
-    """
-
-    range: np.ndarray
-    xyz: np.ndarray
-    point_index: np.ndarray
-    geometry: SensorGeometry
-    signal: np.ndarray | None = None
-
-    def gather(self, values: np.ndarray) -> np.ndarray:
-        """(H, W) float32 image of a per-point value (N,), 0 where a pixel has no point."""
-        values = np.asarray(values).reshape(-1)
-        return pixel_kernels.gather_values(values, self.point_index.reshape(-1)).reshape(
-            self.point_index.shape)
-
-
-def spherical_geometry(altitude_deg: np.ndarray, columns: int, source: str,
-                       frequency_hz: float = 10.0, model: str = "",
-                       azimuth_deg: np.ndarray | None = None,
-                       rows_from: str = "") -> SensorGeometry:
-    """A :class:`SensorGeometry` with the given beams, zero stagger and identity transforms.
-
-    Args:
-        altitude_deg: (H,) beam elevations, degrees, top first.
-        columns: image width W.
-        source: where the geometry came from (for `lidarenh info`).
-        azimuth_deg: (H,) per-ring azimuth phase, degrees; None = zeros.
-        rows_from: how a point's row is found (:mod:`lidarenh.sensor.rings` method names).
-    """
-    h = len(altitude_deg)
-    return SensorGeometry.from_beams(
-        altitude_deg, azimuth_deg, columns, shift=np.zeros(h, dtype=np.int64),
-        frequency_hz=frequency_hz, model=model or f"spinning lidar, {h} beams", source=source,
-        rows_from=rows_from,
-    )
+from lidarenh.sensor.rows import elevation_rows, point_rows, rows_of_points
 
 
 def fit_geometry(
@@ -114,141 +75,72 @@ def fit_geometry(
     Raises:
         LidarEnhError: no valid point, scans whose firing orders disagree, or no rings found.
     """
+    # 1. the returns of each fit scan
     scans = [np.asarray(p, dtype=np.float64).reshape(-1, 3) for p in _listed(xyz)]
     valids = [np.isfinite(p).all(axis=1) & (np.abs(p).sum(axis=1) > 0) for p in scans]
     if not any(v.any() for v in valids):
         raise LidarEnhError(f"{where}: expected points to fit rings to, found no valid point")
+    # 2. the rings and 3. the row of each point: a ring field, the firing order, else
+    # elevation rings (count, elevations, check) and each point on its levelled ring
     if ring is not None:
         rings = [np.asarray(r).reshape(-1).astype(np.int64) for r in _listed(ring)]
-        altitude, scan_rows, rows_from = _rings_from_field(scans, rings, valids, rows)
+        altitude, scan_rows = field_rings(scans, rings, valids, rows)
+        rows_from = RING_FIELD
+    elif (order := order_rings(scans, valids, rows, where)) is not None:
+        altitude, scan_rows, rows_from = order
     else:
-        altitude, scan_rows, rows_from = _rings_from_order(scans, valids, rows, where)
-        if altitude is None:
-            altitude, scan_rows = _rings_from_elevation(scans, valids, rows, where)
-            rows_from = ring_methods.ELEVATION
+        altitude = _elevation_rings(scans, valids, rows, where)
+        scan_rows = [elevation_rows(altitude, p, v) for p, v in zip(scans, valids, strict=True)]
+        rows_from = ELEVATION
+    # 4. the columns: the width from the firings per turn, each ring's phase
     azimuths = [point_angles(p[v])[1] for p, v in zip(scans, valids, strict=True)]
     picked = [r[v] for r, v in zip(scan_rows, valids, strict=True)]
-    if columns is None:  # the median scan's (a turning one's deskewed steps are off)
-        columns = int(np.median([estimate_columns(a, r, rows_from == ring_methods.RING_BY_RING)
-                                 for a, r in zip(azimuths, picked, strict=True)]) // 64 * 64)
+    if columns is None:
+        columns = recording_width(azimuths, picked, rows_from == RING_BY_RING)
     phase = ring_phases_deg(np.concatenate(azimuths), np.concatenate(picked), len(altitude),
                             columns)
     source = f"rows from the {rows_from}"
-    if rows_from == ring_methods.FIRING_BY_FIRING:
+    if rows_from == FIRING_BY_FIRING:
         source += ", one column per firing"
     return spherical_geometry(altitude, columns, source, frequency_hz,
                               azimuth_deg=phase, rows_from=rows_from)
+
+
+def _elevation_rings(scans, valids, rows, where) -> np.ndarray:
+    """Step 2 for elevation rings (:mod:`lidarenh.sensor.ring_fit`): (H,) ring altitudes
+    (deg, descending). Raises LidarEnhError when they are no rings."""
+    points = [p[v] for p, v in zip(scans, valids, strict=True)]
+    elevations = [point_angles(p)[0][v] for p, v in zip(scans, valids, strict=True)]
+    ranges = [np.linalg.norm(p, axis=1)[v] for p, v in zip(scans, valids, strict=True)]
+    count = rows if rows is not None else ring_count(elevations, ranges, points, where)  # a
+    altitude = ring_elevations(elevations, ranges, points, count)  # b
+    check_rings(altitude, scans, valids, rows is not None, where)  # c
+    return altitude
 
 
 def _listed(values) -> list:
     return list(values) if isinstance(values, list | tuple) else [values]
 
 
-def _rings_from_field(scans, rings, valids, rows):
-    """Beams = the rings' median elevations (descending); rows of each scan's points."""
-    elevations = [point_angles(p)[0] for p in scans]
-    ring_all = np.concatenate([r[v] for r, v in zip(rings, valids, strict=True)])
-    if ring_all.min() < 0:
-        raise LidarEnhError(f"ring values must be >= 0, found {ring_all.min()}")
-    beams = rows or int(ring_all.max()) + 1
-    elevation = np.concatenate([e[v] for e, v in zip(elevations, valids, strict=True)])
-    altitude = np.sort(ring_altitudes(elevation, ring_all, beams))[::-1]
-    scan_rows = [_ring_field_rows(altitude, e, r, v)
-                 for e, r, v in zip(elevations, rings, valids, strict=True)]
-    return altitude, scan_rows, ring_methods.RING_FIELD
+def spherical_geometry(altitude_deg: np.ndarray, columns: int, source: str,
+                       frequency_hz: float = 10.0, model: str = "",
+                       azimuth_deg: np.ndarray | None = None,
+                       rows_from: str = "") -> SensorGeometry:
+    """A :class:`SensorGeometry` with the given beams, zero stagger and identity transforms.
 
-
-def _rings_from_order(scans, valids, rows, where):
-    """(altitude, rows per scan, method) from the firing order, or (None, None, None)."""
-    orders = [ring_order(p, v) for p, v in zip(scans, valids, strict=True)]
-    found = [o for o in orders if o is not None]
-    if not found:
-        return None, None, None
-    kinds = {(o.method, o.count) for o in found}
-    if len(found) != len(orders) or len(kinds) > 1:
-        seen = ", ".join(f"{c} rings {m}" for m, c in sorted(kinds))
-        raise LidarEnhError(
-            f"{where}: expected every scan in one firing order, found {len(found)} of "
-            f"{len(orders)} sampled scans in one ({seen})"
-        )
-    method, count = kinds.pop()
-    if rows is not None and rows != count:
-        raise LidarEnhError(f"{where}: expected {rows} rows as asked, found {count} rings "
-                            f"in the {method}")
-    altitude = np.median(np.stack([o.altitude_deg for o in found]), axis=0)
-    return altitude, [o.rows for o in found], method
-
-
-def _rings_from_elevation(scans, valids, rows, where):
-    """Elevation rings over all scans: (altitude, rows per scan, levelled nearest ring).
-
-    Raises:
-        LidarEnhError: no comb of rings in the elevations (fewer than 2 or more than
-            ``MAX_RINGS`` peaks, or points no nearer their rings than random ones).
+    Args:
+        altitude_deg: (H,) beam elevations, degrees, top first.
+        columns: image width W.
+        source: where the geometry came from (for `lidarenh info`).
+        azimuth_deg: (H,) per-ring azimuth phase, degrees; None = zeros.
+        rows_from: how a point's row is found (:mod:`lidarenh.sensor.rings` method names).
     """
-    elevations = [point_angles(p)[0] for p in scans]
-    ranges = [np.linalg.norm(p, axis=1) for p in scans]
-    if rows is not None and len(scans) == 1:
-        pick = valids[0]
-        altitude = fit_beam_altitudes(elevations[0][pick], rows, ranges_m=ranges[0][pick])
-    else:  # rings that recur over the scans once each is levelled (ring_fit)
-        altitude = recording_rings([e[v] for e, v in zip(elevations, valids, strict=True)],
-                                   [r[v] for r, v in zip(ranges, valids, strict=True)],
-                                   [p[v] for p, v in zip(scans, valids, strict=True)],
-                                   rows, where)
-    if not 1 <= len(altitude) <= ring_methods.MAX_RINGS:
-        raise LidarEnhError(
-            f"{where}: expected rings (a ring field, a firing order or a comb of elevations), "
-            f"found {len(altitude)} elevation peaks that recur over the scans"
-        )
-    sharpness = float(np.median([ring_sharpness(altitude, p, v)
-                                 for p, v in zip(scans, valids, strict=True)]))
-    if rows is None and sharpness < MIN_RING_SHARPNESS:  # asked-for rows are the user's call
-        raise LidarEnhError(
-            f"{where}: expected rings (a ring field, a firing order or a comb of elevations), "
-            f"found points scattered between {len(altitude)} elevation peaks "
-            f"({100 * sharpness:.0f} % within a quarter gap of one, random points give 50 %)"
-        )
-    scan_rows = [elevation_rows(altitude, p, v) for p, v in zip(scans, valids, strict=True)]
-    return altitude, scan_rows
-
-
-def _ring_field_rows(altitude, elevation, ring, valid) -> np.ndarray:
-    """(N,) row of each point: its ring's beam, the one nearest the ring's median elevation."""
-    rows = np.full(len(ring), -1, dtype=np.int64)
-    if valid.any():
-        ring_alt = ring_altitudes(elevation[valid], ring[valid], int(ring[valid].max()) + 1)
-        rows[valid] = nearest_ring(altitude, ring_alt)[ring[valid]]
-    return rows
-
-
-def point_rows(geometry: SensorGeometry, xyz: np.ndarray, valid: np.ndarray,
-               ring: np.ndarray | None = None, where: str = "cloud") -> np.ndarray | None:
-    """(N,) row of each point of a scan under `geometry`, or None for "nearest beam".
-
-    The ring field wins; else a geometry whose rows come from the firing order needs this
-    scan in the same order, with as many rings.
-
-    Raises:
-        LidarEnhError: a scan whose rings cannot be found the way the recording's were.
-    """
-    if ring is not None:
-        elevation = point_angles(xyz)[0]
-        return _ring_field_rows(geometry.beam_altitude_deg, elevation, ring, valid)
-    if geometry.rows_from == ring_methods.ELEVATION:
-        return elevation_rows(geometry.beam_altitude_deg, xyz, valid)
-    if geometry.rows_from not in ORDER_METHODS:
-        return None
-    order = ring_order(xyz, valid)
-    if order is None or order.method != geometry.rows_from or order.count != geometry.H:
-        found = "no firing order" if order is None else f"{order.count} rings {order.method}"
-        raise LidarEnhError(f"{where}: expected {geometry.H} rings in {geometry.rows_from} as "
-                            f"the recording's other scans, found {found}")
-    if order.mended:
-        warn(f"{where}: {order.count + order.mended} rings in the firing order, mended to "
-             f"{order.count} ({order.mended} short piece(s) of a laser's turn past the scan's "
-             f"start merged into their laser)")
-    return order.rows
+    h = len(altitude_deg)
+    return SensorGeometry.from_beams(
+        altitude_deg, azimuth_deg, columns, shift=np.zeros(h, dtype=np.int64),
+        frequency_hz=frequency_hz, model=model or f"spinning lidar, {h} beams", source=source,
+        rows_from=rows_from,
+    )
 
 
 def project_unorganized(
@@ -286,6 +178,33 @@ def project_unorganized(
     xyz = np.asarray(xyz)
     if xyz.ndim != 2 or xyz.shape[1] != 3:
         raise LidarEnhError(f"expected points of shape (N, 3), found {xyz.shape}")
+    returns, valid = _returns(xyz, returns, min_range)  # 1. the returns
+    ring = _ring_field(ring, len(xyz))
+    if geometry is None:  # 2-4. the rings and columns of this scan alone
+        geometry = fit_geometry(xyz, ring=ring, rows=rows, columns=columns, where=where)
+    if ring is None and plain_elevation(geometry):
+        # 3-4 in one float32 pass: the angles found once serve rows, columns and ranges alike
+        p32 = np.asarray(xyz, dtype=np.float32)
+        if valid.size < len(p32):
+            p32 = np.take(p32, valid, axis=0)
+        beam, azimuth, rng = rows_of_points(geometry.beam_altitude_deg, p32)
+        col = geometry.plain_columns(azimuth, beam)
+    else:
+        p64 = xyz.astype(np.float64)
+        row_of = point_rows(geometry, p64, returns, ring, where)  # 3. the rows
+        # 4. the columns: the azimuth's, or the file order's
+        beam, col, rng = geometry.project(p64[valid],
+                                          rows=None if row_of is None else row_of[valid])
+        order_col = point_columns(geometry, p64, returns, row_of)
+        if order_col is not None:
+            col = order_col[valid]
+    return nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity)  # 5. images
+
+
+def _returns(xyz: np.ndarray, returns: np.ndarray | None, min_range: float):
+    """((N,) bool returns, int64 indices of those beyond `min_range`) of (N, 3) points.
+
+    Raises LidarEnhError when none is beyond it."""
     x, y, z = xyz[:, 0], xyz[:, 1], xyz[:, 2]
     # isfinite(x + y + z) is one pass instead of three; a NaN or inf anywhere propagates
     if returns is None:
@@ -297,36 +216,24 @@ def project_unorganized(
     valid = np.flatnonzero(returns_beyond)
     if valid.size == 0:
         raise LidarEnhError(f"cloud of {len(xyz)} points has no valid point beyond {min_range} m")
-    if ring is not None:
-        ring = np.asarray(ring).reshape(-1).astype(np.int64)
-        if len(ring) != len(xyz) or ring.min() < 0:
-            raise LidarEnhError(
-                f"ring has {len(ring)} entries (min {ring.min()}), expected {len(xyz)} >= 0"
-            )
-    if geometry is None:
-        geometry = fit_geometry(xyz, ring=ring, rows=rows, columns=columns, where=where)
-    if ring is None and geometry.rows_from == ring_methods.ELEVATION \
-            and geometry._plain_spherical():
-        # one float32 pass: the angles found once serve rows, columns and ranges alike
-        p32 = np.asarray(xyz, dtype=np.float32)
-        if valid.size < len(p32):
-            p32 = np.take(p32, valid, axis=0)
-        beam, azimuth, rng = rows_of_points(geometry.beam_altitude_deg, p32)
-        col = geometry.plain_columns(azimuth, beam)
-        return _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity)
-    p64 = xyz.astype(np.float64)
-    row_of = point_rows(geometry, p64, returns, ring, where)
-    beam, col, rng = geometry.project(p64[valid], rows=None if row_of is None else row_of[valid])
-    order_col = point_columns(geometry, p64, returns, row_of)
-    if order_col is not None:
-        col = order_col[valid]
-    return _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity)
+    return returns, valid
+
+
+def _ring_field(ring: np.ndarray | None, n: int) -> np.ndarray | None:
+    """The (N,) int64 ring field of a cloud of `n` points, or None. Raises LidarEnhError on
+    a field of another length or with negative rings."""
+    if ring is None:
+        return None
+    ring = np.asarray(ring).reshape(-1).astype(np.int64)
+    if len(ring) != n or ring.min() < 0:
+        raise LidarEnhError(f"ring has {len(ring)} entries (min {ring.min()}), expected {n} >= 0")
+    return ring
 
 
 def plain_elevation(geometry: SensorGeometry) -> bool:
     """True when a point's pixel follows from its levelled elevation ring and its azimuth
     alone (rows from elevation rings, a plain spherical geometry): :func:`project_returns`."""
-    return geometry.rows_from == ring_methods.ELEVATION and geometry._plain_spherical()
+    return geometry.rows_from == ELEVATION and geometry._plain_spherical()
 
 
 def project_returns(geometry: SensorGeometry, returns: tuple, where: str = "cloud") -> Projection:
@@ -340,60 +247,7 @@ def project_returns(geometry: SensorGeometry, returns: tuple, where: str = "clou
 
     Raises LidarEnhError for a cloud without a return.
     """
-    x, y, z, slope, rng, values, index = returns
-    if x.size < 2:
+    if returns[0].size < 2:
         raise LidarEnhError(f"{where}: cloud of points has no valid point")
-    h, w = geometry.H, geometry.W
-    pixel = return_pixels(geometry, returns)
-    point_index, range_image, xyz_image, signal_image = pixel_kernels.nearest_fill(
-        pixel, index, rng, x, y, z, values, w, h)
-    return Projection(
-        range=range_image.reshape(h, w),
-        xyz=xyz_image.reshape(h, w, 3),
-        point_index=point_index.reshape(h, w),
-        geometry=geometry,
-        signal=signal_image.reshape(h, w) if values.size else None,
-    )
-
-
-def point_columns(geometry: SensorGeometry, xyz: np.ndarray, valid: np.ndarray,
-                  rows: np.ndarray | None = None) -> np.ndarray | None:
-    """(N,) float64 column of each point when the file order says more than the azimuth,
-    else None. Firing by firing (nuScenes): firing k is column ``c0 + k``
-    (:func:`lidarenh.sensor.rings.firing_columns`), so each laser of a firing has a pixel of
-    its own even for exact copies. Ring by ring (KITTI raw): the azimuth's column, successive
-    points of a laser's turn on successive columns (:func:`pixel_kernels.sequence_columns`).
-
-    Args:
-        xyz: (N, 3) points in file order, metres; valid: (N,) bool returns.
-        rows: (N,) the points' rows when known (ring by ring), else found again.
-    """
-    if geometry.rows_from == ring_methods.FIRING_BY_FIRING and len(xyz) % geometry.H == 0:
-        return firing_columns(xyz, valid, geometry.H, geometry.W)
-    if geometry.rows_from != ring_methods.RING_BY_RING:
-        return None
-    rows = point_rows(geometry, xyz, valid) if rows is None else rows
-    index = np.flatnonzero(valid)
-    _, col, _ = geometry.project(xyz[index], rows=rows[index])
-    out = np.full(len(xyz), np.nan)
-    out[index] = pixel_kernels.sequence_columns(rows[index], col, geometry.W)
-    return out
-
-
-def _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity) -> Projection:
-    """Images keeping, in each pixel, the nearest of the points `valid` that fall into it
-    (ties: the first in the cloud), by compiled loops (lidarenh.sensor.pixel_kernels)."""
-    h, w = geometry.H, geometry.W
-    point_index, range_image, xyz_image = pixel_kernels.nearest_per_pixel(
-        np.asarray(beam, dtype=np.int64), np.asarray(col),  # float32 or float64 columns
-        np.asarray(rng, dtype=np.float32), np.asarray(valid, dtype=np.int64),
-        np.ascontiguousarray(xyz, dtype=np.float32), w, h * w)
-    projection = Projection(
-        range=range_image.reshape(h, w),
-        xyz=xyz_image.reshape(h, w, 3),
-        point_index=point_index.reshape(h, w),
-        geometry=geometry,
-    )
-    if intensity is not None:
-        projection.signal = projection.gather(np.asarray(intensity, dtype=np.float32))
-    return projection
+    pixel = return_pixels(geometry, returns)  # 3-4. rows and columns in one pass
+    return fill_returns(geometry, pixel, returns)  # 5. the images

@@ -8,9 +8,11 @@ give 83 "rings" for 64). So the rings are fitted in rounds: peaks that recur ove
 those rings (:func:`lidarenh.sensor.tilt.scan_tilt_deg`), peaks again from the levelled
 elevations, until the rings stop changing. A levelled scan shows each ring once.
 
-When the count is not given (``beams``), it is estimated on disjoint runs of the scans and
-accepted only when they agree; otherwise one warning names ``--beams`` and the most stable
-estimate (the one whose count held over most rounds) is used.
+Steps 2a-c of the projection's recipe (:func:`lidarenh.sensor.projection.fit_geometry`):
+the count (:func:`ring_count`), unless given, estimated on disjoint runs of the scans and
+accepted only when they agree, else one warning names ``--beams`` and the most stable
+estimate (the one whose count held over most rounds) is used; the elevations
+(:func:`ring_elevations`); a check that they are rings (:func:`check_rings`).
 """
 
 from __future__ import annotations
@@ -19,12 +21,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lidarenh.errors import warn
-from lidarenh.sensor.beams import persistent_rings
+from lidarenh.errors import LidarEnhError, warn
+from lidarenh.sensor.beams import fit_beam_altitudes, persistent_rings
+from lidarenh.sensor.elevation import nearest_ring, point_angles
+from lidarenh.sensor.rings import MAX_RINGS
 from lidarenh.sensor.tilt import scan_tilt_deg
 
 ROUNDS = 8  # levelling rounds at most (BALM's moving scans settle in 2-5)
 SETTLED_DEG = 0.01  # rings that move less than this between rounds have settled
+# Points within a quarter gap of their ring: ~0.5 for random elevations, >= 0.75 on every
+# real recording here (BALM's hand-held scans the lowest); below this there are no rings.
+MIN_RING_SHARPNESS = 0.65
 SUBSETS = 2  # disjoint runs of the fit scans whose counts must agree
 MIN_SUBSET_SCANS = 4  # fewer fit scans a run: one estimate, nothing to compare
 
@@ -85,17 +92,17 @@ def _tilt_about_median(altitude: np.ndarray, points: np.ndarray) -> np.ndarray:
     return tilt - np.median(tilt) if tilt.size else tilt
 
 
-def recording_rings(elevations: list[np.ndarray], ranges: list[np.ndarray],
-                    points: list[np.ndarray], beams: int | None, where: str) -> np.ndarray:
-    """(K,) ring altitudes (deg, descending) of a recording from its fit scans (in order).
+def ring_count(elevations: list[np.ndarray], ranges: list[np.ndarray],
+               points: list[np.ndarray], where: str) -> int | None:
+    """The ring count of a recording from its fit scans (in order), or None when they are
+    too few for `SUBSETS` runs of `MIN_SUBSET_SCANS` (:func:`ring_elevations` then finds it).
 
-    With `beams` given, `beams` rings fitted on all the scans. Otherwise the count is
-    estimated on `SUBSETS` disjoint runs of the scans; when they agree, the rings are fitted
-    on all the scans with that count; when not, a warning (naming ``--beams``) and the count
-    of the most stable run.
+    The count is estimated on `SUBSETS` disjoint runs of the scans; when they agree
+    (:func:`agreed_count`), that count; when not, a warning (naming ``--beams``) and the
+    count of the most stable run.
     """
-    if beams is not None or len(points) < SUBSETS * MIN_SUBSET_SCANS:
-        return levelled_rings(elevations, ranges, points, beams).altitude_deg
+    if len(points) < SUBSETS * MIN_SUBSET_SCANS:
+        return None
     bounds = np.linspace(0, len(points), SUBSETS + 1).round().astype(int)
     runs = [range(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
     estimates = [levelled_rings([elevations[i] for i in run], [ranges[i] for i in run],
@@ -109,9 +116,64 @@ def recording_rings(elevations: list[np.ndarray], ranges: list[np.ndarray],
         warn(f"{where}: the ring count is not stable over the recording ({seen} of "
              f"{len(points)}); using {count}, the most stable; name it with --beams N "
              f"(or sensor: {{beams: N}})")
-    if count < 1:
+    return count
+
+
+def ring_elevations(elevations: list[np.ndarray], ranges: list[np.ndarray],
+                    points: list[np.ndarray], beams: int | None) -> np.ndarray:
+    """(K,) ring altitudes (deg, descending) of a recording from its fit scans: `beams`
+    rings (None: as many as recur) that recur over the scans once each is levelled
+    (:func:`levelled_rings`); of a single scan with `beams` given, its plain elevation comb
+    (:func:`lidarenh.sensor.beams.fit_beam_altitudes`).
+
+    Args:
+        elevations, ranges: per scan, (N,) elevation (deg) and range (m) of its valid points.
+        points: per scan, (N, 3) float64 those points, metres.
+    """
+    if beams is not None and len(points) == 1:
+        return fit_beam_altitudes(elevations[0], beams, ranges_m=ranges[0])
+    if beams is not None and beams < 1:
         return np.empty(0)
-    return levelled_rings(elevations, ranges, points, count).altitude_deg
+    return levelled_rings(elevations, ranges, points, beams).altitude_deg
+
+
+def check_rings(altitude: np.ndarray, scans: list[np.ndarray], valids: list[np.ndarray],
+                asked: bool, where: str) -> None:
+    """Raise unless the fitted `altitude` are rings of the scans: 1 to ``MAX_RINGS`` of them
+    and, unless the count was `asked` (the user's call), points near them: a median
+    :func:`ring_sharpness` over the scans of at least `MIN_RING_SHARPNESS`.
+
+    Args:
+        scans: (N, 3) float64 points of each fit scan; valids: (N,) bool their returns.
+    """
+    if not 1 <= len(altitude) <= MAX_RINGS:
+        raise LidarEnhError(
+            f"{where}: expected rings (a ring field, a firing order or a comb of elevations), "
+            f"found {len(altitude)} elevation peaks that recur over the scans"
+        )
+    if asked:
+        return
+    sharpness = float(np.median([ring_sharpness(altitude, p, v)
+                                 for p, v in zip(scans, valids, strict=True)]))
+    if sharpness < MIN_RING_SHARPNESS:
+        raise LidarEnhError(
+            f"{where}: expected rings (a ring field, a firing order or a comb of elevations), "
+            f"found points scattered between {len(altitude)} elevation peaks "
+            f"({100 * sharpness:.0f} % within a quarter gap of one, random points give 50 %)"
+        )
+
+
+def ring_sharpness(altitude_deg: np.ndarray, xyz: np.ndarray, valid: np.ndarray) -> float:
+    """Share of a scan's valid points within a quarter ring gap of their nearest ring, once
+    levelled (:func:`lidarenh.sensor.tilt.scan_tilt_deg`): ~1 for rings, 0.5 for random."""
+    elevation, _ = point_angles(xyz)
+    if not valid.any():
+        return 0.0
+    levelled = elevation[valid] - scan_tilt_deg(altitude_deg, xyz, valid)[valid]
+    offset = np.abs(levelled - altitude_deg[nearest_ring(altitude_deg, levelled)])
+    # one ring (a 2D scanner): "a quarter gap" is taken as half a degree
+    gap = float(np.median(np.abs(np.diff(altitude_deg)))) if len(altitude_deg) > 1 else 2.0
+    return float(np.mean(offset < 0.25 * gap))
 
 
 def agreed_count(estimates: list[RingEstimate], elevations, ranges, points) -> int | None:

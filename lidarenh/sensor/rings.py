@@ -1,4 +1,5 @@
-"""Which ring (laser) each point of an unorganized cloud came from, from the cloud's own order.
+"""Which ring (laser) each point of an unorganized cloud came from, where the cloud says it:
+its ring field (:func:`field_rings`) or its own order (:func:`order_rings`).
 
 Many unorganized clouds still keep the order the sensor measured them in, and the order says
 the ring exactly where elevations cannot (points seen from a moving or offset origin):
@@ -21,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lidarenh.errors import LidarEnhError
-from lidarenh.sensor.elevation import point_angles
+from lidarenh.sensor.elevation import nearest_ring, point_angles
 
 RING_BY_RING = "firing order, ring by ring"
 FIRING_BY_FIRING = "firing order, firing by firing"
@@ -173,47 +174,6 @@ def _ordered_rings(method, index, laser, count, elevation, n) -> RingOrder | Non
     return RingOrder(method, rows, count, altitude)
 
 
-# firing columns: the fit of column against firing uses points farther than this (near ones
-# are the most displaced by the sweep's motion and the cloud's origin) and ignores residuals
-# over this many columns (points far off their firing's azimuth)
-FIRING_FIT_MIN_M = 5.0
-FIRING_FIT_WINDOW = 30.0
-
-
-def firing_columns(xyz: np.ndarray, valid: np.ndarray, size: int, w: int) -> np.ndarray:
-    """(N,) float64 column (whole numbers in [0, w)) of each point of a cloud kept firing by
-    firing: ``rint(c0 + s k)`` for the point's firing k = index // `size`.
-
-    ``s`` (columns per firing, at least 1 in size, its sign the sense of turning) and ``c0``
-    are fitted to the azimuth columns of the points farther than `FIRING_FIT_MIN_M`: a
-    circular mean for ``c0``, then least squares on the residuals under `FIRING_FIT_WINDOW`
-    columns, three times. Firings are thus on distinct columns (up to w firings a scan).
-
-    Args:
-        xyz: (N, 3) points in file order, metres; valid: (N,) bool returns.
-        size: lasers per firing; w: image width.
-    """
-    firing = np.arange(len(xyz)) // size
-    far = np.flatnonzero(valid & (np.hypot(xyz[:, 0], xyz[:, 1]) > FIRING_FIT_MIN_M))
-    if far.size < 2:
-        far = np.flatnonzero(valid)
-    azimuth = point_angles(xyz[far])[1]
-    column = np.mod(-azimuth * w / (2 * np.pi), w)
-    k = firing[far].astype(np.float64)
-    # columns per firing: +-1 to start with (azimuth falling: columns climb with firings)
-    slope = 1.0 if np.median(np.diff(np.unwrap(azimuth))) <= 0 else -1.0
-    for _ in range(3):
-        turn = np.exp(2j * np.pi * (column - slope * k) / w)
-        start = np.angle(turn.sum()) / (2 * np.pi) * w
-        residual = np.mod(column - start - slope * k + w / 2, w) - w / 2
-        near = np.abs(residual) < FIRING_FIT_WINDOW
-        if near.sum() > 10 and np.ptp(k[near]) > 0:
-            slope += np.polyfit(k[near], residual[near], 1)[0]
-    # at least a column a firing, so that no two firings share one
-    slope = np.copysign(max(abs(slope), 1.0), slope)
-    return np.mod(np.rint(start + slope * firing), w)
-
-
 def ring_altitudes(elevation: np.ndarray, ring: np.ndarray, h: int) -> np.ndarray:
     """(h,) median elevation (deg) of each ring's points; rings without points interpolated."""
     if ring.max() >= h:
@@ -227,3 +187,62 @@ def ring_altitudes(elevation: np.ndarray, ring: np.ndarray, h: int) -> np.ndarra
         # One ring only: any spacing will do; 1 deg keeps rows distinct.
         return altitude[rings[0]] + rings[0] - np.arange(h, dtype=np.float64)
     return np.interp(np.arange(h), rings, altitude[rings])
+
+
+def field_rings(scans: list[np.ndarray], rings: list[np.ndarray], valids: list[np.ndarray],
+                rows: int | None) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The rings of scans with a ring field: (beam altitudes, the rings' median elevations
+    descending; (N,) row of each scan's points, :func:`field_rows`).
+
+    Args:
+        scans: (N, 3) float64 points of each scan; rings: (N,) int64 their ring field;
+            valids: (N,) bool their returns; rows: the beam count, None = the highest ring + 1.
+    """
+    elevations = [point_angles(p)[0] for p in scans]
+    ring_all = np.concatenate([r[v] for r, v in zip(rings, valids, strict=True)])
+    if ring_all.min() < 0:
+        raise LidarEnhError(f"ring values must be >= 0, found {ring_all.min()}")
+    beams = rows or int(ring_all.max()) + 1
+    elevation = np.concatenate([e[v] for e, v in zip(elevations, valids, strict=True)])
+    altitude = np.sort(ring_altitudes(elevation, ring_all, beams))[::-1]
+    scan_rows = [field_rows(altitude, e, r, v)
+                 for e, r, v in zip(elevations, rings, valids, strict=True)]
+    return altitude, scan_rows
+
+
+def field_rows(altitude, elevation, ring, valid) -> np.ndarray:
+    """(N,) row of each point: its ring's beam, the one nearest the ring's median elevation."""
+    rows = np.full(len(ring), -1, dtype=np.int64)
+    if valid.any():
+        ring_alt = ring_altitudes(elevation[valid], ring[valid], int(ring[valid].max()) + 1)
+        rows[valid] = nearest_ring(altitude, ring_alt)[ring[valid]]
+    return rows
+
+
+def order_rings(scans: list[np.ndarray], valids: list[np.ndarray], rows: int | None,
+                where: str) -> tuple[np.ndarray, list[np.ndarray], str] | None:
+    """The rings of scans kept in a firing order: (beam altitudes, the rings' median
+    elevations over the scans; (N,) row of each scan's points; the method), or None when
+    no scan is.
+
+    Raises:
+        LidarEnhError: scans in different orders (or ring counts), or a count other than
+            `rows` when it is given.
+    """
+    orders = [ring_order(p, v) for p, v in zip(scans, valids, strict=True)]
+    found = [o for o in orders if o is not None]
+    if not found:
+        return None
+    kinds = {(o.method, o.count) for o in found}
+    if len(found) != len(orders) or len(kinds) > 1:
+        seen = ", ".join(f"{c} rings {m}" for m, c in sorted(kinds))
+        raise LidarEnhError(
+            f"{where}: expected every scan in one firing order, found {len(found)} of "
+            f"{len(orders)} sampled scans in one ({seen})"
+        )
+    method, count = kinds.pop()
+    if rows is not None and rows != count:
+        raise LidarEnhError(f"{where}: expected {rows} rows as asked, found {count} rings "
+                            f"in the {method}")
+    altitude = np.median(np.stack([o.altitude_deg for o in found]), axis=0)
+    return altitude, [o.rows for o in found], method

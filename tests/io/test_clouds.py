@@ -19,8 +19,9 @@ from lidarenh.io.clouds.lzf import (
     lzf_decompress_vectorised,
 )
 from lidarenh.io.clouds.pcd import write_pcd
-from lidarenh.sensor.projection import point_columns, point_rows
+from lidarenh.sensor.columns import point_columns
 from lidarenh.sensor.rings import ELEVATION, FIRING_BY_FIRING, RING_BY_RING, ring_order
+from lidarenh.sensor.rows import point_rows
 from lidarenh.sensor.tilt import scan_tilt_deg
 from tests.conftest import load_script, shared_path
 

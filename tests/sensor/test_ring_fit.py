@@ -10,8 +10,10 @@ import numpy as np
 import pytest
 
 from lidarenh.errors import LidarEnhWarning
-from lidarenh.sensor.projection import fit_geometry, point_rows
-from lidarenh.sensor.ring_fit import recording_rings
+from lidarenh.sensor.elevation import point_angles
+from lidarenh.sensor.projection import fit_geometry
+from lidarenh.sensor.ring_fit import ring_elevations
+from lidarenh.sensor.rows import point_rows
 from tests.sensor.test_ring_search import EVEN, RINGS, deskewed_scan
 
 TURNS = [((0.9, -0.5, 0.1), (0.0, 8.0, 20.0)), ((1.2, 0.3, 0.0), (5.0, -5.0, 60.0))]
@@ -53,8 +55,8 @@ def test_rings_fitted_on_some_sweeps_hold_on_another(rings):
 def test_a_known_count_is_kept_where_the_peaks_say_more():
     # two sweeps turning fast: their plain elevation combs hold more peaks than rings
     points = [p.astype(np.float64) for p, _ in sweeps([0, 1], RINGS)]
-    elevations = [np.degrees(np.arctan2(p[:, 2], np.hypot(p[:, 0], p[:, 1]))) for p in points]
+    elevations = [point_angles(p)[0] for p in points]
     ranges = [np.linalg.norm(p, axis=1) for p in points]
-    altitude = recording_rings(elevations, ranges, points, 64, "sim")
+    altitude = ring_elevations(elevations, ranges, points, 64)
     assert len(altitude) == 64
     assert_rings_are(altitude, RINGS)

@@ -8,7 +8,7 @@ import pytest
 
 from lidarenh.sensor import ring_search
 from lidarenh.sensor.elevation import nearest_ring
-from lidarenh.sensor.tilt import elevation_rows
+from lidarenh.sensor.rows import elevation_rows
 
 # 64 rings with the OS0-64's uneven gaps (alternately ~1.1 and ~1.75 deg), top first
 RINGS = 45.0 - np.concatenate([[0.0], np.cumsum(np.tile([1.1, 1.75], 32)[:63])])

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from lidarenh.sensor.elevation import nearest_ring
-from lidarenh.sensor.tilt import elevation_rows, rows_of_points
+from lidarenh.sensor.rows import elevation_rows, rows_of_points
 
 RINGS = np.linspace(22.0, -22.0, 32)  # deg, 1.42 deg apart, top first
 
