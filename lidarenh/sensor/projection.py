@@ -21,10 +21,11 @@ row of each point as the recording's were found (``SensorGeometry.rows_from``); 
 column, the azimuth's (``geometry.project``) unless the file order gives it (a cloud kept
 firing by firing has its firings as columns, one kept ring by ring its successive points
 on successive columns); 5, the images, pixel ``(r, c)`` holding the NEAREST of the points
-that fall into it (``point_index[r, c]``, :mod:`pixels`). Under a geometry of levelled
-elevation rings the usual file (no ring field) takes 3-5 in one compiled pass over its
-returns (:func:`project_returns`). 6, how well each scan became an image (points kept, rows
-off their rings) is checked by the reader of the recording (:mod:`lidarenh.io.clouds.quality`).
+that fall into it (``point_index[r, c]``, :mod:`layers`). Under a geometry of levelled
+elevation rings the usual file (no ring field) takes 3-4 in one compiled pass over its
+returns (:mod:`pixels`) and 5 from their pixels (:func:`layers.project_returns`).
+6, how well each scan became an image (points kept, rows off their rings) is checked by
+the reader of the recording (:mod:`lidarenh.io.clouds.quality`).
 
 (Module names above are those of :mod:`lidarenh.sensor`.)
 """
@@ -37,7 +38,7 @@ from lidarenh.errors import LidarEnhError
 from lidarenh.sensor.columns import point_columns, recording_width, ring_phases_deg
 from lidarenh.sensor.elevation import point_angles
 from lidarenh.sensor.geometry import SensorGeometry
-from lidarenh.sensor.pixels import Projection, fill_returns, nearest_per_pixel, return_pixels
+from lidarenh.sensor.layers import Projection, nearest_per_pixel
 from lidarenh.sensor.ring_fit import check_rings, ring_count, ring_elevations
 from lidarenh.sensor.rings import (
     ELEVATION,
@@ -232,22 +233,6 @@ def _ring_field(ring: np.ndarray | None, n: int) -> np.ndarray | None:
 
 def plain_elevation(geometry: SensorGeometry) -> bool:
     """True when a point's pixel follows from its levelled elevation ring and its azimuth
-    alone (rows from elevation rings, a plain spherical geometry): :func:`project_returns`."""
+    alone (rows from elevation rings, a plain spherical geometry):
+    :func:`lidarenh.sensor.layers.project_returns`."""
     return geometry.rows_from == ELEVATION and geometry._plain_spherical()
-
-
-def project_returns(geometry: SensorGeometry, returns: tuple, where: str = "cloud") -> Projection:
-    """:func:`project_unorganized` of the returns of a cloud under a :func:`plain_elevation`
-    geometry: the same images (the signal's too), without an (N, 3) array, the rows or the
-    columns in between.
-
-    Args:
-        returns: what :func:`lidarenh.sensor.pixel_kernels.split_returns` gives: x, y, z,
-            tangent, range, signal (empty: none) and index of the R returns, (R + 1,) each.
-
-    Raises LidarEnhError for a cloud without a return.
-    """
-    if returns[0].size < 2:
-        raise LidarEnhError(f"{where}: cloud of points has no valid point")
-    pixel = return_pixels(geometry, returns)  # 3-4. rows and columns in one pass
-    return fill_returns(geometry, pixel, returns)  # 5. the images
