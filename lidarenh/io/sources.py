@@ -36,6 +36,7 @@ from lidarenh.io.clouds.files import CLOUD_SUFFIXES
 from lidarenh.io.clouds.folder import find_cloud_files, open_cloud_folder
 from lidarenh.io.clouds.kitti import is_kitti_sequence, open_kitti_odometry
 from lidarenh.io.frame import LidarFrame
+from lidarenh.io.gain import WithGain, parse_gain
 from lidarenh.io.images import IMAGE_OPTIONS, is_image_folder, not_a_recording
 from lidarenh.io.ouster.pcap_osf import open_ouster
 from lidarenh.io.paths import split_query
@@ -57,7 +58,8 @@ READER_OPTIONS = {
               *RING_OPTIONS),
 }
 # Query keys of a path string (``dataset?seq=00``) -> the option they set.
-QUERY_OPTIONS = {"seq": "sequence", "sequence": "sequence"}
+QUERY_OPTIONS = {"seq": "sequence", "sequence": "sequence", "signal_gain": "signal_gain",
+                 "scans": "scans", "fit_on": "fit_on"}
 
 
 def open_recording(
@@ -82,7 +84,8 @@ def open_recording(
             (and the cloud-folder reader) accept; kept as ``rec.gt_tolerance_s``.
         options: reader-specific (bags: gt_topic, columns; clouds: rows, columns,
             frequency_hz, fit_scans, beams, sensor, fit_on, scans, geometry; see
-            :func:`lidarenh.io.clouds.folder.open_cloud_folder`).
+            :func:`lidarenh.io.clouds.folder.open_cloud_folder`); for every reader
+            ``signal_gain``: multiply the signal channel by it (:mod:`lidarenh.io.gain`).
 
     Raises:
         LidarEnhError: no such path, an empty folder, content no reader knows, an option the
@@ -91,6 +94,12 @@ def open_recording(
     path, query = split_query(path)
     if query:
         options = {**_query_options(path, query), **options}
+    gain = options.pop("signal_gain", None)
+    if gain is not None:
+        gain = parse_gain(gain, path)
+        rec = open_recording(path, topic=topic, layout=layout, metadata=metadata,
+                             ground_truth=ground_truth, gt_tolerance_s=gt_tolerance_s, **options)
+        return WithGain(rec, gain)
     kind = detect_kind(path)
     given = {"topic": topic, "layout": layout, "metadata": metadata, **options}
     given = {k: v for k, v in given.items() if v is not None}

@@ -59,9 +59,13 @@ def unit_mismatch(model_info: dict, channel_image: np.ndarray, valid: np.ndarray
         far = "all zero, unlike"
     else:
         far = f"{lo / p99:.3g} times below" if p99 < lo else f"{p99 / hi:.3g} times above"
+    fix = "rescale the channel or fine-tune"
+    if channel == "signal" and p99 > 0:  # the gain that puts it mid-span (lidarenh.io.gain)
+        fix = (f"rescale the channel (e.g. RECORDING?signal_gain={np.sqrt(lo * hi) / p99:.3g}, "
+               f"measured on this scan) or fine-tune")
     return (f"{recording}: its {channel} (p99 {p99:.4g} of its valid pixels) is {far} what "
             f"{model} was trained on (p99 {trained} in sensor units): a unit mismatch, the "
-            f"model would answer in its training scale; rescale the channel or fine-tune")
+            f"model would answer in its training scale; {fix}")
 
 
 def models_mismatch(models, frame, recording: str, signal_channel: str = "signal") -> list[str]:
