@@ -3,9 +3,11 @@
 For every scan of each recording (a folder of clouds, or anything `lidarenh info` opens):
 
 * rows and how they were found (ring field, firing order, elevation rings);
-* points kept: valid points on a pixel of their own (the rest lost a collision), percent of
-  all valid points, and distinct points on a pixel over the distinct valid points (exact
-  copies of a point counted once: a nuScenes sweep holds ~10 %);
+* points kept: returns on a pixel, either layer of the image (the first, or the second-return
+  layer that holds the nearest of a pixel's other points; the rest lost a collision), percent
+  of all returns, and distinct points on a pixel over the distinct returns (exact copies of a
+  point counted once: a nuScenes sweep holds ~10 %); with a ring field, no-returns a motion
+  compensation moved off the origin are not returns (lidarenh.sensor.compensated);
 * ring order: the median elevations of the rows, from points farther than 5 m, must fall in
   strict order with no gap under half the median gap (one ring per row); printed as the
   smallest gap over the median gap, from the plain elevations and, for elevation rings, from
@@ -36,7 +38,14 @@ import sys
 import numpy as np
 
 from lidarenh.errors import exit_status
-from lidarenh.io.clouds.quality import FAR_M, MAX_STEPS_OFF, MIN_KEPT, ring_steps_off
+from lidarenh.io.clouds.quality import (
+    FAR_M,
+    MAX_STEPS_OFF,
+    MIN_KEPT,
+    cloud_returns,
+    kept_percent,
+    ring_steps_off,
+)
 from lidarenh.io.sources import open_recording
 from lidarenh.sensor.rings import ELEVATION
 from lidarenh.sensor.tilt import scan_tilt_deg
@@ -46,14 +55,11 @@ MIN_ROW_POINTS = 20  # a row median from fewer far points is noise, not a ring
 
 def scan_quality(frame) -> dict:
     """Figures of one LidarFrame made from an unorganized cloud."""
-    xyz = np.stack([np.asarray(frame.points[n], dtype=np.float64) for n in "xyz"], axis=-1)
-    valid = np.isfinite(xyz).all(axis=1) & (np.abs(xyz).sum(axis=1) > 0)
+    xyz, valid = cloud_returns(frame.points)
     hit = frame.point_index >= 0
-    kept = 100.0 * hit.sum() / max(1, valid.sum())
+    kept = 100.0 * frame.on_pixels().size / max(1, valid.sum())
     # exact copies of a point (nuScenes sweeps hold ~10 %) can never have pixels of their own
-    distinct = len(np.unique(xyz[valid], axis=0))
-    on_pixels = len(np.unique(frame.xyz[hit].astype(np.float64), axis=0))
-    kept_distinct = 100.0 * on_pixels / max(1, distinct)
+    kept_distinct = kept_percent(frame)
     far = hit & (frame.range > FAR_M)
     rows = np.nonzero(far)[0]
     p = frame.xyz[far].astype(np.float64)

@@ -33,6 +33,10 @@ class LidarFrame:
         index: scan number within that recording (0-based).
         points: the source cloud as a structured array (N,) with its original fields, when the
             reader keeps it (needed to write sampled clouds in the input's layout); else None.
+        second_index: (H, W) int64, the second-return layer of an unorganized cloud's image:
+            the index of the nearest of the other points that fell into the pixel, -1 where
+            none; None for organized clouds (one point a pixel). The images show the first
+            layer; :meth:`indices_under` and :meth:`pixel_of` take both.
     """
 
     range: np.ndarray
@@ -47,6 +51,7 @@ class LidarFrame:
     source: str = ""
     index: int = 0
     points: np.ndarray | None = field(default=None, repr=False)
+    second_index: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -61,6 +66,28 @@ class LidarFrame:
     def pixel_times(self) -> np.ndarray:
         """(H, W) float64 seconds from scan start at which each destaggered pixel was measured."""
         return self.timestamps[self.geometry.measurement_columns()]
+
+    def layers(self) -> list[np.ndarray]:
+        """The (H, W) point-index layers: ``point_index``, then ``second_index`` if any."""
+        return [self.point_index] + ([] if self.second_index is None else [self.second_index])
+
+    def indices_under(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Unique (sorted int64) cloud point indices under pixels (rows, cols), both layers."""
+        idx = np.concatenate([layer[rows, cols].reshape(-1) for layer in self.layers()])
+        return np.unique(idx[idx >= 0])
+
+    def on_pixels(self) -> np.ndarray:
+        """Unique (sorted int64) indices of the cloud points on a pixel, both layers."""
+        idx = np.concatenate([layer.reshape(-1) for layer in self.layers()])
+        return np.unique(idx[idx >= 0])
+
+    def pixel_of(self, indices: np.ndarray) -> np.ndarray:
+        """(N,) flat pixel (row * W + col) under which each point index lies, either layer
+        (points on no pixel: an arbitrary one; ask :meth:`on_pixels` first)."""
+        flat = np.concatenate([layer.reshape(-1) for layer in self.layers()])
+        order = np.argsort(flat, kind="stable")
+        pos = np.clip(np.searchsorted(flat[order], indices), 0, len(flat) - 1)
+        return order[pos] % self.point_index.size
 
     def channel(self, name: str) -> np.ndarray:
         """The (H, W) float32 image of channel `name`; raises if the recording lacks it."""
@@ -97,6 +124,8 @@ class LidarFrame:
             "point_index": (self.point_index, (h, w), np.int64),
             "timestamps": (self.timestamps, (w,), np.float64),
         }
+        if self.second_index is not None:
+            checks["second_index"] = (self.second_index, (h, w), np.int64)
         for name in CHANNELS[1:]:
             if getattr(self, name) is not None:
                 checks[name] = (getattr(self, name), (h, w), np.float32)

@@ -66,10 +66,7 @@ _POINTFIELD = {"i1": 1, "u1": 2, "i2": 3, "u2": 4, "i4": 5, "u4": 6, "f4": 7, "f
 
 def _pixels_of(frame: LidarFrame, indices: np.ndarray) -> np.ndarray:
     """Flat pixel (row * W + col) of each point index (the pixel that names it)."""
-    flat = frame.point_index.reshape(-1)
-    order = np.argsort(flat, kind="stable")
-    pos = np.clip(np.searchsorted(flat[order], indices), 0, len(flat) - 1)
-    return order[pos]
+    return frame.pixel_of(indices)
 
 
 def sampled_points(frame: LidarFrame, indices: np.ndarray) -> np.ndarray:

@@ -71,8 +71,9 @@ def voxel_sample(xyz: np.ndarray, voxel: float) -> np.ndarray:
 
 
 def pixel_points(frame: LidarFrame) -> tuple[np.ndarray, np.ndarray]:
-    """(xyz (N, 3), t (N,)) of every cloud point that has a pixel, in cloud order."""
-    return points_of(frame, np.unique(frame.point_index[frame.point_index >= 0]))
+    """(xyz (N, 3), t (N,)) of every cloud point that has a pixel (either layer of an
+    unorganized cloud's image), in cloud order."""
+    return points_of(frame, frame.on_pixels())
 
 
 def baseline_cloud(frame: LidarFrame, odometry: OdometrySettings, which: str):

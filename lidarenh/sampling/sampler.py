@@ -4,7 +4,8 @@ Per image kind, keypoints are detected on the frame's image and matched (MNN) ag
 kind's keypoints of the previous frame; only matched keypoints of the current frame are kept.
 Keypoints of a super-resolved image sit on a grid `s` times finer; they are mapped to the
 native pixel that contains them (``floor((x + 0.5) / s)``), columns wrapping around in azimuth.
-The native pixel's ``point_index`` names the cloud point; a combination is the union of the
+The native pixel's ``point_index`` names the cloud point (and, for an unorganized cloud, its
+second-return layer ``second_index`` a second one); a combination is the union of the
 point indices of its image kinds (each point once), and the per-kind counts are kept.
 
 On the first frame nothing can be tracked yet: all detected keypoints are used, so odometry
@@ -50,9 +51,9 @@ def native_pixels(
 
 
 def pixel_point_indices(frame: LidarFrame, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-    """Unique cloud point indices (int64, sorted) under native pixels (pixels without one: none)."""
-    idx = frame.point_index[rows, cols]
-    return np.unique(idx[idx >= 0])
+    """Unique cloud point indices (int64, sorted) under native pixels (pixels without one:
+    none), of both layers of an unorganized cloud's image (``LidarFrame.second_index``)."""
+    return frame.indices_under(rows, cols)
 
 
 def points_of(frame: LidarFrame, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -61,10 +62,7 @@ def points_of(frame: LidarFrame, indices: np.ndarray) -> tuple[np.ndarray, np.nd
     xyz comes from the source cloud when the frame kept it (``frame.points`` with x, y, z),
     else from the pixel the point landed on; time from the pixel's measurement column.
     """
-    flat = frame.point_index.reshape(-1)
-    order = np.argsort(flat, kind="stable")
-    pos = np.searchsorted(flat[order], indices)
-    pix = order[np.clip(pos, 0, len(flat) - 1)]
+    pix = frame.pixel_of(indices)
     pts = frame.points
     if pts is not None and pts.dtype.names and {"x", "y", "z"} <= set(pts.dtype.names):
         p = pts.reshape(-1)[indices]

@@ -82,6 +82,35 @@ def nearest_fill(pixel, index, ranges, x, y, z, signal, w, h):
 
 
 @numba.njit(**_JIT)
+def second_fill(pixel, index, ranges, first, first_range, w, n):
+    """The second-return layer: (H * W,) int64 index of the nearest of the points that fell
+    into a pixel after its :func:`nearest_fill` point `first` (-1 = none), ties the first.
+
+    Args:
+        pixel: (N,) padded pixel of each point, as :func:`nearest_fill`; index: (N,) int64
+            cloud index of each point (empty: the index is the point's); ranges: (N,) float32;
+            first, first_range: (H * W,) the first layer's point index and range; w: width;
+            n: how many of the points to read (entries past `n` are not).
+
+    A point at exactly the first point's range is left out (an exact copy of it: a copy can
+    never be another return)."""
+    stride = w + ROW_PAD
+    second = np.full(first.size, -1, np.int64)
+    held = np.zeros(first.size, np.float32)
+    per_row = 1.0 / stride
+    for i in range(n):
+        q = pixel[i]
+        p = q - int(q * per_row) * ROW_PAD
+        j = index[i] if index.size else i
+        if j == first[p] or ranges[i] == first_range[p]:
+            continue
+        if second[p] < 0 or ranges[i] < held[p]:
+            second[p] = j
+            held[p] = ranges[i]
+    return second
+
+
+@numba.njit(**_JIT)
 def _empty_images(pixels, with_signal):
     """(pixels,) int64 -1, float32 0, (pixels, 3) float32 0 and (pixels or 0,) float32 0."""
     point_index, values = np.empty(pixels, np.int64), np.empty(pixels, np.float32)

@@ -11,11 +11,14 @@ The pixel of a point is ``geometry.project(point, rows=row)`` with ``row`` its r
 (:func:`point_rows`; for elevation rings, plain ``project(point)``), except where the file
 order gives the columns (:func:`point_columns`): a cloud kept firing by firing has its
 firings as columns, one kept ring by ring its successive points on successive columns.
-The geometry has zero stagger and identity transforms."""
+The geometry has zero stagger and identity transforms.
+
+A second-return layer (``second_index``, :mod:`lidarenh.sensor.layers`) keeps, in each pixel,
+the nearest of the points that fell into it after the first; the sampler takes both layers'
+points. With a ring field, no-returns that the compensation moved off the origin are not returns
+(:mod:`lidarenh.sensor.compensated`)."""
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -28,7 +31,9 @@ from lidarenh.sensor.beams import (
     nearest_beam,
     ring_phases_deg,
 )
+from lidarenh.sensor.compensated import moved_no_returns
 from lidarenh.sensor.geometry import SensorGeometry
+from lidarenh.sensor.layers import Projection, nearest_layers
 from lidarenh.sensor.ring_fit import recording_rings
 from lidarenh.sensor.rings import (
     ORDER_METHODS,
@@ -37,36 +42,11 @@ from lidarenh.sensor.rings import (
     ring_altitudes,
     ring_order,
 )
-from lidarenh.sensor.tilt import elevation_rows, return_pixels, ring_sharpness, rows_of_points
+from lidarenh.sensor.tilt import elevation_rows, ring_sharpness, rows_of_points
 
 # Points within a quarter gap of their ring: ~0.5 for random elevations, >= 0.75 on every
 # real recording here (BALM's hand-held scans the lowest); below this there are no rings.
 MIN_RING_SHARPNESS = 0.65
-
-
-@dataclass
-class Projection:
-    """A cloud projected to an H x W image.
-
-    Attributes:
-        range: (H, W) float32 metres, 0 = no point.
-        xyz: (H, W, 3) float32 metres, the kept point of each pixel, 0 where none.
-        point_index: (H, W) int64 index of the kept point in the input cloud, -1 where none.
-        geometry: the sensor geometry the pixels are defined by.
-        signal: (H, W) float32 intensity of the kept point, when intensities were given.
-    """
-
-    range: np.ndarray
-    xyz: np.ndarray
-    point_index: np.ndarray
-    geometry: SensorGeometry
-    signal: np.ndarray | None = None
-
-    def gather(self, values: np.ndarray) -> np.ndarray:
-        """(H, W) float32 image of a per-point value (N,), 0 where a pixel has no point."""
-        values = np.asarray(values).reshape(-1)
-        return pixel_kernels.gather_values(values, self.point_index.reshape(-1)).reshape(
-            self.point_index.shape)
 
 
 def spherical_geometry(altitude_deg: np.ndarray, columns: int, source: str,
@@ -291,6 +271,13 @@ def project_unorganized(
     # isfinite(x + y + z) is one pass instead of three; a NaN or inf anywhere propagates
     if returns is None:
         returns = np.isfinite(x + y + z) & ((x != 0) | (y != 0) | (z != 0))
+    if ring is not None:
+        ring = np.asarray(ring).reshape(-1).astype(np.int64)
+        if len(ring) != len(xyz) or ring.min() < 0:
+            raise LidarEnhError(
+                f"ring has {len(ring)} entries (min {ring.min()}), expected {len(xyz)} >= 0"
+            )
+        returns = returns & ~moved_no_returns(xyz, ring, returns)
     if min_range > 0:
         returns_beyond = returns & (np.linalg.norm(xyz, axis=1) > min_range)
     else:
@@ -298,12 +285,6 @@ def project_unorganized(
     valid = np.flatnonzero(returns_beyond)
     if valid.size == 0:
         raise LidarEnhError(f"cloud of {len(xyz)} points has no valid point beyond {min_range} m")
-    if ring is not None:
-        ring = np.asarray(ring).reshape(-1).astype(np.int64)
-        if len(ring) != len(xyz) or ring.min() < 0:
-            raise LidarEnhError(
-                f"ring has {len(ring)} entries (min {ring.min()}), expected {len(xyz)} >= 0"
-            )
     if geometry is None:
         geometry = fit_geometry(xyz, ring=ring, rows=rows, columns=columns, where=where)
     if ring is None and geometry.rows_from == ring_methods.ELEVATION \
@@ -314,47 +295,21 @@ def project_unorganized(
             p32 = np.take(p32, valid, axis=0)
         beam, azimuth, rng = rows_of_points(geometry.beam_altitude_deg, p32)
         col = geometry.plain_columns(azimuth, beam)
-        return _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity)
+        return nearest_layers(geometry, xyz, valid, beam, col, rng, intensity)
     p64 = xyz.astype(np.float64)
     row_of = point_rows(geometry, p64, returns, ring, where)
     beam, col, rng = geometry.project(p64[valid], rows=None if row_of is None else row_of[valid])
     order_col = point_columns(geometry, p64, returns, row_of)
     if order_col is not None:
         col = order_col[valid]
-    return _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity)
+    return nearest_layers(geometry, xyz, valid, beam, col, rng, intensity)
 
 
 def plain_elevation(geometry: SensorGeometry) -> bool:
     """True when a point's pixel follows from its levelled elevation ring and its azimuth
-    alone (rows from elevation rings, a plain spherical geometry): :func:`project_returns`."""
+    alone (rows from elevation rings, a plain spherical geometry):
+    :func:`lidarenh.sensor.layers.project_returns`."""
     return geometry.rows_from == ring_methods.ELEVATION and geometry._plain_spherical()
-
-
-def project_returns(geometry: SensorGeometry, returns: tuple, where: str = "cloud") -> Projection:
-    """:func:`project_unorganized` of the returns of a cloud under a :func:`plain_elevation`
-    geometry: the same images (the signal's too), without an (N, 3) array, the rows or the
-    columns in between.
-
-    Args:
-        returns: what :func:`lidarenh.sensor.pixel_kernels.split_returns` gives: x, y, z,
-            tangent, range, signal (empty: none) and index of the R returns, (R + 1,) each.
-
-    Raises LidarEnhError for a cloud without a return.
-    """
-    x, y, z, slope, rng, values, index = returns
-    if x.size < 2:
-        raise LidarEnhError(f"{where}: cloud of points has no valid point")
-    h, w = geometry.H, geometry.W
-    pixel = return_pixels(geometry, returns)
-    point_index, range_image, xyz_image, signal_image = pixel_kernels.nearest_fill(
-        pixel, index, rng, x, y, z, values, w, h)
-    return Projection(
-        range=range_image.reshape(h, w),
-        xyz=xyz_image.reshape(h, w, 3),
-        point_index=point_index.reshape(h, w),
-        geometry=geometry,
-        signal=signal_image.reshape(h, w) if values.size else None,
-    )
 
 
 def point_columns(geometry: SensorGeometry, xyz: np.ndarray, valid: np.ndarray,
@@ -379,22 +334,3 @@ def point_columns(geometry: SensorGeometry, xyz: np.ndarray, valid: np.ndarray,
     out = np.full(len(xyz), np.nan)
     out[index] = pixel_kernels.sequence_columns(rows[index], col, geometry.W)
     return out
-
-
-def _nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity) -> Projection:
-    """Images keeping, in each pixel, the nearest of the points `valid` that fall into it
-    (ties: the first in the cloud), by compiled loops (lidarenh.sensor.pixel_kernels)."""
-    h, w = geometry.H, geometry.W
-    point_index, range_image, xyz_image = pixel_kernels.nearest_per_pixel(
-        np.asarray(beam, dtype=np.int64), np.asarray(col),  # float32 or float64 columns
-        np.asarray(rng, dtype=np.float32), np.asarray(valid, dtype=np.int64),
-        np.ascontiguousarray(xyz, dtype=np.float32), w, h * w)
-    projection = Projection(
-        range=range_image.reshape(h, w),
-        xyz=xyz_image.reshape(h, w, 3),
-        point_index=point_index.reshape(h, w),
-        geometry=geometry,
-    )
-    if intensity is not None:
-        projection.signal = projection.gather(np.asarray(intensity, dtype=np.float32))
-    return projection

@@ -13,7 +13,7 @@ import pytest
 from lidarenh.errors import ConfigError, LidarEnhError, LidarEnhWarning
 from lidarenh.io.clouds.files import read_cloud
 from lidarenh.io.clouds.pcd import write_pcd
-from lidarenh.io.clouds.quality import kept_percent, ring_steps_off
+from lidarenh.io.clouds.quality import cloud_returns, kept_percent, ring_steps_off
 from lidarenh.io.sources import open_recording
 from lidarenh.sensor.rings import ELEVATION, RING_BY_RING, ring_order
 from tests.conftest import shared_path
@@ -175,3 +175,53 @@ def test_an_eval_config_names_the_sensor_through_the_recording_options():
                          options={"sensor": {"beams": 64}, "fit_on": "0-3", "scans": "4-5"})
     rec = open_for_odometry(spec, deskew=False)
     assert rec.source.geometry.H == 64 and rec.scans == 2
+
+
+NUSCENES = "spinning/nuscenes"
+
+
+def _nuscenes_with_rings(folder, variant: str, scans: str = "0:3") -> None:
+    """nuScenes sweeps (HDL-32E, firing by firing) written as clouds x y z ring, the ring of
+    each point its laser in the firing (0 = lowest), in the file's order, shuffled, or with
+    10 % of the points dropped."""
+    folder.mkdir()
+    rng = np.random.default_rng(7)
+    for frame in open_recording(shared_path(NUSCENES), scans=scans):
+        points = frame.points
+        cloud = np.zeros(len(points), [("x", "f4"), ("y", "f4"), ("z", "f4"), ("ring", "u2")])
+        for n in "xyz":
+            cloud[n] = points[n]
+        cloud["ring"] = np.arange(len(points)) % 32
+        rows, cols = np.nonzero(frame.point_index >= 0)  # the firing order's rows agree
+        assert np.array_equal(31 - cloud["ring"][frame.point_index[rows, cols]], rows)
+        if variant == "shuffled":
+            cloud = cloud[rng.permutation(len(cloud))]
+        elif variant == "dropped":
+            cloud = cloud[rng.random(len(cloud)) >= 0.1]
+        write_pcd(folder / f"{frame.index:02d}.pcd", cloud)
+
+
+@pytest.mark.parametrize("variant", ["file order", "shuffled", "dropped"])
+def test_a_32_beam_velodyne_with_its_rings_keeps_98_percent_of_its_distinct_points(
+        tmp_path, variant):
+    # nuScenes sweeps are motion-compensated: one laser's points of two moments (and both
+    # ends of a turn past 360 deg) share a pixel; the first scans, the car fastest, worst
+    _nuscenes_with_rings(tmp_path / "hdl32", variant)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", LidarEnhWarning)  # no scan is broken
+        rec = open_recording(tmp_path / "hdl32")
+        frames = list(rec)
+    assert (rec.geometry.H, rec.geometry.W, rec.geometry.rows_from) == (32, 1088, "ring field")
+    kept = [kept_percent(frame) for frame in frames]
+    first = []
+    for frame in frames:
+        xyz, returns = cloud_returns(frame.points)
+        # the no-returns the compensation moved off the origin (each shared by the lasers of
+        # a firing that saw nothing: 12-13 % of the points, ~3 % of the distinct ones), all
+        # near it
+        assert 5 < 100 * (~returns).mean() < 20
+        assert np.linalg.norm(xyz[~returns], axis=1).max() < 1.0
+        on = xyz[frame.point_index[frame.point_index >= 0]]
+        first.append(100 * len(np.unique(on, axis=0)) / len(np.unique(xyz[returns], axis=0)))
+    assert len(kept) == 3 and min(kept) >= 98.0  # before the second layer: 90-92 %
+    assert min(first) < 97.0  # the second-return layer is what gets there

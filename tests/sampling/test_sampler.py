@@ -69,3 +69,28 @@ def test_neighbourhood_wraps_in_azimuth_and_clips_rows():
     assert set(rows.tolist()) == {0, 1}  # rows -2, -1 clipped to 0
     assert set(cols.tolist()) == {98, 99, 0, 1}
     assert len(rows) == 16
+
+
+def test_the_sampler_takes_both_layers_of_an_unorganized_clouds_pixel():
+    from lidarenh.io.clouds.to_frame import unorganized_frame
+    from lidarenh.io.sampled import sampled_points
+    from lidarenh.sampling.sampler import pixel_point_indices
+
+    # one ring of 64 points around the sensor at 10 m, and 8 more 5 m farther in the same
+    # directions (a compensated sweep's two moments): one pixel, two returns
+    azimuth = np.radians(np.arange(64) * 360 / 64)
+    ranges = np.r_[np.full(64, 10.0), np.full(8, 15.0)]
+    azimuth = np.r_[azimuth, azimuth[:8]]
+    cloud = np.zeros(72, [("x", "f4"), ("y", "f4"), ("z", "f4"), ("ring", "u2")])
+    cloud["x"], cloud["y"] = ranges * np.cos(azimuth), ranges * np.sin(azimuth)
+    frame = unorganized_frame(cloud, columns=64, stamp_ns=0).validate()
+    assert (frame.point_index >= 0).sum() == 64 and (frame.second_index >= 0).sum() == 8
+    rows, cols = np.nonzero(frame.second_index >= 0)
+    assert np.all(frame.range[rows, cols] == 10.0)  # the image shows the nearer
+    under = pixel_point_indices(frame, rows, cols)
+    assert np.array_equal(under, np.r_[np.arange(8), np.arange(64, 72)])
+    xyz, t = points_of(frame, under)
+    np.testing.assert_allclose(np.linalg.norm(xyz, axis=1), ranges[under], rtol=1e-6)
+    assert np.array_equal(frame.on_pixels(), np.arange(72))
+    # a second-layer point is written from its own pixel (ring = row)
+    assert np.array_equal(sampled_points(frame, under)["x"], cloud["x"][under])

@@ -8,7 +8,8 @@ import numpy as np
 from lidarenh.io.clouds.files import read_cloud
 from lidarenh.io.clouds.folder import open_cloud_folder
 from lidarenh.sensor import kernels, pixel_kernels
-from lidarenh.sensor.projection import plain_elevation, project_returns, project_unorganized
+from lidarenh.sensor.layers import project_returns
+from lidarenh.sensor.projection import plain_elevation, project_unorganized
 from tests.conftest import shared_path
 
 BALM = "real/balm-os0-64-70scans"

@@ -3,8 +3,9 @@
 Two figures of one frame say whether its rows are rings (the issue of ring recovery on scans
 it was never tuned on: 75 rows for 64 rings, 89 % kept, silently):
 
-* kept: the returns on a pixel of their own, percent of all returns, or of the distinct ones
-  when that is under `MIN_KEPT` (exact copies of a point can never have pixels of their own);
+* kept: the returns on a pixel (either layer: the second-return layer holds the nearest of a
+  pixel's other points), percent of all returns, or of the distinct ones when that is under
+  `MIN_KEPT` (exact copies of a point can never have pixels of their own);
 * ring steps off: percent of vertically adjacent pixel pairs (both points farther than
   `FAR_M`) whose elevations differ by under half or over 1.5 times the gap between their
   rows' rings: a row that holds the next ring over part of the turn steps 0 or 2 gaps there.
@@ -24,6 +25,8 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from lidarenh.errors import warn
+from lidarenh.io.clouds.to_frame import RING_FIELDS, find_field
+from lidarenh.sensor.compensated import moved_no_returns
 from lidarenh.sensor.rings import ELEVATION
 
 FAR_M = 5.0
@@ -53,24 +56,38 @@ class ScanFigures:
         return " and ".join(causes) or None
 
 
-def returns_of(points: np.ndarray) -> np.ndarray:
-    """(N, 3) float64 the returns (finite, not at the origin) of a structured cloud."""
+def cloud_returns(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 3) float64 xyz of a structured cloud and (N,) bool its returns: finite, not at the
+    origin and, in a cloud with a ring field, not a no-return that a motion compensation moved
+    off the origin (:func:`lidarenh.sensor.compensated.moved_no_returns`, as the projection)."""
     xyz = np.stack([np.asarray(points[n], dtype=np.float64).reshape(-1) for n in "xyz"], -1)
-    return xyz[np.isfinite(xyz).all(axis=1) & (np.abs(xyz).sum(axis=1) > 0)]
+    returns = np.isfinite(xyz).all(axis=1) & (np.abs(xyz).sum(axis=1) > 0)
+    ring = find_field(points.dtype.names or (), RING_FIELDS)
+    if ring is not None:
+        returns &= ~moved_no_returns(xyz, np.asarray(points[ring]).reshape(-1), returns)
+    return xyz, returns
+
+
+def returns_of(points: np.ndarray) -> np.ndarray:
+    """(N, 3) float64 the returns (:func:`cloud_returns`) of a structured cloud."""
+    xyz, returns = cloud_returns(points)
+    return xyz[returns]
 
 
 def return_count(points: np.ndarray) -> int:
-    """How many points of a structured cloud are returns (finite, not at the origin)."""
-    x, y, z = (np.asarray(points[n], dtype=np.float32).reshape(-1) for n in "xyz")
-    return int(np.count_nonzero(np.isfinite(x + y + z) & ((x != 0) | (y != 0) | (z != 0))))
+    """How many points of a structured cloud are returns (:func:`cloud_returns`)."""
+    return int(np.count_nonzero(cloud_returns(points)[1]))
 
 
 def kept_percent(frame, distinct: bool = True) -> float:
-    """Percent of the frame's returns on a pixel of their own (of the distinct ones, else of
-    all)."""
-    count = len(np.unique(returns_of(frame.points), axis=0)) if distinct \
-        else return_count(frame.points)
-    return 100.0 * float(np.count_nonzero(frame.point_index >= 0)) / max(1, count)
+    """Percent of the frame's returns on a pixel, either layer of its image (of the distinct
+    ones: distinct points on a pixel over distinct returns; else of all)."""
+    if not distinct:
+        return 100.0 * float(frame.on_pixels().size) / max(1, return_count(frame.points))
+    xyz = returns_of(frame.points)
+    on = np.stack([np.asarray(frame.points[n], dtype=np.float64).reshape(-1)[frame.on_pixels()]
+                   for n in "xyz"], -1)
+    return 100.0 * len(np.unique(on, axis=0)) / max(1, len(np.unique(xyz, axis=0)))
 
 
 def ring_steps_off(frame) -> float:

@@ -18,7 +18,8 @@ from lidarenh.errors import LidarEnhError
 from lidarenh.io.frame import LidarFrame
 from lidarenh.sensor import pixel_kernels
 from lidarenh.sensor.geometry import SensorGeometry
-from lidarenh.sensor.projection import plain_elevation, project_returns, project_unorganized
+from lidarenh.sensor.layers import project_returns
+from lidarenh.sensor.projection import plain_elevation, project_unorganized
 
 # channel -> candidate field names, first match wins
 CHANNEL_FIELDS = {
@@ -257,6 +258,7 @@ def unorganized_frame(
         source=source,
         index=index,
         points=flat,
+        second_index=proj.second_index,
         **channels,
     )
 
