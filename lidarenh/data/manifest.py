@@ -30,8 +30,9 @@ class StoredRecording:
         channels: channels stored, canonical order; `absent` the ones the recording lacks.
         split: per-scan ``"train"`` / ``"val"``.
         stamps_ns: per-scan stamps.
-        empty: scans without a single return, kept as all-invalid so scan numbers stay those
-            of the recording, and left out of both splits (their split label is "empty").
+        empty: scans without a single return, or whose files do not read, kept as
+            all-invalid so scan numbers stay those of the recording, and left out of both
+            splits (their split label is "empty").
         geometry: plain dict of the SensorGeometry (see :meth:`SensorGeometry.to_dict`).
     """
 

@@ -37,7 +37,7 @@ from lidarenh.io.clouds.quality import ring_check_note
 from lidarenh.io.frame import CHANNELS, LidarFrame
 from lidarenh.io.images import ImageSource, parse_image_source
 from lidarenh.io.paths import split_query
-from lidarenh.io.recording import Recording
+from lidarenh.io.recording import Recording, read_or_skip
 from lidarenh.io.sources import open_recording
 
 if TYPE_CHECKING:
@@ -235,11 +235,12 @@ def _write_recording(
     channels: list[str] = []
     task = bar.add_task(f"{path.name}", total=n)
     empty: list[int] = []
+    unread: list[int] = []
     for k in range(n):
-        frame = rec[k]
-        if not frame.valid.any():  # e.g. the sensor still starting: keep numbering, no data
-            empty.append(k)
-            stamps.append(int(frame.stamp_ns))
+        frame = read_or_skip(rec, k)  # a file that does not read: one warning, kept out
+        if frame is None or not frame.valid.any():  # e.g. the sensor still starting
+            (unread if frame is None else empty).append(k)  # numbering kept, no data
+            stamps.append(int(frame.stamp_ns if frame is not None else rec.stamps_ns[k]))
             bar.advance(task)
             continue
         frame.validate()
@@ -263,6 +264,9 @@ def _write_recording(
         raise fail(path, "scans with returns", f"{n} empty scans")
     if empty:
         bar.console.print(f"{path.name}: {len(empty)} empty scans kept out of training: {empty}")
+    if unread:
+        bar.console.print(f"{path.name}: {len(unread)} unreadable scans kept out of training: "
+                          f"{unread}")
     note = ring_check_note(rec, path.name)  # unorganized clouds: rows, kept, steps off
     if note:
         bar.console.print(note)
@@ -280,7 +284,7 @@ def _write_recording(
         stamps_ns=stamps,
         geometry=rec.geometry.to_dict(),
         fingerprint=fp,
-        empty=empty,
+        empty=sorted(empty + unread),
     )
 
 

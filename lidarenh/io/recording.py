@@ -6,6 +6,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Protocol, runtime_checkable
 
+from lidarenh.errors import LidarEnhError
 from lidarenh.io.frame import LidarFrame
 from lidarenh.io.trajectory import Trajectory
 from lidarenh.sensor.geometry import SensorGeometry
@@ -34,3 +35,16 @@ class Recording(Protocol):
     def describe(self) -> dict:
         """Facts for `lidarenh info`: format, layout, topics, channels present/absent, stagger."""
         ...
+
+
+def read_or_skip(rec, index: int):
+    """``rec[index]``, or None when the scan does not read or cannot become an image and the
+    recording can leave scans out (a folder of clouds: one warning naming the file and the
+    reason, the scan listed in ``rec.skipped``); other recordings raise as before."""
+    try:
+        return rec[index]
+    except LidarEnhError as exc:
+        if not callable(getattr(rec, "skip", None)):
+            raise
+        rec.skip(index, str(exc))
+        return None

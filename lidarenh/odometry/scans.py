@@ -96,6 +96,7 @@ def open_for_odometry(spec: RecordingSpec, deskew: bool) -> OdometryRecording:
                             f"found {start}")
     if spec.stride < 1:
         raise LidarEnhError(f"{spec.path}: expected stride >= 1, found {spec.stride}")
+    drop_unreadable(source, start, spec.stride, spec.max_scans)
     left = -(-(len(source) - start) // spec.stride)  # scans from `start`, every stride-th
     n = left if spec.max_scans is None else min(left, spec.max_scans)
     if n < 2:
@@ -110,6 +111,23 @@ def open_for_odometry(spec: RecordingSpec, deskew: bool) -> OdometryRecording:
     else:
         ground_truth_poses(source, spec, [rec.first.stamp_ns, rec.frame(n - 1).stamp_ns])
     return rec
+
+
+def drop_unreadable(source, start: int, stride: int, max_scans: int | None) -> None:
+    """Leave out of a folder of clouds the evaluated scans (every `stride`-th from `start`,
+    at most `max_scans`) that do not read or cannot become images, one warning each, before
+    any pass over the scans (sampling, budgets and baselines each read them again: all must
+    see the same scans). The scans after one left out move up; those that move into the
+    evaluated ones are read too. Other recordings are left as they are."""
+    if not callable(getattr(source, "drop_unreadable", None)):
+        return
+    checked: set = set()
+    while True:
+        picks = [i for i in range(start, len(source), stride)[:max_scans]
+                 if source.files[i] not in checked]
+        checked.update(source.files[i] for i in picks)
+        if not picks or not source.drop_unreadable(picks):
+            return
 
 
 def ground_truth_poses(recording, spec: RecordingSpec, stamps_ns: list[int]) -> np.ndarray | None:

@@ -31,9 +31,10 @@ from pathlib import Path
 import numpy as np
 
 from lidarenh.errors import ConfigError, LidarEnhError, fail, warn
-from lidarenh.io.clouds.files import CLOUD_SUFFIXES, cloud_problem, cloud_xyz, read_cloud
+from lidarenh.io.clouds.files import CLOUD_SUFFIXES, cloud_xyz, read_cloud
 from lidarenh.io.clouds.kitti_calib import read_camera_pose_folder
-from lidarenh.io.clouds.quality import ScanWatch
+from lidarenh.io.clouds.quality import ScanWatch, cloud_returns, kept_percent
+from lidarenh.io.clouds.scan_choice import hidden_damage, readable_scans, scan_selection
 from lidarenh.io.clouds.stamps import scan_rate, scan_stamps
 from lidarenh.io.clouds.to_frame import (
     RING_FIELDS,
@@ -43,6 +44,7 @@ from lidarenh.io.clouds.to_frame import (
 )
 from lidarenh.io.frame import CHANNELS, LidarFrame
 from lidarenh.io.paths import natural_sorted
+from lidarenh.io.recording import read_or_skip
 from lidarenh.io.trajectory import Trajectory, detect_format, read_trajectory
 from lidarenh.sensor.geometry import SensorGeometry
 from lidarenh.sensor.models import beam_count
@@ -81,10 +83,45 @@ class CloudFolderRecording:
     def __iter__(self) -> Iterator[LidarFrame]:
         """Every scan; one that cannot be read or projected is skipped with a warning."""
         for i in range(len(self)):
+            frame = read_or_skip(self, i)
+            if frame is not None:
+                yield frame
+
+    def skip(self, index: int, reason: str) -> None:
+        """Scan `index` does not read or cannot become an image: listed in `skipped` with one
+        warning naming the file and `reason` (once per file; the scan keeps its index)."""
+        file = self.files[index]
+        if any(f == file for f, _ in self.skipped):
+            return
+        reason = reason.removeprefix(f"{file}: ")
+        self.skipped.append((file, reason))
+        warn(f"{file}: scan skipped ({reason})")
+
+    def drop_unreadable(self, indices=None, decode_only: bool = False) -> list[int]:
+        """Read scans `indices` (None: all) and leave out of the recording those that do not
+        read (`decode_only`) or cannot become images, each with :meth:`skip`'s warning; the
+        others are renumbered. Returns the indices left out, as they were.
+
+        Raises LidarEnhError when no scan is left."""
+        bad = []
+        for i in range(len(self)) if indices is None else indices:
             try:
-                yield self[i]
+                read_cloud(self.files[i]) if decode_only else self[i]
             except LidarEnhError as exc:
-                warn(f"{self.files[i]}: scan skipped ({exc})")
+                self.skip(i, str(exc))
+                bad.append(i)
+        if bad:
+            keep = [i for i in range(len(self)) if i not in set(bad)]
+            if not keep:
+                raise fail(self.path, "at least one readable scan",
+                           f"{len(bad)} that do not read ({self.skipped[-1][1]})")
+            self.files = [self.files[i] for i in keep]
+            self.stamps_ns = self.stamps_ns[keep]
+            self.numbers = [self.numbers[i] for i in keep]
+            figures = self.watch.figures
+            self.watch.figures = {new: figures[old] for new, old in enumerate(keep)
+                                  if old in figures}
+        return bad
 
     def __getitem__(self, index: int) -> LidarFrame:
         if not -len(self) <= index < len(self):
@@ -106,16 +143,17 @@ class CloudFolderRecording:
         return self._fields
 
     def points_kept(self, scans: int = 5) -> str:
-        """Share of valid points on a pixel of their own, on scans spread over the folder
-        (and of the distinct points, when some are exact copies of others)."""
+        """Share of the returns on a pixel (either layer of the image), on scans spread over
+        the folder (and of the distinct points, when some are exact copies of others)."""
         shares, distinct = [], []
         for i in np.unique(np.linspace(0, len(self) - 1, min(scans, len(self))).round()):
-            frame = self[int(i)]
-            xyz = np.stack([frame.points[n] for n in "xyz"], axis=-1)
-            valid = np.isfinite(xyz).all(axis=1) & (np.abs(xyz).sum(axis=1) > 0)
-            kept = 100.0 * (frame.point_index >= 0).sum()
+            frame = read_or_skip(self, int(i))
+            if frame is None:
+                continue
+            valid = cloud_returns(frame.points)[1]
+            kept = 100.0 * frame.on_pixels().size
             shares.append(kept / max(1, valid.sum()))
-            distinct.append(kept / max(1, len(np.unique(xyz[valid], axis=0))))
+            distinct.append(kept_percent(frame))
         text = (f"{min(shares):.1f}-{max(shares):.1f} % of the valid points on a pixel of "
                 f"their own ({len(shares)} scans spread over the folder)")
         if max(distinct) - max(shares) >= 0.05:  # nuScenes sweeps: ~10 % exact copies
@@ -123,7 +161,11 @@ class CloudFolderRecording:
         return text
 
     def describe(self) -> dict:
-        """Facts for ``lidarenh info``."""
+        """Facts for ``lidarenh info``; the files whose damage only decoding shows are read
+        first, and those that do not read are left out (counted as skipped)."""
+        self.drop_unreadable([i for i, f in enumerate(self.files) if hidden_damage(f)],
+                             decode_only=True)
+        kept = self.points_kept()
         names = self.fields()
         present = ["range"] + [c for c, f in channel_fields(names).items() if f is not None]
         gt = self.ground_truth
@@ -146,7 +188,7 @@ class CloudFolderRecording:
             "channels_absent": [c for c in CHANNELS if c not in present],
             "stagger": "none (spherical projection: zero shift per row)",
             "rows_from": self.geometry.rows_from,
-            "points_kept": self.points_kept(),
+            "points_kept": kept,
             "ring_check": self.watch.summary(),
             "stamps": self.stamps_source,
             "scan_rate": f"{self.geometry.frequency_hz:g} Hz ({self.rate_source})",
@@ -215,12 +257,16 @@ def open_cloud_folder(
         if matched is not stamps:
             stamps, stamps_source = matched, f"from the stamps of {pose_path.name}"
     readable, skipped = readable_scans(path, files)
-    held = [i for i in scan_selection(scans, len(files), path, "scans") if i in readable]
     if geometry is None:
         fit = [i for i in scan_selection(fit_on, len(files), path, "fit_on") if i in readable]
-        geometry = fit_folder_geometry(path, [files[i] for i in fit], rows=rows,
-                                       columns=columns, frequency_hz=frequency_hz,
-                                       fit_scans=fit_scans)
+        geometry, unread = fit_folder_geometry(path, [files[i] for i in fit], rows=rows,
+                                               columns=columns, frequency_hz=frequency_hz,
+                                               fit_scans=fit_scans)
+        for file, why in unread:  # one warning a file: it is skipped, not read again
+            warn(f"{file}: scan skipped ({why})")
+            readable.discard(files.index(file))
+        skipped += unread
+    held = [i for i in scan_selection(scans, len(files), path, "scans") if i in readable]
     if not held:
         raise fail(path, "a scan to read", "none left of the scans asked for")
     rec = CloudFolderRecording(path, [files[i] for i in held], geometry, stamps[held],
@@ -245,66 +291,22 @@ def ring_count(path: Path, rows: int | None, beams: int | None,
     return None if count is None else int(count)
 
 
-def scan_selection(value: object, count: int, path: Path, name: str) -> list[int]:
-    """Scan numbers (0-based, into the folder's sorted files) from `value`: None = all,
-    ``"a-b"`` (inclusive) or ``"a:b"`` (a slice), an int, a range or a list of ints."""
-    if value is None:
-        return list(range(count))
-    try:
-        if isinstance(value, str):
-            text = value.replace(" ", "")
-            if ":" in text:
-                parts = [int(t) if t else None for t in text.split(":")]
-                picks = list(range(count))[slice(*parts)]
-            else:
-                first, _, last = text.partition("-")
-                picks = list(range(int(first), int(last or first) + 1))
-        elif isinstance(value, int):
-            picks = [value]
-        else:
-            picks = [int(v) for v in value]
-    except (TypeError, ValueError):
-        raise ConfigError(f"{path}: expected {name} as scans 'a-b', 'a:b' or a list of scan "
-                          f"numbers, found {value!r}") from None
-    if not picks or min(picks) < 0 or max(picks) >= count:
-        raise ConfigError(f"{path}: expected {name} within scans 0-{count - 1}, found "
-                          f"{value!r}")
-    return sorted(set(picks))
-
-
-def readable_scans(path: Path, files: list[Path]) -> tuple[set[int], list[tuple[Path, str]]]:
-    """(scans whose files look whole, (file, why) of the others): a warning for each file
-    left out (:func:`lidarenh.io.clouds.files.cloud_problem`); none readable is an error."""
-    readable, skipped = set(), []
-    for i, file in enumerate(files):
-        problem = cloud_problem(file)
-        if problem is None:
-            readable.add(i)
-        else:
-            skipped.append((file, problem))
-            warn(f"{file}: scan skipped ({problem})")
-    if not readable:
-        raise fail(path, "at least one readable point cloud file",
-                   f"{len(files)} unreadable ones ({skipped[0][0].name}: {skipped[0][1]})")
-    return readable, skipped
-
-
 def fit_folder_geometry(path: Path, files: list[Path], *, rows: int | None,
                         columns: int | None, frequency_hz: float,
-                        fit_scans: int) -> SensorGeometry:
+                        fit_scans: int) -> tuple[SensorGeometry, list[tuple[Path, str]]]:
     """One geometry for the folder, its rings found on `fit_scans` scans spread over `files`
-    (ring field, else firing order, else elevation rings that recur over the scans); a
-    file that does not read is skipped with a warning."""
+    (ring field, else firing order, else elevation rings that recur over the scans), and
+    (file, why) of the files among them that do not read (left out of the fit)."""
     if not files:
         raise fail(path, "scans to fit the rings on", "none readable among those asked for")
     pick = np.unique(np.linspace(0, len(files) - 1, min(fit_scans, len(files))).round())
-    sample, used = [], []
+    sample, used, unread = [], [], []
     for i in pick.astype(int):
         try:
             sample.append(read_cloud(files[i]))
             used.append(i)
         except LidarEnhError as exc:
-            warn(f"{files[i]}: scan left out of the ring fit ({exc})")
+            unread.append((files[i], str(exc).removeprefix(f"{files[i]}: ")))
     if not sample:
         raise fail(path, "a readable scan to fit the rings on", "none")
     ring_name = find_field(sample[0].dtype.names, RING_FIELDS)
@@ -313,7 +315,7 @@ def fit_folder_geometry(path: Path, files: list[Path], *, rows: int | None,
         ring = [s[ring_name] for s in sample]
     xyz = [cloud_xyz(s, files[i]) for s, i in zip(sample, used, strict=True)]
     return fit_geometry(xyz, ring=ring, rows=rows, columns=columns, frequency_hz=frequency_hz,
-                        where=str(path))
+                        where=str(path)), unread
 
 
 def find_cloud_files(path: Path) -> tuple[Path, list[Path]]:
