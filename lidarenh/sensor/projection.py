@@ -27,6 +27,11 @@ returns (:mod:`pixels`) and 5 from their pixels (:func:`layers.project_returns`)
 6, how well each scan became an image (points kept, rows off their rings) is checked by
 the reader of the recording (:mod:`lidarenh.io.clouds.quality`).
 
+5 also keeps a second-return layer (``second_index``, :mod:`layers`): in each pixel, the nearest
+of the points that fell into it after the first; the sampler takes both layers' points. With
+a ring field, no-returns that a motion compensation moved off the origin are not returns (1,
+:mod:`compensated`).
+
 (Module names above are those of :mod:`lidarenh.sensor`.)
 """
 
@@ -36,9 +41,10 @@ import numpy as np
 
 from lidarenh.errors import LidarEnhError
 from lidarenh.sensor.columns import point_columns, recording_width, ring_phases_deg
+from lidarenh.sensor.compensated import moved_no_returns
 from lidarenh.sensor.elevation import point_angles
 from lidarenh.sensor.geometry import SensorGeometry
-from lidarenh.sensor.layers import Projection, nearest_per_pixel
+from lidarenh.sensor.layers import Projection, nearest_layers
 from lidarenh.sensor.ring_fit import check_rings, ring_count, ring_elevations
 from lidarenh.sensor.rings import (
     ELEVATION,
@@ -179,8 +185,8 @@ def project_unorganized(
     xyz = np.asarray(xyz)
     if xyz.ndim != 2 or xyz.shape[1] != 3:
         raise LidarEnhError(f"expected points of shape (N, 3), found {xyz.shape}")
-    returns, valid = _returns(xyz, returns, min_range)  # 1. the returns
     ring = _ring_field(ring, len(xyz))
+    returns, valid = _returns(xyz, returns, min_range, ring)  # 1. the returns
     if geometry is None:  # 2-4. the rings and columns of this scan alone
         geometry = fit_geometry(xyz, ring=ring, rows=rows, columns=columns, where=where)
     if ring is None and plain_elevation(geometry):
@@ -199,17 +205,22 @@ def project_unorganized(
         order_col = point_columns(geometry, p64, returns, row_of)
         if order_col is not None:
             col = order_col[valid]
-    return nearest_per_pixel(geometry, xyz, valid, beam, col, rng, intensity)  # 5. images
+    return nearest_layers(geometry, xyz, valid, beam, col, rng, intensity)  # 5. images
 
 
-def _returns(xyz: np.ndarray, returns: np.ndarray | None, min_range: float):
-    """((N,) bool returns, int64 indices of those beyond `min_range`) of (N, 3) points.
+def _returns(xyz: np.ndarray, returns: np.ndarray | None, min_range: float,
+             ring: np.ndarray | None = None):
+    """((N,) bool returns, int64 indices of those beyond `min_range`) of (N, 3) points; with
+    a ring field, no-returns a motion compensation moved off the origin are none
+    (:mod:`lidarenh.sensor.compensated`).
 
     Raises LidarEnhError when none is beyond it."""
     x, y, z = xyz[:, 0], xyz[:, 1], xyz[:, 2]
     # isfinite(x + y + z) is one pass instead of three; a NaN or inf anywhere propagates
     if returns is None:
         returns = np.isfinite(x + y + z) & ((x != 0) | (y != 0) | (z != 0))
+    if ring is not None:
+        returns = returns & ~moved_no_returns(xyz, ring, returns)
     if min_range > 0:
         returns_beyond = returns & (np.linalg.norm(xyz, axis=1) > min_range)
     else:

@@ -258,6 +258,7 @@ def unorganized_frame(
         source=source,
         index=index,
         points=flat,
+        second_index=proj.second_index,
         **channels,
     )
 
