@@ -2,7 +2,7 @@
 
     python eval/colorize_holdout.py CKPT ../shared/data/bags/os1-128-city-3scans.bag:2 \
         ../shared/data/bags/os0-128-lab-2scans:1 [--panels DIR]
-    python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models.yaml [--panels DIR]
+    python eval/colorize_holdout.py --leave-one-out configs/eval/loo_models.yaml [--panels DIR]
 
 For every RECORDING:SCAN (or RECORDING: every scan) it prints, in Lab units over the scan's
 valid pixels: chroma L1 of the network, of grey (zero chroma) and of the checkpoint's mean

@@ -14,6 +14,14 @@ ROOT = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("LIDARENH_SHARED", ROOT / ".." / "shared")).resolve()
 DATA = SHARED / "data"
 WEIGHTS = SHARED / "weights"
+# The one config that rebuilds each shipped model (for a staged model its last stage; the headers
+# give the sequence). The files themselves name the config stacks they were trained by before
+# those were flattened into configs/models/ (docs/model_zoo.md maps the old names).
+REFERENCE_CONFIGS = {
+    f"{name}.ckpt": ROOT / "configs" / "models" / f"{name}.yaml"
+    for name in ("sr-range-x2", "sr-range-beams-x4", "sr-signal-x2", "sr-range-x2-fast",
+                 "sr-signal-x2-fast", "colorize", "colorize-fast")
+}
 
 
 def in_ci() -> bool:

@@ -1,7 +1,7 @@
 """Make a weights-only reference checkpoint from a training run's checkpoint.
 
-    python train/reference_checkpoint.py checkpoints/sr/edge_x2_range/checkpoints/last.ckpt \\
-        checkpoints/reference/sr-range-x2.ckpt --config configs/sr/edge_x2_range.yaml
+    python train/reference_checkpoint.py checkpoints/sr/sr-range-x2/checkpoints/last.ckpt \\
+        checkpoints/reference/sr-range-x2.ckpt --config configs/models/sr-range-x2.yaml
 
 A run made by stacked configs names them all, in the order it stacked them (``--config A
 --config B``): ``trained_by`` is the last, ``config_stack`` lists them, and ``held_out`` is the

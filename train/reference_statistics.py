@@ -1,9 +1,7 @@
 """Add the training data's value statistics to a reference model that predates them.
 
     python train/reference_statistics.py checkpoints/reference/sr-signal-x2.ckpt \\
-        --config configs/sr/sr_signal_reference.yaml \\
-        --config configs/sr/sr_signal_reference_stage2.yaml \\
-        --config configs/sr/sr_signal_reference_stage3.yaml \\
+        --config configs/models/sr-signal-x2.yaml \\
         --card checkpoints/reference/sr-signal-x2
     python train/reference_statistics.py --camera-card checkpoints/reference/camera-carn-m-x2
     python train/reference_statistics.py CKPT --config ... --check  # compare, write nothing

@@ -8,7 +8,7 @@
 #       --config configs/colorize/leave_one_out.yaml \
 #       --data.holdout '[os1-128-city-3scans.bag, forest-3scans-sensoros2-64]' \
 #       --trainer.logger.init_args.version loo_city
-# Scores: python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models.yaml
+# Scores: python eval/colorize_holdout.py --leave-one-out configs/eval/loo_models.yaml
 trainer:
   max_epochs: 10            # = the sum of model.phases epochs (CPU-sized: ~10 min on 2 cores)
   log_every_n_steps: 10

@@ -9,11 +9,7 @@
 #       --config configs/colorize/leave_one_out.yaml --config configs/colorize/rank_input.yaml \
 #       --trainer.logger.init_args.version loo_rank_w_city      # the city fold
 #   PREFIX=loo_rank_w CONFIG2=configs/colorize/rank_input.yaml eval/studies/train_leave_one_out.sh  # all
-#   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_rank.yaml
-# The reference colorizer (checkpoints/reference/colorize.ckpt) is its city fold, the run above
-# with FOLDS=city (holding out the city bag and the simulated forest, as data.holdout below):
-#   python train/reference_checkpoint.py checkpoints/colorize/loo_rank_w_city/checkpoints/last.ckpt \
-#       checkpoints/reference/colorize.ckpt --config configs/colorize/rank_input.yaml
+#   python eval/colorize_holdout.py --leave-one-out configs/eval/loo_models_rank.yaml
 model:
   net:
     class_path: lidarenh.nets.colorizer.Colorizer

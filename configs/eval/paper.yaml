@@ -1,4 +1,5 @@
-# The issue's "one big command": python eval/odometry.py --config configs/eval/paper.yaml
+# The paper's whole downstream run in one command:
+#   python eval/odometry.py --config configs/eval/paper.yaml
 # Simulated sequences first (git-ignored outputs/):
 #   lidarenh simulate --scene hall --scans 120 --out outputs/sim/hall
 #   lidarenh simulate --scene corridor --scans 120 --out outputs/sim/corridor

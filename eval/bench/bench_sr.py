@@ -4,9 +4,10 @@
     python eval/bench/bench_sr.py --no-compile   # skip torch.compile (its first call compiles)
     python eval/bench/bench_sr.py --nets carn32 edge --no-compile   # the edge-keeping model vs CARN
 
-In one run it measures, for CARN (64 features), CARN-M (64 features, groups 4), the range
-models of configs/sr/edge_x2_range*.yaml (``carn32``: CARN, 32 features, bicubic skip;
-``edge``: EdgeSR, 32 features, 3x3 candidates and the planar one) and bicubic interpolation
+In one run it measures, for CARN (64 features), CARN-M (64 features, groups 4), two range
+models (``carn32``: CARN, 32 features, bicubic skip, as configs/sr/carn_x2_range.yaml;
+``edge``: EdgeSR, 32 features, 3x3 candidates and the planar one, as
+configs/models/sr-range-x2.yaml) and bicubic interpolation
 (the baseline every ratio is against):
 
 - training: samples/s of forward + masked L1 + backward + AdamW step on batches of HR crops
@@ -39,7 +40,7 @@ def build(name: str):
         "carn": lambda: CARN(features=64),
         "carn_m": lambda: CARNM(features=64, groups=4),
         "carn32": lambda: CARN(features=32, skip="bicubic"),
-        # as checkpoints/reference/sr-range-x2.ckpt (configs/sr/edge_x2_range_plane.yaml)
+        # as checkpoints/reference/sr-range-x2.ckpt (configs/models/sr-range-x2.yaml)
         "edge": lambda: EdgeSR(features=32, residual=0.0, plane=True, plane_tolerance=0.1,
                                plane_prior=0.3),
     }[name]()

@@ -3,7 +3,7 @@
 # forest, the unseen scene), so that eval/colorize_holdout.py --leave-one-out can score every
 # recording with a model that never saw it:
 #   eval/studies/train_leave_one_out.sh [EXTRA TRAIN ARGS...]
-#   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models.yaml
+#   python eval/colorize_holdout.py --leave-one-out configs/eval/loo_models.yaml
 # Checkpoints: checkpoints/colorize/loo_<fold>/checkpoints/last.ckpt (what loo_models.yaml
 # lists). FOLDS=city,lab picks folds; CONFIG picks the training config, CONFIG2 an optional
 # config stacked on it, PREFIX the run names (default loo: checkpoints/colorize/PREFIX_<fold>).

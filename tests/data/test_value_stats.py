@@ -20,12 +20,11 @@ from lidarenh.io.sources import open_recording
 from lidarenh.nets.carn import CARN
 from lidarenh.runtime import read_card, sha256_file
 from lidarenh.training.sr import SRModule
-from tests.conftest import load_script, shared_path
+from tests.conftest import REFERENCE_CONFIGS, load_script, shared_path
 
 ROOT = Path(__file__).resolve().parents[2]
 REFERENCE = ROOT / "checkpoints" / "reference"
-SIGNAL_STACK = [ROOT / "configs" / "sr" / f"sr_signal_reference{s}.yaml"
-                for s in ("", "_stage2", "_stage3")]
+SIGNAL_STACK = [REFERENCE_CONFIGS["sr-signal-x2.ckpt"]]  # its data: the same in every stage
 
 
 def test_scan_sample_is_an_even_stride_of_at_most_the_cap():

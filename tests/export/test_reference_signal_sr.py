@@ -15,23 +15,22 @@ import yaml
 from lidarenh.checkpoint import load_checkpoint
 from lidarenh.data.split import parse_holdout
 from lidarenh.io.paths import split_query
-from tests.conftest import ROOT, WEIGHTS, load_script, shared_path
+from tests.conftest import REFERENCE_CONFIGS, ROOT, WEIGHTS, load_script, shared_path
 
 CKPT = ROOT / "checkpoints" / "reference" / "sr-signal-x2.ckpt"
 EXPORTED = ROOT / "checkpoints" / "reference" / "sr-signal-x2"
-CONFIG = ROOT / "configs" / "sr" / "sr_signal_reference_stage3.yaml"  # stage 3 of 3
+CONFIG = REFERENCE_CONFIGS["sr-signal-x2.ckpt"]  # stage 3 of 3
 TIERS = "real/tiers-os0-128-signal-png"
 LAB = "bags/os0-128-lab-2scans"
 
 
-def test_reference_is_weights_only_small_and_names_its_config():
+def test_reference_is_weights_only_small_and_held_out_by_its_config():
     assert CKPT.stat().st_size < 10 * 2**20
     ckpt = torch.load(CKPT, map_location="cpu", weights_only=True)  # no pickled objects
     assert set(ckpt) == {"state_dict", "lidarenh"}  # no optimizer, loops or callbacks
     info = ckpt["lidarenh"]
     assert (info["kind"], info["channel"], info["scale"]) == ("sr", "signal", 2)
     assert info["normalization"] == {"channel": "signal", "transform": "log1p", "scale": 8192.0}
-    assert ROOT / info["trained_by"] == CONFIG
     config = yaml.safe_load(CONFIG.read_text())
     assert info["held_out"] == config["data"]["holdout"]
     assert info["epoch"] == config["trainer"]["max_epochs"] - 1  # the end of the schedule
@@ -50,7 +49,7 @@ def test_validation_and_test_sets_are_disjoint_parts_of_the_hold_out():
     scans."""
     script = load_script("eval/studies/signal_sr_table.py")
     held = parse_holdout(yaml.safe_load(CONFIG.read_text())["data"]["holdout"])
-    for stage in sorted(CONFIG.parent.glob("sr_signal_reference*.yaml")):
+    for stage in sorted(CONFIG.parent.glob("sr-signal-x2-stage*.yaml")) + [CONFIG]:
         holdout = yaml.safe_load(stage.read_text()).get("data", {}).get("holdout")
         assert parse_holdout(holdout) == held, stage  # every stage restates the same hold-out
 

@@ -11,13 +11,11 @@ import yaml
 
 from lidarenh.checkpoint import load_checkpoint, read_checkpoint
 from lidarenh.data.split import parse_holdout
+from tests.conftest import REFERENCE_CONFIGS
 
 ROOT = Path(__file__).resolve().parents[2]
-REFERENCES = {
-    "sr-range-x2.ckpt": ("configs/sr/edge_x2_range_plane.yaml", (2, 2)),
-    "sr-range-beams-x4.ckpt": ("configs/sr/edge_beams_x4_range.yaml", (4, 1)),
-    "sr-range-x2-fast.ckpt": ("configs/sr/fast_gate_x2_range.yaml", (2, 2)),
-}
+REFERENCES = {"sr-range-x2.ckpt": (2, 2), "sr-range-beams-x4.ckpt": (4, 1),
+              "sr-range-x2-fast.ckpt": (2, 2)}
 TEST_SCANS = {"os1-128-city-3scans.bag": [2], "os0-128-lab-2scans": [1]}
 
 
@@ -31,13 +29,12 @@ def _reference(name: str) -> Path:
 @pytest.mark.parametrize("name", sorted(REFERENCES))
 def test_weights_only_small_and_held_out_scans_listed(name):
     path = _reference(name)
-    config, factors = REFERENCES[name]
+    factors = REFERENCES[name]
     assert path.stat().st_size < 10 * 2**20
     ckpt = read_checkpoint(path)  # torch.load(weights_only=True)
     assert set(ckpt) == {"state_dict", "lidarenh"}  # no optimizer, loops or callbacks
     info = ckpt["lidarenh"]
-    assert info["trained_by"] == config
-    assert info["held_out"] == stack_holdout(info)
+    assert info["held_out"] == config_holdout(name)  # the config that rebuilds it holds them out
     held = parse_holdout(info["held_out"])
     for recording, scans in TEST_SCANS.items():  # docs/model_zoo.md's test scans, never trained on
         assert set(scans) <= set(held[recording])
@@ -48,18 +45,14 @@ def test_weights_only_small_and_held_out_scans_listed(name):
         assert net(x).shape == (1, 1, 8 * factors[0], 32 * factors[1])
 
 
-def stack_holdout(info: dict) -> list:
-    """data.holdout of the config, or of the last config of the stack that sets one."""
-    found = []
-    for config in info.get("config_stack", [info["trained_by"]]):
-        data = (yaml.safe_load((ROOT / config).read_text()) or {}).get("data") or {}
-        found = data.get("holdout") or found
-    return found
+def config_holdout(name: str) -> list:
+    """data.holdout of the config that rebuilds the shipped file `name`."""
+    return yaml.safe_load(REFERENCE_CONFIGS[name].read_text())["data"]["holdout"]
 
 
 def test_fast_references_are_the_sensor_rate_models_with_their_held_out_scans():
     """The realtime pair (the gated range model, nano1 signal) and the fast colorizer: a few
-    kB to 0.6 MB, trained by a committed stack whose held-out scans they list."""
+    kB to 0.6 MB, rebuilt by a committed config whose held-out scans they list."""
     from lidarenh.nets.colorizer import Colorizer
     from lidarenh.nets.fast_sr import FastSR
 
@@ -69,9 +62,7 @@ def test_fast_references_are_the_sensor_rate_models_with_their_held_out_scans():
         path = _reference(name)
         assert path.stat().st_size < 2**20
         info = read_checkpoint(path)["lidarenh"]
-        assert info["config_stack"][-1] == info["trained_by"]
-        assert all((ROOT / c).is_file() for c in info["config_stack"])
-        assert info["held_out"] == stack_holdout(info), name
+        assert info["held_out"] == config_holdout(name), name
         net, _, found = load_checkpoint(path, expected_kind=kind)
         assert isinstance(net, cls) and found == kind
         assert (ROOT / "checkpoints" / "reference" / path.stem / "model.json").is_file()

@@ -6,8 +6,9 @@ the mean colour on one of them (the real city bag)."""
 from __future__ import annotations
 
 import torch
+import yaml
 
-from tests.conftest import ROOT, load_script, shared_path
+from tests.conftest import REFERENCE_CONFIGS, ROOT, load_script, shared_path
 
 REFERENCE = ROOT / "checkpoints" / "reference" / "colorize.ckpt"
 
@@ -20,8 +21,10 @@ def test_reference_is_weights_only_and_documents_its_spec():
     assert info["kind"] == "colorize" and info["spec"]["version"] == 4
     assert info["spec"]["net_input"] == "range_rank" and info["spec"]["near_field"] == "estimated"
     assert "version 4" in info["spec_doc"] and "the scan's own near field" in info["spec_doc"]
-    assert "os1-128-city-3scans.bag" in info["held_out"]
-    assert (ROOT / info["trained_by"]).is_file()
+    config = yaml.safe_load(REFERENCE_CONFIGS["colorize.ckpt"].read_text())
+    assert info["held_out"] == config["data"]["holdout"] == ["os1-128-city-3scans.bag"]
+    assert config["data"]["spec"] == "lab4-range" and config["model"]["net"]["init_args"][
+        "widths"] == info["net"]["init_args"]["widths"]
     # calibrated on recordings it never trained on (the simulated validation scenes)
     args, fit = info["net"]["init_args"], info["calibration"]
     assert args["chroma_gain"] == fit["gains"] and args["input_chroma"] == fit["input_chroma"]

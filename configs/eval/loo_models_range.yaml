@@ -3,7 +3,7 @@
 # near-IR and reflectivity, a checkpoint that never saw it; trained by
 #   FOREST= PREFIX=loo_range CONFIG2=configs/colorize/range_rank.yaml eval/studies/train_leave_one_out.sh
 # Trains nothing:
-#   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_range.yaml --panels docs/colour_loo_range
+#   python eval/colorize_holdout.py --leave-one-out configs/eval/loo_models_range.yaml --panels docs/colour_loo_range
 # The simulated forest (no fold trained on any simulation) is the one of leave_one_out.yaml's
 # store, which its folds simulate (checkpoints/stores/colour_loo/sim/), or simulate it alone:
 #   lidarenh simulate --scene forest --scans 3 --sensor os2-64 --out checkpoints/stores/colour_loo/sim/forest-3scans-sensoros2-64

@@ -1,7 +1,7 @@
 # Leave-one-recording-out: per real recording with near-IR and reflectivity, a checkpoint that
 # never saw it (trained by eval/studies/train_leave_one_out.sh from configs/colorize/leave_one_out.yaml,
 # each fold holding out its recording and the simulated forest). Trains nothing:
-#   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models.yaml --panels docs/colour_loo
+#   python eval/colorize_holdout.py --leave-one-out configs/eval/loo_models.yaml --panels docs/colour_loo
 # The OSF/pcap copies of the city and lab scans are the same recordings as the bags: they are
 # not listed twice. The simulated forest is scored by every fold (an unseen scene).
 recordings:

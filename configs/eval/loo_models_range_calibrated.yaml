@@ -11,7 +11,7 @@
 #       checkpoints/colorize/loo_range_$fold/calibrated.ckpt \
 #       --on $(for v in $VAL; do echo checkpoints/stores/colour_loo/sim/$v; done)
 #   done
-#   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_range_calibrated.yaml --panels docs/colour_loo_calibrated
+#   python eval/colorize_holdout.py --leave-one-out configs/eval/loo_models_range_calibrated.yaml --panels docs/colour_loo_calibrated
 # The simulated scenes are those of leave_one_out.yaml's store (its folds simulate them into
 # checkpoints/stores/colour_loo/sim/), or simulate each alone, e.g.
 #   lidarenh simulate --scene hall --scans 5 --sensor os0-64 --out checkpoints/stores/colour_loo/sim/hall-5scans-sensoros0-64

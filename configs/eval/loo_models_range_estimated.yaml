@@ -1,9 +1,9 @@
 # Leave-one-recording-out of the range-rank colorizer with each scan's near field measured
-# (colour spec version 4: configs/colorize/range_rank_estimated.yaml stacked on
-# leave_one_out.yaml, real recordings only): calibrated with the input mix (--mix: the chosen
+# (colour spec version 4: configs/models/colorize.yaml with each fold's data.holdout, real
+# recordings only): calibrated with the input mix (--mix: the chosen
 # calibration, lower L1 on the validation scenes than gains alone for each fold), with gains
 # alone, and as trained. Trained by
-#   FOREST= PREFIX=loo_nfest CONFIG2=configs/colorize/range_rank_estimated.yaml eval/studies/train_leave_one_out.sh
+#   FOREST= PREFIX=loo_nfest CONFIG=configs/models/colorize.yaml eval/studies/train_leave_one_out.sh
 # Chroma gains fitted, as loo_models_range_calibrated.yaml, on the 7 simulated scenes that no
 # fold trained on and that are not the held-out forest, before any row here was scored:
 #   VAL="corridor-5scans-sensoros1-64 hall-3scans-seed3-sensoros1-128 hall-5scans-sensoros0-64
@@ -16,9 +16,9 @@
 #     # the same without --mix writes calibrated.ckpt (gains alone)
 #   done
 # Trains nothing:
-#   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_range_estimated.yaml --panels docs/colour_loo_estimated
-# The reference colorizer is now the city fold calibrated by the worst validation scene instead
-# (--objective worst): configs/colorize/loo_models_range_worst.yaml.
+#   python eval/colorize_holdout.py --leave-one-out configs/eval/loo_models_range_estimated.yaml --panels docs/colour_loo_estimated
+# The shipped reference colorizer is the city fold calibrated by the worst validation scene
+# (--objective worst): configs/eval/loo_models_range_worst.yaml.
 # The simulated scenes are those of leave_one_out.yaml's store (see loo_models_range_calibrated.yaml
 # for simulating each alone).
 recordings:

@@ -3,10 +3,9 @@
 # never saw it, each fold holding out its recording and the simulated forest; trained by
 #   PREFIX=loo_rank_w CONFIG2=configs/colorize/rank_input.yaml eval/studies/train_leave_one_out.sh
 # Trains nothing:
-#   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_rank.yaml --panels docs/colour_loo
+#   python eval/colorize_holdout.py --leave-one-out configs/eval/loo_models_rank.yaml --panels docs/colour_loo
 # The OSF/pcap copies of the city and lab scans are the same recordings as the bags: they are
-# not listed twice. The simulated forest is scored by every fold (an unseen scene). The city
-# fold is the reference colorizer (checkpoints/reference/colorize.ckpt).
+# not listed twice. The simulated forest is scored by every fold (an unseen scene).
 recordings:
   - name: "city (OS1-128 street, no signal, L = reflectivity)"
     recording: ../shared/data/bags/os1-128-city-3scans.bag

@@ -1,9 +1,10 @@
-# Leave-one-recording-out of the fast colorizer (issue 15): the folds of
-# configs/colorize/range_rank_tiny.yaml (the tiny preset's widths on the range-rank recipe),
+# Leave-one-recording-out of the fast colorizer: the folds of configs/models/colorize-fast.yaml
+# (the tiny preset's widths on the range-rank recipe; FOREST= PREFIX=loo_range_tiny
+# CONFIG=configs/models/colorize-fast.yaml eval/studies/train_leave_one_out.sh),
 # each with its chroma gains fitted on the same 7 simulated validation scenes as the
-# reference's (configs/colorize/loo_models_range_calibrated.yaml's header, with
+# reference's (configs/eval/loo_models_range_calibrated.yaml's header, with
 # loo_range_tiny_$fold in place of loo_range_$fold), before any row here was scored.
-#   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_range_tiny_calibrated.yaml
+#   python eval/colorize_holdout.py --leave-one-out configs/eval/loo_models_range_tiny_calibrated.yaml
 recordings:
   - name: "city (OS1-128 street, no signal, L = reflectivity)"
     recording: ../shared/data/bags/os1-128-city-3scans.bag

@@ -13,9 +13,9 @@
 #       --on $(for v in $VAL; do echo checkpoints/stores/colour_loo/sim/$v; done)
 #   done
 # Trains nothing (the worst-case rows come last, so theirs are the panels written):
-#   python eval/colorize_holdout.py --leave-one-out configs/colorize/loo_models_range_worst.yaml --panels docs/colour_loo_worst
-# The objective was changed after the pooled mix's forest score (0.760) had been read: these
-# rows are not a blind held-out choice (README, "Colorization on a sensor and scene it never saw").
+#   python eval/colorize_holdout.py --leave-one-out configs/eval/loo_models_range_worst.yaml --panels docs/colour_loo_worst
+# The worst-case objective was chosen with the pooled mix's forest score (0.760) known: these
+# rows are not a blind held-out choice (docs/reports/2026-12-24-colour-leave-one-out.md).
 recordings:
   - name: "city (OS1-128 street, no signal, L = reflectivity), pooled mix"
     recording: ../shared/data/bags/os1-128-city-3scans.bag
