@@ -70,7 +70,7 @@ def load_eval_config(stack: list[Path]):
     parser.add_argument("--config", action=ActionConfigFile)
     parser.add_function_arguments(evaluate_odometry, as_positional=False)
     cfg = parser.parse_args([a for path in stack for a in ("--config", str(path))])
-    init = parser.instantiate_classes(cfg)
+    init = parser.instantiate(cfg)
     combos = init.combos
     if combos is None:
         paper_combos()
@@ -146,3 +146,79 @@ def test_readme_simulate_then_train_runs_as_written(tmp_path):
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-3000:]
     assert (tmp_path / "sr" / "quickstart" / "checkpoints" / "last.ckpt").is_file()
     assert list((tmp_path / "cache" / "lidarenh").rglob("*road*"))  # it simulated first
+
+
+# Where config paths are named for users (docs/reports/ are frozen at the commit they state)
+NAMING = ["README.md", "configs/README.md", "checkpoints/README.md", "docs/*.md", "eval/*.py",
+          "eval/*/*.py", "eval/*/*.sh", "train/*.py", "lidarenh/**/*.py", "tests/**/*.py",
+          "configs/**/*.yaml", ".ci/*"]
+CONFIG_PATH = re.compile(r"configs/[A-Za-z0-9_./-]+?\.yaml")
+# a git object name: 7-40 hex digits with at least one letter and one digit
+COMMIT = re.compile(r"\b(?=[0-9a-f]*[a-f])(?=[0-9a-f]*[0-9])[0-9a-f]{7,40}\b")
+ISSUE = re.compile(r"\bissues?\s*#?\d+|#\d+\b", re.I)
+
+
+def named_config_paths(text: str) -> set[str]:
+    """The config paths in `text`, less placeholders (`configs/models/NAME.yaml`)."""
+    return {p for p in CONFIG_PATH.findall(text) if not Path(p).stem.isupper()}
+
+
+def history_marks(text: str) -> list[str]:
+    """Commit hashes and issue numbers in `text`: history belongs in docs/CHANGELOG.md."""
+    return COMMIT.findall(text) + ISSUE.findall(text)
+
+
+def test_history_marks_are_found():
+    assert history_marks("was 0.42 at 57ce85e (issue 15), see #31") == ["57ce85e", "issue 15",
+                                                                       "#31"]
+    assert not history_marks("seed 7, 128 x 1024, sha256 of the card, deadbeef, 1234567")
+
+
+@pytest.mark.parametrize("page", ["README.md", *map(str, ALL)],
+                         ids=["README.md", *(f"configs/{i}" for i in IDS)])
+def test_no_commit_hash_or_issue_number_in_readme_or_configs(page):
+    assert not history_marks((ROOT / page).read_text()), page
+
+
+def recorded_config_names() -> set[str]:
+    """The configs the shipped files name as their makers (`trained_by`, `config_stack`):
+    those made before configs/models/ name stacks that are gone (docs/model_zoo.md maps them)."""
+    names = set()
+    for ckpt in (ROOT / "checkpoints" / "reference").glob("*.ckpt"):
+        info = torch_info(ckpt)
+        names |= {info["trained_by"], *info.get("config_stack", [])}
+    return names
+
+
+def test_every_config_path_named_for_users_exists():
+    """...or is the name a shipped file records as its maker."""
+    recorded = recorded_config_names()
+    missing = {}
+    for pattern in NAMING:
+        for path in ROOT.glob(pattern):
+            if path.is_file():
+                gone = sorted(p for p in named_config_paths(path.read_text())
+                              if not (ROOT / p).is_file() and p not in recorded)
+                if gone:
+                    missing[str(path.relative_to(ROOT))] = gone
+    assert not missing, missing
+    named = named_config_paths("--config configs/models/sr-range-x2-fast.yaml, configs/x/NAME.yaml")
+    assert named == {"configs/models/sr-range-x2-fast.yaml"}
+
+
+def test_each_shipped_model_has_one_self_contained_config():
+    """configs/models/<model>.yaml runs alone (its header's first command stacks nothing) and
+    holds out the scans the shipped file lists."""
+    from tests.conftest import REFERENCE_CONFIGS
+
+    for name, config in REFERENCE_CONFIGS.items():
+        script, stack = documented_command(config)
+        assert stack == [config], (name, stack)
+        held = torch_info(ROOT / "checkpoints" / "reference" / name)["held_out"]
+        assert yaml.safe_load(config.read_text())["data"]["holdout"] == held, name
+
+
+def torch_info(path: Path) -> dict:
+    from lidarenh.checkpoint import read_checkpoint
+
+    return read_checkpoint(path)["lidarenh"]
