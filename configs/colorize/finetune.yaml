@@ -5,7 +5,7 @@
 #       --data.sources '[my_run.bag]' --data.holdout '[my_run.bag:2]'
 #   python eval/colorize_holdout.py checkpoints/reference/colorize.ckpt my_run.bag:2
 #   python eval/colorize_holdout.py checkpoints/colorize/finetune/checkpoints/last.ckpt my_run.bag:2
-# The defaults below are the README's worked example: the city bag (a sensor and scene the
+# The defaults below are docs/training.md's worked example: the city bag (a sensor and scene the
 # reference never saw), scans 0 and 1 for training, scan 2 held out. The network must be the
 # reference's (same widths, the range-rank input), the spec its spec (lab4-range).
 trainer:
@@ -35,7 +35,7 @@ model:
       widths: [16, 32, 64, 128]
       blocks: [1, 1, 2, 1]
       stem: 16
-      rank_input: false     # the reference's input is already ranks (configs/colorize/range_rank.yaml)
+      rank_input: false     # the reference's input is already ranks (configs/models/colorize.yaml)
   init_from: checkpoints/reference/colorize.ckpt
   phases:
     - {name: generator, epochs: 4}

@@ -1,5 +1,5 @@
-# README's main job: simulate a short OS0-128 sequence (once; cached) and train a small 2x CARN
-# on its range images for a few CPU minutes. Stack after the trainer defaults:
+# README's fresh-machine job: simulate a short OS0-128 sequence (once; cached) and train a small
+# 2x CARN on its range images for a few CPU minutes. Stack after the trainer defaults:
 #   python train/sr.py fit --config configs/trainer/default.yaml --config configs/sr/quickstart.yaml
 trainer:
   max_epochs: 16
