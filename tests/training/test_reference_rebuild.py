@@ -26,8 +26,9 @@ MAX_RELATIVE_L2 = 1e-3
 MAX_PSNR_DB = 0.05  # smaller differences are ties
 # The shipped file still names the stack it was trained by before the one-config rebuild: that
 # run saw the hilti and KITTI-raw images as they were before the ring recovery re-projected
-# them (2 of its 7 sources). A file re-made by train/reference_checkpoint.py from CONFIG names
-# CONFIG, and the weights comparison then holds without exception.
+# them (2 of its 7 sources; without those two, that stack on its code and CONFIG on today's
+# train bit-identical weights). A file re-made by train/reference_checkpoint.py from CONFIG
+# names CONFIG, and the weights comparison then holds without exception.
 PREDATES_RING_RECOVERY = "configs/sr/fast_gate_x2_range.yaml"
 
 
