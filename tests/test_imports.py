@@ -62,6 +62,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("quantize",),                   # int8 calibration of exports
     ("export",),                     # checkpoint -> ONNX / TorchScript + model card
     ("cli", "__main__"),             # the `lidarenh` command lines
+    ("tools",),                      # the code of the train/ and eval/ scripts
 ]
 
 

@@ -23,7 +23,7 @@
 #   python train/reference_checkpoint.py checkpoints/colorize/colorize-fast/calibrated.ckpt \
 #       checkpoints/reference/colorize-fast.ckpt --config configs/models/colorize-fast.yaml
 #   lidarenh export checkpoints/reference/colorize-fast.ckpt --format onnx \
-#       --out checkpoints/reference/colorize-fast
+#       --out checkpoints/reference/colorize-fast --overwrite
 # Never trained on: the city bag, and no simulation.
 seed_everything: 0
 trainer:

@@ -24,7 +24,8 @@
 #       $S/corridor-5scans-sensoros1-64 $S/lab-hard-5scans-sensoros0-32
 #   python train/reference_checkpoint.py checkpoints/colorize/colorize/worst.ckpt \
 #       checkpoints/reference/colorize.ckpt --config configs/models/colorize.yaml
-#   lidarenh export checkpoints/reference/colorize.ckpt --format onnx --out checkpoints/reference/colorize
+#   lidarenh export checkpoints/reference/colorize.ckpt --format onnx \
+#       --out checkpoints/reference/colorize --overwrite
 # The other folds of the leave-one-recording-out study (eval/studies/train_leave_one_out.sh)
 # run this config with another data.holdout. Never trained on: the city bag, and no simulation.
 seed_everything: 0

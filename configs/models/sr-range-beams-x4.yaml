@@ -6,7 +6,7 @@
 #   python train/reference_checkpoint.py checkpoints/sr/sr-range-beams-x4/checkpoints/last.ckpt \
 #       checkpoints/reference/sr-range-beams-x4.ckpt --config configs/models/sr-range-beams-x4.yaml
 #   lidarenh export checkpoints/reference/sr-range-beams-x4.ckpt --format onnx \
-#       --out checkpoints/reference/sr-range-beams-x4
+#       --out checkpoints/reference/sr-range-beams-x4 --overwrite
 # Never trained on (data.holdout; the validation loader sees all three):
 #   os1-128-city-3scans.bag:1  validation scan
 #   os1-128-city-3scans.bag:2  test scan

@@ -7,7 +7,7 @@
 #   python train/reference_checkpoint.py checkpoints/sr/sr-range-x2-fast/checkpoints/last.ckpt \
 #       checkpoints/reference/sr-range-x2-fast.ckpt --config configs/models/sr-range-x2-fast.yaml
 #   lidarenh export checkpoints/reference/sr-range-x2-fast.ckpt --format onnx \
-#       --out checkpoints/reference/sr-range-x2-fast
+#       --out checkpoints/reference/sr-range-x2-fast --overwrite
 # Never trained on (data.holdout): os1-128-city-3scans.bag:1 (validation), :2 and
 # os0-128-lab-2scans:1 (test); no BALM scan. The teacher trained on the same split.
 seed_everything: 0

@@ -10,7 +10,7 @@
 #   python train/reference_checkpoint.py checkpoints/sr/sr-range-x2/checkpoints/last.ckpt \
 #       checkpoints/reference/sr-range-x2.ckpt --config configs/models/sr-range-x2.yaml
 #   lidarenh export checkpoints/reference/sr-range-x2.ckpt --format onnx \
-#       --out checkpoints/reference/sr-range-x2
+#       --out checkpoints/reference/sr-range-x2 --overwrite
 # Validation inside the run is off: the choices were made with eval/sr_quality.py on the
 # validation scan city 1 only. Never trained on (data.holdout):
 #   os1-128-city-3scans.bag:1  validation scan

@@ -7,7 +7,7 @@
 #   python train/reference_checkpoint.py checkpoints/sr/sr-signal-x2-fast/checkpoints/last.ckpt \
 #       checkpoints/reference/sr-signal-x2-fast.ckpt --config configs/models/sr-signal-x2-fast.yaml
 #   lidarenh export checkpoints/reference/sr-signal-x2-fast.ckpt --format onnx \
-#       --out checkpoints/reference/sr-signal-x2-fast
+#       --out checkpoints/reference/sr-signal-x2-fast --overwrite
 # Never trained on (data.holdout): TIERS images 200-299, BALM scans 52-69, lab-bag scan 1.
 seed_everything: 0
 trainer:
