@@ -24,12 +24,6 @@ TEST_SCANS = (("bags/os1-128-city-3scans.bag", 2), ("bags/os0-128-lab-2scans", 1
 # same data retrained this model to a relative L2 distance of 4e-5 from the shipped one
 MAX_RELATIVE_L2 = 1e-3
 MAX_PSNR_DB = 0.05  # smaller differences are ties
-# The shipped file still names the stack it was trained by before the one-config rebuild: that
-# run saw the hilti and KITTI-raw images as they were before the ring recovery re-projected
-# them (2 of its 7 sources; without those two, that stack on its code and CONFIG on today's
-# train bit-identical weights). A file re-made by train/reference_checkpoint.py from CONFIG
-# names CONFIG, and the weights comparison then holds without exception.
-PREDATES_RING_RECOVERY = "configs/sr/fast_gate_x2_range.yaml"
 
 
 def relative_l2(reference: dict, retrained: dict) -> float:
@@ -78,9 +72,5 @@ def test_sr_range_x2_fast_retrains_from_its_config_to_the_shipped_model(tmp_path
     distance = relative_l2(reference["state_dict"], ours)
     psnr = (held_out_psnr(last), held_out_psnr(REFERENCE))
     assert abs(psnr[0] - psnr[1]) <= MAX_PSNR_DB, (distance, psnr)
-    if distance > MAX_RELATIVE_L2 and reference["lidarenh"]["trained_by"] == PREDATES_RING_RECOVERY:
-        pytest.xfail(f"held-out PSNR ties ({psnr[0]:.3f} vs {psnr[1]:.3f} dB) but the weights "
-                     f"are {distance:.3f} apart (relative L2): the shipped file was trained on "
-                     "the hilti and KITTI-raw images from before the ring recovery; re-make it "
-                     f"from {CONFIG} (its header) to hold it to the weights too")
+    assert reference["lidarenh"]["trained_by"] == CONFIG  # shipped as made by CONFIG
     assert distance <= MAX_RELATIVE_L2, (distance, psnr)
