@@ -126,7 +126,8 @@ def bench_trajectories(repeat: int, tmp: Path) -> None:
     for label, path in (("KITTI Ouster poses", kitti), ("KITTI 4541 poses", long_kitti)):
         compare(label, [path], lambda p: read_trajectory(p, "kitti").poses, evo_kitti, repeat)
     for name in ("nuscenes", "hilti"):
-        files = sorted((DATA / "spinning" / name / "poses").glob("*.txt"), key=lambda p: int(p.stem))
+        files = sorted((DATA / "spinning" / name / "poses").glob("*.txt"),
+                       key=lambda p: int(p.stem))
         try:
             compare(f"pose folder {name}", files,
                     lambda p: read_trajectory(p, "kitti").poses, evo_kitti, repeat)

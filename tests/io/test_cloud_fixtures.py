@@ -1,16 +1,18 @@
-"""Cloud files written by other implementations (pypcd4 + liblzf for PCD, plyfile for PLY with
-list properties), read by lidarenh.io.clouds; the project's own compressed PCDs read by pypcd4."""
+"""Cloud files written by other implementations (pypcd4 + liblzf for PCD, plyfile and numpy for
+PLY with list properties), read by lidarenh.io.clouds; the project's own compressed PCDs read
+by pypcd4; where lidarenh departs from pypcd4, and why."""
 
 from __future__ import annotations
 
-import lzf  # liblzf's own C code (python-neo-lzf, pulled in by pypcd4; the dev extra)
+import struct
+
+import lzf  # liblzf's own C code (python-neo-lzf, pulled in by pypcd4)
 import numpy as np
 import pytest
 from plyfile import PlyData, PlyElement
 from pypcd4 import Encoding, PointCloud
 
 from lidarenh.errors import LidarEnhError
-from lidarenh.io.clouds.lzf import lzf_compress, lzf_decompress
 from lidarenh.io.clouds.pcd import read_pcd, write_pcd
 from lidarenh.io.clouds.ply import read_ply
 from tests.data.conftest import SyntheticRecording
@@ -65,19 +67,23 @@ def test_compressed_pcd_of_ours_reads_in_pypcd4(tmp_path):
         np.testing.assert_array_equal(decoded[:, i], table[name].astype(np.float64))
 
 
-@pytest.mark.parametrize("kind", ["zeros", "random", "lidar floats", "one byte"])
-def test_lzf_blocks_agree_with_liblzf_both_ways(tmp_path, kind):
-    rng = np.random.default_rng(3)
-    data = {
-        "zeros": bytes(200_000),
-        "random": rng.bytes(20_000),  # incompressible: literal runs only
-        "lidar floats": lidar_points(tmp_path)["x"].tobytes(),
-        "one byte": b"\x07",
-    }[kind]
-    theirs = lzf.compress(data, len(data) + len(data) // 16 + 64)
-    assert lzf_decompress(theirs, len(data)) == data
-    ours = lzf_compress(data)
-    assert lzf.decompress(ours, len(data)) == data
+def test_compressed_count_fields_are_read_as_pcl_lays_them_out_not_as_pypcd4(tmp_path):
+    """PCL stores a COUNT > 1 field of a binary_compressed file point by point (pcd_io.cpp,
+    writeBinaryCompressed); pypcd4 1.5 reads COUNT blocks of one value each, scrambling it,
+    so lidarenh.io.clouds.pcd decodes such files itself (with liblzf). The day pypcd4 reads
+    them right, the assert on its values fails and the workaround can go."""
+    normal = np.arange(12, dtype="<f4").reshape(4, 3)
+    x = np.arange(4, dtype="<f4")
+    raw = x.tobytes() + normal.tobytes()
+    packed = lzf.compress(raw)
+    header = ("VERSION 0.7\nFIELDS x normal\nSIZE 4 4\nTYPE F F\nCOUNT 1 3\nWIDTH 4\n"
+              "HEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 4\nDATA binary_compressed\n")
+    path = tmp_path / "pcl.pcd"
+    path.write_bytes(header.encode() + struct.pack("<II", len(packed), len(raw)) + packed)
+    np.testing.assert_array_equal(read_pcd(path)["normal"], normal)
+    theirs = PointCloud.from_path(path).numpy()[:, 1:]  # (4, 3): normal__0000 ... 0002
+    assert not np.array_equal(theirs, normal)
+    np.testing.assert_array_equal(theirs, normal.reshape(3, 4).T)  # column blocks
 
 
 # --- PLY with list properties --------------------------------------------------------------

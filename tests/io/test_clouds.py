@@ -4,20 +4,13 @@ from __future__ import annotations
 
 import struct
 
+import lzf  # liblzf (python-neo-lzf), as PCL compresses
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from lidarenh.errors import LidarEnhError, LidarEnhWarning
 from lidarenh.io.clouds.files import read_cloud
 from lidarenh.io.clouds.folder import open_cloud_folder
-from lidarenh.io.clouds.lzf import (
-    lzf_compress,
-    lzf_decompress,
-    lzf_decompress_reference,
-    lzf_decompress_vectorised,
-)
 from lidarenh.io.clouds.pcd import write_pcd
 from lidarenh.sensor.projection import point_columns, point_rows
 from lidarenh.sensor.rings import ELEVATION, FIRING_BY_FIRING, RING_BY_RING, ring_order
@@ -54,52 +47,6 @@ def assert_same(a, b):
         np.testing.assert_array_equal(a[name], b[name])
 
 
-# --- LZF -------------------------------------------------------------------------------------
-DECODERS = [lzf_decompress_reference, lzf_decompress_vectorised]
-
-
-@pytest.mark.parametrize("decode", DECODERS)
-def test_lzf_decodes_literals_and_overlapping_back_references(decode):
-    # literal "abc", then 5 bytes from 3 back (overlapping): "abcab"
-    assert decode(bytes([2]) + b"abc" + bytes([0x60, 2]), 8) == b"abcabcab"
-    # long reference: length 7 + 13 + 2 = 22 bytes of the single byte 1 back
-    assert decode(bytes([0]) + b"z" + bytes([0xE0, 13, 0]), 23) == b"z" * 23
-    # a reference 300 bytes back (13-bit offset: high bits in the control byte)
-    head = bytes(range(256)) + bytes(range(44))  # 300 literal bytes
-    stream = b"".join(bytes([len(head[i : i + 32]) - 1]) + head[i : i + 32]
-                      for i in range(0, 300, 32))
-    stream += bytes([(1 << 5) | (299 >> 8), 299 & 0xFF])  # 3 bytes from 300 back
-    assert decode(stream, 303) == head + head[:3]
-
-
-@pytest.mark.parametrize("decode", DECODERS)
-def test_lzf_rejects_corrupt_streams(decode):
-    with pytest.raises(LidarEnhError, match="valid LZF stream"):
-        decode(bytes([0x60, 10]), 5)  # reference before the start
-    with pytest.raises(LidarEnhError, match="of 10 bytes, found 3"):
-        decode(bytes([2]) + b"abc", 10)
-    with pytest.raises(LidarEnhError, match="valid LZF stream"):
-        decode(bytes([9]) + b"abc", 10)  # literal run past the end of the input
-
-
-@settings(max_examples=60, deadline=None)
-@given(st.lists(st.sampled_from([b"ab", b"xyz", b"\x00" * 7, b"q", bytes(range(40))]),
-                max_size=300), st.binary(max_size=200))
-def test_lzf_round_trip(chunks, noise):
-    data = b"".join(chunks) + noise
-    packed = lzf_compress(data)
-    assert lzf_decompress_reference(packed, len(data)) == data
-    assert lzf_decompress_vectorised(packed, len(data)) == data
-
-
-def test_lzf_decoders_agree_on_a_real_cloud():
-    pts = read_cloud(shared_path("spinning/kitti-raw-intensity/clouds/0000000000.pcd"))
-    raw = b"".join(np.ascontiguousarray(pts[n]).tobytes() for n in pts.dtype.names)
-    packed = lzf_compress(raw)
-    assert lzf_decompress(packed, len(raw)) == raw  # > 1 MB: the vectorised path
-    assert lzf_decompress_reference(packed, len(raw)) == raw
-
-
 # --- PCD -------------------------------------------------------------------------------------
 @pytest.mark.parametrize("kind", ["ascii", "binary", "binary_compressed"])
 def test_pcd_round_trip_keeps_every_field(tmp_path, kind):
@@ -122,18 +69,28 @@ def test_pcd_hand_written_ascii_with_padding_and_organized_header(tmp_path):
     assert pts["rgb"][0] == 4278190335 and pts["rgb"].dtype == np.uint32
 
 
-def test_pcd_binary_compressed_is_stored_field_by_field(tmp_path):
-    # written by hand the way PCL does: all x, then all y, ... LZF-compressed
+@pytest.mark.parametrize("count", [1, 3])
+def test_pcd_binary_compressed_is_stored_field_by_field(tmp_path, count):
+    # written by hand the way PCL does (pcd_io.cpp, writeBinaryCompressed): all x, then all
+    # n (a COUNT field: its COUNT values point by point), then all i, LZF-compressed
     x, i = np.arange(5, dtype="<f4"), np.arange(10, 15, dtype="<u2")
-    raw = x.tobytes() + i.tobytes()
-    packed = lzf_compress(raw)
-    header = ("VERSION 0.7\nFIELDS x i\nSIZE 4 2\nTYPE F U\nCOUNT 1 1\nWIDTH 5\nHEIGHT 1\n"
-              "POINTS 5\nDATA binary_compressed\n")
+    n = np.arange(5 * count, dtype="<f4").reshape(5, count) * -1.5
+    raw = x.tobytes() + n.tobytes() + i.tobytes()
+    packed = lzf.compress(raw)
+    header = (f"VERSION 0.7\nFIELDS x n i\nSIZE 4 4 2\nTYPE F F U\nCOUNT 1 {count} 1\n"
+              "WIDTH 5\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 5\nDATA binary_compressed\n")
     path = tmp_path / "c.pcd"
     path.write_bytes(header.encode() + struct.pack("<II", len(packed), len(raw)) + packed)
     pts = read_cloud(path)
+    assert pts.dtype.names == ("x", "n", "i")
     np.testing.assert_array_equal(pts["x"], x)
+    np.testing.assert_array_equal(pts["n"], n if count > 1 else n[:, 0])
     np.testing.assert_array_equal(pts["i"], i)
+    flipped = bytearray(path.read_bytes())
+    flipped[len(header) + 8 + 3 : len(header) + 8 + 9] = b"\xff" * 6  # inside the LZF tokens
+    path.write_bytes(bytes(flipped))
+    with pytest.raises(LidarEnhError, match="c.pcd: expected 5 points of binary_compressed"):
+        read_cloud(path)
 
 
 def test_pcd_truncated_or_corrupt_data_raises(tmp_path):

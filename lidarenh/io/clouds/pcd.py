@@ -1,26 +1,31 @@
-"""PCD (Point Cloud Library) files: ``DATA ascii``, ``binary`` and ``binary_compressed``.
+"""PCD (Point Cloud Library) files, read with pypcd4 (``binary_compressed`` through liblzf).
 
-The header names the fields; a point is read as a numpy structured array with those names and
-types (``F``/``U``/``I`` of 1, 2, 4 or 8 bytes, ``COUNT > 1`` as a sub-array). PCL's ``_``
-padding fields are dropped. Organized clouds (``HEIGHT > 1``) are returned flat, row-major.
-Compressed data is LZF-compressed and stored field by field (all x, then all y, ...).
+pypcd4 parses the header and decodes ``DATA ascii``, ``binary`` and ``binary_compressed``;
+this module gives its result the shape the rest of lidarenh reads (a numpy structured array
+with the file's field names, ``COUNT > 1`` fields as sub-arrays, PCL's ``_`` padding fields
+dropped, organized clouds flat and row-major; read-only for ``binary`` data, which it views
+in place) and turns a library error into one
+sentence naming the file. The header is checked here before the data are read, so a
+truncated file says how many bytes it lacks (:func:`pcd_problem` does that from the header
+alone, for a folder reader that skips damaged scans). Why pypcd4 and not a reader of our own:
+docs/architecture.md, "Readers".
 """
 
 from __future__ import annotations
 
-import os
 import struct
+import warnings
 from pathlib import Path
 
+import lzf  # liblzf (python-neo-lzf), which pypcd4 decodes binary_compressed data with
 import numpy as np
+from numpy.lib import recfunctions
+from pypcd4 import MetaData, PointCloud
 
 from lidarenh.errors import fail
-from lidarenh.io.clouds.lzf import lzf_compress, lzf_decompress
 
-_TYPES = {"F": "f", "U": "u", "I": "i"}
-HEAD_BYTES = 65536  # the header is looked for in this many first bytes (then in all)
-_HEADER_KEYS = ("VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT", "VIEWPOINT",
-                "POINTS", "DATA")
+HEAD_LINES = 10  # the header lines pypcd4 reads (VERSION ... DATA), comments not counted
+_HEADER = "a PCD header (FIELDS, SIZE, TYPE, COUNT, WIDTH, HEIGHT, POINTS, DATA)"
 
 
 def read_pcd(path: str | Path) -> np.ndarray:
@@ -30,62 +35,42 @@ def read_pcd(path: str | Path) -> np.ndarray:
     DATA kind, truncated data or a corrupt compressed block.
     """
     path = Path(path)
-    blob = _read_writable(path)
-    head = blob[:HEAD_BYTES].tobytes()
-    if b"DATA" not in head:  # a header longer than HEAD_BYTES (long comments)
-        head = blob.tobytes()
-    header, offset = _parse_header(path, head)
-    names, file_dtype = _file_dtype(path, header)
-    count = _point_count(path, header)
-    kind = header["DATA"][0].lower()
-    body = memoryview(blob)[offset:]
-    if kind == "ascii":
-        points = _read_ascii(path, body, file_dtype, count)
-    elif kind == "binary":
-        need = count * file_dtype.itemsize
-        if len(body) < need:
-            raise fail(path, f"{count} binary points ({need} bytes)", f"{len(body)} bytes")
-        # over the writable buffer read once: no copy (a fifth of a frame's cost)
-        points = np.frombuffer(blob, dtype=file_dtype, count=count, offset=offset)
-    elif kind == "binary_compressed":
-        points = _read_compressed(path, body, file_dtype, count)
-    else:
-        raise fail(path, "PCD DATA ascii, binary or binary_compressed", f"DATA {kind}")
-    return _drop_padding(points, names)
+    with path.open("rb") as file:
+        meta, offset, tokens = _header(path, file)
+        problem = _size_problem(meta, offset, path.stat().st_size, file)
+        if problem:
+            raise fail(path, f"{meta.points} {meta.data.value} points", problem)
+        file.seek(0)
+        try:
+            if meta.data.value == "binary_compressed" and max(meta.count, default=1) > 1:
+                data = _compressed_sub_arrays(file, offset, meta)
+            else:
+                with warnings.catch_warnings():  # numpy.loadtxt warns on an empty ascii body
+                    warnings.simplefilter("ignore", UserWarning)
+                    data = PointCloud.from_fileobj(file).pc_data
+        # TypeError: pypcd4 1.5 takes len() of liblzf's None (a stream that decodes to more
+        # bytes than the size field says)
+        except (ValueError, RuntimeError, IndexError, TypeError, struct.error) as exc:
+            raise fail(path, f"{meta.points} points of {meta.data.value} PCD data",
+                       _first_line(exc)) from None
+    if len(data) != meta.points:
+        raise fail(path, f"{meta.points} {meta.data.value} points", f"{len(data)}")
+    return _as_fields(data, meta, tokens)
 
 
 def pcd_problem(path: Path, size: int) -> str | None:
     """Why the PCD at `path` (of `size` bytes) cannot be whole, from its header: binary data
     shorter than POINTS x the point size, a compressed block shorter than its size field."""
     with path.open("rb") as file:
-        head = file.read(HEAD_BYTES)
-    header, offset = _parse_header(path, head)
-    _, file_dtype = _file_dtype(path, header)
-    count = _point_count(path, header)
-    kind = header["DATA"][0].lower()
-    body = size - offset
-    if kind == "binary" and body < count * file_dtype.itemsize:
-        return f"{body} bytes of data for {count} points of {file_dtype.itemsize} (truncated)"
-    if kind == "binary_compressed" and len(head) >= offset + 8:
-        packed = struct.unpack_from("<I", head, offset)[0]
-        if body < 8 + packed:
-            return f"{body - 8} bytes of LZF data, the header says {packed} (truncated)"
-    return None
-
-
-def _read_writable(path: Path) -> np.ndarray:
-    """The file's bytes, read once into a writable uint8 array (a bytearray would be zeroed
-    first: a tenth of a BALM frame's read)."""
-    with path.open("rb") as file:
-        blob = np.empty(os.fstat(file.fileno()).st_size, np.uint8)
-        read = file.readinto(blob)
-    return blob if read == len(blob) else blob[:read]  # shrank while being read
+        meta, offset, _ = _header(path, file)
+        return _size_problem(meta, offset, size, file)
 
 
 def write_pcd(path: str | Path, points: np.ndarray, data: str = "binary") -> Path:
     """Write a (N,) structured array as a PCD v0.7 file (`data`: ascii/binary/binary_compressed).
 
-    Fields must be numeric scalars or 1-D sub-arrays; they are written little-endian.
+    Fields must be numeric scalars or 1-D sub-arrays; they are written little-endian (ascii
+    values with every digit of their float64 ``repr``, binary_compressed through liblzf).
     """
     path = Path(path)
     points = np.asarray(points).reshape(-1)
@@ -108,15 +93,18 @@ def write_pcd(path: str | Path, points: np.ndarray, data: str = "binary") -> Pat
         f"COUNT {' '.join(counts)}\nWIDTH {len(flat)}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\n"
         f"POINTS {len(flat)}\nDATA {data}\n"
     )
-    if data == "ascii":
-        columns = [np.asarray(flat[n], dtype=np.float64).reshape(len(flat), -1) for n in fields]
-        table = np.hstack(columns) if columns else np.empty((len(flat), 0))
-        body = "".join(" ".join(repr(float(v)) for v in row) + "\n" for row in table).encode()
+    if data == "ascii":  # integers as integers, floats with every digit of their repr
+        columns = [np.asarray(flat[n]).reshape(len(flat), -1).tolist() for n in fields]
+        rows = zip(*columns, strict=True) if columns else ([] for _ in range(len(flat)))
+        body = "".join(" ".join(repr(v) for part in row for v in part) + "\n"
+                       for row in rows).encode()
     elif data == "binary":
         body = flat.tobytes()
     elif data == "binary_compressed":
         raw = b"".join(np.ascontiguousarray(flat[n]).tobytes() for n in fields)
-        packed_data = lzf_compress(raw)
+        # liblzf returns None when the output would pass its bound: incompressible data grow
+        # by at most one byte in 32 (a literal run's control byte)
+        packed_data = lzf.compress(raw, len(raw) + len(raw) // 32 + 16) if raw else b""
         body = struct.pack("<II", len(packed_data), len(raw)) + packed_data
     else:
         raise ValueError(f"data must be ascii, binary or binary_compressed, got {data!r}")
@@ -124,114 +112,116 @@ def write_pcd(path: str | Path, points: np.ndarray, data: str = "binary") -> Pat
     return path
 
 
-def _parse_header(path: Path, blob: bytes) -> tuple[dict[str, list[str]], int]:
-    """Header entries (key -> tokens) and the byte offset where the data starts."""
-    header: dict[str, list[str]] = {}
-    offset = 0
-    while offset < len(blob):
-        end = blob.find(b"\n", offset)
-        end = len(blob) if end < 0 else end
-        line = blob[offset:end].decode("ascii", errors="replace").strip()
-        offset = end + 1
+def _header(path: Path, file) -> tuple[MetaData, int, list[str]]:
+    """pypcd4's header of the open `file` (read the way pypcd4 reads it), the byte offset of
+    the data, and the FIELDS tokens as written (``_`` for padding); checked for what pypcd4
+    would read wrongly or refuse with a traceback (fields without a size, a name twice)."""
+    lines: list[str] = []
+    for raw in file:
+        line = raw.decode("ascii", errors="replace").strip()
         if not line or line.startswith("#"):
             continue
-        key, *values = line.split()
-        if key.upper() not in _HEADER_KEYS:
-            raise fail(path, "a PCD header line (FIELDS, SIZE, TYPE, ..., DATA)", f"{line[:40]!r}")
-        header[key.upper()] = values
-        if key.upper() == "DATA":
+        lines.append(line)
+        if line.startswith("DATA") or len(lines) >= HEAD_LINES:
             break
-    missing = [k for k in ("FIELDS", "SIZE", "TYPE", "DATA") if k not in header]
-    if missing:
-        raise fail(path, "a PCD header with FIELDS, SIZE, TYPE and DATA", f"no {missing[0]} line")
-    if not header["DATA"]:
-        raise fail(path, "a DATA kind after DATA", "nothing")
-    return header, offset
-
-
-def _file_dtype(path: Path, header: dict[str, list[str]]) -> tuple[list[str], np.dtype]:
-    """Field names as in the file and the packed little-endian dtype of one point."""
-    names, sizes, types = header["FIELDS"], header["SIZE"], header["TYPE"]
-    counts = header.get("COUNT", ["1"] * len(names))
-    if not (len(names) == len(sizes) == len(types) == len(counts)):
+    offset = file.tell()
+    try:
+        meta = MetaData.parse_header(lines)
+    except ValueError as exc:  # pydantic's ValidationError: the first field it refused
+        raise fail(path, _HEADER, _refused(exc)) from None
+    counts = {len(meta.fields), len(meta.size), len(meta.type), len(meta.count)}
+    if len(counts) != 1:
         raise fail(path, "as many SIZE, TYPE and COUNT entries as FIELDS",
-                   f"{len(names)} fields, {len(sizes)} sizes, {len(types)} types, "
-                   f"{len(counts)} counts")
-    packed, seen = [], set()
-    for i, (name, size, kind, count) in enumerate(zip(names, sizes, types, counts, strict=True)):
-        if kind.upper() not in _TYPES or size not in ("1", "2", "4", "8") or not count.isdigit():
-            raise fail(path, "PCD field types F/U/I of 1, 2, 4 or 8 bytes",
-                       f"field {name} TYPE {kind} SIZE {size} COUNT {count}")
-        if kind.upper() == "F" and size not in ("4", "8"):
-            raise fail(path, "float fields of 4 or 8 bytes", f"field {name} of {size} bytes")
-        key = f"_pad{i}" if name == "_" else name
-        if key in seen:
-            raise fail(path, "distinct field names", f"field {name!r} twice")
-        seen.add(key)
-        base = np.dtype(f"<{_TYPES[kind.upper()]}{size}")
-        packed.append((key, base, (int(count),)) if int(count) != 1 else (key, base))
-    return names, np.dtype(packed)
+                   f"{len(meta.fields)} fields, {len(meta.size)} sizes, {len(meta.type)} "
+                   f"types, {len(meta.count)} counts")
+    bad = [(n, t, s) for n, t, s in zip(meta.fields, meta.type, meta.size, strict=True)
+           if s not in ((4, 8) if t == "F" else (1, 2, 4, 8))]
+    if bad:
+        raise fail(path, "PCD fields F of 4 or 8 bytes, U/I of 1, 2, 4 or 8",
+                   f"field {bad[0][0]} TYPE {bad[0][1]} SIZE {bad[0][2]}")
+    tokens = next(line.split()[1:] for line in lines if line.split()[0].upper() == "FIELDS")
+    twice = [n for i, n in enumerate(tokens) if n != "_" and n in tokens[:i]]
+    if twice:
+        raise fail(path, "distinct PCD field names", f"field {twice[0]!r} twice")
+    return meta, offset, tokens
 
 
-def _point_count(path: Path, header: dict[str, list[str]]) -> int:
-    """POINTS, or WIDTH x HEIGHT when POINTS is absent."""
-    try:
-        if "POINTS" in header:
-            return int(header["POINTS"][0])
-        return int(header["WIDTH"][0]) * int(header.get("HEIGHT", ["1"])[0])
-    except (KeyError, IndexError, ValueError):
-        raise fail(path, "a POINTS or WIDTH/HEIGHT count in the PCD header", "none") from None
+def _size_problem(meta: MetaData, offset: int, size: int, file) -> str | None:
+    """Binary data shorter than POINTS x the point size, or a compressed block shorter than
+    its size field (`file`: open at `offset`)."""
+    body = size - offset
+    itemsize = meta.build_dtype().itemsize
+    if meta.data.value == "binary" and body < meta.points * itemsize:
+        return f"{body} bytes of data for {meta.points} points of {itemsize} (truncated)"
+    if meta.data.value != "binary_compressed" or meta.points == 0:
+        return None
+    file.seek(offset)
+    sizes = file.read(8)
+    if len(sizes) < 8:
+        return f"{body} bytes, short of the 8-byte size header of the compressed block"
+    packed, raw = struct.unpack("<II", sizes)
+    if raw != meta.points * itemsize:
+        return f"a compressed block of {raw} bytes for {meta.points} points of {itemsize}"
+    if body < 8 + packed:
+        return f"{body - 8} bytes of LZF data, the header says {packed} (truncated)"
+    return None
 
 
-def _read_ascii(path: Path, body: memoryview, dtype: np.dtype, count: int) -> np.ndarray:
-    """Parse whitespace-separated values, one point per line."""
-    per_point = sum(int(np.prod(dtype.fields[n][0].shape or (1,))) for n in dtype.names)
-    try:
-        values = np.array(bytes(body).split(), dtype=np.float64)
-    except ValueError:
-        raise fail(path, "numbers in the ascii PCD data", "text that is not a number") from None
-    if values.size < count * per_point:
-        raise fail(path, f"{count} ascii points of {per_point} values",
-                   f"{values.size} values")
-    table = values[: count * per_point].reshape(count, per_point)
-    out = np.empty(count, dtype=dtype)
-    col = 0
-    for name in dtype.names:
-        sub = dtype.fields[name][0]
-        width = int(np.prod(sub.shape or (1,)))
-        out[name] = table[:, col : col + width].reshape((count, *sub.shape)).astype(sub.base)
-        col += width
+def _compressed_sub_arrays(file, offset: int, meta: MetaData) -> np.ndarray:
+    """A binary_compressed block with ``COUNT > 1`` fields, in pypcd4's column dtype. PCL
+    stores such a field as one block of COUNT values per point (pcd_io.cpp,
+    writeBinaryCompressed); pypcd4 reads it as COUNT blocks of one value per point, which
+    scrambles it. liblzf decodes, the blocks are laid out here."""
+    dtype = meta.build_dtype()
+    file.seek(offset)
+    packed, raw = struct.unpack("<II", file.read(8))
+    block = lzf.decompress(file.read(packed), raw)
+    if block is None or len(block) != raw:
+        raise ValueError(f"LZF data that do not decode to the {raw} bytes the block says")
+    out = np.empty(meta.points, dtype)
+    column, start = 0, 0
+    for count, size in zip(meta.count, meta.size, strict=True):
+        names = dtype.names[column : column + count]
+        values = np.frombuffer(block, dtype[names[0]], meta.points * count, start)
+        for i, name in enumerate(names):
+            out[name] = values[i::count]
+        column, start = column + count, start + meta.points * count * size
     return out
 
 
-def _read_compressed(path: Path, body: memoryview, dtype: np.dtype, count: int) -> np.ndarray:
-    """LZF block: uint32 compressed size, uint32 raw size, data stored field by field."""
-    if len(body) < 8:
-        raise fail(path, "a binary_compressed size header (8 bytes)", f"{len(body)} bytes")
-    packed_size, raw_size = struct.unpack_from("<II", body, 0)
-    need = count * dtype.itemsize
-    if raw_size != need:
-        raise fail(path, f"{need} bytes of compressed points", f"a block of {raw_size} bytes")
-    if len(body) < 8 + packed_size:
-        raise fail(path, f"{packed_size} bytes of LZF data", f"{len(body) - 8} bytes")
-    raw = lzf_decompress(body[8 : 8 + packed_size], raw_size, where=str(path))
-    out = np.empty(count, dtype=dtype)
-    pos = 0
-    for name in dtype.names:
-        field_dtype = dtype.fields[name][0]
-        per_point = field_dtype.itemsize // field_dtype.base.itemsize
-        values = np.frombuffer(raw, dtype=field_dtype.base, count=count * per_point, offset=pos)
-        out[name] = values.reshape((count, *field_dtype.shape))
-        pos += field_dtype.itemsize * count
-    return out
+def _as_fields(data: np.ndarray, meta: MetaData, tokens: list[str]) -> np.ndarray:
+    """pypcd4's points as lidarenh reads them: a ``COUNT > 1`` field one sub-array (pypcd4
+    splits it into ``COUNT`` columns), ``_`` padding fields dropped."""
+    names, formats, offsets, column, packed = [], [], [], 0, True
+    for token, count in zip(tokens, meta.count, strict=True):
+        start = data.dtype.fields[data.dtype.names[column]]
+        if token != "_":
+            names.append(token)
+            formats.append(start[0] if count == 1 else (start[0], (count,)))
+            offsets.append(start[1])
+        packed &= token != "_"
+        column += count
+    view = data.view(np.dtype({"names": names, "formats": formats, "offsets": offsets,
+                               "itemsize": data.dtype.itemsize}))
+    # padding squeezed out by a copy; otherwise pypcd4's own array (read-only for binary
+    # data, a view of the file's bytes: a copy would cost more than the read)
+    return view if packed else recfunctions.repack_fields(view)
 
 
-def _drop_padding(points: np.ndarray, names: list[str]) -> np.ndarray:
-    """Drop PCL's ``_`` padding fields, keeping the others in file order."""
-    if "_" not in names:
-        return points
-    keep = [n for n in points.dtype.names if not n.startswith("_pad")]
-    out = np.empty(len(points), dtype=[(n, points.dtype.fields[n][0]) for n in keep])
-    for name in keep:
-        out[name] = points[name]
-    return out
+def _refused(exc: ValueError) -> str:
+    """What pypcd4's header check (a pydantic ValidationError) refused first, in words."""
+    errors = exc.errors() if hasattr(exc, "errors") else []
+    if not errors:
+        return _first_line(exc)
+    loc, kind, msg = errors[0]["loc"], errors[0]["type"], errors[0]["msg"]
+    key = str(loc[0]).upper()
+    if kind == "missing" and len(loc) == 1:
+        return f"no {key} line"
+    if kind == "missing":
+        return f"a {key} line of {loc[1]} entries"
+    return f"{key} {msg[0].lower()}{msg[1:]}" + (f" (entry {loc[1] + 1})" if len(loc) > 1 else "")
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return (text.splitlines() or [type(exc).__name__])[0][:120]
