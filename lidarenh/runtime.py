@@ -18,7 +18,6 @@ sha256 must match the one the card records; a corrupt model file is refused in o
 from __future__ import annotations
 
 import json
-import math
 import time
 from pathlib import Path
 
@@ -28,6 +27,7 @@ from lidarenh.devices import ort_providers, resolve_device
 from lidarenh.errors import fail
 from lidarenh.io.paths import sha256_file
 from lidarenh.preprocess.colour_input import needs_range, source_input, stored_spec
+from lidarenh.preprocess.value_transforms import denormalize_array, normalize_array
 
 CARD_FORMAT = "lidarenh-exported/1"
 MODEL_FILES = {"onnx": "model.onnx", "torchscript": "model.pt"}
@@ -206,22 +206,15 @@ class ExportedModel:
 
 
 def _normalize(x: np.ndarray, norm: dict) -> np.ndarray:
-    """numpy twin of lidarenh.preprocess.normalize.normalize (no mask); the reference that
-    runtime_kernels.normalized_input is tested against."""
-    transform, scale = norm.get("transform", "linear"), float(norm.get("scale", 1.0))
-    x = np.maximum(x, 0.0)
-    if transform == "log1p":
-        return np.log1p(x) / math.log1p(scale)
-    return x / scale
+    """numpy twin of lidarenh.preprocess.normalize.normalize (no mask) for a card's
+    normalization; the reference that runtime_kernels' normalized_input is tested against."""
+    return normalize_array(x, norm.get("transform", "linear"), float(norm.get("scale", 1.0)))
 
 
 def _denormalize(y: np.ndarray, norm: dict) -> np.ndarray:
-    """numpy twin of lidarenh.preprocess.normalize.denormalize (no mask); the reference that
-    runtime_kernels.masked_output is tested against."""
-    transform, scale = norm.get("transform", "linear"), float(norm.get("scale", 1.0))
-    if transform == "log1p":
-        return np.expm1(y * math.log1p(scale))
-    return y * scale
+    """numpy twin of lidarenh.preprocess.normalize.denormalize (no mask) for a card's
+    normalization; the reference that runtime_kernels' masked_output is tested against."""
+    return denormalize_array(y, norm.get("transform", "linear"), float(norm.get("scale", 1.0)))
 
 
 class ExportedSuperResolver:
@@ -238,18 +231,19 @@ class ExportedSuperResolver:
         self.path = str(folder)
         from lidarenh import runtime_kernels  # deferred to a model's loading: numba
 
-        self._kernels = runtime_kernels
-        self._log1p, self._factor = runtime_kernels.factor(self.norm)
+        self._normalized, self._masked = runtime_kernels.kernels(
+            self.norm.get("transform", "linear"))
+        self._factor = runtime_kernels.factor(self.norm)
 
     def __call__(self, image: np.ndarray, valid: np.ndarray) -> np.ndarray:
         valid = np.ascontiguousarray(valid, bool)
-        x = self._kernels.normalized_input(np.ascontiguousarray(image, np.float32), valid,
-                                           self._log1p, self._factor)  # _normalize(x) * valid
+        x = self._normalized(np.ascontiguousarray(image, np.float32), valid,
+                             self._factor)  # _normalize(x) * valid
         y = self.model(x[None, None])[0, 0]  # (sH, sW)
         if y.dtype != np.float32 or not (y.flags.writeable and y.flags.c_contiguous):
             y = np.array(y, np.float32)  # the kernel writes in place: this call's own array
         # max(_denormalize(y), 0) * the nearest-upsampled validity, in place
-        return self._kernels.masked_output(y, valid, self.scale, self._log1p, self._factor)
+        return self._masked(y, valid, self.scale, self._factor)
 
 
 class ExportedColorizer:

@@ -27,12 +27,12 @@ images, and masked-out pixels are set to 0 here only so outputs are deterministi
 
 from __future__ import annotations
 
-import math
-
 import torch
 from torch import nn
 
 from lidarenh.errors import ConfigError
+from lidarenh.preprocess.value_transforms import TRANSFORMS as _TABLE
+from lidarenh.preprocess.value_transforms import transform as _transform
 
 # channel -> (transform, scale in sensor units); see the module docstring for the reasons.
 DEFAULT_NORMS: dict[str, tuple[str, float]] = {
@@ -41,18 +41,8 @@ DEFAULT_NORMS: dict[str, tuple[str, float]] = {
     "near_ir": ("log1p", 65535.0),
     "reflectivity": ("log1p", 255.0),
 }
-TRANSFORMS = ("linear", "log1p")
-
-
-def _check(transform: str, scale: float) -> None:
-    if transform not in TRANSFORMS:
-        raise ConfigError(f"normalisation transform {transform!r} is not one of {TRANSFORMS}")
-    if not scale > 0:
-        raise ConfigError(f"normalisation scale must be positive, found {scale}")
-
-
-def _denominator(transform: str, scale: float) -> float:
-    return math.log1p(scale) if transform == "log1p" else float(scale)
+# the transforms' formulas: lidarenh.preprocess.value_transforms, shared with numpy and numba
+TRANSFORMS = tuple(_TABLE)
 
 
 def normalize(
@@ -65,16 +55,16 @@ def normalize(
 
     Args:
         image: (*, H, W) float tensor in sensor units (metres for range), >= 0.
-        transform: ``"linear"`` (f = identity) or ``"log1p"``.
+        transform: a name of :data:`TRANSFORMS`: ``"linear"`` (f = identity) or ``"log1p"``.
         scale: sensor value that maps to 1.
         mask: optional (*, H, W) bool, True = valid; invalid pixels come out as 0.
 
     Returns:
         Tensor of the same shape and dtype as `image`.
     """
-    _check(transform, scale)
+    spec = _transform(transform, scale)
     x = image.clamp_min(0)  # negative sensor values do not exist; log1p needs x > -1
-    y = (torch.log1p(x) if transform == "log1p" else x) / _denominator(transform, scale)
+    y = getattr(torch, spec.forward)(x) / spec.unit(float(scale))
     return y if mask is None else y * mask
 
 
@@ -85,9 +75,8 @@ def denormalize(
     mask: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """Inverse of :func:`normalize`: normalised units -> sensor units (metres for range)."""
-    _check(transform, scale)
-    y = image * _denominator(transform, scale)
-    x = torch.expm1(y) if transform == "log1p" else y
+    spec = _transform(transform, scale)
+    x = getattr(torch, spec.inverse)(image * spec.unit(float(scale)))
     return x if mask is None else x * mask
 
 
@@ -104,7 +93,7 @@ class ChannelNorm(nn.Module):
 
     def __init__(self, channel: str, transform: str, scale: float) -> None:
         super().__init__()
-        _check(transform, scale)
+        _transform(transform, scale)
         self.channel = channel
         self.transform = transform
         self.scale = float(scale)

@@ -40,20 +40,21 @@ def test_compiled_passes_give_the_numpy_bits(transform):
     network-like outputs with negatives (which the clamp zeroes) and holes."""
     from lidarenh.io.sources import open_recording
     from lidarenh.runtime import _denormalize, _normalize
-    from lidarenh.runtime_kernels import factor, masked_output, normalized_input
+    from lidarenh.runtime_kernels import factor, kernels
 
     norm = {"transform": transform, "scale": 8192.0 if transform == "log1p" else 100.0}
-    log1p, number = factor(norm)
+    number = factor(norm)
+    normalized_input, masked_output = kernels(transform)
     frame = open_recording(shared_path("real/balm-os0-64-70scans"))[7]
     image, valid = frame.signal.astype(np.float32), frame.valid
     assert 0.3 < valid.mean() < 1
     expected = (_normalize(image, norm) * valid).astype(np.float32)
-    found = normalized_input(image, valid, log1p, number)
+    found = normalized_input(image, valid, number)
     assert np.array_equal(found == 0, expected == 0)
     np.testing.assert_array_max_ulp(found, expected, maxulp=2)
     y = np.random.default_rng(0).normal(0.4, 0.5, (128, 4096)).astype(np.float32)
     keep = np.repeat(np.repeat(valid, 2, 0), 2, 1)
     expected = (np.maximum(_denormalize(y, norm), 0.0) * keep).astype(np.float32)
-    found = masked_output(y.copy(), valid, 2, log1p, number)
+    found = masked_output(y.copy(), valid, 2, number)
     assert (expected == 0).mean() > 0.3 and np.array_equal(found == 0, expected == 0)
     np.testing.assert_array_max_ulp(found, expected, maxulp=2)
