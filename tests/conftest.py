@@ -89,12 +89,19 @@ def _isolated_home(tmp_path_factory):
         os.environ["HOME"] = old
 
 
-def load_script(relative: str):
-    """Import an entry-point script (e.g. ``"train/sr.py"``) as a module, to call its cli_main."""
-    import importlib.util
+def script_module(script: str) -> str:
+    """The lidarenh.tools module behind an entry-point script (``"train/sr.py"`` ->
+    ``"train_sr"``, ``"eval/studies/x.py"`` -> ``"studies.x"``, ``"eval/x.py"`` -> ``"x"``)."""
+    path = Path(script)
+    if path.parts[0] == "train" and path.stem in ("sr", "colorize"):
+        return f"train_{path.stem}"
+    return f"studies.{path.stem}" if "studies" in path.parts else path.stem
 
-    path = ROOT / relative
-    spec = importlib.util.spec_from_file_location(f"{path.parent.name}_{path.stem}", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+
+def tool(name: str):
+    """The module of an entry-point script, from the package: ``tool("sr_quality")`` is
+    lidarenh.tools.sr_quality; a script path (``"train/sr.py"``) names its module too."""
+    import importlib
+
+    module = script_module(name) if name.endswith(".py") else name
+    return importlib.import_module(f"lidarenh.tools.{module}")

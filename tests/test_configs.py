@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from tests.conftest import ROOT, load_script
+from tests.conftest import ROOT, tool
 
 CONFIGS = ROOT / "configs"
 ALL = sorted(CONFIGS.rglob("*.yaml"))
@@ -45,7 +45,7 @@ def documented_command(config: Path) -> tuple[str, list[Path]]:
 def print_config(script: str, stack: list[Path], capsys) -> dict:
     """`<script> fit --config ... --print_config`: LightningCLI parses the stacked configs and
     checks every class_path and init_args against the classes' signatures, then exits 0."""
-    cli = load_script(script)
+    cli = tool(script)
     args = [a for path in stack for a in ("--config", str(path))]
     with pytest.raises(SystemExit) as done:
         cli.cli_main(["fit", *args, "--print_config"])

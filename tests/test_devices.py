@@ -8,7 +8,7 @@ import torch
 
 from lidarenh.devices import ort_providers, resolve_device
 from lidarenh.errors import ConfigError
-from tests.conftest import ROOT, load_script, shared_path
+from tests.conftest import ROOT, shared_path, tool
 
 CUDA = torch.cuda.is_available()
 
@@ -28,7 +28,7 @@ def test_an_unknown_device_is_one_sentence():
 @pytest.mark.skipif(CUDA, reason="this machine has a CUDA GPU")
 def test_cuda_without_a_gpu_stops_the_judge_before_any_work(tmp_path, capsys):
     pcap = shared_path("ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap")
-    rc = load_script("eval/odometry.py").cli_main([
+    rc = tool("odometry").cli_main([
         f"--recordings=[{{path: {pcap}}}]", f"--out={tmp_path / 'res'}", "--device=cuda",
         f"--models=[{{name: m, sr: [{ROOT / 'checkpoints/reference/sr-range-x2.ckpt'}]}}]",
     ])

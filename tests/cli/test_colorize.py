@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from lidarenh.cli import main
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 
 LAB = "ouster/OS-0-128_v3.0.1_1024x10_20241017_141645.osf"
 CITY = "ouster/OS-1-128_v2.3.0_1024x10_lb_n3.osf"
@@ -22,7 +22,7 @@ def checkpoint(tmp_path_factory):
     root = tmp_path_factory.mktemp("colorize_cli")
     store = prepare_store([open_ouster(shared_path(LAB)), open_ouster(shared_path(CITY))],
                           root / "store", progress=False)
-    module = load_script("train/colorize.py")
+    module = tool("train_colorize")
     module.cli_main([
         "fit", "--seed_everything=0", "--trainer.accelerator=cpu", "--trainer.logger=false",
         "--trainer.enable_progress_bar=false", "--trainer.enable_model_summary=false",

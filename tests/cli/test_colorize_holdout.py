@@ -12,7 +12,7 @@ import torch
 from lidarenh.checkpoint import inference_spec
 from lidarenh.nets.colorizer import Colorizer
 from lidarenh.preprocess.colour import SPECS
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 from tests.export.models import save_checkpoint
 
 CITY = "bags/os1-128-city-3scans.bag"  # no signal channel
@@ -30,7 +30,7 @@ def _checkpoint(path, spec: dict):
 
 @pytest.fixture(scope="module")
 def script():
-    return load_script("eval/colorize_holdout.py")
+    return tool("colorize_holdout")
 
 
 @pytest.fixture(scope="module")

@@ -13,12 +13,12 @@ import pytest
 from lidarenh.io.sources import open_recording
 from lidarenh.preprocess.colour import AB_UNIT, pseudo_colour, rank_contrast, resolve_spec
 from lidarenh.training.colour_metrics import chroma_l1
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 
 
 @pytest.fixture(scope="module")
 def script():
-    return load_script("eval/studies/colour_range_rule.py")
+    return tool("studies.colour_range_rule")
 
 
 @pytest.fixture(scope="module")

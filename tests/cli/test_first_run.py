@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from lidarenh.data.manifest import ScanRef
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 
 ROOT = Path(__file__).resolve().parents[2]
 TRAINER = str(ROOT / "configs/trainer/default.yaml")
@@ -51,7 +51,7 @@ def fast(tmp_path: Path, sources: str) -> list[str]:
 
 
 def test_shipped_sr_config_trains_and_validates_on_my_recording(mine, tmp_path, info_lines):
-    cli = load_script("train/sr.py").cli_main(
+    cli = tool("train_sr").cli_main(
         ["fit", "--config", TRAINER, "--config", SR_CONFIG, *fast(tmp_path, mine), *TINY]
     )
     assert cli.trainer.global_step == 1
@@ -67,7 +67,7 @@ def test_shipped_sr_config_trains_and_validates_on_my_recording(mine, tmp_path, 
 
 
 def test_shipped_colour_config_splits_my_recording_the_same_way(mine, tmp_path, info_lines):
-    cli = load_script("train/colorize.py").cli_main(
+    cli = tool("train_colorize").cli_main(
         ["--config", TRAINER, "--config", COLOUR_CONFIG, *fast(tmp_path, mine)], run=False
     )
     cli.datamodule.setup("fit")
@@ -80,7 +80,7 @@ def test_shipped_colour_config_splits_my_recording_the_same_way(mine, tmp_path, 
 
 def test_a_single_scan_recording_says_it_has_no_validation(tmp_path, info_lines):
     one = shared_path("ouster/OS-0-32-U1_v2.2.0_1024x10.pcap")  # 1 scan
-    cli = load_script("train/sr.py").cli_main(
+    cli = tool("train_sr").cli_main(
         ["--config", TRAINER, "--config", SR_CONFIG, *fast(tmp_path, one)], run=False
     )
     cli.datamodule.setup("fit")

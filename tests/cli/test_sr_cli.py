@@ -18,14 +18,14 @@ from lightning.pytorch.callbacks import Callback
 from lidarenh.checkpoint import read_checkpoint
 from lidarenh.nets.carn import CARN, CARNM
 from lidarenh.nets.tiled import upsample_wrapped
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 
 ROOT = Path(__file__).resolve().parents[2]
 CITY_PCAP = "ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap"
 
 
 def load_train_sr():
-    return load_script("train/sr.py")
+    return tool("train_sr")
 
 
 @pytest.fixture(scope="module")
@@ -219,7 +219,7 @@ def test_upsample_bad_input_exit_2(trained_ckpt, tmp_path, data_path, capsys):
 
 @pytest.mark.slow
 def test_sr_quality_reports_sr_bicubic_nearest(trained_ckpt, data_path, capsys):
-    module = load_script("eval/sr_quality.py")
+    module = tool("sr_quality")
     assert module.main([str(trained_ckpt), f"{data_path(CITY_PCAP)}:2"]) == 0
     rows = [line.split() for line in capsys.readouterr().out.splitlines() if "bicubic" in line]
     # bicubic on the held-out city scan: the baseline the SR quality claims are against

@@ -8,7 +8,7 @@ import torch
 
 from lidarenh.checkpoint import load_checkpoint
 from lidarenh.training.sr_quality import open_scan, score_scan, upsampled
-from tests.conftest import ROOT, load_script, shared_path
+from tests.conftest import ROOT, shared_path, tool
 
 CITY = "bags/os1-128-city-3scans.bag"
 REFERENCE = ROOT / "checkpoints" / "reference" / "sr-range-x2.ckpt"
@@ -16,7 +16,7 @@ REFERENCE = ROOT / "checkpoints" / "reference" / "sr-range-x2.ckpt"
 
 @pytest.fixture(scope="module")
 def city_budget():
-    budget = load_script("eval/studies/sr_error_budget.py")
+    budget = tool("studies.sr_error_budget")
     net, info, _ = load_checkpoint(str(REFERENCE), expected_kind="sr")
     frame = open_scan(f"{shared_path(CITY)}:1")  # the validation scan
     up = upsampled(net, info, frame)
@@ -56,7 +56,7 @@ def test_sr_gain_is_sr_quality_psnr_gain(city_budget):
 
 
 def test_cli_prints_every_method_and_the_pooled_row(capsys):
-    module = load_script("eval/studies/sr_error_budget.py")
+    module = tool("studies.sr_error_budget")
     assert module.main([str(REFERENCE), f"{shared_path(CITY)}:2"]) == 0
     out = capsys.readouterr().out
     for method in module.METHODS:
@@ -65,7 +65,7 @@ def test_cli_prints_every_method_and_the_pooled_row(capsys):
 
 
 def test_missing_scan_number_is_one_sentence(capsys):
-    module = load_script("eval/studies/sr_error_budget.py")
+    module = tool("studies.sr_error_budget")
     assert module.main([str(REFERENCE), str(shared_path(CITY))]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "expected RECORDING:SCAN" in err[0]

@@ -10,7 +10,7 @@ import pytest
 from lightning.pytorch.callbacks import LearningRateMonitor, ModelCheckpoint, RichProgressBar
 
 from lidarenh.training.trainer_flags import usable_callbacks
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 
 ROOT = Path(__file__).resolve().parents[2]
 CITY_PCAP = "ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap"
@@ -48,7 +48,7 @@ def callback_types(trainer) -> set[type]:
 
 @pytest.mark.slow  # ~7 s: validation on a full city scan
 def test_sr_progress_bar_off_with_the_trainer_defaults(city_store, tmp_path):
-    cli = load_script("train/sr.py").cli_main(
+    cli = tool("train_sr").cli_main(
         sr_args(city_store, tmp_path, "--trainer.enable_progress_bar=false"))
     assert cli.trainer.global_step == 1 and cli.trainer.progress_bar_callback is None
     assert RichProgressBar not in callback_types(cli.trainer)
@@ -57,7 +57,7 @@ def test_sr_progress_bar_off_with_the_trainer_defaults(city_store, tmp_path):
 
 @pytest.mark.slow
 def test_sr_logger_off_with_the_trainer_defaults(city_store, tmp_path):
-    cli = load_script("train/sr.py").cli_main(
+    cli = tool("train_sr").cli_main(
         sr_args(city_store, tmp_path, "--trainer.logger", "false"))
     assert cli.trainer.global_step == 1 and not cli.trainer.loggers
     assert LearningRateMonitor not in callback_types(cli.trainer)
@@ -66,7 +66,7 @@ def test_sr_logger_off_with_the_trainer_defaults(city_store, tmp_path):
 
 
 def test_colorize_both_flags_with_the_trainer_defaults(city_store, tmp_path):
-    cli = load_script("train/colorize.py").cli_main([
+    cli = tool("train_colorize").cli_main([
         "fit",
         "--config", str(ROOT / "configs/trainer/default.yaml"),
         "--config", str(ROOT / "configs/colorize/quickstart.yaml"),

@@ -39,11 +39,11 @@ def test_sample_warns_once_on_kitti(tmp_path, capsys):
 
 
 def test_sr_quality_stops_before_scoring_a_unit_mismatch_unless_told(capsys):
-    from tests.conftest import load_script
+    from tests.conftest import tool
 
     model = REFERENCE / "sr-signal-x2-fast.ckpt"
     scan = f"{shared_path(KITTI)}:0"
-    main_ = load_script("eval/sr_quality.py").main
+    main_ = tool("sr_quality").main
     assert main_([str(model), scan]) == 2
     out = capsys.readouterr()
     errors = out.err.strip().splitlines()

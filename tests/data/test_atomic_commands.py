@@ -17,8 +17,8 @@ import pytest
 from lidarenh.cli import main
 from lidarenh.errors import ConfigError
 from lidarenh.sim.sequence import tum_path
-from tests.conftest import load_script, shared_path
-from tests.io.test_atomic import ROOT, kill_at_marker, kill_mid_write
+from tests.conftest import shared_path, tool
+from tests.io.test_atomic import kill_at_marker, kill_mid_write
 
 LAB_BAG = "bags/os0-128-lab-2scans"  # ROS2, 2 scans of 128 x 1024, signal, no poses
 CITY_BAG = "bags/os1-128-city-3scans.bag"  # ROS1, 3 scans with ground-truth poses
@@ -196,9 +196,9 @@ def test_view_png_is_replaced_whole(tmp_path):
     assert snapshot(out) != before  # scan 1 now
 
 
-def eval_in_child(script: str, argv: list[str]) -> str:
-    """Child-process code that runs eval script `script` with `argv`."""
-    return f"import runpy\nrunpy.run_path({script!r})['cli_main']({argv!r})\n"
+def eval_in_child(module: str, argv: list[str]) -> str:
+    """Child-process code that runs the cli_main of lidarenh.tools `module` with `argv`."""
+    return f"from lidarenh.tools.{module} import cli_main\ncli_main({argv!r})\n"
 
 
 @pytest.mark.slow
@@ -207,11 +207,11 @@ def test_killed_odometry_eval_keeps_the_old_results(tmp_path):
     out = tmp_path / "results"
     argv = [f"--recordings=[{{path: {city}, name: city, signal_channel: reflectivity}}]",
             f"--out={out}", "--prior_work=[]", "--baselines=[voxel]", "--combos=[rng_only]"]
-    cli = load_script("eval/odometry.py").cli_main
+    cli = tool("odometry").cli_main
     assert cli(argv) == 0
     again = [*argv, "--baselines=[voxel, raw]"]
     check_killed_run(tmp_path, [out], "lidarenh.odometry.judge:plot_recording",
-                     eval_in_child("eval/odometry.py", again), lambda: cli(again))
+                     eval_in_child("odometry", again), lambda: cli(again))
     assert (out / "city" / "baselines" / "raw.tum").is_file()  # the rerun's results
     assert f"out: {out}\n" in (out / "config.yaml").read_text()  # the final path, not staging
     (out / "config.yaml").unlink()
@@ -229,15 +229,11 @@ def test_killed_repeatability_eval_keeps_the_old_results(tmp_path, monkeypatch):
     out = tmp_path / "rep"
     argv = [f"--recordings=[{{path: {city}, name: city, signal_channel: reflectivity}}]",
             "--detectors=[orb]", "--max_keypoints=200", f"--out={out}"]
-    # imported by name (in sys.modules), as jsonargparse needs to resolve the script's
-    # postponed annotations (list[RecordingSpec]); load_script's module would give it dicts
-    monkeypatch.syspath_prepend(str(ROOT / "eval"))
-    import repeatability
+    from lidarenh.tools import repeatability
 
     assert repeatability.cli_main(argv) == 0
     again = [*argv, "--threshold_px=2"]
-    code = f"import sys\nsys.path.insert(0, 'eval')\nimport repeatability\n" \
-           f"repeatability.cli_main({again!r})\n"
+    code = eval_in_child("repeatability", again)
     before = check_killed_run(tmp_path, [out], "lidarenh.odometry.report:write_grid", code,
                               lambda: repeatability.cli_main(again))
     assert sorted(p.name for p in out.iterdir()) == [

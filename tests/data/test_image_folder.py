@@ -15,7 +15,7 @@ from lidarenh.data.store import PreparedStore, prepare_store
 from lidarenh.errors import ConfigError, LidarEnhError
 from lidarenh.io.images import ImageFolder, parse_image_source
 from lidarenh.io.sources import open_recording
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 
 ROOT = Path(__file__).resolve().parents[2]
 TIERS = "real/tiers-os0-128-signal-png"
@@ -107,7 +107,7 @@ def signal_ckpt(tiers, tmp_path_factory) -> Path:
     run = tmp_path_factory.mktemp("sr")
     source = f"{{path: {tiers}, channel: signal, scale: 256}}"
     # one epoch of 2 steps, so that its validation runs (val/psnr for the best checkpoint)
-    cli = load_script("train/sr.py").cli_main(sr_args(
+    cli = tool("train_sr").cli_main(sr_args(
         source, run, "--trainer.max_epochs=1", "--trainer.limit_train_batches=2",
         "--trainer.limit_val_batches=1", "--trainer.log_every_n_steps=1"))
     assert cli.trainer.global_step == 2
@@ -116,7 +116,7 @@ def signal_ckpt(tiers, tmp_path_factory) -> Path:
 
 
 def test_sr_trains_on_tiers_pngs_in_fast_dev_run(tiers, tmp_path):
-    cli = load_script("train/sr.py").cli_main(sr_args(entry(tiers), tmp_path,
+    cli = tool("train_sr").cli_main(sr_args(entry(tiers), tmp_path,
                                                       "--trainer.fast_dev_run=true"))
     assert cli.trainer.global_step == 1
     assert cli.model.hparams.channel == "signal"
@@ -131,7 +131,7 @@ def test_sr_quality_scores_an_image_folder(signal_ckpt, tiers, tmp_path, capsys)
     npy.mkdir()
     for png in sorted(tiers.glob("*.png")):
         np.save(npy / f"{png.stem}.npy", np.asarray(Image.open(png)).astype(np.float32) * 256)
-    module = load_script("eval/sr_quality.py")
+    module = tool("sr_quality")
     assert module.main([str(signal_ckpt), f"{entry(tiers)}:8",
                         f"{npy}?channel=signal&scale=1:8"]) == 0
     out = capsys.readouterr().out
@@ -185,7 +185,7 @@ def colour_args(source: str, root: Path, holdout: str) -> list[str]:
 def test_colorization_trains_on_channel_image_folders(lab_channels, tmp_path):
     source = (f"{{path: {lab_channels}, channels: {{signal: 1, near_ir: 1, reflectivity: 1, "
               f"range: 0.004}}}}")
-    cli = load_script("train/colorize.py").cli_main(colour_args(source, tmp_path,
+    cli = tool("train_colorize").cli_main(colour_args(source, tmp_path,
                                                                 "lab-images:1"))
     assert cli.trainer.global_step == 1
     store = cli.datamodule.stores[0]
@@ -197,7 +197,7 @@ def test_colorization_trains_on_channel_image_folders(lab_channels, tmp_path):
 
 
 def test_colorization_of_signal_only_images_is_one_sentence(tiers, tmp_path, capsys):
-    main = load_script("train/colorize.py").main
+    main = tool("train_colorize").main
     import sys
 
     argv = sys.argv

@@ -20,7 +20,7 @@ from lidarenh.io.sources import open_recording
 from lidarenh.nets.carn import CARN
 from lidarenh.runtime import read_card, sha256_file
 from lidarenh.training.sr import SRModule
-from tests.conftest import REFERENCE_CONFIGS, load_script, shared_path
+from tests.conftest import REFERENCE_CONFIGS, shared_path, tool
 
 ROOT = Path(__file__).resolve().parents[2]
 REFERENCE = ROOT / "checkpoints" / "reference"
@@ -81,12 +81,12 @@ def test_reference_checkpoints_stay_small_and_carry_the_statistics():
 
 
 def test_the_tool_keeps_the_weights_and_refuses_a_card_of_another_graph(tmp_path):
-    tool = load_script("train/reference_statistics.py")
+    statistics = tool("reference_statistics")
     ckpt = tmp_path / "m.ckpt"
     ckpt.write_bytes((REFERENCE / "sr-signal-x2-fast.ckpt").read_bytes())
-    before = tool.state_sha256(read_checkpoint(ckpt)["state_dict"])
+    before = statistics.state_sha256(read_checkpoint(ckpt)["state_dict"])
     stats = {"format": 1, "channels": {}}
-    assert tool.write_checkpoint(ckpt, stats) == before
+    assert statistics.write_checkpoint(ckpt, stats) == before
     assert read_checkpoint(ckpt)["lidarenh"]["value_statistics"] == stats
     folder = tmp_path / "card"
     folder.mkdir()
@@ -95,7 +95,7 @@ def test_the_tool_keeps_the_weights_and_refuses_a_card_of_another_graph(tmp_path
     (folder / "model.onnx").write_bytes(b"x" + (folder / "model.onnx").read_bytes())
     card = (folder / "model.json").read_text()
     with pytest.raises(LidarEnhError, match="model.onnx"):
-        tool.write_card(folder, stats)
+        statistics.write_card(folder, stats)
     assert (folder / "model.json").read_text() == card  # nothing written
 
 
@@ -104,7 +104,7 @@ def test_the_tool_reproduces_the_reference_signal_statistics(tmp_path):
     for relative in ("real/tiers-os0-128-signal-png", "real/balm-os0-64-70scans",
                      "bags/os0-128-lab-2scans"):
         shared_path(relative)
-    tool = load_script("train/reference_statistics.py")
+    statistics = tool("reference_statistics")
     args = [str(REFERENCE / "sr-signal-x2.ckpt"), "--check", "--store-dir", str(tmp_path)]
     for config in SIGNAL_STACK:
         args += ["--config", str(config.relative_to(ROOT))]
@@ -113,7 +113,7 @@ def test_the_tool_reproduces_the_reference_signal_statistics(tmp_path):
     cwd = os.getcwd()
     os.chdir(ROOT)  # the config's sources are relative to the repository root
     try:
-        assert tool.main(args) == 0  # measured again from the real sources: the same numbers
+        assert statistics.main(args) == 0  # measured again from the real sources: the same numbers
     finally:
         os.chdir(cwd)
     assert torch.load(REFERENCE / "sr-signal-x2.ckpt", weights_only=True)["lidarenh"][

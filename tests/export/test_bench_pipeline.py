@@ -7,14 +7,14 @@ import re
 
 import pytest
 
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 
 LINE = re.compile(r"^realtime: (comb_\d|rng_rng2r) enhance\+detect\+match\+register "
                   r"([\d.]+) ms/frame, KISS-ICP raw ([\d.]+) ms/frame, ratio ([\d.]+)$")
 
 
 def bench_pipeline():
-    return load_script("eval/bench_pipeline.py")
+    return tool("bench_pipeline")
 
 
 @pytest.mark.slow

@@ -8,7 +8,7 @@ import numpy as np
 
 from lidarenh.odometry.settings import ModelSpec, SamplingSettings, build_enhancer
 from lidarenh.runtime import ExportedColorizer, ExportedSuperResolver
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 
 KINDS = ["rng", "sig", "sig_2r", "sig_c", "sig_2r_c"]
 
@@ -38,7 +38,7 @@ def test_exported_folders_make_the_images_of_their_checkpoints(exported, checkpo
 def test_eval_runs_on_exported_models_and_refuses_a_folder_of_the_wrong_kind(
     exported, tmp_path, capsys
 ):
-    cli = load_script("eval/odometry.py").cli_main
+    cli = tool("odometry").cli_main
     lab = shared_path("bags/os0-128-lab-2scans")
     sr, colour = exported[("sr", "onnx")].out, exported[("colorize", "onnx")].out
     out = tmp_path / "res"

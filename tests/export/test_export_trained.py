@@ -10,7 +10,7 @@ from lidarenh.checkpoint import load_checkpoint
 from lidarenh.export import PARITY_TOLERANCE, export_checkpoint, exportable, model_input
 from lidarenh.runtime import ExportedModel, ExportedSuperResolver
 from lidarenh.sampling.enhance import load_super_resolver
-from tests.conftest import ROOT, load_script
+from tests.conftest import ROOT, tool
 from tests.data.conftest import SyntheticRecording
 
 pytestmark = pytest.mark.slow  # a training run (~12 s on 2 cores) and three exports
@@ -26,7 +26,7 @@ def trained(tmp_path_factory):
     recording = SyntheticRecording(root / "synthetic.bag", n=4, model="os1-32", columns=512)
     store = prepare_store([recording], root / "store", progress=False)
     run = root / "run"
-    load_script("train/sr.py").cli_main([
+    tool("train_sr").cli_main([
         "fit",
         "--config", str(ROOT / "configs/trainer/default.yaml"),
         "--config", str(ROOT / "configs/sr/quickstart.yaml"),

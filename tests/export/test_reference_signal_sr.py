@@ -15,7 +15,7 @@ import yaml
 from lidarenh.checkpoint import load_checkpoint
 from lidarenh.data.split import parse_holdout
 from lidarenh.io.paths import split_query
-from tests.conftest import REFERENCE_CONFIGS, ROOT, WEIGHTS, load_script, shared_path
+from tests.conftest import REFERENCE_CONFIGS, ROOT, WEIGHTS, shared_path, tool
 
 CKPT = ROOT / "checkpoints" / "reference" / "sr-signal-x2.ckpt"
 EXPORTED = ROOT / "checkpoints" / "reference" / "sr-signal-x2"
@@ -47,7 +47,7 @@ def test_validation_and_test_sets_are_disjoint_parts_of_the_hold_out():
     """eval/studies/signal_sr_table.py's validation sets (where settings are chosen) and test sets
     (docs/model_zoo.md's table) are scans every stage's config holds out, and never the same
     scans."""
-    script = load_script("eval/studies/signal_sr_table.py")
+    script = tool("studies.signal_sr_table")
     held = parse_holdout(yaml.safe_load(CONFIG.read_text())["data"]["holdout"])
     for stage in sorted(CONFIG.parent.glob("sr-signal-x2-stage*.yaml")) + [CONFIG]:
         holdout = yaml.safe_load(stage.read_text()).get("data", {}).get("holdout")
@@ -86,7 +86,7 @@ def test_committed_onnx_export_is_this_checkpoint():
 
 def test_sr_quality_and_upsample_take_it(tmp_path, capsys):
     tiers = shared_path(TIERS)
-    quality = load_script("eval/sr_quality.py")
+    quality = tool("sr_quality")
     assert quality.main([str(CKPT), f"{tiers}?channel=signal&scale=256:260"]) == 0
     rows = {r.split()[1]: float(r.split()[2]) for r in capsys.readouterr().out.splitlines()
             if r.startswith("tiers-os0-128-signal-png:260")}
@@ -109,7 +109,7 @@ def test_model_zoo_quality_table_on_held_out_real_signal():
     (issue 13; this model measures +1.10), and above the camera-pretrained CARN-M on every set."""
     shared_path(TIERS), shared_path("real/balm-os0-64-70scans")
     camera = shared_path("carn_m-div2k.pth", WEIGHTS)
-    script = load_script("eval/studies/signal_sr_table.py")
+    script = tool("studies.signal_sr_table")
     torch.set_num_threads(min(2, torch.get_num_threads()))
     text, numbers = script.table(script.score_sets(CKPT, camera, script.TEST_SETS))
     for by_method in numbers.values():

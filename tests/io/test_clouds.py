@@ -16,7 +16,7 @@ from lidarenh.sensor.columns import point_columns
 from lidarenh.sensor.rings import ELEVATION, FIRING_BY_FIRING, RING_BY_RING, ring_order
 from lidarenh.sensor.rows import point_rows
 from lidarenh.sensor.tilt import scan_tilt_deg
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 
 CLOUD_DTYPE = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("intensity", "<f4"),
                         ("t", "<u4"), ("ring", "<u2"), ("normal", "<f4", (3,))])
@@ -405,7 +405,7 @@ def ring_jumps(frame) -> float:
 
 
 def test_balm_every_scan_keeps_95_percent_median_97(balm):
-    steps_off = load_script("eval/projection_quality.py").ring_steps_off
+    steps_off = tool("projection_quality").ring_steps_off
     shares, levelled, plain, jumps, off = [], [], [], [], []
     for frame in balm:
         shares.append(kept_share(frame))

@@ -11,7 +11,7 @@ import torch
 
 from lidarenh.checkpoint import load_checkpoint
 from lidarenh.nets.carn_div2k import CameraCARNM, ReferenceCARNM, robust_peak
-from tests.conftest import WEIGHTS, load_script, shared_path
+from tests.conftest import WEIGHTS, shared_path, tool
 
 CARN_PTH = "carn_m-div2k.pth"
 LAB = "bags/os0-128-lab-2scans"
@@ -39,7 +39,7 @@ def test_published_weights_load_strictly_every_tensor_used(carn_path):
 
 @pytest.mark.slow
 def test_photo_gains_match_the_published_ones(carn_path):
-    check = load_script("eval/studies/camera_sr_check.py")
+    check = tool("studies.camera_sr_check")
     net = check.load_reference_net(carn_path)
     photos = shared_path("photos")
     torch.set_num_threads(min(2, torch.get_num_threads()))
@@ -85,7 +85,7 @@ def test_camera_carnm_is_the_8bit_paper_domain_per_image(carn_path):
 
 @pytest.mark.slow
 def test_sr_quality_scores_the_weights_on_a_real_lab_scan(carn_path, capsys):
-    rc = load_script("eval/sr_quality.py").main([str(carn_path), f"{shared_path(LAB)}:1"])
+    rc = tool("sr_quality").main([str(carn_path), f"{shared_path(LAB)}:1"])
     out = capsys.readouterr().out
     assert rc == 0, out
     rows = [line.split() for line in out.splitlines() if line.startswith("os0-128-lab-2scans:1")]
@@ -120,7 +120,7 @@ def test_export_onnx_parity_and_the_sampler(carn_path, tmp_path):
 def test_odometry_model_set_with_the_weights(carn_path, tmp_path):
     city = shared_path(CITY)
     out = tmp_path / "res"
-    rc = load_script("eval/odometry.py").cli_main([
+    rc = tool("odometry").cli_main([
         f"--recordings=[{{path: {city}, name: city, signal_channel: reflectivity}}]",
         f"--out={out}", "--prior_work=[]", "--baselines=[voxel]",
         "--combos={comb_0: [rng, sig, sig_2r]}",
@@ -133,8 +133,8 @@ def test_odometry_model_set_with_the_weights(carn_path, tmp_path):
     assert np.isfinite(camera[0]["ape_trans_rmse"])
 
 
-@pytest.mark.parametrize("tool", ["sr_quality", "export", "odometry"])
-def test_photo_wrong_kind_and_truncated_files_are_one_sentence_exit_2(tool, tmp_path, capsys):
+@pytest.mark.parametrize("command", ["sr_quality", "export", "odometry"])
+def test_photo_wrong_kind_and_truncated_files_are_one_sentence_exit_2(command, tmp_path, capsys):
     photo = shared_path("photos/chelsea.png")
     aliked = shared_path("aliked-n16.pth", WEIGHTS)
     truncated = tmp_path / "carn_m-truncated.pth"
@@ -143,16 +143,16 @@ def test_photo_wrong_kind_and_truncated_files_are_one_sentence_exit_2(tool, tmp_
     expected = {photo: "PNG image", aliked: "bare weights of another network",
                 truncated: "unreadable file"}
     for path, why in expected.items():
-        if tool == "sr_quality":
-            rc = load_script("eval/sr_quality.py").main([str(path), f"{lab}:1"])
-        elif tool == "export":
+        if command == "sr_quality":
+            rc = tool("sr_quality").main([str(path), f"{lab}:1"])
+        elif command == "export":
             from lidarenh.cli import main
 
             rc = main(["export", str(path), "--format", "onnx", "--out", str(tmp_path / "x")])
         else:
-            rc = load_script("eval/odometry.py").cli_main([
+            rc = tool("odometry").cli_main([
                 f"--recordings=[{{path: {lab}}}]", f"--out={tmp_path / 'r'}",
                 f"--models=[{{name: m, sr: [{path}]}}]"])
         err = capsys.readouterr().err.strip().splitlines()
-        assert rc == 2 and len(err) == 1, (tool, path, err)
+        assert rc == 2 and len(err) == 1, (command, path, err)
         assert str(path) in err[0] and why in err[0] and "Traceback" not in err[0]

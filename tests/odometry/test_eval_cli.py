@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 import torch
 
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 
 ROOT = Path(__file__).resolve().parents[2]
 PCAP = "ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap"
 
 
 def _cli():
-    return load_script("eval/odometry.py").cli_main
+    return tool("odometry").cli_main
 
 
 @pytest.mark.slow

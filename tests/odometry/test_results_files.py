@@ -9,7 +9,7 @@ import json
 import pytest
 
 from lidarenh.odometry.results_files import COLUMNS
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 
 PCAP = "ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap"
 LAB = "bags/os0-128-lab-2scans"
@@ -18,7 +18,7 @@ VERDICTS = {"better", "worse", "tie"}
 
 def _run(out, *extra, recordings=None):
     recordings = recordings or f"[{{path: {shared_path(PCAP)}, name: city}}]"
-    rc = load_script("eval/odometry.py").cli_main([
+    rc = tool("odometry").cli_main([
         f"--recordings={recordings}", f"--out={out}", "--combos=[rng_only]", "--prior_work=[]",
         "--sampling.signal_channel=reflectivity", "--bootstrap.min_frames=2",
         "--bootstrap.draws=200", *extra,
@@ -85,7 +85,7 @@ def test_runs_workers_and_merged_shards_write_the_same_results_csv(tmp_path):
     assert first == _run(tmp_path / "c", "--workers=2", recordings=both)
     for k in (1, 2):
         assert _run(tmp_path / f"part{k}", f"--shard={k}/2", recordings=both) is None
-    rc = load_script("eval/odometry.py").cli_main(
+    rc = tool("odometry").cli_main(
         ["--merge", str(tmp_path / "part1"), str(tmp_path / "part2"), f"--out={tmp_path / 'm'}"])
     assert rc == 0 and (tmp_path / "m" / "results.csv").read_bytes() == first
     assert (tmp_path / "m" / "lab" / "native" / "rng_only.tum").is_file()
@@ -96,7 +96,7 @@ def test_merging_an_incomplete_set_of_shards_is_one_sentence(tmp_path, capsys):
     both = (f"[{{path: {shared_path(PCAP)}, name: city}}, "
             f"{{path: {shared_path(LAB)}, name: lab, signal_channel: signal}}]")
     _run(tmp_path / "part1", "--shard=1/2", "--equal_budget=[]", recordings=both)
-    rc = load_script("eval/odometry.py").cli_main(
+    rc = tool("odometry").cli_main(
         ["--merge", str(tmp_path / "part1"), f"--out={tmp_path / 'm'}"])
     assert rc == 2 and not (tmp_path / "m").exists()
     assert "missing (recording, detector, model set) [(1, 0, 0)]" in capsys.readouterr().err

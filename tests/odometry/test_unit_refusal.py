@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 
 ROOT = Path(__file__).resolve().parents[2]
 MODEL = ROOT / "checkpoints" / "reference" / "sr-signal-x2"
@@ -24,7 +24,7 @@ def _args(kitti: Path, out: Path, allow: bool) -> list[str]:
 def test_kitti_remission_with_the_signal_model_stops_before_scoring(tmp_path, capsys):
     kitti = shared_path("spinning/kitti-raw-intensity/clouds")
     out = tmp_path / "res"
-    rc = load_script("eval/odometry.py").cli_main(_args(kitti, out, allow=False))
+    rc = tool("odometry").cli_main(_args(kitti, out, allow=False))
     assert rc == 2 and not out.exists()  # no results folder, nothing half-written
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "Traceback" not in err[0]
@@ -36,7 +36,7 @@ def test_kitti_remission_with_the_signal_model_stops_before_scoring(tmp_path, ca
 def test_the_override_runs_it_and_keeps_the_sentence_as_a_note(tmp_path):
     kitti = shared_path("spinning/kitti-raw-intensity/clouds")
     out = tmp_path / "res"
-    rc = load_script("eval/odometry.py").cli_main(_args(kitti, out, allow=True))
+    rc = tool("odometry").cli_main(_args(kitti, out, allow=True))
     assert rc == 0
     metrics = json.loads((out / "metrics.json").read_text())
     assert any("unit mismatch" in n for n in metrics["notes"])

@@ -14,7 +14,7 @@ from lidarenh.errors import ConfigError
 from lidarenh.odometry.detectors import detector_settings
 from lidarenh.odometry.settings import SamplingSettings
 from lidarenh.sampling.matching import cosine_similarities, match_features, mnn_match
-from tests.conftest import WEIGHTS, load_script, shared_path
+from tests.conftest import WEIGHTS, shared_path, tool
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "configs" / "eval" / "aliked.yaml"
@@ -93,7 +93,7 @@ def test_quick_config_with_aliked_runs_both_detectors(tmp_path):
     shared_path(PCAP)
     shared_path("aliked-n16.pth", WEIGHTS)
     out = tmp_path / "quick"
-    rc = load_script("eval/odometry.py").cli_main([
+    rc = tool("odometry").cli_main([
         "--config", str(ROOT / "configs" / "eval" / "quick.yaml"),
         "--config", str(CONFIG), f"--out={out}"])
     assert rc == 0

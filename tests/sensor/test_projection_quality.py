@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import pytest
 
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 
 
 def projection_quality():
-    return load_script("eval/projection_quality.py")
+    return tool("projection_quality")
 
 
 @pytest.mark.slow  # ~8 s on 2 shared cores: fits 12 KITTI scans of 120 k points

@@ -21,7 +21,7 @@ from lidarenh.training.calibrate import (
     predictions,
     trained_names,
 )
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 from tests.export.models import colorize_checkpoint
 
 LAB = "bags/os0-128-lab-2scans"
@@ -96,7 +96,7 @@ def run_checkpoint(tmp_path_factory):
 def test_calibration_on_a_real_recording_it_never_saw(run_checkpoint, tmp_path, capsys):
     """On the city bag: gains in [0, 1], the written network's colours are the gains times
     the original's, and its chroma L1 there is no worse than before (the fit's own data)."""
-    script = load_script("train/calibrate_chroma.py")
+    script = tool("calibrate_chroma")
     city = str(shared_path(CITY))
     out = tmp_path / "calibrated.ckpt"
     assert script.main([str(run_checkpoint), str(out), "--on", city]) == 0
@@ -122,7 +122,7 @@ def test_calibration_on_a_real_recording_it_never_saw(run_checkpoint, tmp_path, 
 
 def test_calibration_refuses_a_training_recording_and_a_second_fit(run_checkpoint, tmp_path,
                                                                     capsys):
-    script = load_script("train/calibrate_chroma.py")
+    script = tool("calibrate_chroma")
     out = tmp_path / "never.ckpt"
     assert script.main([str(run_checkpoint), str(out), "--on", str(shared_path(LAB))]) == 2
     message = capsys.readouterr().err.strip()
@@ -179,7 +179,7 @@ def test_mixed_calibration_on_a_real_recording(run_checkpoint, tmp_path, capsys)
     """--mix on the city bag (L = reflectivity there, so its input's rank IS the b target):
     b is taken from the input, the written network gives the fitted mix, and a network that
     sees luminance is refused in one sentence."""
-    script = load_script("train/calibrate_chroma.py")
+    script = tool("calibrate_chroma")
     city = str(shared_path(CITY))
     out = tmp_path / "mixed.ckpt"
     assert script.main([str(run_checkpoint), str(out), "--mix", "--on", city]) == 0
@@ -243,7 +243,7 @@ def test_worst_case_calibration_on_two_real_recordings(run_checkpoint, tmp_path,
     """--objective worst on the city bag and the OS0-32 pcap: the record keeps each
     recording's L1 and the worst ratio over grey, which is no larger than the pooled fit's
     worst recording (both recomputed here from the network's own predictions)."""
-    script = load_script("train/calibrate_chroma.py")
+    script = tool("calibrate_chroma")
     on = {"os1-128-city-3scans.bag": shared_path(CITY),
           "OS-0-32-U1_v2.2.0_1024x10.pcap": shared_path(OS0_32)}
     fits = {}

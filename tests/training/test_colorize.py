@@ -13,7 +13,7 @@ import pytest
 import torch
 
 from lidarenh.errors import LidarEnhError
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 
 LAB = "ouster/OS-0-128_v3.0.1_1024x10_20241017_141645.osf"
 CITY = "ouster/OS-1-128_v2.3.0_1024x10_lb_n3.osf"
@@ -21,7 +21,7 @@ HOLDOUT = "[OS-1-128_v2.3.0_1024x10_lb_n3:2, OS-0-128_v3.0.1_1024x10_20241017_14
 
 
 def _cli_main():
-    return load_script("train/colorize.py").cli_main
+    return tool("train_colorize").cli_main
 
 
 @pytest.fixture(scope="module")

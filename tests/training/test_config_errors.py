@@ -7,7 +7,7 @@ import pytest
 from lidarenh.errors import ConfigError, exit_status
 from lidarenh.preprocess.colour import resolve_spec
 from lidarenh.training.config_errors import model_value_errors
-from tests.conftest import ROOT, load_script
+from tests.conftest import ROOT, tool
 
 TRAINER = str(ROOT / "configs" / "trainer" / "default.yaml")
 SR = str(ROOT / "configs" / "sr" / "quickstart.yaml")
@@ -29,7 +29,7 @@ def test_bad_network_value_names_the_key(tmp_path, monkeypatch, capsys, script, 
                                          sentence):
     monkeypatch.chdir(tmp_path)  # nothing may be written: the run must stop before any output
     monkeypatch.delenv("LIDARENH_DEBUG", raising=False)
-    cli_main = load_script(script).cli_main
+    cli_main = tool(script).cli_main
     argv = ["fit", "--config", TRAINER, "--config", config, *args, "--trainer.fast_dev_run=true"]
     assert exit_status(script, cli_main, argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -57,7 +57,7 @@ def test_bad_value_in_a_yaml_file_names_the_key(tmp_path, monkeypatch, capsys):
     monkeypatch.delenv("LIDARENH_DEBUG", raising=False)
     argv = ["fit", "--config", TRAINER, "--config", SR, "--config", str(bad),
             "--trainer.fast_dev_run=true"]
-    assert exit_status("train/sr.py", load_script("train/sr.py").cli_main, argv) == 2
+    assert exit_status("train/sr.py", tool("train_sr").cli_main, argv) == 2
     last = capsys.readouterr().err.strip().splitlines()[-1]
     assert last == ("train/sr.py: error: config key model.net.init_args.features (30): "
                     "features (30) must be divisible by groups (4)")

@@ -18,7 +18,7 @@ import pytest
 import torch
 from lightning.pytorch.callbacks import Callback
 
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 
 ROOT = Path(__file__).resolve().parents[2]
 CITY_PCAP = "ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap"
@@ -86,7 +86,7 @@ def validate_args(kind: str, store: Path, run_dir: Path, dump: Path, *extra: str
 def test_val_metrics_under_two_gloo_processes_equal_one_process(kind, store, tmp_path):
     assert __name__ == "tests.training.test_ddp_metrics"  # the child imports DumpMetrics by it
     alone = tmp_path / "alone"
-    load_script(f"train/{kind}.py").cli_main(validate_args(kind, store, tmp_path / "a", alone))
+    tool(f"train_{kind}").cli_main(validate_args(kind, store, tmp_path / "a", alone))
     single = json.loads(Path(f"{alone}.rank0.json").read_text())
     assert single["batches"] == 3
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 
 ROOT = Path(__file__).resolve().parents[2]
 CITY_PCAP = "ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap"
@@ -35,7 +35,7 @@ def city_store(tmp_path_factory):
 def test_shipped_config_scores_training_and_export_carries_it(city_store, tmp_path, monkeypatch):
     shared_path(BALM)  # the recording the shipped config scores on
     monkeypatch.chdir(ROOT)  # the config names ../shared relative to the repository
-    cli = load_script("train/sr.py").cli_main([
+    cli = tool("train_sr").cli_main([
         "fit",
         "--config", "configs/trainer/default.yaml",
         "--config", "configs/sr/quickstart.yaml",

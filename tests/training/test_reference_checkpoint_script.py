@@ -6,7 +6,7 @@ from __future__ import annotations
 import torch
 
 from lidarenh.checkpoint import load_checkpoint, read_checkpoint
-from tests.conftest import load_script
+from tests.conftest import tool
 from tests.export.models import sr_checkpoint
 
 
@@ -19,7 +19,7 @@ def _configs(tmp_path):
 
 
 def test_a_stack_names_its_last_config_and_the_holdout_it_trained_with(tmp_path):
-    script = load_script("train/reference_checkpoint.py")
+    script = tool("reference_checkpoint")
     run = sr_checkpoint(tmp_path / "run.ckpt", channel="range", features=8, seed=3)
     data, model = _configs(tmp_path)
     out = tmp_path / "ref" / "fast.ckpt"
@@ -36,7 +36,7 @@ def test_a_stack_names_its_last_config_and_the_holdout_it_trained_with(tmp_path)
 
 
 def test_one_config_keeps_the_old_record(tmp_path):
-    script = load_script("train/reference_checkpoint.py")
+    script = tool("reference_checkpoint")
     run = sr_checkpoint(tmp_path / "run.ckpt", channel="range", features=8, seed=3)
     data, _ = _configs(tmp_path)
     out = tmp_path / "one.ckpt"
@@ -46,7 +46,7 @@ def test_one_config_keeps_the_old_record(tmp_path):
 
 
 def test_a_stack_without_a_holdout_is_one_sentence_and_writes_nothing(tmp_path, capsys):
-    script = load_script("train/reference_checkpoint.py")
+    script = tool("reference_checkpoint")
     run = sr_checkpoint(tmp_path / "run.ckpt", channel="range", features=8, seed=3)
     _, model = _configs(tmp_path)
     out = tmp_path / "none.ckpt"

@@ -8,7 +8,7 @@ from __future__ import annotations
 import torch
 import yaml
 
-from tests.conftest import REFERENCE_CONFIGS, ROOT, load_script, shared_path
+from tests.conftest import REFERENCE_CONFIGS, ROOT, shared_path, tool
 
 REFERENCE = ROOT / "checkpoints" / "reference" / "colorize.ckpt"
 
@@ -36,7 +36,7 @@ def test_reference_is_weights_only_and_documents_its_spec():
 
 
 def test_reference_beats_the_mean_colour_on_a_recording_it_never_saw(capsys):
-    script = load_script("eval/colorize_holdout.py")
+    script = tool("colorize_holdout")
     city = shared_path("bags/os1-128-city-3scans.bag")
     assert script.main([str(REFERENCE), f"{city}:2"]) == 0
     row = next(line for line in capsys.readouterr().out.splitlines()
@@ -51,7 +51,7 @@ def test_reference_holds_on_a_simulated_scene_it_never_saw(tmp_path, capsys):
     from lidarenh.sim.sequence import simulate_sequence
 
     forest = simulate_sequence("forest", 1, sensor="os1-64", seed=5, out=tmp_path / "forest")
-    script = load_script("eval/colorize_holdout.py")
+    script = tool("colorize_holdout")
     assert script.main([str(REFERENCE), str(forest)]) == 0
     summary = next(line for line in capsys.readouterr().out.splitlines()
                    if line.startswith("all:"))

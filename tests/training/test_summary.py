@@ -12,7 +12,7 @@ from torch.utils.flop_counter import FlopCounterMode
 from lidarenh.nets.carn import CARN
 from lidarenh.training.sr import SRModule
 from lidarenh.training.summary import duration, frame_input, metric_table
-from tests.conftest import load_script, shared_path
+from tests.conftest import shared_path, tool
 
 ROOT = Path(__file__).resolve().parents[2]
 CITY = "ouster/OS-1-128_v2.3.0_1024x10_lb_n3.pcap"
@@ -34,7 +34,7 @@ def city_store(tmp_path_factory):
 def test_sr_fit_ends_with_checkpoints_metrics_beside_baselines_and_next_commands(
     city_store, tmp_path, capsys
 ):
-    load_script("train/sr.py").cli_main([
+    tool("train_sr").cli_main([
         "fit", "--config", str(ROOT / "configs/trainer/default.yaml"),
         "--config", str(ROOT / "configs/sr/quickstart.yaml"),
         "--data.simulate=null", f"--data.sources=[{city_store}]",
@@ -71,7 +71,7 @@ def test_colour_fit_ends_with_the_grey_and_mean_chroma_baselines(tmp_path, capsy
 
     store = prepare_store([open_ouster(shared_path(LAB)), open_ouster(shared_path(CITY_OSF))],
                           tmp_path / "store", progress=False)
-    load_script("train/colorize.py").cli_main([
+    tool("train_colorize").cli_main([
         "fit", "--trainer.accelerator=cpu", "--trainer.logger=false",
         "--trainer.enable_progress_bar=false", "--trainer.enable_model_summary=false",
         f"--trainer.default_root_dir={tmp_path}", "--trainer.max_epochs=1",
