@@ -22,6 +22,7 @@ reference code.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 
 import torch
@@ -276,3 +277,60 @@ def upsample_image(
 def count_parameters(net: nn.Module, trainable: bool = True) -> int:
     """Number of (trainable) parameters, each shared tensor counted once."""
     return sum(p.numel() for p in net.parameters() if p.requires_grad or not trainable)
+
+
+# The published CARN-M (nmhkahn/CARN-pytorch ``carn/model/carn_m.py``, multi-scale, group 4)
+# is this CARNM with RGB in and out, x2/x3/x4 branches and the DIV2K mean shift.
+PUBLISHED_CARNM = dict(in_channels=3, features=64, scale=MULTI_SCALE, groups=4,
+                       mean_shift=REFERENCE_RGB_MEAN)
+# published name -> CARNM name, first match wins; groups: block i, fusion j, unit step k
+PUBLISHED_NAMES = (
+    (r"b(\d)\.b1\.body\.0\.", lambda m: f"body.units.{int(m[1]) - 1}.units.0.body.0.0."),
+    (r"b(\d)\.b1\.body\.2\.", lambda m: f"body.units.{int(m[1]) - 1}.units.0.body.1.0."),
+    (r"b(\d)\.b1\.body\.4\.", lambda m: f"body.units.{int(m[1]) - 1}.units.0.body.2."),
+    (r"b(\d)\.c(\d)\.body\.0\.", lambda m: f"body.units.{int(m[1]) - 1}.fuse.{int(m[2]) - 1}.0."),
+    (r"c(\d)\.body\.0\.", lambda m: f"body.fuse.{int(m[1]) - 1}.0."),
+    (r"upsample\.up(\d)\.body\.0\.", lambda m: f"upsample.x{m[1]}.body.0.0."),
+    (r"upsample\.up(\d)\.body\.3\.", lambda m: f"upsample.x{m[1]}.body.2.0."),
+    (r"(entry|exit)\.", lambda m: f"{m[1]}."),
+)
+# the reference's frozen 1x1 convolutions that CARN's `mean_shift` replaces: (prefix, sign)
+PUBLISHED_MEAN_SHIFTS = (("sub_mean.shifter.", -1.0), ("add_mean.shifter.", 1.0))
+
+
+def published_carnm_state(state: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """The published CARN-M state dict (58 tensors) under the names of
+    ``CARNM(**PUBLISHED_CARNM)``: 54 tensors renamed, unchanged; the four mean-shift tensors
+    are checked to be the identity plus the DIV2K mean that `mean_shift` applies.
+
+    Raises ValueError naming the first published key no rule consumes, the first network key
+    left without a tensor, or a mean shift other than the reference's.
+    """
+    out: dict[str, torch.Tensor] = {}
+    rest = dict(state)
+    for prefix, sign in PUBLISHED_MEAN_SHIFTS:
+        weight, bias = rest.pop(prefix + "weight", None), rest.pop(prefix + "bias", None)
+        mean = sign * torch.tensor(REFERENCE_RGB_MEAN)
+        if weight is None or bias is None or weight.shape != (3, 3, 1, 1) or not (
+                torch.allclose(weight.view(3, 3), torch.eye(3))
+                and torch.allclose(bias, mean, atol=1e-6)):
+            raise ValueError(f"expected {prefix}weight/bias = identity and {sign:+.0f} x the "
+                             f"DIV2K mean {REFERENCE_RGB_MEAN}")
+    for key, value in rest.items():
+        for pattern, rename in PUBLISHED_NAMES:
+            if m := re.match(pattern, key):
+                out[rename(m) + key[m.end():]] = value
+                break
+        else:
+            raise ValueError(f"the published key {key!r} has no place in CARNM")
+    missing = sorted(set(CARNM(**PUBLISHED_CARNM).state_dict()) - set(out))
+    if missing:
+        raise ValueError(f"CARNM's {missing[0]!r} has no published tensor")
+    return out
+
+
+def published_carnm(state: dict[str, torch.Tensor]) -> CARNM:
+    """``CARNM(**PUBLISHED_CARNM)`` holding the published weights (strict load, eval mode)."""
+    net = CARNM(**PUBLISHED_CARNM)
+    net.load_state_dict(published_carnm_state(state), strict=True)
+    return net.eval()
