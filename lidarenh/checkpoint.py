@@ -16,8 +16,8 @@ use it without the training code::
 
 :func:`load_checkpoint` rebuilds the network from that dict and loads its weights (the one
 file without that dict it accepts is the published CARN-M DIV2K state dict,
-``carn_m-div2k.pth``, which becomes an 8-bit-domain signal x2 SR model, see
-:mod:`lidarenh.nets.carn_div2k`);
+``carn_m-div2k.pth``, renamed into :class:`lidarenh.nets.carn.CARNM` inside the 8-bit-domain
+signal x2 SR model :class:`lidarenh.nets.paper_domain.CameraCARNM`);
 :func:`checkpoint_spec` reads a colorization checkpoint's colour spec;
 :func:`load_weights` is the weights-only load used for fine-tuning (``init_from``). Every
 problem with the file (missing, unreadable, not a lidarenh checkpoint, wrong kind, scale not
@@ -162,10 +162,10 @@ def _as_lidarenh(ckpt: dict, path: str | Path) -> dict:
     info = ckpt.get("lidarenh")
     if isinstance(info, dict) and "kind" in info:
         return ckpt
-    from lidarenh.nets import carn_div2k  # deferred (OpenCV): for the DIV2K weights file only
+    from lidarenh.nets import paper_domain  # deferred (OpenCV): for the DIV2K weights file only
 
-    if carn_div2k.is_reference_state(ckpt):
-        return carn_div2k.reference_checkpoint(ckpt)
+    if paper_domain.is_published_carnm(ckpt):
+        return paper_domain.camera_checkpoint(ckpt)
     if ckpt and all(isinstance(v, torch.Tensor) for v in ckpt.values()):
         raise fail(path, "a lidarenh checkpoint or the CARN-M DIV2K weights",
                    f"the bare weights of another network ({len(ckpt)} tensors)")

@@ -16,7 +16,7 @@ them into the checkpoint's ``"lidarenh"`` dict and into the ``model.json`` of ea
 folder (``lidarenh export`` would copy them there); the weights and the exported graph are not
 touched: the state dict's sha256 is compared before and after, and a card's ``sha256`` must
 still match its model file. The camera CARN-M card gets the facts of its DIV2K 8-bit domain
-(lidarenh.nets.carn_div2k.camera_statistics). Every file is written atomically.
+(lidarenh.nets.paper_domain.camera_statistics). Every file is written atomically.
 """
 
 from __future__ import annotations
@@ -124,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         if args.camera_card is not None:
-            from lidarenh.nets.carn_div2k import camera_statistics
+            from lidarenh.nets.paper_domain import camera_statistics
 
             sha = write_card(args.camera_card, camera_statistics())
             print(f"{args.camera_card}: model sha256 {sha}")

@@ -5,11 +5,11 @@
 
 Each photo is degraded the way DIV2K's LR images were made (antialiased bicubic downscaling
 x2, PIL's ``Image.resize(BICUBIC)``, which filters like MATLAB's imresize), then upsampled x2
-by the network (:class:`lidarenh.nets.carn_div2k.ReferenceCARNM`, output rounded to 8 bits as
-the reference code saves it) and by PIL bicubic. PSNR is on the BT.601 luma Y (16..235) with
-``scale`` pixels cropped from each border, as the reference code's evaluation does. Measured
-with the reference code and these weights (issue 13), the gains over bicubic are astronaut
-+4.47 dB, chelsea +1.85, coffee +3.53; a gain more than 0.1 dB away exits 1.
+by the network (:class:`lidarenh.nets.carn.CARNM` holding the published weights, output
+rounded to 8 bits as the reference code saves it) and by PIL bicubic. PSNR is on the BT.601
+luma Y (16..235) with ``scale`` pixels cropped from each border, as the reference code's
+evaluation does. Measured with the reference code and these weights (issue 13), the gains over
+bicubic are astronaut +4.47 dB, chelsea +1.85, coffee +3.53; a gain more than 0.1 dB away exits 1.
 """
 
 from __future__ import annotations
@@ -50,7 +50,7 @@ def load_reference_net(weights: str | Path):
     from lidarenh.checkpoint import load_checkpoint
 
     net, info, _ = load_checkpoint(weights, expected_kind="sr")
-    if info.get("net", {}).get("class_path") != "lidarenh.nets.carn_div2k.CameraCARNM":
+    if info.get("net", {}).get("class_path") != "lidarenh.nets.paper_domain.CameraCARNM":
         raise fail(weights, "the CARN-M DIV2K weights (carn_m-div2k.pth)", "another SR model")
     return net.carn.eval()
 

@@ -18,6 +18,10 @@ Lidar images have one channel, so ``in_channels=1`` and no mean shift are the de
 ``in_channels=3, features=64, scale=0`` (x2/x3/x4 branches) and the reference's frozen RGB mean
 shift, CARN has 1,591,939 and CARN-M (``groups=4``) 414,787 trainable parameters, as in the
 reference code.
+
+The authors' published CARN-M weights (multi-scale, trained on DIV2K photos) load into
+``CARNM(**PUBLISHED_CARNM)`` by renaming their keys (:func:`published_carnm_state`): one
+architecture, whatever the file's module layout.
 """
 
 from __future__ import annotations
@@ -306,6 +310,7 @@ def published_carnm_state(state: dict[str, torch.Tensor]) -> dict[str, torch.Ten
     Raises ValueError naming the first published key no rule consumes, the first network key
     left without a tensor, or a mean shift other than the reference's.
     """
+    names = set(CARNM(**PUBLISHED_CARNM).state_dict())
     out: dict[str, torch.Tensor] = {}
     rest = dict(state)
     for prefix, sign in PUBLISHED_MEAN_SHIFTS:
@@ -318,12 +323,12 @@ def published_carnm_state(state: dict[str, torch.Tensor]) -> dict[str, torch.Ten
                              f"DIV2K mean {REFERENCE_RGB_MEAN}")
     for key, value in rest.items():
         for pattern, rename in PUBLISHED_NAMES:
-            if m := re.match(pattern, key):
-                out[rename(m) + key[m.end():]] = value
+            if (m := re.match(pattern, key)) and (name := rename(m) + key[m.end():]) in names:
+                out[name] = value
                 break
         else:
             raise ValueError(f"the published key {key!r} has no place in CARNM")
-    missing = sorted(set(CARNM(**PUBLISHED_CARNM).state_dict()) - set(out))
+    missing = sorted(names - set(out))
     if missing:
         raise ValueError(f"CARNM's {missing[0]!r} has no published tensor")
     return out
