@@ -37,6 +37,7 @@ import torch
 from torch import nn
 
 from lidarenh.errors import fail
+from lidarenh.preprocess.colour_convert import current_record
 
 FORMAT = 1
 # Only networks defined in this package are rebuilt from a checkpoint's class path, so a
@@ -123,6 +124,8 @@ def load_checkpoint(
     ckpt = _as_lidarenh(read_checkpoint(path), path)
     info = ckpt["lidarenh"]
     kind = info["kind"]
+    if kind == "colorize":  # an older colour spec: converted here, with a one-line warning
+        info = current_record(info, str(path))
     if expected_kind is not None and kind != expected_kind:
         raise fail(path, f"a {expected_kind!r} checkpoint", f"a {kind!r} checkpoint")
     if scale is not None and "scales" in info and scale not in info["scales"]:
@@ -137,19 +140,11 @@ def load_checkpoint(
 
 
 def checkpoint_spec(info: dict, path: str):
-    """The checkpoint's ColourSpec; unknown keys or bad values are one sentence naming it."""
-    from dataclasses import fields
-
+    """The checkpoint's ColourSpec (an older spec converted, with a one-line warning: see
+    :mod:`lidarenh.preprocess.colour_convert`); bad values are one sentence naming the file."""
     from lidarenh.preprocess.colour import ColourSpec  # deferred: kornia
 
-    spec = info.get("spec", {})
-    if not isinstance(spec, dict):
-        raise fail(path, "a colour spec (a mapping) in the checkpoint", type(spec).__name__)
-    known = [f.name for f in fields(ColourSpec)]
-    unknown = sorted(set(spec) - set(known))
-    if unknown:
-        raise fail(path, f"a colour spec with keys among {', '.join(known)}",
-                   f"the unknown key {unknown[0]!r} (a checkpoint of another lidarenh version?)")
+    spec = current_record(info, path)["spec"]
     try:
         return ColourSpec(**spec)
     except ValueError as exc:

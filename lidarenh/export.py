@@ -8,10 +8,10 @@ away (spectral norm is folded into plain weights; batch norm runs in eval mode):
   runtime (:mod:`lidarenh.runtime`) maps sensor units in and out with numpy alone.
 * ``colorize``: ``input`` (B, 1, H, W) float32 luminance in [0, 1] (the paper's preprocessed
   signal / 255) -> ``output`` (B, 3, H, W) float32 sRGB in [0, 1]. The Lab -> sRGB composition
-  is inside the graph, so the runtime needs no kornia. A colorizer whose network sees the
-  range-rank input (colour spec version 3) takes (B, 2, H, W): L, then that input
-  (:func:`lidarenh.preprocess.colour_input.source_input`, which the runtime computes with
-  numpy from the card's ``colour_spec``).
+  is inside the graph, so the runtime needs no kornia. A colorizer whose network sees more
+  than L (colour spec ``net_input`` "range_rank" or "luminance_rank") takes (B, 2, H, W): L,
+  then that input (:func:`lidarenh.preprocess.colour_input.image_input`, which the runtime
+  computes with numpy from the card's ``colour_spec``).
 
 Height and width are dynamic. The colorizer's encoder halves the image several times, so its
 card states ``pad_multiple``; the runtime pads (circularly in azimuth, replicating rows) to it
@@ -48,7 +48,7 @@ from lidarenh.io.atomic import AtomicOutput
 from lidarenh.io.frame import LidarFrame
 from lidarenh.io.sources import open_recording
 from lidarenh.nets.colorizer import remove_spectral_norm
-from lidarenh.preprocess.colour_input import needs_range, source_input, stored_spec
+from lidarenh.preprocess.colour_input import image_input, sees_luminance, stored_spec
 from lidarenh.preprocess.normalize import normalize
 from lidarenh.runtime import (
     CARD_FORMAT,
@@ -69,7 +69,8 @@ ONNX_OPSET = 17
 
 class ColorizeToRGB(nn.Module):
     """Colorizer + Lab -> sRGB composition: luminance (B, 1, H, W) -> sRGB (B, 3, H, W); with
-    `seen`, (B, 2, H, W) luminance and the network's own input (spec version 3)."""
+    `seen`, (B, 2, H, W) luminance and the network's own input (a spec ``net_input`` other
+    than "luminance")."""
 
     def __init__(self, net: nn.Module, seen: bool = False):
         super().__init__()
@@ -105,7 +106,7 @@ def exportable(net: nn.Module, kind: str, info: dict | None = None) -> tuple[nn.
         return net, 1
     if kind == "colorize":
         remove_spectral_norm(net)
-        seen = needs_range(stored_spec((info or {}).get("spec")))
+        seen = not sees_luminance(stored_spec((info or {}).get("spec")))
         return ColorizeToRGB(net, seen).eval(), int(getattr(net, "multiple", 1))
     raise ConfigError(f"cannot export a {kind!r} model: expected an 'sr' or 'colorize' checkpoint")
 
@@ -115,7 +116,7 @@ def model_input(frame: LidarFrame, kind: str, info: dict, multiple: int = 1) -> 
 
     Returns:
         (1, 1, H', W') float32: normalised channel (sr) or luminance in [0, 1] (colorize; (1,
-        2, H', W') with the network's input after it for a spec-3 colorizer), padded to
+        2, H', W') with the network's input after it unless it sees L), padded to
         `multiple` (circular in azimuth, replicated rows) when needed.
     """
     if kind == "sr":
@@ -126,19 +127,17 @@ def model_input(frame: LidarFrame, kind: str, info: dict, multiple: int = 1) -> 
         x = normalize(image, norm.get("transform", "linear"), float(norm.get("scale", 1.0)), mask)
     else:
         # deferred: kornia and OpenCV, needed by colorization exports only
-        from lidarenh.preprocess.colour import resolve_spec
         from lidarenh.preprocess.paper import preprocess_signal
 
-        spec = info.get("spec") or {}
-        spec = resolve_spec("lab") if not spec else resolve_spec_dict(spec)
+        spec = resolve_spec_dict(info.get("spec"))  # none given: the "lab" preset's L
         name = spec.luminance
         if getattr(frame, name) is None and spec.fallback_luminance is not None:
             name = spec.fallback_luminance
         lum = frame.channel(name)
         prep = preprocess_signal(lum, frame.valid, p_thresh=spec.p_thresh, gamma=spec.gamma)
         x = torch.from_numpy(prep.astype(np.float32) / 255.0)[None, None]
-        if needs_range(spec):
-            seen = source_input(spec, (name, lum, frame.range), str(frame.source))
+        if not sees_luminance(spec):
+            seen = image_input(spec, x[0, 0].numpy(), (name, lum, frame.range), str(frame.source))
             x = torch.cat([x, torch.from_numpy(seen)[None, None]], dim=1)
     return pad_to_multiple(x, multiple)
 
@@ -148,11 +147,12 @@ def _numpy_input(frame: LidarFrame, kind: str, info: dict, multiple: int) -> np.
     return model_input(frame, kind, info, multiple).numpy()
 
 
-def resolve_spec_dict(spec: dict):
-    """ColourSpec from the plain dict a colorize checkpoint stores."""
-    from lidarenh.preprocess.colour import ColourSpec  # deferred: kornia, colour only
+def resolve_spec_dict(spec: dict | None):
+    """ColourSpec from the plain version-5 dict a loaded colorize checkpoint holds (None: the
+    "lab" preset)."""
+    from lidarenh.preprocess.colour import SPECS, ColourSpec  # deferred: kornia, colour only
 
-    return ColourSpec(**spec)
+    return ColourSpec(**spec) if spec else SPECS["lab"]
 
 
 def pad_to_multiple(x: torch.Tensor, multiple: int) -> torch.Tensor:
@@ -334,7 +334,7 @@ def _card(checkpoint, ckpt, info, kind, fmt, model_path, multiple, x, y) -> dict
             "output": {"name": "output", "shape": [1, 1, f"{scale}H", f"{scale}W"],
                        "dtype": "float32", "units": f"normalised {info.get('channel', 'range')}"},
         }
-    elif needs_range(stored_spec(info.get("spec"))):
+    elif not sees_luminance(stored_spec(info.get("spec"))):
         io = {
             "input": {"name": "input", "shape": [1, 2, "H", "W"], "dtype": "float32",
                       "units": "luminance in [0, 1] (preprocessed signal / 255), then the "

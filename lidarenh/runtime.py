@@ -27,7 +27,8 @@ import numpy as np
 from lidarenh.devices import ort_providers, resolve_device
 from lidarenh.errors import fail
 from lidarenh.io.paths import sha256_file
-from lidarenh.preprocess.colour_input import needs_range, source_input, stored_spec
+from lidarenh.preprocess.colour_convert import current_record
+from lidarenh.preprocess.colour_input import image_input, needs_range, sees_luminance, stored_spec
 
 CARD_FORMAT = "lidarenh-exported/1"
 MODEL_FILES = {"onnx": "model.onnx", "torchscript": "model.pt"}
@@ -259,12 +260,16 @@ class ExportedColorizer:
         self.model = ExportedModel(folder, threads, device)
         if self.model.kind != "colorize":
             raise fail(folder, "an exported 'colorize' model", f"a {self.model.kind!r} model")
+        card = self.model.folder / "model.json"
         self.info = self.model.card
+        if self.info.get("colour_spec"):  # an older spec: converted, with a one-line warning
+            self.info = current_record(self.info, str(card), "colour_spec")
         self.path = str(folder)
-        self.spec = stored_spec(self.info.get("colour_spec"))
-        if self.model.in_channels != 1 + self.needs_range:
-            raise fail(self.model.folder / "model.json", f"a graph of {1 + self.needs_range} "
-                       "input channels for its colour_spec", f"{self.model.in_channels}")
+        self.spec = stored_spec(self.info.get("colour_spec"), str(card))
+        channels = 1 + (not sees_luminance(self.spec))
+        if self.model.in_channels != channels:
+            raise fail(card, f"a graph of {channels} input channels for its colour_spec",
+                       f"{self.model.in_channels}")
 
     @property
     def needs_range(self) -> bool:
@@ -273,8 +278,8 @@ class ExportedColorizer:
     def __call__(self, image: np.ndarray, source: tuple | None = None) -> np.ndarray:
         """`source`: (channel name, float image, range) for a "range_rank" colorizer."""
         lum = np.asarray(image, np.float32)[None, None] / 255.0  # (1, 1, H, W)
-        if self.needs_range:
-            seen = source_input(self.spec, source, self.path)[None, None]
+        if not sees_luminance(self.spec):
+            seen = image_input(self.spec, lum[0, 0], source, self.path)[None, None]
             lum = np.concatenate([lum, seen.astype(np.float32)], axis=1)  # (1, 2, H, W)
         rgb = self.model(lum)[0]  # (3, H, W) in [0, 1]
         out = np.rint(np.transpose(rgb, (1, 2, 0)) * 255.0).clip(0, 255).astype(np.uint8)

@@ -68,7 +68,8 @@ def calibrated_checkpoint(source: Path, recordings: list[str], mix: bool = False
         opened.append((name, lambda rec=recording: iter(rec)))
     spec = checkpoint_spec(info, str(source))
     if mix and not ranks_seen(net, spec):
-        raise fail(source, "a colorizer that sees ranks for --mix (range-rank or rank input)",
+        raise fail(source, "a colorizer that sees ranks for --mix (net_input range_rank or "
+                   "luminance_rank)",
                    "one that sees luminance")
     fitted = calibrate(net.eval(), spec, opened, mix=mix, objective=objective,
                        progress=lambda line: print(line, file=sys.stderr, flush=True))

@@ -23,6 +23,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "upsample": ("upsample", "super-resolve the scans of a recording with an SR checkpoint"),
     "export": ("export", "export an SR / colorization checkpoint to ONNX or TorchScript + card"),
     "sample": ("sample", "keypoint-sample a recording with exported models; write a bag or .npz"),
+    "convert-spec": ("convert_spec", "rewrite an older colorizer at the current colour spec"),
 }
 
 

@@ -127,7 +127,8 @@ def colour_image(net, spec, name: str, item: dict, out: Path, side_by_side: bool
             raise fail(name, "a scan with range (this checkpoint's network sees range-"
                        "corrected signal ranks)", "an image without range")
         valid = image > 0
-        lum = seen = luminance_image(image, valid, spec)
+        lum = luminance_image(image, valid, spec)
+        seen = network_input(spec, "", image, None, valid, lum)  # L or its ranks
     x = torch.from_numpy(np.asarray(lum, dtype=np.float32))[None, None]  # (1, 1, H, W)
     mask = torch.from_numpy(valid)[None, None]
     with torch.inference_mode():

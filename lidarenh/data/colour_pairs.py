@@ -30,7 +30,7 @@ from lidarenh.preprocess.colour import (
     pseudo_colour,
     resolve_spec,
 )
-from lidarenh.preprocess.colour_input import needs_range, network_input
+from lidarenh.preprocess.colour_input import luminance_ranks, network_input
 
 CACHE_SCANS = 512  # targets kept per worker (~1.5 MB each at 128 x 1024)
 
@@ -115,7 +115,7 @@ class ColourPairs(ScanCrops):
                          multiple=multiple, min_crop_valid=min_crop_valid)
         self.spec = spec
         self.augment = augment
-        self._ranked = needs_range(resolve_spec(spec))  # batches carry net_input
+        self._net_input = resolve_spec(spec).net_input  # not "luminance": batches carry it
         self._cache: dict[tuple[int, ScanRef], PseudoColour] = {}
         self._fallback: dict[tuple[int, ScanRef], np.ndarray | None] = {}
         for s, rec_id in sorted({(s, ref.recording) for s, ref in self.scans}):
@@ -177,11 +177,13 @@ class ColourPairs(ScanCrops):
             "chroma": pc.chroma.numpy().transpose(1, 2, 0),  # (H, W, 2)
             "mask": pc.valid.numpy()[..., None],  # (H, W, 1)
         }
-        if self._ranked:
+        if self._net_input == "range_rank":
             images["net_input"] = seen
         images = self.place(images, images["mask"][..., 0])
         if self.augment is not None:  # ranks are the same for any gain or gamma of L
             images["luminance"] = self.augment.apply(images["luminance"], images["mask"])
+        if self._net_input == "luminance_rank":  # the ranks of the L it gets, within the crop
+            images["net_input"] = luminance_ranks(images["luminance"][..., 0])[..., None]
         out = {k: torch.from_numpy(np.ascontiguousarray(v.transpose(2, 0, 1)))
                for k, v in images.items()}
         rec = self.stores[s].recording(ref.recording)

@@ -43,9 +43,6 @@ class ColorizerConfig:
         attention_scale: decoder resolution divisor that gets the self-attention layer (8).
         spectral: spectral norm on decoder, attention and head convolutions (DeOldify's
             NormType.Spectral); False for an ablation.
-        rank_input: the network sees each pixel's rank within its image instead of its
-            luminance (:func:`luminance_ranks`): the same for any gain, gamma or exposure of
-            the sensor, so a sensor it never saw gives the input it was trained on.
         chroma_gain: per output channel, a factor in [0, 1] on the chroma (None: 1), fitted
             after training on recordings the network never saw
             (:mod:`lidarenh.training.calibrate`): a channel the inputs predict poorly there
@@ -65,7 +62,6 @@ class ColorizerConfig:
     out_channels: int = 2
     attention_scale: int = 8
     spectral: bool = True
-    rank_input: bool = False
     chroma_gain: tuple[float, ...] | None = None
     input_chroma: tuple[float, ...] | None = None
 
@@ -197,7 +193,6 @@ class Colorizer(nn.Module):
         out_channels: int = 2,
         attention_scale: int = 8,
         spectral: bool = True,
-        rank_input: bool = False,
         chroma_gain: tuple[float, ...] | list[float] | None = None,
         input_chroma: tuple[float, ...] | list[float] | None = None,
     ):
@@ -205,17 +200,14 @@ class Colorizer(nn.Module):
         gain = _unit_factors("chroma_gain", chroma_gain, out_channels)
         mix = _unit_factors("input_chroma", input_chroma, out_channels)
         cfg = ColorizerConfig(tuple(widths), tuple(blocks), stem, in_channels, out_channels,
-                              attention_scale, spectral, bool(rank_input), gain, mix)
-        if cfg.rank_input and cfg.in_channels != 1:
-            raise ValueError(f"Colorizer: rank_input takes one luminance channel, found "
-                             f"in_channels={cfg.in_channels}")
+                              attention_scale, spectral, gain, mix)
         if len(cfg.widths) != len(cfg.blocks) or len(cfg.widths) < 3:
             raise ValueError(
                 f"Colorizer: expected widths and blocks of equal length >= 3, found "
                 f"{cfg.widths} and {cfg.blocks}"
             )
         self.config = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(cfg).items()}
-        for key in ("rank_input", "chroma_gain", "input_chroma"):  # unset: older checkpoints
+        for key in ("chroma_gain", "input_chroma"):  # unset: left out, as in older checkpoints
             if not self.config[key]:
                 del self.config[key]
         self.gain = None if gain is None else torch.tensor(gain).view(1, -1, 1, 1)
@@ -264,7 +256,9 @@ class Colorizer(nn.Module):
         return 2 ** len(self.config["widths"])
 
     def forward(self, luminance: torch.Tensor) -> torch.Tensor:
-        """(B, 1, H, W) luminance in [0, 1] -> (B, 2, H, W) chroma in [-1, 1]."""
+        """(B, 1, H, W) what the colour spec's ``net_input`` says the network sees (L, or
+        ranks made before it, lidarenh.preprocess.colour_input) in [0, 1] -> (B, 2, H, W)
+        chroma in [-1, 1]."""
         if luminance.ndim != 4 or luminance.shape[1] != self.config["in_channels"]:
             raise ValueError(
                 f"Colorizer: expected (B, {self.config['in_channels']}, H, W), "
@@ -273,7 +267,7 @@ class Colorizer(nn.Module):
         h, w = luminance.shape[-2:]
         m = self.multiple
         ph, pw = (-h) % m, (-w) % m
-        x = self.seen(luminance)
+        x = luminance
         if pw:  # azimuth wraps around, as many times as needed for an image narrower than m
             x = x[..., torch.arange(w + pw, device=x.device) % w]
         if ph:
@@ -292,11 +286,6 @@ class Colorizer(nn.Module):
         if self.mix is not None:
             chroma = chroma + self.mix.to(chroma) * input_contrast(x[:, :1, :h, :w])
         return chroma
-
-    def seen(self, luminance: torch.Tensor) -> torch.Tensor:
-        """What the layers see of the (B, C, H, W) input: its ranks with `rank_input`, else
-        the input itself (also the ranks whose contrast `input_chroma` adds)."""
-        return luminance_ranks(luminance) if self.config.get("rank_input") else luminance
 
     def lab(self, luminance: torch.Tensor) -> torch.Tensor:
         """(B, 1, H, W) luminance -> (B, 3, H, W) (L, a, b) / (100, 128, 128); L is the input."""
@@ -320,30 +309,6 @@ def input_contrast(ranks: torch.Tensor) -> torch.Tensor:
     lab2 target's normalisation of a channel's ranks."""
     share = ((ranks - RANK_FLOOR) / (1.0 - RANK_FLOOR)).clamp(0.0, 1.0)
     return torch.where(ranks > 0, 2.0 * share - 1.0, torch.zeros_like(ranks))
-
-
-RANK_LEVELS = 256  # luminance is compared on the 8-bit levels the sampler's images have
-
-
-def luminance_ranks(luminance: torch.Tensor) -> torch.Tensor:
-    """(B, 1, H, W) luminance in [0, 1] (0 = no return) -> each return's rank among the
-    returns of its image, mapped to [RANK_FLOOR, 1]; 0 stays 0.
-
-    Levels are the nearest of `RANK_LEVELS` (the 8-bit images of the sampler); pixels of one
-    level share their mean rank (as :func:`lidarenh.preprocess.colour.rank_contrast`). Any
-    increasing change of the luminance (a sensor's gain, gamma or exposure) gives the same
-    ranks. Built from a scatter-add, a cumulative sum and a gather, so it exports to ONNX.
-    """
-    b = luminance.shape[0]
-    levels = (luminance.clamp(0, 1) * (RANK_LEVELS - 1)).round().long().reshape(b, -1)
-    counts = torch.zeros(b, RANK_LEVELS, dtype=torch.float32, device=luminance.device)
-    counts = counts.scatter_add(1, levels, torch.ones_like(levels, dtype=torch.float32))
-    counts = counts * (torch.arange(RANK_LEVELS, device=luminance.device) > 0)  # 0: no return
-    returns = counts.sum(1, keepdim=True)
-    mean_rank = torch.cumsum(counts, 1) - 0.5 * (counts + 1)  # 0-based, ties averaged
-    share = mean_rank / torch.clamp(returns - 1, min=1)  # 0 (lowest) .. 1 (highest)
-    ranks = torch.gather(RANK_FLOOR + (1 - RANK_FLOOR) * share.clamp(0, 1), 1, levels)
-    return (ranks * (levels > 0)).reshape(luminance.shape)
 
 
 def has_spectral_norm(module: nn.Module) -> bool:

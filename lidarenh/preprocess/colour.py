@@ -5,28 +5,33 @@ itself defines. A target has the luminance the network sees (the signal image af
 paper's preprocessing) and a chroma made from near-IR (Ouster's ambient channel) and
 reflectivity, so colour carries information that signal alone shows only indirectly.
 
-Specs, chosen by name (``spec: lab2`` / ``lab`` / ``rgb`` in YAML) or as a :class:`ColourSpec`:
+One spec version is current (:data:`CURRENT_VERSION`, 5): every behaviour below is a setting
+of a :class:`ColourSpec`, and a stored spec names all of them. Specs of older lidarenh
+versions (1-4, and colorizers that ranked their input inside the network) are turned into it
+by :mod:`lidarenh.preprocess.colour_convert` (``lidarenh convert-spec``); the code here reads
+the current version only. Named presets (``spec: lab2`` / ``lab`` / ``rgb`` ... in YAML,
+:data:`SPECS`):
 
-- ``"lab2"`` (spec version 2, the default of new configs): made to be comparable across
-  sensors and scenes. L is the luminance channel as the sampler sees it (``exposure:
-  paper``: the paper's 8-bit scaling + CLAHE + gamma; or ``exposure: auto``: a percentile gain
-  and gamma of the kind ouster-sdk's AutoExposure applies). a / b are near-IR / reflectivity
-  normalised per scan by PERCENTILES: a pixel's a is its near-IR percentile within the scan
-  (0 % -> -chroma, 50 % -> 0, 100 % -> +chroma), b likewise for reflectivity. A sunny street
-  and a dark lab then span the same colour range with the same distribution (uniform, mean
-  grey), whatever the sensor's gain or the scene's light.
-
-- ``"lab3-range"`` (version 3): the lab2 target, but the network sees each return's rank of
-  signal x max(range, near_field_m)^2 instead of L (:mod:`lidarenh.preprocess.colour_input`).
-- ``"lab4-range"`` (version 4): as version 3, with each scan's near field measured on the scan
-  itself instead of a fixed 5 m (a simulation whose signal follows 1/range^2 at every range
-  gets about 0 m, the real OS0s here 2-4 m).
-- ``"lab"`` (version 1, the spec of older checkpoints, still loadable): CIE Lab with
-  L = preprocessed luminance channel, a = near-IR contrast, b = reflectivity contrast.
-  "Contrast" is the robust z-score of log(1 + x) over the scan's valid pixels (median and
-  1.4826 x MAD), squashed as ``chroma * tanh(z / softness)``, so a pixel brighter than the
-  scan's typical near-IR is red, darker is green; more reflective than typical is yellow,
-  less is blue.
+- ``"lab2"`` (``normalise: rank``): made to be comparable across sensors and scenes. L is the
+  luminance channel as the sampler sees it (``exposure: paper``: the paper's 8-bit scaling +
+  CLAHE + gamma; ``"lab2-auto"``, ``exposure: auto``: a percentile gain and gamma of the kind
+  ouster-sdk's AutoExposure applies). a / b are near-IR / reflectivity normalised per scan by
+  PERCENTILES: a pixel's a is its near-IR percentile within the scan (0 % -> -chroma, 50 % ->
+  0, 100 % -> +chroma), b likewise for reflectivity. A sunny street and a dark lab then span
+  the same colour range with the same distribution (uniform, mean grey).
+- ``"lab2-rank"``: the lab2 target; the network sees each return's rank of L within the scan
+  (``net_input: luminance_rank``), the same for any gain, gamma or exposure.
+- ``"lab3-range"``: the lab2 target; the network sees each return's rank of signal x
+  max(range, near_field_m)^2 instead of L (``net_input: range_rank``, ``near_field: fixed``,
+  :mod:`lidarenh.preprocess.colour_input`).
+- ``"lab4-range"``: as lab3-range, with each scan's near field measured on the scan itself
+  (``near_field: estimated``; a simulation whose signal follows 1/range^2 at every range gets
+  about 0 m, the real OS0s here 2-4 m).
+- ``"lab"`` (``normalise: mad``): CIE Lab with L = preprocessed luminance channel, a = near-IR
+  contrast, b = reflectivity contrast. "Contrast" is the robust z-score of log(1 + x) over the
+  scan's valid pixels (median and 1.4826 x MAD), squashed as ``chroma * tanh(z / softness)``,
+  so a pixel brighter than the scan's typical near-IR is red, darker is green; more
+  reflective than typical is yellow, less is blue.
 - ``"rgb"``: a false-colour composite R = luminance channel, G = near-IR, B = reflectivity
   (each preprocessed like signal); its Lab chroma is the target, its luminance is replaced by
   the input luminance so that every spec predicts chroma for the given L.
@@ -50,6 +55,7 @@ import torch
 from kornia.color import lab_to_rgb, rgb_to_lab
 
 from lidarenh.errors import LidarEnhError
+from lidarenh.preprocess.colour_convert import CURRENT_VERSION
 from lidarenh.preprocess.colour_input import network_input, rank_contrast
 from lidarenh.preprocess.paper import DEFAULT_GAMMA, P_THRESH, preprocess_signal
 
@@ -57,7 +63,7 @@ AB_UNIT = 128.0  # chroma tensors hold Lab a, b divided by this (Lab a, b lie in
 CHANNEL_NAMES = ("signal", "near_ir", "reflectivity")
 EXPOSURES = ("paper", "auto")
 NORMALISATIONS = ("mad", "rank")
-NET_INPUTS = ("luminance", "range_rank")
+NET_INPUTS = ("luminance", "luminance_rank", "range_rank")
 NEAR_FIELDS = ("fixed", "estimated")
 
 
@@ -75,24 +81,23 @@ class ColourSpec:
         softness: "lab" only: z-score that gives tanh(1) = 76 % of the peak chroma.
         p_thresh: the paper's CLAHE threshold for the preprocessing of every channel.
         gamma: the paper's gamma for the preprocessing of every channel.
-        version: 1 (older checkpoints), 2, 3 or 4; a checkpoint's spec dict without the keys
-            below is a version-1 spec and rebuilds exactly as it was trained.
+        version: :data:`CURRENT_VERSION`; another is a ValueError that names the converter.
         exposure: how L is made: "paper" (:func:`preprocess_signal`) or "auto" (percentile
             gain to [0, 1] then ``x ** auto_gamma``, see :func:`auto_exposure`).
-        normalise: "lab" only: "mad" (version 1: robust z-score, tanh) or "rank"
-            (version 2: each pixel's percentile within the scan, see :func:`rank_contrast`).
+        normalise: "lab" only: "mad" (robust z-score, tanh) or "rank" (each pixel's
+            percentile within the scan, see :func:`rank_contrast`).
         percentiles: "auto" exposure: the (low, high) percentiles of the valid pixels that
             map to 0 and 1.
         auto_gamma: "auto" exposure's gamma (0.5 = square root, as ouster-sdk shows near-IR).
-        net_input: what the network sees: "luminance" (L, versions 1 and 2) or "range_rank"
-            (version 3: each return's rank of signal x max(range, near_field_m)^2, or of the
-            fallback channel as it is; :mod:`lidarenh.preprocess.colour_input`).
+        net_input: what the network sees (:mod:`lidarenh.preprocess.colour_input`):
+            "luminance" (L), "luminance_rank" (each return's rank of L within the scan) or
+            "range_rank" (each return's rank of signal x max(range, near_field_m)^2, or of the
+            fallback channel as it is).
         near_field_m: "range_rank": range under which the signal stops growing as 1/range^2
             (with ``near_field="estimated"``: the value for a scan too small to measure it).
-        near_field: "fixed" (version 3: `near_field_m` for every scan) or "estimated"
-            (version 4: each scan's own, :func:`lidarenh.preprocess.colour_input.
-            estimate_near_field_m`, so a simulation without a near field and a real OS0 with one
-            are both corrected by their own law).
+        near_field: "fixed" (`near_field_m` for every scan) or "estimated" (each scan's own,
+            :func:`lidarenh.preprocess.colour_input.estimate_near_field_m`, so a simulation
+            without a near field and a real OS0 with one are both corrected by their own law).
     """
 
     kind: str = "lab"
@@ -102,7 +107,7 @@ class ColourSpec:
     softness: float = 2.0
     p_thresh: int = P_THRESH
     gamma: float = DEFAULT_GAMMA
-    version: int = 1
+    version: int = CURRENT_VERSION
     exposure: str = "paper"
     normalise: str = "mad"
     percentiles: tuple[float, float] = (2.0, 98.0)
@@ -112,6 +117,9 @@ class ColourSpec:
     near_field: str = "fixed"
 
     def __post_init__(self) -> None:
+        if self.version != CURRENT_VERSION:
+            raise ValueError(f"ColourSpec: expected version {CURRENT_VERSION}, found "
+                             f"{self.version!r} (lidarenh convert-spec turns older specs into it)")
         if self.near_field not in NEAR_FIELDS:
             raise ValueError(f"ColourSpec.near_field: expected one of {NEAR_FIELDS}, found "
                              f"{self.near_field!r}")
@@ -140,13 +148,15 @@ class ColourSpec:
 SPECS: dict[str, ColourSpec] = {
     "lab": ColourSpec(kind="lab"),
     "rgb": ColourSpec(kind="rgb"),
-    "lab2": ColourSpec(kind="lab", version=2, normalise="rank"),
-    "lab2-auto": ColourSpec(kind="lab", version=2, normalise="rank", exposure="auto"),
-    # version 3: the lab2 target; the network sees range-corrected signal ranks
-    "lab3-range": ColourSpec(kind="lab", version=3, normalise="rank", net_input="range_rank",
+    "lab2": ColourSpec(kind="lab", normalise="rank"),
+    "lab2-auto": ColourSpec(kind="lab", normalise="rank", exposure="auto"),
+    # the lab2 target; the network sees the ranks of L (any gain or exposure: the same input)
+    "lab2-rank": ColourSpec(kind="lab", normalise="rank", net_input="luminance_rank"),
+    # the lab2 target; the network sees range-corrected signal ranks
+    "lab3-range": ColourSpec(kind="lab", normalise="rank", net_input="range_rank",
                              near_field_m=5.0),
-    # version 4: as version 3, the near field measured on each scan (5 m where it cannot be)
-    "lab4-range": ColourSpec(kind="lab", version=4, normalise="rank", net_input="range_rank",
+    # as lab3-range, the near field measured on each scan (5 m where it cannot be)
+    "lab4-range": ColourSpec(kind="lab", normalise="rank", net_input="range_rank",
                              near_field_m=5.0, near_field="estimated"),
 }
 
@@ -170,6 +180,8 @@ def describe_spec(spec: str | ColourSpec) -> str:
         chroma = (f"a / b = each pixel's percentile rank of near-IR / reflectivity within "
                   f"the scan, 0..100 % -> -{spec.chroma} .. +{spec.chroma} Lab (linear)")
     seen = ""
+    if spec.net_input == "luminance_rank":
+        seen = "; the network sees each return's rank of L within the scan (8-bit levels)"
     if spec.net_input == "range_rank":
         r0, measured = f"{spec.near_field_m} m", ""
         if spec.near_field == "estimated":

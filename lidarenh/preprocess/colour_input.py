@@ -1,25 +1,30 @@
 """What a colorizer network sees under its colour spec (``ColourSpec.net_input``).
 
-``"luminance"`` (spec versions 1 and 2): L itself, the image the sampler detects keypoints on
-(the network may rank it inside, ``Colorizer(rank_input=True)``).
+Every input is made here, before the network (the network ranks nothing itself):
 
-``"range_rank"`` (version 3): each return's rank within the scan of the raw signal times
+``"luminance"``: L itself, the image the sampler detects keypoints on.
+
+``"luminance_rank"``: each return's rank of L within its image, on the 8-bit levels the
+sampler's images have (:func:`luminance_ranks`): the same for any gain, gamma or exposure of
+the sensor, so a sensor the network never saw gives the input it was trained on.
+
+``"range_rank"``: each return's rank within the scan of the raw signal times
 ``max(range, near_field_m)^2``. The lab2 target's b is the per-scan rank of reflectivity, the
 sensor's range-calibrated return; signal x range^2 is that calibration's inverse-square part,
 and ``near_field_m`` stands for a return that stops growing as 1/range^2 closer than it (on
 the real OS0 recordings here; ``eval/studies/colour_range_rule.py`` measures it). Ranks of the float
 signal, not of the 8-bit L, whose ties and clipped top lose order. A scan whose L is the
 fallback channel (reflectivity, already calibrated) is ranked as it is. Any gain or exposure
-gives the same input, as with ``rank_input``.
+gives the same input, as with ``"luminance_rank"``.
 
 The near field is a property of the sensor, and a simulator may have none: with
-``ColourSpec.near_field == "estimated"`` (spec version 4) each scan's own near field is
+``ColourSpec.near_field == "estimated"`` each scan's own near field is
 measured by :func:`estimate_near_field_m` (no target involved), so a scan whose signal follows
 1/range^2 down to its nearest returns is corrected as such and a real OS0's is clamped where
 its return stops growing.
 
 Output: (H, W) float32, the lowest return at ``RANK_FLOOR``, the highest at 1, 0 where there is
-no return (as :func:`lidarenh.nets.colorizer.luminance_ranks`).
+no return.
 
 :func:`rank_contrast` (a scan's ranks, ties averaged) is here too: the lab2 target's a and b
 (:mod:`lidarenh.preprocess.colour`) and this input share it.
@@ -32,8 +37,10 @@ from types import SimpleNamespace
 import numpy as np
 
 from lidarenh.errors import fail
+from lidarenh.preprocess.colour_convert import current_record
 
 RANK_FLOOR = 1.0 / 64  # the lowest-ranked return stays apart from "no return" (0)
+RANK_LEVELS = 256  # luminance is compared on the 8-bit levels the sampler's images have
 
 # The near fields estimate_near_field_m chooses among (m), and what it reads.
 NEAR_FIELD_GRID_M = (0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)
@@ -65,6 +72,24 @@ def rank_contrast(image: np.ndarray, valid: np.ndarray) -> np.ndarray:
     mean_rank = np.cumsum(counts) - 0.5 * (counts + 1)
     out[valid] = (2.0 * mean_rank[inverse] / (values.size - 1) - 1.0).astype(np.float32)
     return out
+
+
+def luminance_ranks(luminance: np.ndarray) -> np.ndarray:
+    """(H, W) L in [0, 1] (0 = no return) -> each return's rank among the image's returns, in
+    [RANK_FLOOR, 1]; 0 stays 0.
+
+    Levels are the nearest of `RANK_LEVELS` (the 8-bit images of the sampler); pixels of one
+    level share their mean rank (as :func:`rank_contrast`). Any increasing change of L (a
+    sensor's gain, gamma or exposure) gives the same ranks. float32 throughout.
+    """
+    lum = np.clip(np.asarray(luminance, np.float32), 0, 1)
+    levels = np.rint(lum * np.float32(RANK_LEVELS - 1)).astype(np.int64)  # half to even
+    counts = np.bincount(levels.ravel(), minlength=RANK_LEVELS).astype(np.float32)
+    counts[0] = 0  # level 0: no return
+    mean_rank = np.cumsum(counts, dtype=np.float32) - np.float32(0.5) * (counts + 1)
+    share = mean_rank / np.float32(max(counts.sum() - 1, 1))  # 0 (lowest) .. 1 (highest)
+    table = np.float32(RANK_FLOOR) + np.float32(1 - RANK_FLOOR) * np.clip(share, 0, 1)
+    return np.where(levels > 0, table[levels], np.float32(0)).astype(np.float32)
 
 
 def range_corrected(image: np.ndarray, rng: np.ndarray, near_field_m: float) -> np.ndarray:
@@ -119,9 +144,9 @@ def estimate_near_field_m(signal: np.ndarray, rng: np.ndarray, valid: np.ndarray
 def scan_near_field_m(spec, image: np.ndarray, rng: np.ndarray, valid: np.ndarray) -> float:
     """The near field (m) the range-rank input of `spec` uses for one scan: the spec's fixed
     ``near_field_m``, or the scan's own (:func:`estimate_near_field_m`) when its
-    ``near_field`` is "estimated" (absent: fixed, as version-3 specs)."""
-    fixed = float(getattr(spec, "near_field_m", 0.0))
-    if getattr(spec, "near_field", "fixed") != "estimated":
+    ``near_field`` is "estimated"."""
+    fixed = float(spec.near_field_m)
+    if spec.near_field != "estimated":
         return fixed
     return estimate_near_field_m(image, rng, valid, fixed)
 
@@ -149,8 +174,10 @@ def network_input(spec, channel: str, image: np.ndarray, rng: np.ndarray | None,
         valid: (H, W) bool, pixels with a return.
         luminance: (H, W) L in [0, 1], what "luminance" returns.
     """
-    if not needs_range(spec):
+    if spec.net_input == "luminance":
         return np.asarray(luminance, np.float32)
+    if spec.net_input == "luminance_rank":
+        return luminance_ranks(luminance)
     correct = channel == spec.luminance
     if correct and rng is None:
         raise ValueError("the range_rank network input needs the scan's range")
@@ -158,17 +185,35 @@ def network_input(spec, channel: str, image: np.ndarray, rng: np.ndarray | None,
     return range_rank(image, rng, valid, near_field_m, correct)
 
 
-def stored_spec(spec: dict | None):
-    """The fields of a colour spec stored as a plain dict (a checkpoint's ``spec``, a card's
-    ``colour_spec``) as attributes, for :func:`needs_range` and :func:`source_input` without
-    kornia; None for no spec."""
-    return SimpleNamespace(**spec) if spec else None
+def stored_spec(spec: dict | None, where: str = "model.json"):
+    """A stored version-5 colour spec dict (a card's ``colour_spec``) as attributes, for
+    :func:`needs_range` and :func:`image_input` without kornia; None for no spec. An older
+    spec is converted with a one-line warning (:mod:`lidarenh.preprocess.colour_convert`)."""
+    if not spec:
+        return None
+    return SimpleNamespace(**current_record({"spec": spec}, where)["spec"])
 
 
 def needs_range(spec) -> bool:
-    """Whether a colorizer of `spec` (a ColourSpec or any object with its fields; None: an
-    old spec) sees more than L: the scan's channel and range with the image."""
-    return spec is not None and getattr(spec, "net_input", "luminance") != "luminance"
+    """Whether a colorizer of `spec` (a ColourSpec or its stored fields; None: none) needs the
+    scan's channel and range with the image ("range_rank")."""
+    return spec is not None and spec.net_input == "range_rank"
+
+
+def sees_luminance(spec) -> bool:
+    """Whether a colorizer of `spec` sees L itself (else an input made from it or the scan,
+    which an exported graph takes as a second channel)."""
+    return spec is None or spec.net_input == "luminance"
+
+
+def image_input(spec, luminance: np.ndarray, source: tuple | None, where: str) -> np.ndarray:
+    """(H, W) float32 what a colorizer of `spec` sees of a sampler image: `luminance` (L in
+    [0, 1]) itself, its ranks, or :func:`source_input` of `source` for "range_rank"."""
+    if needs_range(spec):
+        return source_input(spec, source, where)
+    if spec is not None and spec.net_input == "luminance_rank":
+        return luminance_ranks(luminance)
+    return np.asarray(luminance, np.float32)
 
 
 def source_input(spec, source: tuple | None, where: str) -> np.ndarray:

@@ -26,7 +26,7 @@ import numpy as np
 from lidarenh.devices import resolve_device
 from lidarenh.errors import fail
 from lidarenh.io.frame import LidarFrame
-from lidarenh.preprocess.colour_input import needs_range, source_input
+from lidarenh.preprocess.colour_input import image_input, needs_range
 from lidarenh.preprocess.paper import preprocess_range, preprocess_signal
 from lidarenh.sampling.combos import IMAGE_KINDS
 
@@ -64,7 +64,7 @@ class SuperResolver:
 class ColorizerModel:
     """A colorization network from a checkpoint: uint8 (H, W) luminance -> uint8 (H, W, 3) sRGB.
 
-    A checkpoint whose colour spec has the "range_rank" network input (version 3) also needs
+    A checkpoint whose colour spec has the "range_rank" network input also needs
     the float channel the image was made from, its name and the range at the image's size
     (:func:`lidarenh.preprocess.colour_input.network_input`).
     """
@@ -83,10 +83,9 @@ class ColorizerModel:
 
         from lidarenh.preprocess.colour import compose_rgb
 
-        lum = torch.from_numpy(np.asarray(image, np.float32) / 255.0)[None, None]  # (1, 1, H, W)
-        seen = lum
-        if self.needs_range:
-            seen = torch.from_numpy(source_input(self.spec, source, self.path))[None, None]
+        lum = np.asarray(image, np.float32) / 255.0  # (H, W)
+        seen = torch.from_numpy(image_input(self.spec, lum, source, self.path))[None, None]
+        lum = torch.from_numpy(lum)[None, None]  # (1, 1, H, W)
         with torch.inference_mode():
             rgb = compose_rgb(lum, self.net(seen.to(self.device)).cpu())[0]  # (3, H, W) in [0, 1]
         out = np.rint(rgb.permute(1, 2, 0).numpy() * 255.0).astype(np.uint8)

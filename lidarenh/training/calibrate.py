@@ -41,7 +41,7 @@ from lidarenh.data.datamodule import simulation_name
 from lidarenh.data.split import parse_holdout
 from lidarenh.nets.colorizer import input_contrast
 from lidarenh.preprocess.colour import AB_UNIT, pseudo_colour
-from lidarenh.preprocess.colour_input import needs_range
+from lidarenh.preprocess.colour_input import sees_luminance
 
 
 def least_l1_gain(pred: np.ndarray, target: np.ndarray) -> float:
@@ -69,7 +69,7 @@ def predictions(net: torch.nn.Module, spec, frames: Iterable) -> tuple[np.ndarra
         pc = pseudo_colour(frame, spec)
         with torch.inference_mode():
             pred = net(pc.net_input[None])[0]
-            contrast = input_contrast(net.seen(pc.net_input[None])[:, :1])[0, 0]
+            contrast = input_contrast(pc.net_input[None][:, :1])[0, 0]
         preds.append(pred[:, pc.valid].numpy())
         targets.append(pc.chroma[:, pc.valid].numpy())
         contrasts.append(contrast[pc.valid].numpy())
@@ -187,9 +187,9 @@ def trained_names(datamodule: dict) -> set[str]:
 
 
 def ranks_seen(net, spec) -> bool:
-    """Whether `net` under `spec` sees ranks (range-rank or rank input): its input's rank
+    """Whether `net` under `spec` sees ranks (range or luminance ranks): its input's rank
     contrast can then take part in its chroma."""
-    return needs_range(spec) or bool(getattr(net, "config", {}).get("rank_input"))
+    return not sees_luminance(spec)
 
 
 def calibrate(net, spec, recordings: list[tuple[str, Callable[[], Iterable]]],

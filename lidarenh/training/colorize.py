@@ -155,7 +155,7 @@ class ColorizeModule(L.LightningModule):
     # -- losses ------------------------------------------------------------------------------
     def forward(self, seen: torch.Tensor) -> torch.Tensor:
         """(B, 1, H, W) what the network sees -> (B, 2, H, W) chroma (Lab / 128): luminance in
-        [0, 1] for a spec-1/2 colorizer, the batch's ``net_input`` (range ranks) for spec 3."""
+        [0, 1], or the batch's ``net_input`` (ranks) when the spec's net_input is not L."""
         return self.net(seen)
 
     def pixel_loss(self, pred, target, mask) -> torch.Tensor:

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from dataclasses import asdict
+
 import cv2
 import numpy as np
 import pytest
 
 from lidarenh.cli import main
+from lidarenh.preprocess.colour import SPECS
 from tests.conftest import load_script, shared_path
 
 LAB = "ouster/OS-0-128_v3.0.1_1024x10_20241017_141645.osf"
@@ -90,8 +93,7 @@ def test_auto_exposure_checkpoint_gets_its_own_luminance(checkpoint, tmp_path):
     from lidarenh.preprocess.colour import luminance_image
 
     ckpt = torch.load(checkpoint, map_location="cpu", weights_only=False)
-    ckpt["lidarenh"]["spec"] = {"kind": "lab", "version": 2, "normalise": "rank",
-                                "exposure": "auto"}
+    ckpt["lidarenh"]["spec"] = asdict(SPECS["lab2-auto"])
     auto_ckpt = tmp_path / "auto.ckpt"
     torch.save(ckpt, auto_ckpt)
     out = tmp_path / "out"

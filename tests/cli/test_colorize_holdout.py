@@ -35,11 +35,8 @@ def script():
 
 @pytest.fixture(scope="module")
 def signal_only(tmp_path_factory):
-    """A version-1 spec dict exactly as old checkpoints hold it, without a fallback luminance."""
-    v1_keys = ("kind", "luminance", "fallback_luminance", "chroma", "softness", "p_thresh",
-               "gamma")
-    spec = {k: v for k, v in asdict(SPECS["lab"]).items() if k in v1_keys}
-    spec["fallback_luminance"] = None
+    """A checkpoint of the "lab" spec without a fallback luminance."""
+    spec = {**asdict(SPECS["lab"]), "fallback_luminance": None}
     return _checkpoint(tmp_path_factory.mktemp("holdout") / "v1.ckpt", spec)
 
 

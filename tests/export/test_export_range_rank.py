@@ -1,6 +1,6 @@
-"""Export of a colorizer whose network sees the range-rank input (colour spec version 3): the
-graph takes L and that input, and the runtime computes the input from the sampler's source as
-the in-process colorizer does."""
+"""Export of a colorizer whose network sees the range-rank input (colour spec net_input
+"range_rank"): the graph takes L and that input, and the runtime computes the input from the
+sampler's source as the in-process colorizer does."""
 
 from __future__ import annotations
 

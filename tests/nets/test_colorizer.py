@@ -90,7 +90,7 @@ def test_learns_a_chroma_pattern():
 def test_config_fields_and_errors():
     model = Colorizer(widths=[8, 16, 16], blocks=[1, 1, 1], stem=8, spectral=False)
     expected = asdict(ColorizerConfig(widths=(8, 16, 16), blocks=(1, 1, 1), stem=8, spectral=False))
-    for key in ("rank_input", "chroma_gain", "input_chroma"):  # unset: left out, as older ones
+    for key in ("chroma_gain", "input_chroma"):  # unset: left out, as older ones
         del expected[key]
     assert model.config == {k: list(v) if isinstance(v, tuple) else v for k, v in expected.items()}
     rebuilt = Colorizer(**model.config)

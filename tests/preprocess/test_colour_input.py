@@ -12,13 +12,13 @@ import numpy as np
 import pytest
 import torch
 
-from lidarenh.data.colour_pairs import ColourPairs
+from lidarenh.data.colour_pairs import ColourPairs, LuminanceAugment
 from lidarenh.data.store import PreparedStore, ScanRef, prepare_store
 from lidarenh.errors import LidarEnhError
 from lidarenh.io.sources import open_recording
 from lidarenh.nets.colorizer import Colorizer
 from lidarenh.preprocess.colour import SPECS, ColourSpec, pseudo_colour, rank_contrast
-from lidarenh.preprocess.colour_input import RANK_FLOOR, range_rank
+from lidarenh.preprocess.colour_input import RANK_FLOOR, luminance_ranks, range_rank
 from tests.conftest import shared_path
 from tests.export.models import save_checkpoint
 
@@ -63,11 +63,11 @@ def test_fallback_reflectivity_is_ranked_as_it_is():
     assert np.allclose(pc.net_input[0].numpy(), _expected(refl, None, valid, None), atol=1e-6)
 
 
-def test_spec_checks_and_old_specs():
+def test_spec_checks_and_only_the_current_version():
     with pytest.raises(ValueError, match="net_input"):
-        ColourSpec(version=3, net_input="near_ir")
-    old = {k: v for k, v in asdict(SPECS["lab2"]).items() if k not in ("net_input", "near_field_m")}
-    assert ColourSpec(**old) == SPECS["lab2"]  # a version-2 checkpoint's dict rebuilds as it was
+        ColourSpec(net_input="near_ir")
+    with pytest.raises(ValueError, match="expected version 5, found 2 .*convert-spec"):
+        ColourSpec(**{**asdict(SPECS["lab2"]), "version": 2})  # older: colour_convert's job
 
 
 def _colorizer_checkpoint(path):
@@ -111,6 +111,12 @@ def test_training_batches_carry_the_network_input(tmp_path):
     assert seen.shape == item["luminance"].shape == (1, 32, 256)
     assert (seen[~mask] == 0).all() and (seen[mask] >= RANK_FLOOR).all()
     assert "net_input" not in ColourPairs([store], [(0, ScanRef(rec.id, 1))], "lab2")[0]
+    # luminance ranks: of the L the crop gets, after its augmentation (as the network saw them)
+    ranked = ColourPairs([store], [(0, ScanRef(rec.id, 1))], "lab2-rank", crop=(32, 256),
+                         augment=LuminanceAugment(gain=(0.5, 2.0)))
+    item = ranked[0]
+    expected = luminance_ranks(item["luminance"][0].numpy())
+    assert np.array_equal(item["net_input"][0].numpy(), expected) and expected.max() == 1.0
 
 
 def test_lidarenh_colorize_feeds_the_ranks_and_refuses_images_without_range(tmp_path, capsys):

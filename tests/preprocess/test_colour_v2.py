@@ -82,17 +82,14 @@ def test_auto_exposure_maps_percentiles_to_the_unit_range(lab_frame):
     assert np.allclose(pc.luminance[0].numpy(), lum, atol=1e-6)
 
 
-def test_version_1_dict_rebuilds_the_old_spec(lab_frame):
-    v1 = {k: v for k, v in asdict(SPECS["lab"]).items()
-          if k in ("kind", "luminance", "fallback_luminance", "chroma", "softness", "p_thresh",
-                   "gamma")}
-    spec = ColourSpec(**v1)
-    assert spec == SPECS["lab"] and spec.version == 1 and spec.normalise == "mad"
-    assert torch.equal(pseudo_colour(lab_frame, spec).chroma,
-                       pseudo_colour(lab_frame, "lab").chroma)
+def test_specs_are_settings_of_one_version(lab_frame):
+    spec = SPECS["lab"]
+    assert spec.version == 5 and spec.normalise == "mad"
+    assert not torch.equal(pseudo_colour(lab_frame, spec).chroma,
+                           pseudo_colour(lab_frame, "lab2").chroma)
     v2 = ColourSpec(**{**asdict(SPECS["lab2"]), "percentiles": [1, 99]})  # YAML gives lists
     assert v2.percentiles == (1.0, 99.0)
-    assert "version 2" in describe_spec(v2) and "rank" in describe_spec(v2)
-    assert "version 1" in describe_spec(spec) and "MAD" in describe_spec(spec)
+    assert "version 5" in describe_spec(v2) and "rank" in describe_spec(v2)
+    assert "version 5" in describe_spec(spec) and "MAD" in describe_spec(spec)
     with pytest.raises(ValueError, match="normalise"):
         ColourSpec(normalise="zscore")

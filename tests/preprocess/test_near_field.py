@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from lidarenh.checkpoint import checkpoint_spec
+from lidarenh.errors import LidarEnhWarning
 from lidarenh.io.sources import open_recording
 from lidarenh.preprocess.colour import SPECS, ColourSpec, describe_spec, pseudo_colour
 from lidarenh.preprocess.colour_input import (
@@ -80,9 +81,13 @@ def test_version_4_input_uses_each_scans_own_near_field(simulated):
 def test_spec_round_trip_and_old_checkpoints():
     assert "near field measured" in describe_spec(SPEC4)
     assert checkpoint_spec({"spec": asdict(SPEC4)}, "x.ckpt") == SPEC4
-    v3 = {k: v for k, v in asdict(SPECS["lab3-range"]).items() if k != "near_field"}
-    assert checkpoint_spec({"spec": v3}, "x.ckpt") == SPECS["lab3-range"]  # fixed 5 m, as trained
-    assert stored_spec(v3).near_field_m == 5.0 and not hasattr(stored_spec(v3), "near_field")
+    # a version-3 dict (no near_field) is converted at load: fixed 5 m, as it was trained
+    v3 = {**{k: v for k, v in asdict(SPECS["lab3-range"]).items() if k != "near_field"},
+          "version": 3}
+    with pytest.warns(LidarEnhWarning, match="x.ckpt: colour spec version 3 read as version 5"):
+        assert checkpoint_spec({"spec": v3}, "x.ckpt") == SPECS["lab3-range"]
+    with pytest.warns(LidarEnhWarning, match="version 3"):
+        assert stored_spec(v3, "card").near_field == "fixed"
     with pytest.raises(ValueError, match="near_field"):
-        ColourSpec(version=4, net_input="range_rank", near_field="guessed")
+        ColourSpec(net_input="range_rank", near_field="guessed")
     assert dataclasses.replace(SPEC4, near_field="fixed") != SPEC4

@@ -80,7 +80,8 @@ def test_fast_references_are_the_sensor_rate_models_with_their_held_out_scans():
     signal = read_checkpoint(_reference("sr-signal-x2-fast.ckpt"))["lidarenh"]
     assert signal["channel"] == "signal" and "balm-os0-64-70scans:52-69" in signal["held_out"]
     colour = read_checkpoint(_reference("colorize-fast.ckpt"))["lidarenh"]
-    assert colour["held_out"] == ["os1-128-city-3scans.bag"] and colour["spec"]["version"] == 3
+    assert colour["held_out"] == ["os1-128-city-3scans.bag"] and colour["spec"]["version"] == 5
+    assert colour["spec"]["near_field"] == "fixed"  # what version 3 meant: 5 m for every scan
     assert len(colour["calibration"]["gains"]) == 2
 
 

@@ -1,7 +1,7 @@
-"""The committed reference colorizer: weights-only, spec version 4 (range-rank input, each
-scan's near field measured) documented in it, its calibration (gains and input mix) fitted by
-the worst of the recordings it never trained on, the scans it never saw listed, and it beats
-the mean colour on one of them (the real city bag)."""
+"""The committed reference colorizer: weights-only, the current colour spec (range-rank input,
+each scan's near field measured; trained at spec version 4) documented in it, its calibration
+(gains and input mix) fitted by the worst of the recordings it never trained on, the scans it
+never saw listed, and it beats the mean colour on one of them (the real city bag)."""
 
 from __future__ import annotations
 
@@ -17,9 +17,10 @@ def test_reference_is_weights_only_and_documents_its_spec():
     ckpt = torch.load(REFERENCE, map_location="cpu", weights_only=True)
     assert set(ckpt) == {"state_dict", "lidarenh"}
     info = ckpt["lidarenh"]
-    assert info["kind"] == "colorize" and info["spec"]["version"] == 4
+    assert info["kind"] == "colorize" and info["spec"]["version"] == 5
+    assert info["spec_converted_from"] == 4  # by `lidarenh convert-spec`, same outputs
     assert info["spec"]["net_input"] == "range_rank" and info["spec"]["near_field"] == "estimated"
-    assert "version 4" in info["spec_doc"] and "the scan's own near field" in info["spec_doc"]
+    assert "version 5" in info["spec_doc"] and "the scan's own near field" in info["spec_doc"]
     assert "os1-128-city-3scans.bag" in info["held_out"]
     assert (ROOT / info["trained_by"]).is_file()
     # calibrated on recordings it never trained on (the simulated validation scenes)
