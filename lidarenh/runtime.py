@@ -8,8 +8,9 @@ sampler treats both alike:
 * :class:`ExportedSuperResolver`: ``(image (H, W) sensor units, valid (H, W) bool) ->
   (sH, sW) float32 sensor units``, 0 where the nearest-upsampled validity is False;
 * :class:`ExportedColorizer`: ``uint8 (H, W) luminance -> uint8 (H, W, 3) sRGB``, black where
-  the luminance is 0; a range-rank colorizer (colour spec version 3) also takes the sampler's
-  ``source`` (channel name, float image, range), as the in-process one.
+  the luminance is 0; a range-rank colorizer (colour spec ``net_input: range_rank``) also
+  takes the sampler's ``source`` (channel name, float image, range), as the in-process one. A
+  card of an older colour spec is converted at load, with a one-line warning.
 
 Every folder is checked before use: ``model.json`` must be a lidarenh card and the model file's
 sha256 must match the one the card records; a corrupt model file is refused in one sentence.

@@ -53,7 +53,9 @@ def convert_checkpoint(source: Path, out: Path) -> int | None:
     ckpt = read_checkpoint(source)
     info = ckpt.get("lidarenh")
     if not isinstance(info, dict) or info.get("kind") != "colorize":
-        raise fail(source, "a colorization checkpoint", "another kind of file")
+        kind = info.get("kind") if isinstance(info, dict) else None
+        raise fail(source, "a colorization checkpoint",
+                   f"a {kind!r} checkpoint" if kind else "a file without lidarenh metadata")
     new, version = convert_record(info, str(source))
     if version is None:
         return None
@@ -74,7 +76,9 @@ def convert_card(source: Path, out: Path) -> int | None:
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise fail(source, "an exported model card (JSON)", f"an unreadable file ({exc})") from None
     if not isinstance(card, dict) or card.get("kind") != "colorize":
-        raise fail(source, "the card of an exported colorizer", "another file")
+        kind = card.get("kind") if isinstance(card, dict) else None
+        raise fail(source, "the card of an exported colorizer",
+                   f"the card of a {kind!r} model" if kind else "another JSON file")
     new, version = convert_record(card, str(source), "colour_spec")
     if version is None:
         return None

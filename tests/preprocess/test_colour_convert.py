@@ -125,6 +125,10 @@ def test_convert_spec_rewrites_a_checkpoint_once_and_refuses_in_one_sentence(tmp
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and str(bad) in err[0] and "version-3" in err[0]
     assert not (tmp_path / "bad.ckpt").exists()
+    sr = REFERENCE / "sr-range-x2.ckpt"  # not a colorizer
+    assert main(["convert-spec", str(sr), str(tmp_path / "sr.ckpt")]) == 2
+    assert "found a 'sr' checkpoint" in capsys.readouterr().err
+    assert not (tmp_path / "sr.ckpt").exists()
 
 
 @pytest.mark.slow
