@@ -16,8 +16,8 @@ use it without the training code::
 
 :func:`load_checkpoint` rebuilds the network from that dict and loads its weights (the one
 file without that dict it accepts is the published CARN-M DIV2K state dict,
-``carn_m-div2k.pth``, which becomes an 8-bit-domain signal x2 SR model, see
-:mod:`lidarenh.nets.carn_div2k`);
+``carn_m-div2k.pth``, renamed into :class:`lidarenh.nets.carn.CARNM` inside the 8-bit-domain
+signal x2 SR model :class:`lidarenh.nets.paper_domain.CameraCARNM`);
 :func:`checkpoint_spec` reads a colorization checkpoint's colour spec;
 :func:`load_weights` is the weights-only load used for fine-tuning (``init_from``). Every
 problem with the file (missing, unreadable, not a lidarenh checkpoint, wrong kind, scale not
@@ -37,6 +37,7 @@ import torch
 from torch import nn
 
 from lidarenh.errors import fail
+from lidarenh.preprocess.colour_convert import current_record
 
 FORMAT = 1
 # Only networks defined in this package are rebuilt from a checkpoint's class path, so a
@@ -123,6 +124,8 @@ def load_checkpoint(
     ckpt = _as_lidarenh(read_checkpoint(path), path)
     info = ckpt["lidarenh"]
     kind = info["kind"]
+    if kind == "colorize":  # an older colour spec: converted here, with a one-line warning
+        info = current_record(info, str(path))
     if expected_kind is not None and kind != expected_kind:
         raise fail(path, f"a {expected_kind!r} checkpoint", f"a {kind!r} checkpoint")
     if scale is not None and "scales" in info and scale not in info["scales"]:
@@ -137,19 +140,11 @@ def load_checkpoint(
 
 
 def checkpoint_spec(info: dict, path: str):
-    """The checkpoint's ColourSpec; unknown keys or bad values are one sentence naming it."""
-    from dataclasses import fields
-
+    """The checkpoint's ColourSpec (an older spec converted, with a one-line warning: see
+    :mod:`lidarenh.preprocess.colour_convert`); bad values are one sentence naming the file."""
     from lidarenh.preprocess.colour import ColourSpec  # deferred: kornia
 
-    spec = info.get("spec", {})
-    if not isinstance(spec, dict):
-        raise fail(path, "a colour spec (a mapping) in the checkpoint", type(spec).__name__)
-    known = [f.name for f in fields(ColourSpec)]
-    unknown = sorted(set(spec) - set(known))
-    if unknown:
-        raise fail(path, f"a colour spec with keys among {', '.join(known)}",
-                   f"the unknown key {unknown[0]!r} (a checkpoint of another lidarenh version?)")
+    spec = current_record(info, path)["spec"]
     try:
         return ColourSpec(**spec)
     except ValueError as exc:
@@ -162,10 +157,10 @@ def _as_lidarenh(ckpt: dict, path: str | Path) -> dict:
     info = ckpt.get("lidarenh")
     if isinstance(info, dict) and "kind" in info:
         return ckpt
-    from lidarenh.nets import carn_div2k  # deferred (OpenCV): for the DIV2K weights file only
+    from lidarenh.nets import paper_domain  # deferred (OpenCV): for the DIV2K weights file only
 
-    if carn_div2k.is_reference_state(ckpt):
-        return carn_div2k.reference_checkpoint(ckpt)
+    if paper_domain.is_published_carnm(ckpt):
+        return paper_domain.camera_checkpoint(ckpt)
     if ckpt and all(isinstance(v, torch.Tensor) for v in ckpt.values()):
         raise fail(path, "a lidarenh checkpoint or the CARN-M DIV2K weights",
                    f"the bare weights of another network ({len(ckpt)} tensors)")

@@ -35,7 +35,6 @@ model:
       widths: [16, 32, 64, 128]
       blocks: [1, 1, 2, 1]
       stem: 16
-      rank_input: false     # the reference's input is already ranks (configs/models/colorize.yaml)
   init_from: checkpoints/reference/colorize.ckpt
   phases:
     - {name: generator, epochs: 4}

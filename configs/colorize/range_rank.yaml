@@ -22,7 +22,6 @@ model:
       widths: [16, 32, 64, 128]
       blocks: [1, 1, 2, 1]
       stem: 16
-      rank_input: false       # the input is already ranks
 data:
   spec: lab3-range
   holdout: [os1-128-city-3scans.bag]  # the city fold's

@@ -63,7 +63,6 @@ model:
       widths: [8, 16, 32, 32]
       blocks: [1, 1, 1, 1]
       stem: 8
-      rank_input: false       # the input is already ranks (data.spec)
   phases:
     - {name: generator, epochs: 10}   # pixel loss only: no critic on a CPU budget
   lr: 0.001

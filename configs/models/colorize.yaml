@@ -66,7 +66,6 @@ model:
       widths: [16, 32, 64, 128]
       blocks: [1, 1, 2, 1]
       stem: 16
-      rank_input: false       # the input is already ranks (data.spec)
   phases:
     - {name: generator, epochs: 10}   # pixel loss only: no critic on a CPU budget
   lr: 0.001

@@ -1,5 +1,7 @@
-"""The published CARN-M DIV2K weights: exact load, published photo gains, and every SR consumer
-(sr_quality, eval/odometry model sets, `lidarenh export`, the Sampler) taking the .pth file."""
+"""The published CARN-M DIV2K weights: renamed into CARNM (every published tensor has its place,
+none is missing), published photo gains, the lidar PSNR docs/model_zoo.md states, and every SR
+consumer (sr_quality, eval/odometry model sets, `lidarenh export`, the Sampler) taking the .pth
+file."""
 
 from __future__ import annotations
 
@@ -10,7 +12,8 @@ import pytest
 import torch
 
 from lidarenh.checkpoint import load_checkpoint
-from lidarenh.nets.carn_div2k import CameraCARNM, ReferenceCARNM, robust_peak
+from lidarenh.nets.carn import CARNM, PUBLISHED_CARNM, published_carnm_state
+from lidarenh.nets.paper_domain import CameraCARNM, robust_peak
 from tests.conftest import WEIGHTS, shared_path, tool
 
 CARN_PTH = "carn_m-div2k.pth"
@@ -25,16 +28,32 @@ def carn_path():
 
 def test_published_weights_load_strictly_every_tensor_used(carn_path):
     state = torch.load(carn_path, map_location="cpu", weights_only=True)
+    assert len(state) == 58 and sum(v.numel() for v in state.values()) == 414_811
     net, info, kind = load_checkpoint(carn_path, expected_kind="sr", scale=2)
     assert kind == "sr" and isinstance(net, CameraCARNM) and not net.training
-    assert (info["channel"], info["scale"]) == ("signal", 2)
+    assert isinstance(net.carn, CARNM) and (info["channel"], info["scale"]) == ("signal", 2)
     loaded = net.carn.state_dict()
-    assert set(loaded) == set(state) and len(state) == 58
-    assert sum(v.numel() for v in loaded.values()) == 414_811
-    for key, value in state.items():  # nothing left at its random initialisation
-        assert torch.equal(loaded[key], value), key
-    fresh = ReferenceCARNM()
-    assert not torch.equal(fresh.entry.weight, loaded["entry.weight"])
+    renamed = published_carnm_state(state)  # 54 renamed; the 4 mean-shift tensors -> mean_shift
+    assert set(loaded) == set(renamed) and len(renamed) == 54
+    assert sum(v.numel() for v in loaded.values()) == 414_811 - 2 * (9 + 3)
+    assert net.carn.mean.flatten().tolist() == pytest.approx(PUBLISHED_CARNM["mean_shift"])
+    published = {id(v) for v in state.values()}
+    for key, value in renamed.items():  # each network tensor is one published tensor, unchanged
+        assert id(value) in published and torch.equal(loaded[key], value), key
+    assert torch.equal(loaded["entry.weight"], state["entry.weight"])
+    assert torch.equal(loaded["body.units.2.units.0.body.2.weight"], state["b3.b1.body.4.weight"])
+    assert torch.equal(loaded["upsample.x4.body.2.0.bias"], state["upsample.up4.body.3.bias"])
+
+
+def test_the_remap_refuses_a_key_left_over_missing_or_a_foreign_mean(carn_path):
+    state = torch.load(carn_path, map_location="cpu", weights_only=True)
+    with pytest.raises(ValueError, match=r"'b4\.c1\.body\.0\.weight' has no place"):
+        published_carnm_state({**state, "b4.c1.body.0.weight": state["b1.c1.body.0.weight"]})
+    with pytest.raises(ValueError, match=r"'upsample\.x3\.body\.0\.0\.bias' has no published"):
+        published_carnm_state({k: v for k, v in state.items() if k != "upsample.up3.body.0.bias"})
+    shifted = {**state, "add_mean.shifter.bias": state["add_mean.shifter.bias"] + 0.01}
+    with pytest.raises(ValueError, match="add_mean"):
+        published_carnm_state(shifted)
 
 
 @pytest.mark.slow
@@ -84,14 +103,16 @@ def test_camera_carnm_is_the_8bit_paper_domain_per_image(carn_path):
 
 
 @pytest.mark.slow
-def test_sr_quality_scores_the_weights_on_a_real_lab_scan(carn_path, capsys):
+def test_sr_quality_on_a_real_lab_scan_is_the_figure_the_model_zoo_states(carn_path, capsys):
+    """docs/model_zoo.md (camera-carn-m-x2): lab scan 1, signal x2, 19.29 dB (bicubic 20.39),
+    measured with the reference-layout copy that the CARNM remap replaced."""
     rc = tool("sr_quality").main([str(carn_path), f"{shared_path(LAB)}:1"])
     out = capsys.readouterr().out
     assert rc == 0, out
     rows = [line.split() for line in out.splitlines() if line.startswith("os0-128-lab-2scans:1")]
     psnr = {r[1]: float(r[2]) for r in rows}
     assert set(psnr) == {"sr", "bicubic", "nearest"}
-    assert 10.0 < psnr["sr"] < 40.0 and psnr["sr"] != psnr["bicubic"]
+    assert (psnr["sr"], psnr["bicubic"]) == (19.29, 20.39)
 
 
 @pytest.mark.slow
