@@ -127,6 +127,9 @@ class CameraCARNM(nn.Module):
         self.carn = CARNM(**PUBLISHED_CARNM)
         self.register_buffer("luma", torch.tensor(BT601_LUMA).view(1, 3, 1, 1), persistent=False)
 
+    # The normalisation's formulas (lidarenh.preprocess.value_transforms) inside the exported
+    # graph, written as exp(.) - 1 and log(. + 1): ONNX has no expm1 (torch.onnx refuses
+    # aten::expm1 at opset 17), so this graph cannot call preprocess.normalize.denormalize.
     def _to_sensor(self, y: torch.Tensor) -> torch.Tensor:
         if self.config["transform"] == "log1p":
             return torch.exp(y.clamp_min(0) * math.log1p(self.config["scale"])) - 1.0
