@@ -9,11 +9,13 @@ import warnings
 from pathlib import Path
 
 import lightning as L
+import numpy as np
 from lightning.pytorch.utilities.rank_zero import rank_zero_info
 from torch.utils.data import DataLoader, Dataset
 
 from lidarenh.data.datasets import SRPairs
 from lidarenh.data.distributed import evaluation_sampler
+from lidarenh.data.frame_pairs import FramePairs, recording_poses
 from lidarenh.data.split import assign_split, parse_holdout, present_names, tail_holdout
 from lidarenh.data.store import MANIFEST, PreparedStore, ScanRef, prepare_store
 from lidarenh.data.value_stats import store_statistics
@@ -91,6 +93,12 @@ class LidarImageDataModule(L.LightningDataModule):
             ``{"os0-128-lab-2scans": 4}`` so that one real scan is not outweighed by many
             simulated ones. Validation scans are never repeated. Names of recordings that are
             not among the sources are left out, as in `holdout`.
+        pairs: training samples are consecutive-frame pairs with pixel correspondences
+            (:class:`lidarenh.data.frame_pairs.FramePairs`) for the downstream-aware objective
+            (SRModule's ``repeatability_weight`` / ``descriptor_weight``); validation stays
+            single scans. Only recordings with poses give pairs (one line names the others).
+        pose_files: recording name -> trajectory file used for its relative poses instead of
+            its own ground truth, e.g. KISS-ICP's estimate where it has none.
     """
 
     def __init__(
@@ -111,6 +119,8 @@ class LidarImageDataModule(L.LightningDataModule):
         skip_missing_channel: bool = False,
         val_batch_size: int | None = None,
         source_weights: dict[str, int] | None = None,
+        pairs: bool = False,
+        pose_files: dict[str, str] | None = None,
     ) -> None:
         super().__init__()
         self.save_hyperparameters()
@@ -140,6 +150,8 @@ class LidarImageDataModule(L.LightningDataModule):
                 raise ConfigError(
                     f"source_weights {name!r}: expected a whole number >= 1, found {weight}"
                 )
+        self.pairs = bool(pairs)
+        self.pose_files = {str(k): str(v) for k, v in (pose_files or {}).items()}
         self.stores: list[PreparedStore] = []
         self._splits: dict[str, list[tuple[int, ScanRef]]] = {}
 
@@ -268,6 +280,9 @@ class LidarImageDataModule(L.LightningDataModule):
     # --- datasets and loaders ---------------------------------------------------------------
     def make_dataset(self, split: str) -> Dataset:
         """The dataset of one split; COLOR's module overrides this for colour pairs."""
+        if self.pairs and split == "train":
+            return FramePairs(self.stores, self.scans(split), self.pair_poses(), self.channel,
+                              self.scale, self.degradation, **self.crop_options(split))
         return SRPairs(
             self.stores,
             self.scans(split),
@@ -276,6 +291,23 @@ class LidarImageDataModule(L.LightningDataModule):
             self.degradation,
             **self.crop_options(split),
         )
+
+    def pair_poses(self) -> dict[tuple[int, str], np.ndarray]:
+        """(store number, recording id) -> (N, 4, 4) poses of every training recording that
+        has them (:func:`~lidarenh.data.frame_pairs.recording_poses`); one line per recording
+        says where its poses come from, or that it gives no pairs."""
+        if getattr(self, "_pair_poses", None) is None:
+            self._pair_poses = {}
+            for s, rec_id in dict.fromkeys((s, ref.recording) for s, ref in self.scans("train")):
+                rec = self.stores[s].recording(rec_id)
+                file = next((self.pose_files[n] for n in rec.names if n in self.pose_files), None)
+                found = recording_poses(rec, file)
+                if found is None:
+                    rank_zero_info(f"{rec.source}: no ground truth and no pose file, no pairs")
+                    continue
+                self._pair_poses[(s, rec_id)], where = found
+                rank_zero_info(f"{Path(rec.source).name}: frame pairs posed by {where}")
+        return self._pair_poses
 
     def crop_options(self, split: str) -> dict:
         """``crop``, ``flip`` and ``repeats`` of a split's ScanCrops: random (flipped) crops,

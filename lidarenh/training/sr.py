@@ -50,6 +50,11 @@ from lidarenh.training.metrics import (
     masked_psnr,
     masked_ssim,
 )
+from lidarenh.training.repeatability_loss import (
+    OBJECTIVE_SCALES,
+    RepeatabilityObjective,
+    enhanced_pair,
+)
 
 BASELINES = ("bicubic", "nearest")  # interpolations measured beside the network
 LOSSES = ("l1", "l2", "log_l2")  # the pixel losses SRModule(loss=...) trains with
@@ -78,6 +83,14 @@ class SRModule(L.LightningModule):
             the network also learns (distillation, lidarenh.training.distill).
         teacher_weight: the teacher's share of the pixel loss (the rest: the ground truth).
         image_panels: how many validation images get a LR / bicubic / SR / HR panel.
+        repeatability_weight: weight of the downstream-aware objective's corner-agreement term
+            (lidarenh.training.repeatability_loss) on the SR outputs of consecutive frames
+            (``data.pairs: true``); 0 (the default) trains exactly as without it.
+        descriptor_weight: weight of its contrastive descriptor term.
+        objective: options of :class:`RepeatabilityObjective` (samples, patch, temperature).
+        objective_scale: the images the objective scores: "sampler" (default) the network's
+            outputs of the native scans t and t + 1 (what the sampler detects on, `scale` x
+            native), "training" its outputs of their degraded inputs (native size, cheaper).
     """
 
     def __init__(
@@ -96,12 +109,19 @@ class SRModule(L.LightningModule):
         image_panels: int = 2,
         teacher: str | None = None,
         teacher_weight: float = 0.5,
+        repeatability_weight: float = 0.0,
+        descriptor_weight: float = 0.0,
+        objective: dict | None = None,
+        objective_scale: str = "sampler",
     ):
         super().__init__()
         if scheduler_interval not in ("epoch", "step"):
             raise ConfigError(
                 f"scheduler_interval must be 'epoch' or 'step', not {scheduler_interval!r}"
             )
+        if objective_scale not in OBJECTIVE_SCALES:
+            raise ConfigError(f"objective_scale must be one of {OBJECTIVE_SCALES}, not "
+                              f"{objective_scale!r}")
         if loss not in LOSSES:
             raise ConfigError(f"loss must be one of {LOSSES}, not {loss!r}")
         net_scales = getattr(net, "scales", (scale,))
@@ -142,6 +162,7 @@ class SRModule(L.LightningModule):
                 for stage in STAGES
             }
         )
+        self.objective = RepeatabilityObjective(**(objective or {}))
         if init_from:
             load_weights(self.net, init_from)
         # a list: the frozen teacher is no submodule (not in the state dict, not trained)
@@ -180,9 +201,24 @@ class SRModule(L.LightningModule):
             edge = masked_gradient_l1(sr, hr, mask)
             loss = loss + self.hparams.edge_loss_weight * edge
             self.log("train/edge_l1", edge, batch_size=size)
+        if self.hparams.repeatability_weight > 0 or self.hparams.descriptor_weight > 0:
+            loss = loss + self._downstream_loss(batch, sr)
         self.log(f"train/{self.hparams.loss}", pixel, batch_size=size)
         self.log("train/loss", loss, prog_bar=True, batch_size=size)
         return loss
+
+    def _downstream_loss(self, batch: dict, sr: torch.Tensor) -> torch.Tensor:
+        """The weighted repeatability + descriptor terms of frames t and t + 1 (logged)."""
+        hp = self.hparams
+        images, masks, matches, factors = enhanced_pair(self, batch, self.factors,
+                                                        hp.objective_scale)
+        terms = self.objective(*images, *masks, *matches, descriptors=hp.descriptor_weight > 0,
+                               factors=factors)
+        size = sr.shape[0]
+        for name, value in terms.items():
+            self.log(f"train/{name}", value, batch_size=size)
+        return hp.repeatability_weight * terms["repeatability"] + hp.descriptor_weight * terms.get(
+            "descriptor", 0.0)
 
     def configure_optimizers(self):
         optimizer = self.optimizer_factory(self.parameters())
