@@ -4,10 +4,10 @@ Each sample is the SR pair of scan t (the keys of :class:`lidarenh.data.datasets
 SR pair of scan t + 1 of the same recording cropped at the same place (``*_next``), and where
 each pixel of t's crop lies in t + 1's crop (lidarenh.data.correspondence). The relative pose
 comes from the recording's trajectory: its own ground truth (the simulator's poses, a bag's
-mocap topic, a cloud folder's pose file) or a trajectory file given for it, e.g. the KISS-ICP
-estimate that eval/odometry.py writes (:func:`recording_poses`). The training objective
-(lidarenh.training.repeatability_loss) makes keypoint responses and descriptors of the two
-enhanced images agree at corresponding pixels.
+mocap topic, a cloud folder's pose file) or a trajectory file given for it, e.g. its KISS-ICP
+estimate (lidarenh.odometry.pose_estimate.estimate_trajectory; :func:`recording_poses`). The
+training objective (lidarenh.training.repeatability_loss) makes keypoint responses and
+descriptors of the two enhanced images agree at corresponding pixels.
 """
 
 from __future__ import annotations
