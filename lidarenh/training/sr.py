@@ -7,10 +7,11 @@ picks it by ``class_path``/``init_args``. Batches are the dicts of
 
 Training minimises a masked pixel loss (``loss``: L1 by default, L2, or the mean log of each
 image's MSE, i.e. minus the mean PSNR that sr_quality reports) + ``edge_loss_weight`` x masked
-gradient L1. Each validation
-(and test) measures the network AND bicubic and nearest upsampling of the same LR images:
-masked PSNR and SSIM in normalised units, and MAE in sensor units (metres for range). Keys:
-``val/psnr``, ``val/psnr_bicubic``, ``val/psnr_nearest``, ``val/psnr_gain_vs_bicubic``,
+gradient L1 (+ the downstream-aware objective on consecutive-scan pair batches, weights
+``repeatability_weight`` / ``descriptor_weight``, lidarenh.training.repeatability_loss).
+Each validation (and test) measures the network AND bicubic and nearest upsampling of the same
+LR images: masked PSNR and SSIM in normalised units, and MAE in sensor units (metres for range).
+Keys: ``val/psnr``, ``val/psnr_bicubic``, ``val/psnr_nearest``, ``val/psnr_gain_vs_bicubic``,
 ``val/ssim*``, ``val/range_mae_m*`` (``val/<channel>_mae*`` for other channels) and
 ``val/mae_reduction_vs_bicubic`` (1 - MAE / bicubic MAE). For range on full validation scans
 (the sensor geometry comes from the datamodule's store) also the point-cloud scores of
