@@ -51,8 +51,10 @@ def read_pcd(path: str | Path) -> np.ndarray:
         # TypeError: pypcd4 1.5 takes len() of liblzf's None (a stream that decodes to more
         # bytes than the size field says)
         except (ValueError, RuntimeError, IndexError, TypeError, struct.error) as exc:
-            raise fail(path, f"{meta.points} points of {meta.data.value} PCD data",
-                       _first_line(exc)) from None
+            why = _first_line(exc)
+            if isinstance(exc, TypeError) and meta.data.value == "binary_compressed":
+                why = "corrupt LZF data (they do not decode to the bytes the block says)"
+            raise fail(path, f"{meta.points} points of {meta.data.value} PCD data", why) from None
     if len(data) != meta.points:
         raise fail(path, f"{meta.points} {meta.data.value} points", f"{len(data)}")
     return _as_fields(data, meta, tokens)
@@ -177,7 +179,7 @@ def _compressed_sub_arrays(file, offset: int, meta: MetaData) -> np.ndarray:
     packed, raw = struct.unpack("<II", file.read(8))
     block = lzf.decompress(file.read(packed), raw)
     if block is None or len(block) != raw:
-        raise ValueError(f"LZF data that do not decode to the {raw} bytes the block says")
+        raise ValueError(f"corrupt LZF data (they do not decode to the {raw} bytes the block says)")
     out = np.empty(meta.points, dtype)
     column, start = 0, 0
     for count, size in zip(meta.count, meta.size, strict=True):
