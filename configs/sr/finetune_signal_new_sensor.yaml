@@ -1,9 +1,11 @@
 # Fine-tune the reference signal SR model (checkpoints/reference/sr-signal-x2.ckpt, trained on
 # Ouster photon counts) for a sensor whose signal is in other units: here KITTI-raw's HDL-64E
 # remission in [0, 1] (docs/training.md, "A sensor in other units"). The gain brings the new
-# signal into the model's training range; it is measured on the training scans only (0-10):
-#   lidarenh info ../shared/data/spinning/kitti-raw-intensity/clouds   (or eval/sr_quality.py:
-#   the unit-mismatch sentence names the gain)
+# signal into the model's training range; it is measured on the training scans only (0-10),
+# with lidarenh.io.gain.measured_gain, or read from the unit-mismatch sentence of
+# eval/sr_quality.py on one of them:
+#   python eval/sr_quality.py checkpoints/reference/sr-signal-x2.ckpt \
+#       ../shared/data/spinning/kitti-raw-intensity/clouds:0
 #   python train/sr.py fit --config configs/trainer/default.yaml \
 #       --config configs/sr/finetune_signal_new_sensor.yaml
 # Scans 0-8 train, 9-10 validate; 11-21 are never read here and measure the result:
