@@ -1,4 +1,4 @@
-# FastSR "nano" x2 on signal trained with the downstream-aware objective (issue 32; docs/training.md,
+# FastSR "nano" x2 on signal trained with the downstream-aware objective (docs/training.md,
 # "The downstream-aware objective"): the SR pixel L1 of scan t plus the keypoint-repeatability and
 # descriptor terms between the enhanced scans t and t + 1 of the quickstart's simulated road
 # sequence, whose relative poses come from the simulator's ground truth. A few CPU minutes:
