@@ -20,7 +20,8 @@ WEIGHTS = SHARED / "weights"
 REFERENCE_CONFIGS = {
     f"{name}.ckpt": ROOT / "configs" / "models" / f"{name}.yaml"
     for name in ("sr-range-x2", "sr-range-beams-x4", "sr-signal-x2", "sr-range-x2-fast",
-                 "sr-signal-x2-fast", "colorize", "colorize-fast")
+                 "sr-signal-x2-fast", "sr-signal-x2-fast-downstream", "colorize",
+                 "colorize-fast")
 }
 
 
