@@ -81,3 +81,26 @@ def test_x2_reference_is_an_odometry_super_resolver():
 
     resolver = load_super_resolver(_reference("sr-range-x2.ckpt"))
     assert np.isclose(float(resolver.info["normalization"]["scale"]), 100.0)
+
+
+@pytest.mark.realdata
+def test_downstream_reference_was_trained_with_the_objective_and_beats_bicubic_on_test_scans():
+    """sr-signal-x2-fast-downstream: its config trains on posed BALM frame pairs with the
+    repeatability term on, never reads the test scans 58-69, and on two of them the model's 2x
+    signal is more than 1 dB above bicubic (the report: +2.67 dB pooled over 58-69)."""
+    from lidarenh.training.sr_quality import open_scan, score_scan
+    from tests.conftest import shared_path
+
+    name = "sr-signal-x2-fast-downstream.ckpt"
+    path = _reference(name)
+    info = read_checkpoint(path)["lidarenh"]
+    config = yaml.safe_load(REFERENCE_CONFIGS[name].read_text())
+    assert info["trained_by"] == f"configs/models/{Path(name).stem}.yaml"
+    assert config["model"]["repeatability_weight"] > 0 and config["data"]["pairs"] is True
+    assert config["data"]["sources"] == ["../shared/data/real/balm-os0-64-70scans?scans=0-57"]
+    assert info["held_out"] == config["data"]["holdout"] == ["balm-os0-64-70scans:52-57"]
+    balm = shared_path("real/balm-os0-64-70scans")
+    net, card, _ = load_checkpoint(path, expected_kind="sr")
+    for scan in (60, 66):
+        scores = score_scan(net, card, open_scan(f"{balm}:{scan}"))
+        assert scores["sr"][0] > scores["bicubic"][0] + 1.0, (scan, scores["sr"], scores["bicubic"])
