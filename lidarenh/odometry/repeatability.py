@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lidarenh.data.correspondence import ABS_TOL_M, REL_TOL, land_in
 from lidarenh.io.frame import LidarFrame
 
 
@@ -47,8 +48,8 @@ def reproject(
     frame_a: LidarFrame,
     frame_b: LidarFrame,
     a_to_b: np.ndarray,
-    abs_tol_m: float = 0.2,
-    rel_tol: float = 0.05,
+    abs_tol_m: float = ABS_TOL_M,
+    rel_tol: float = REL_TOL,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Move native x/y keypoints of frame A into frame B.
 
@@ -66,16 +67,8 @@ def reproject(
     ca = np.rint(kp[:, 0]).astype(np.int64) % w
     has_a = frame_a.range[ra, ca] > 0
     p_a = frame_a.xyz[ra, ca].astype(np.float64)  # (N, 3) in A
-    inv = np.linalg.inv(a_to_b)
-    p_b = p_a @ inv[:3, :3].T + inv[:3, 3]  # (N, 3) in B
-    rows, cols, ranges = frame_b.geometry.project(p_b)
-    hb, wb = frame_b.shape
-    cb = np.rint(cols).astype(np.int64) % wb
-    rb = np.clip(rows, 0, hb - 1)
-    seen = frame_b.range[rb, cb].astype(np.float64)
-    agree = np.abs(seen - ranges) <= np.maximum(abs_tol_m, rel_tol * ranges)
-    visible = has_a & (seen > 0) & agree
-    return np.stack([cols, rows.astype(np.float64)], axis=1), visible
+    cols, rows, seen = land_in(p_a, a_to_b, frame_b.range, frame_b.geometry, abs_tol_m, rel_tol)
+    return np.stack([cols, rows.astype(np.float64)], axis=1), has_a & seen
 
 
 def _repeated(
