@@ -85,9 +85,3 @@ def land_in(
     seen = range_b[rb, cb].astype(np.float64)
     agree = (seen > 0) & (np.abs(seen - ranges) <= np.maximum(abs_tol_m, rel_tol * ranges))
     return cols, rows, agree
-
-
-def relative_poses(poses: np.ndarray) -> np.ndarray:
-    """(N, 4, 4) world <- sensor poses -> (N - 1, 4, 4): pose of scan i + 1 in scan i's frame."""
-    poses = np.asarray(poses, np.float64).reshape(-1, 4, 4)
-    return np.linalg.inv(poses[:-1]) @ poses[1:]

@@ -12,12 +12,12 @@ recording's median per-scan 99th percentile at a target (the model's training p9
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterator
 
 import numpy as np
 
 from lidarenh.errors import ConfigError
 from lidarenh.io.frame import LidarFrame
+from lidarenh.io.wrapped import WrappedRecording
 
 
 def parse_gain(value, path) -> float:
@@ -38,38 +38,20 @@ def scaled_frame(frame: LidarFrame, gain: float) -> LidarFrame:
     return dataclasses.replace(frame, signal=(frame.signal * np.float32(gain)).astype(np.float32))
 
 
-class WithGain:
-    """A recording whose frames' signal is multiplied by `gain` (Recording by delegation)."""
+class WithGain(WrappedRecording):
+    """A recording whose frames' signal is multiplied by `gain`."""
 
     def __init__(self, recording, gain: float):
-        self._recording = recording
+        super().__init__(recording)
         self.gain = float(gain)
-        self.path = recording.path
-        self.geometry = recording.geometry
 
-    @property
-    def ground_truth(self):
-        return self._recording.ground_truth
-
-    def __len__(self) -> int:
-        return len(self._recording)
-
-    def __getitem__(self, index: int) -> LidarFrame:
-        return scaled_frame(self._recording[index], self.gain)
-
-    def __iter__(self) -> Iterator[LidarFrame]:
-        return (scaled_frame(frame, self.gain) for frame in self._recording)
+    def frame(self, frame: LidarFrame) -> LidarFrame:
+        return scaled_frame(frame, self.gain)
 
     def describe(self) -> dict:
-        facts = dict(self._recording.describe())
+        facts = super().describe()
         facts["signal_gain"] = f"x{self.gain:g} (signal rescaled on reading)"
         return facts
-
-    def __getattr__(self, name: str):
-        # reader-specific extras (topic, close, gt_tolerance_s, ...) pass through
-        if name.startswith("__") or name == "_recording":
-            raise AttributeError(name)
-        return getattr(self._recording, name)
 
 
 def measured_gain(frames, target_p99: float) -> float | None:

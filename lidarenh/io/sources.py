@@ -27,7 +27,6 @@ recording's own poses.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from pathlib import Path
 
 from lidarenh.errors import ConfigError, LidarEnhError, fail
@@ -35,12 +34,12 @@ from lidarenh.io.bags.read import open_bag
 from lidarenh.io.clouds.files import CLOUD_SUFFIXES
 from lidarenh.io.clouds.folder import find_cloud_files, open_cloud_folder
 from lidarenh.io.clouds.kitti import is_kitti_sequence, open_kitti_odometry
-from lidarenh.io.frame import LidarFrame
 from lidarenh.io.gain import WithGain, parse_gain
 from lidarenh.io.images import IMAGE_OPTIONS, is_image_folder, not_a_recording
 from lidarenh.io.ouster.pcap_osf import open_ouster
 from lidarenh.io.paths import split_query
 from lidarenh.io.trajectory import Trajectory, detect_format, read_trajectory
+from lidarenh.io.wrapped import WrappedRecording
 
 EXPECTED = "a recording (ROS1 .bag, ROS2 bag folder, Ouster .pcap/.osf, or point cloud files)"
 PCAP_MAGIC = (b"\xd4\xc3\xb2\xa1", b"\xa1\xb2\xc3\xd4", b"\x4d\x3c\xb2\xa1", b"\xa1\xb2\x3c\x4d",
@@ -202,18 +201,16 @@ def describe_bytes(head: bytes, size: int) -> str:
     return f"{size} bytes of unknown content starting {head[:4].hex(' ')}"
 
 
-class WithGroundTruth:
-    """A recording whose poses come from a side file (implements Recording by delegation).
+class WithGroundTruth(WrappedRecording):
+    """A recording whose poses come from a side file.
 
     A stamped file (TUM, TIERS csv) is used as it is; an unstamped one (KITTI, pose folder)
     must have one pose per scan and is stamped with the scans' ``stamp_ns`` on first use.
     """
 
     def __init__(self, recording, side_file: Path):
-        self._recording = recording
+        super().__init__(recording)
         self.side_file = side_file
-        self.path = recording.path
-        self.geometry = recording.geometry
         fmt = detect_format(side_file) if side_file.exists() else None
         self._stamped = fmt in ("tum", "tiers")
         self._truth: Trajectory | None = read_trajectory(side_file) if self._stamped else None
@@ -231,22 +228,7 @@ class WithGroundTruth:
             self._truth = Trajectory(stamps, self._poses, frame=str(self.side_file))
         return self._truth
 
-    def __len__(self) -> int:
-        return len(self._recording)
-
-    def __getitem__(self, index: int) -> LidarFrame:
-        return self._recording[index]
-
-    def __iter__(self) -> Iterator[LidarFrame]:
-        return iter(self._recording)
-
     def describe(self) -> dict:
-        facts = dict(self._recording.describe())
+        facts = super().describe()
         facts["ground_truth"] = f"{self.side_file} (side file)"
         return facts
-
-    def __getattr__(self, name: str):
-        # Reader-specific extras (topic, close, ...) pass through to the wrapped recording.
-        if name.startswith("__") or name == "_recording":
-            raise AttributeError(name)
-        return getattr(self._recording, name)
