@@ -10,10 +10,9 @@ geometry and relative pose (lidarenh.data.frame_pairs):
   enhanced image, on the image as the detector sees it (each image scaled by its 99th
   percentile and gamma-brightened, as lidarenh.preprocess.paper does before detection),
   compressed to ``log(1 + relu(R) / mean relu(R))`` (a mean over both images, so one global
-  contrast change cannot lower the term); t + 1's map is sampled at each pixel's corresponding
-  place (bilinear in azimuth) and the mean absolute difference over the corresponding pixels is
-  the term: a corner in t that is not a corner at the same surface in t + 1 costs, and so does
-  one that appears only in t + 1;
+  contrast change cannot lower the term); over the corresponding pixels, a corner of t with no
+  corner within the judge's radius of its match in t + 1 costs (t + 1's map sampled bilinearly
+  at the match), and so does one that appears only in t + 1 (:func:`repeatability_term`);
 * **descriptor**: an InfoNCE (contrastive) loss over `samples` corresponding pixels per image
   pair, drawn with probability growing with t's response (keypoints matter more than flat
   wall): each pixel's descriptor is its `patch` x `patch` neighbourhood of the detector's image,
@@ -34,8 +33,9 @@ from kornia.feature import harris_response
 from torch import nn
 
 from lidarenh.errors import ConfigError
+from lidarenh.preprocess.paper import DEFAULT_GAMMA
 
-GAMMA = 1.5  # lidarenh.preprocess.paper.DEFAULT_GAMMA: the detector's brightening
+GAMMA = DEFAULT_GAMMA  # the detector's brightening
 EPS = 1e-6
 
 
