@@ -108,19 +108,31 @@ class ScanCrops(Dataset):
         again (up to CROP_TRIES times) while its share of True in (H, W) `mask` is below
         `min_crop_valid`. Returns views or copies, not necessarily contiguous.
         """
-        if self.crop is None:
-            my, mx = self.multiple
-            h, w = mask.shape[:2]
-            out = {k: v[: h - h % my, : w - w % mx] for k, v in images.items()}
-        else:
+        window = self.draw_window(mask)
+        return {k: self.cut(v, window) for k, v in images.items()}
+
+    def draw_window(self, mask: np.ndarray) -> tuple[int, int, bool]:
+        """(row0, col0, flip) of one sample's window (see :meth:`place`); full scans start at
+        the origin."""
+        row0 = col0 = 0
+        if self.crop is not None:
             for _ in range(CROP_TRIES):
                 row0, col0 = random_crop_origin(mask.shape, self.crop)
                 if crop_wrapped(mask, row0, col0, self.crop).mean() >= self.min_crop_valid:
                     break
-            out = {k: crop_wrapped(v, row0, col0, self.crop) for k, v in images.items()}
-        if self.flip and bool(torch.rand(()) < 0.5):
-            out = {k: v[:, ::-1] for k, v in out.items()}
-        return out
+        return row0, col0, self.flip and bool(torch.rand(()) < 0.5)
+
+    def cut(self, image: np.ndarray, window: tuple[int, int, bool]) -> np.ndarray:
+        """(H, W, ...) -> its part in `window` (:meth:`draw_window`): a crop, or the full scan
+        trimmed to `multiple`; flipped in azimuth when the window says so."""
+        row0, col0, flip = window
+        if self.crop is None:
+            my, mx = self.multiple
+            h, w = image.shape[:2]
+            image = image[: h - h % my, : w - w % mx]
+        else:
+            image = crop_wrapped(image, row0, col0, self.crop)
+        return image[:, ::-1] if flip else image
 
 
 class SRPairs(ScanCrops):

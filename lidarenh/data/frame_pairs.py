@@ -61,6 +61,78 @@ def consecutive(scans: Sequence[tuple[int, ScanRef]]) -> list[tuple[int, ScanRef
             if (s, ScanRef(ref.recording, ref.index + 1)) in have]
 
 
+def next_scan_matches(store: PreparedStore, ref: ScanRef,
+                      poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Full-frame (xy (H, W, 2), valid (H, W)) of stored scan `ref` into the next scan of its
+    recording (:func:`lidarenh.data.correspondence.pixel_correspondence`), `poses` (N, 4, 4)
+    world <- sensor per scan of that recording."""
+    rec = store.recording(ref.recording)
+    nxt = ScanRef(ref.recording, ref.index + 1)
+    a_to_b = np.linalg.inv(poses[ref.index]) @ poses[nxt.index]
+    return pixel_correspondence(store.image(ref, "range"), store.image(nxt, "range"),
+                                rec.sensor, a_to_b)
+
+
+def window_matches(xy: np.ndarray, matched: np.ndarray, window: tuple[int, int, bool],
+                   width: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """Correspondences cut to a sample window -> ones inside the same window of t + 1.
+
+    Args:
+        xy: (h, w, 2) t + 1's full-frame column / row of each pixel of t's window.
+        matched: (h, w) bool, where `xy` holds a correspondence.
+        window: (row0, col0, flip) both frames were cut at (ScanCrops.cut).
+        width: columns of the full frame (columns wrap).
+
+    Returns:
+        match_xy (2, h, w) float32 x / y in t + 1's window (0 where not valid), match_valid
+        (1, h, w) bool: matched and inside the window.
+    """
+    row0, col0, flip = window
+    h, w = matched.shape
+    x = (xy[..., 0] - col0) % width
+    if flip:
+        x = (w - 1) - x
+    y = xy[..., 1] - row0
+    inside = matched & (x >= 0) & (x <= w - 1) & (y >= 0) & (y <= h - 1)
+    match = np.stack([np.where(inside, x, 0), np.where(inside, y, 0)]).astype(np.float32)
+    return torch.from_numpy(match), torch.from_numpy(np.ascontiguousarray(inside))[None]
+
+
+def posed_pairs(scans: Sequence[tuple[int, ScanRef]],
+                poses: dict[tuple[int, str], np.ndarray]) -> list[tuple[int, ScanRef]]:
+    """The scans of `scans` that start a pair: the next scan is among them and the recording
+    has poses; ConfigError when none does."""
+    pairs = [(s, ref) for s, ref in consecutive(scans) if (s, ref.recording) in poses]
+    if not pairs:
+        raise ConfigError(
+            "frame pairs: no two consecutive training scans of a recording with poses "
+            "(give a recording with ground truth, or pose_files)"
+        )
+    return pairs
+
+
+class PairMatches:
+    """Full-frame correspondences of stored scans into their next scans, computed once each.
+
+    Args:
+        stores: the prepared stores.
+        poses: (store number, recording id) -> (N, 4, 4) world <- sensor poses per scan.
+    """
+
+    def __init__(self, stores: Sequence[PreparedStore],
+                 poses: dict[tuple[int, str], np.ndarray]) -> None:
+        self.stores, self.poses = list(stores), poses
+        self._cache: dict[tuple[int, ScanRef], tuple[np.ndarray, np.ndarray]] = {}
+
+    def __call__(self, s: int, ref: ScanRef) -> tuple[np.ndarray, np.ndarray]:
+        """(xy (H, W, 2), valid (H, W)) of scan `ref` of store `s` into the next one."""
+        key = (s, ref)
+        if key not in self._cache:
+            self._cache[key] = next_scan_matches(self.stores[s], ref,
+                                                 self.poses[(s, ref.recording)])
+        return self._cache[key]
+
+
 class FramePairs(SRPairs):
     """SR pairs of scans t and t + 1 with t's pixel correspondences in t + 1.
 
@@ -80,29 +152,10 @@ class FramePairs(SRPairs):
     def __init__(self, stores: Sequence[PreparedStore], scans: Sequence[tuple[int, ScanRef]],
                  poses: dict[tuple[int, str], np.ndarray], channel: str = "range",
                  scale: int = 2, degradation: str = "area", **options) -> None:
-        pairs = [(s, ref) for s, ref in consecutive(scans) if (s, ref.recording) in poses]
-        if not pairs:
-            raise ConfigError(
-                "frame pairs: no two consecutive training scans of a recording with poses "
-                "(give a recording with ground truth, or pose_files)"
-            )
-        super().__init__(stores, pairs, channel, scale, degradation, **options)
+        super().__init__(stores, posed_pairs(scans, poses), channel, scale, degradation,
+                         **options)
         self.poses = poses
-        self._matches: dict[tuple[int, ScanRef], tuple[np.ndarray, np.ndarray]] = {}
-
-    def matches(self, s: int, ref: ScanRef) -> tuple[np.ndarray, np.ndarray]:
-        """Full-frame (xy (H, W, 2), valid (H, W)) of scan `ref` into the next one (cached)."""
-        key = (s, ref)
-        if key not in self._matches:
-            store = self.stores[s]
-            rec = store.recording(ref.recording)
-            nxt = ScanRef(ref.recording, ref.index + 1)
-            poses = self.poses[(s, ref.recording)]
-            a_to_b = np.linalg.inv(poses[ref.index]) @ poses[nxt.index]
-            self._matches[key] = pixel_correspondence(
-                store.image(ref, "range"), store.image(nxt, "range"), rec.sensor, a_to_b
-            )
-        return self._matches[key]
+        self.matches = PairMatches(self.stores, poses)
 
     def __getitem__(self, item: int) -> dict:
         s, ref = self.scans[item % len(self.scans)]
@@ -114,30 +167,22 @@ class FramePairs(SRPairs):
             "b": store.image(nxt, c), "b_valid": store.valid(nxt, c),
             "xy": xy, "matched": matched,
         }
-        row0, col0, flip = self._origin(images["a_valid"])
-        out = {k: self._cut(v, row0, col0, flip) for k, v in images.items()}
-        h, w = out["a"].shape
-        # t + 1's full-frame pixel -> its place in the same crop window (columns wrap)
-        x = (out["xy"][..., 0] - col0) % images["a"].shape[1]
-        if flip:
-            x = (w - 1) - x
-        y = out["xy"][..., 1] - row0
-        inside = out["matched"] & (x >= 0) & (x <= w - 1) & (y >= 0) & (y <= h - 1)
+        window = self._origin(images["a_valid"])
+        out = {k: self.cut(v, window) for k, v in images.items()}
+        match, inside = window_matches(out["xy"], out["matched"], window, images["a"].shape[1])
         rec = store.recording(ref.recording)
         sample = {"source": rec.source, "index": ref.index, "recording": rec.id}
         for key, suffix in (("a", ""), ("b", "_next")):
-            hr = torch.from_numpy(np.ascontiguousarray(out[key]))[None]  # (1, H, W)
-            hr_mask = torch.from_numpy(np.ascontiguousarray(out[f"{key}_valid"]))[None]
+            hr = torch.from_numpy(np.array(out[key]))[None]  # (1, H, W), an own copy
+            hr_mask = torch.from_numpy(np.array(out[f"{key}_valid"]))[None]
             lr, lr_mask = degrade(hr, hr_mask, self.scale, self.degradation)
             sample |= {f"lr{suffix}": self.norm(lr, lr_mask), f"hr{suffix}": self.norm(hr, hr_mask),
                        f"lr_mask{suffix}": lr_mask, f"hr_mask{suffix}": hr_mask}
-        match = np.stack([np.where(inside, x, 0), np.where(inside, y, 0)]).astype(np.float32)
-        sample["match_xy"] = torch.from_numpy(match)  # (2, H, W)
-        sample["match_valid"] = torch.from_numpy(np.ascontiguousarray(inside))[None]
-        return sample
+        return sample | {"match_xy": match, "match_valid": inside}
 
     def _origin(self, mask: np.ndarray) -> tuple[int, int, bool]:
-        """(row0, col0, flip) of this sample's window (full scans: the origin, no flip)."""
+        """(row0, col0, flip) of this sample's window (full scans start at the origin); the
+        flip is drawn before the crop here, after it in :meth:`ScanCrops.draw_window`."""
         flip = self.flip and bool(torch.rand(()) < 0.5)
         if self.crop is None:
             return 0, 0, flip
@@ -147,15 +192,6 @@ class FramePairs(SRPairs):
                 break
         return row0, col0, flip
 
-    def _cut(self, image: np.ndarray, row0: int, col0: int, flip: bool) -> np.ndarray:
-        """(H, W, ...) -> the sample's window: a crop, or the full scan trimmed to `multiple`."""
-        if self.crop is None:
-            my, mx = self.multiple
-            h, w = image.shape[:2]
-            image = image[: h - h % my, : w - w % mx]
-        else:
-            image = crop_wrapped(image, row0, col0, self.crop)
-        return image[:, ::-1] if flip else image
 
-
-__all__ = ["FramePairs", "consecutive", "recording_poses"]
+__all__ = ["FramePairs", "PairMatches", "consecutive", "next_scan_matches", "posed_pairs",
+           "recording_poses", "window_matches"]
