@@ -106,10 +106,17 @@ def p99_span(stats: dict | None, channel: str) -> tuple[float, float] | None:
     return (float(min(p99s)), float(max(p99s))) if p99s else None
 
 
-def training_statistics(dm) -> dict:
+def training_statistics(dm, scale_invariant: bool = False) -> dict:
     """``{"value_statistics": ...}`` of a datamodule's training split (its
-    ``training_statistics()``), or {} without a set-up datamodule that measures them."""
+    ``training_statistics()``), or {} without a set-up datamodule that measures them.
+
+    `scale_invariant`: the network rescales every image itself (e.g.
+    :class:`lidarenh.nets.scan_norm.ScanNormalized`), so the statistics say so whatever the
+    datamodule's data are (the unit check then never refuses it).
+    """
     measure = getattr(dm, "training_statistics", None)
     if measure is None or not getattr(dm, "stores", None):
         return {}
-    return {"value_statistics": measure()}
+    stats = measure()
+    return {"value_statistics": {**stats, "scale_invariant": True} if scale_invariant
+            else stats}

@@ -73,11 +73,32 @@ def denormalize(
     transform: str,
     scale: float,
     mask: torch.Tensor | None = None,
+    *,
+    exportable: bool = False,
 ) -> torch.Tensor:
-    """Inverse of :func:`normalize`: normalised units -> sensor units (metres for range)."""
+    """Inverse of :func:`normalize`: normalised units -> sensor units (metres for range).
+
+    `exportable`: compute ``f^-1`` from operators ONNX has (:data:`EXPORTABLE_INVERSES`), for a
+    network that denormalises inside its exported graph (torch.onnx refuses aten::expm1).
+    """
     spec = _transform(transform, scale)
-    x = getattr(torch, spec.inverse)(image * spec.unit(float(scale)))
+    inverse = EXPORTABLE_INVERSES.get(spec.inverse) if exportable else None
+    x = (inverse or getattr(torch, spec.inverse))(image * spec.unit(float(scale)))
     return x if mask is None else x * mask
+
+
+def expm1_from_exp_log(z: torch.Tensor) -> torch.Tensor:
+    """``expm1(z)`` from exp and log only (Kahan's trick: ``(e^z - 1) * z / log(e^z)``), as
+    precise as torch.expm1 near 0 (a few 1e-8 relative in float32), unlike ``exp(z) - 1``."""
+    u = torch.exp(z)
+    d = torch.log(u)
+    at_zero = d == 0  # e^z rounded to 1: expm1(z) = z to float precision
+    return torch.where(at_zero, z, (u - 1) * (z / torch.where(at_zero, torch.ones_like(d), d)))
+
+
+# inverse name (lidarenh.preprocess.value_transforms) -> the same function from ONNX operators;
+# an inverse not listed here (``positive``) exports as it is
+EXPORTABLE_INVERSES = {"expm1": expm1_from_exp_log}
 
 
 class ChannelNorm(nn.Module):

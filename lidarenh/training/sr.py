@@ -356,7 +356,7 @@ class SRModule(L.LightningModule):
             normalization=dict(self.hparams.normalization),
             degradation=self.hparams.degradation,
             data=_plain(dict(getattr(dm, "hparams", {}) or {})),
-            **training_statistics(dm),
+            **training_statistics(dm, getattr(self.net, "rescales_each_image", False)),
         )
 
 

@@ -50,3 +50,17 @@ def test_exceptions():
         ChannelNorm("range", "sqrt", 1.0)
     with pytest.raises(ConfigError):
         ChannelNorm("range", "linear", 0.0)
+
+
+def test_exportable_inverse_is_as_precise_as_expm1():
+    """denormalize(exportable=True) builds expm1 from exp and log (ONNX has no expm1) and
+    keeps its float32 precision near 0, where exp(z) - 1 would lose it."""
+    y = torch.cat([torch.zeros(1), torch.logspace(-9, 0.2, 400)])
+    expm1 = denormalize(y, "log1p", 8192.0)
+    got = denormalize(y, "log1p", 8192.0, exportable=True)
+    assert got[0] == 0
+    torch.testing.assert_close(got, expm1, rtol=3e-7, atol=0)
+    assert ((torch.exp(y[1:] * 9.011) - 1) / expm1[1:] - 1).abs().max() > 1e-3  # the naive form
+    linear = torch.rand(10)
+    assert torch.equal(denormalize(linear, "linear", 100.0, exportable=True),
+                       denormalize(linear, "linear", 100.0))
