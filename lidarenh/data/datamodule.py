@@ -99,6 +99,9 @@ class LidarImageDataModule(L.LightningDataModule):
             single scans. Only recordings with poses give pairs (one line names the others).
         pose_files: recording name -> trajectory file used for its relative poses instead of
             its own ground truth, e.g. KISS-ICP's estimate where it has none.
+        gain_augment: training samples (single scans, not pairs) multiplied by a random gain
+            log-uniform in [1 / gain_augment, gain_augment], LR and HR alike in sensor units
+            (:class:`~lidarenh.data.datasets.SRPairs`' ``gain``); 1 (default): none.
     """
 
     def __init__(
@@ -121,9 +124,14 @@ class LidarImageDataModule(L.LightningDataModule):
         source_weights: dict[str, int] | None = None,
         pairs: bool = False,
         pose_files: dict[str, str] | None = None,
+        gain_augment: float = 1.0,
     ) -> None:
         super().__init__()
         self.save_hyperparameters()
+        if not gain_augment >= 1 or (pairs and gain_augment != 1):
+            raise ConfigError(f"data.gain_augment must be >= 1 and applies to single-scan "
+                              f"samples only (pairs: false), found {gain_augment}")
+        self.gain_augment = float(gain_augment)
         if channel not in CHANNELS:
             raise ConfigError(f"channel {channel!r} is not one of {', '.join(CHANNELS)}")
         self.factors = scale_factors(degradation, scale)  # validates scale and degradation
@@ -290,6 +298,7 @@ class LidarImageDataModule(L.LightningDataModule):
             self.scale,
             self.degradation,
             **self.crop_options(split),
+            gain=self.gain_augment if split == "train" else 1.0,
         )
 
     def pair_poses(self) -> dict[tuple[int, str], np.ndarray]:

@@ -150,6 +150,9 @@ class SRPairs(ScanCrops):
         channel: ``"range"``, ``"signal"``, ``"near_ir"`` or ``"reflectivity"``.
         scale, degradation: see :func:`lidarenh.preprocess.degrade`.
         norm: the channel's normalisation (default: its documented constants).
+        gain: augmentation by a random gain: each sample's LR and HR images are multiplied
+            alike, in sensor units before normalisation, by one gain drawn log-uniformly in
+            [1 / gain, gain] (1: none), so a model that reads fixed units meets other ones.
         Others: see :class:`ScanCrops`.
     """
 
@@ -166,7 +169,10 @@ class SRPairs(ScanCrops):
         repeats: int = 1,
         norm: ChannelNorm | None = None,
         min_crop_valid: float = 0.05,
+        gain: float = 1.0,
     ) -> None:
+        if not gain >= 1:
+            raise ConfigError(f"the gain augmentation must be >= 1 (1: none), found {gain}")
         factors = scale_factors(degradation, scale)
         super().__init__(
             stores, scans, crop=crop, flip=flip, repeats=repeats, multiple=factors,
@@ -177,12 +183,16 @@ class SRPairs(ScanCrops):
         self.scale = scale
         self.degradation = degradation
         self.norm = norm or ChannelNorm.for_channel(channel)
+        self.gain = float(gain)
 
     def __getitem__(self, item: int) -> dict:
         w = self.window(item, [self.channel], self.channel)
         hr = torch.from_numpy(w[self.channel])[None]  # (1, H, W) sensor units
         hr_mask = torch.from_numpy(w[f"{self.channel}_valid"])[None]
         lr, lr_mask = degrade(hr, hr_mask, self.scale, self.degradation)
+        if self.gain > 1:  # log-uniform in [1 / gain, gain], the same for LR and HR
+            g = self.gain ** (2 * float(torch.rand(())) - 1)
+            lr, hr = lr * g, hr * g
         rec = self.stores[w["store"]].recording(w["ref"].recording)
         return {
             "lr": self.norm(lr, lr_mask),

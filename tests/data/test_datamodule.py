@@ -218,3 +218,37 @@ def test_a_run_without_validation_holds_out_the_last_scans(synthetic, tmp_path, 
                              "a:2,3 b:1 (the last of each recording; --data.holdout chooses "
                              "others)")
     assert len(dm.val_dataloader().dataset) == 3
+
+
+def test_gain_augmentation_scales_lr_and_hr_alike(store):
+    """One gain per sample, log-uniform in [1/g, g], on LR and HR in sensor units; the crop
+    and the masks are those of the same draw without it."""
+    s = PreparedStore(store)
+    scans = [(0, ScanRef("00-a", 0))]
+    norm = ChannelNorm.for_channel("signal")
+    gains = []
+    for seed in range(8):
+        torch.manual_seed(seed)
+        plain = SRPairs([s], scans, "signal", crop=(8, 128), flip=True)[0]
+        torch.manual_seed(seed)
+        aug = SRPairs([s], scans, "signal", crop=(8, 128), flip=True, gain=300.0)[0]
+        assert torch.equal(plain["hr_mask"], aug["hr_mask"])
+        hr, hr_aug = norm.inverse(plain["hr"]), norm.inverse(aug["hr"])
+        g = float(hr_aug.sum() / hr.sum())
+        torch.testing.assert_close(hr_aug, hr * g, rtol=1e-4, atol=1e-3)
+        torch.testing.assert_close(norm.inverse(aug["lr"]), norm.inverse(plain["lr"]) * g,
+                                   rtol=1e-4, atol=1e-3)
+        gains.append(g)
+    assert all(1 / 300 <= g <= 300 for g in gains) and max(gains) / min(gains) > 10
+
+
+def test_gain_augmentation_is_for_training_single_scans_only(store):
+    dm = LidarImageDataModule([str(store)], channel="signal", crop=(16, 128), num_workers=0,
+                              holdout=["a.bag:3"], val_fraction=0.0, skip_missing_channel=True,
+                              gain_augment=100.0)
+    dm.setup("fit")
+    assert dm.train_dataloader().dataset.gain == 100.0
+    assert dm.val_dataloader().dataset.gain == 1.0
+    for bad in ({"gain_augment": 0.5}, {"gain_augment": 10.0, "pairs": True}):
+        with pytest.raises(ConfigError, match="gain_augment"):
+            LidarImageDataModule(["x"], **bad)
