@@ -106,7 +106,7 @@ def colour_image(net, spec, name: str, item: dict, out: Path, side_by_side: bool
     import torch
 
     from lidarenh.preprocess.colour import compose_rgb, luminance_image, pseudo_colour
-    from lidarenh.training.colorize import colour_panel
+    from lidarenh.training.colour_metrics import colour_panel
 
     target = None
     if "frame" in item:

@@ -20,6 +20,7 @@ import torch
 
 from lidarenh.data.datamodule import LidarImageDataModule, default_store_dir
 from lidarenh.data.datasets import ScanCrops
+from lidarenh.data.frame_pairs import PairMatches, posed_pairs, window_matches
 from lidarenh.data.store import PreparedStore, ScanRef
 from lidarenh.errors import LidarEnhError
 from lidarenh.preprocess.colour import (
@@ -158,20 +159,25 @@ class ColourPairs(ScanCrops):
             self._fallback[key] = pair
         return self._fallback[key]
 
-    def input_luminance(self, s: int, ref: ScanRef, pc: PseudoColour) -> tuple:
+    def draw_fallback(self) -> bool:
+        """Whether this sample's L is the fallback channel (a training augmentation)."""
+        rate = 0.0 if self.augment is None else self.augment.fallback_rate
+        return rate > 0 and bool(torch.rand(()) < rate)
+
+    def input_luminance(self, s: int, ref: ScanRef, pc: PseudoColour,
+                        fallback: bool = False) -> tuple:
         """((H, W, 1) float32 L, (H, W, 1) network input) of a full scan: the target's, or
-        (training, sometimes) the fallback channel's."""
-        aug = self.augment
-        if aug is not None and aug.fallback_rate > 0 and bool(torch.rand(()) < aug.fallback_rate):
-            fallback = self.fallback_luminance(s, ref)
-            if fallback is not None:
-                return fallback
+        with `fallback` the fallback channel's where the scan has one."""
+        if fallback:
+            pair = self.fallback_luminance(s, ref)
+            if pair is not None:
+                return pair
         return pc.luminance.numpy().transpose(1, 2, 0), pc.net_input.numpy().transpose(1, 2, 0)
 
-    def __getitem__(self, item: int) -> dict:
-        s, ref = self.scans[item % len(self.scans)]
+    def frame_images(self, s: int, ref: ScanRef, fallback: bool, suffix: str = "") -> dict:
+        """The full-scan (H, W, k) arrays of one sample's frame, keys ending in `suffix`."""
         pc = self.target(s, ref)
-        lum, seen = self.input_luminance(s, ref, pc)  # (H, W, 1) each
+        lum, seen = self.input_luminance(s, ref, pc, fallback)  # (H, W, 1) each
         images = {
             "luminance": lum,
             "chroma": pc.chroma.numpy().transpose(1, 2, 0),  # (H, W, 2)
@@ -179,15 +185,64 @@ class ColourPairs(ScanCrops):
         }
         if self._net_input == "range_rank":
             images["net_input"] = seen
-        images = self.place(images, images["mask"][..., 0])
+        return {k + suffix: v for k, v in images.items()}
+
+    def finish(self, images: dict, s: int, ref: ScanRef, suffixes: Sequence[str] = ("",)) -> dict:
+        """Cut (h, w, k) arrays -> the sample: L augmented (one gain and gamma for all the
+        frames), ranks of L where the spec's network sees them, (k, h, w) tensors."""
         if self.augment is not None:  # ranks are the same for any gain or gamma of L
-            images["luminance"] = self.augment.apply(images["luminance"], images["mask"])
+            lum = np.concatenate([images[f"luminance{x}"] for x in suffixes], axis=-1)
+            mask = np.concatenate([images[f"mask{x}"] for x in suffixes], axis=-1)
+            lum = self.augment.apply(lum, mask)
+            for i, x in enumerate(suffixes):
+                images[f"luminance{x}"] = lum[..., i : i + 1]
         if self._net_input == "luminance_rank":  # the ranks of the L it gets, within the crop
-            images["net_input"] = luminance_ranks(images["luminance"][..., 0])[..., None]
+            for x in suffixes:
+                lum = images[f"luminance{x}"][..., 0]
+                images[f"net_input{x}"] = luminance_ranks(lum)[..., None]
         out = {k: torch.from_numpy(np.ascontiguousarray(v.transpose(2, 0, 1)))
                for k, v in images.items()}
         rec = self.stores[s].recording(ref.recording)
         return {**out, "source": rec.source, "index": ref.index, "recording": rec.id}
+
+    def __getitem__(self, item: int) -> dict:
+        s, ref = self.scans[item % len(self.scans)]
+        images = self.frame_images(s, ref, self.draw_fallback())
+        return self.finish(self.place(images, images["mask"][..., 0]), s, ref)
+
+
+class ColourFramePairs(ColourPairs):
+    """Colour samples of scans t and t + 1 cut alike, with t's pixel correspondences in t + 1.
+
+    A sample holds ColourPairs' keys for scan t and, suffixed ``_next``, for scan t + 1 (same
+    window, flip, L augmentation draw and luminance channel), and ``match_xy`` (2, h, w) /
+    ``match_valid`` (1, h, w) as :class:`lidarenh.data.frame_pairs.FramePairs` has them: for
+    the downstream-aware objective on the colorized images (lidarenh.training.colorize).
+
+    Args:
+        poses: (store number, recording id) -> (N, 4, 4) world <- sensor poses per scan.
+        scans: candidate first scans (:func:`lidarenh.data.frame_pairs.posed_pairs`).
+        Others: see :class:`ColourPairs`.
+    """
+
+    def __init__(self, stores: Sequence[PreparedStore], scans: Sequence[tuple[int, ScanRef]],
+                 poses: dict[tuple[int, str], np.ndarray], spec: str | ColourSpec = "lab",
+                 **options) -> None:
+        super().__init__(stores, posed_pairs(scans, poses), spec, **options)
+        self.matches = PairMatches(self.stores, poses)
+
+    def __getitem__(self, item: int) -> dict:
+        s, ref = self.scans[item % len(self.scans)]
+        fallback = self.draw_fallback()
+        images = (self.frame_images(s, ref, fallback)
+                  | self.frame_images(s, ScanRef(ref.recording, ref.index + 1), fallback, "_next"))
+        window = self.draw_window(images["mask"][..., 0])
+        images = {k: self.cut(v, window) for k, v in images.items()}
+        xy, matched = self.matches(s, ref)
+        match_xy, match_valid = window_matches(self.cut(xy, window), self.cut(matched, window),
+                                               window, xy.shape[1])
+        sample = self.finish(images, s, ref, ("", "_next"))
+        return sample | {"match_xy": match_xy, "match_valid": match_valid}
 
 
 class ColourDataModule(LidarImageDataModule):
@@ -211,6 +266,11 @@ class ColourDataModule(LidarImageDataModule):
             (named e.g. ``forest-6scans-sensoros1-64``, usable in `holdout`).
         augment: training-time gain / gamma / noise / fallback-luminance changes of L, a
             :class:`LuminanceAugment` mapping (``true`` = its defaults); none by default.
+        pairs: training samples are consecutive-frame pairs with pixel correspondences
+            (:class:`ColourFramePairs`) for the downstream-aware objective; validation stays
+            single scans. Only recordings with poses give pairs.
+        pose_files: recording name -> trajectory file for its relative poses (e.g. its
+            KISS-ICP estimate) when it has no ground truth of its own.
         Others: see :class:`LidarImageDataModule` (channel, scale, degradation are unused).
     """
 
@@ -232,12 +292,15 @@ class ColourDataModule(LidarImageDataModule):
         source_weights: dict[str, int] | None = None,
         simulations: list[dict] | None = None,
         augment: dict | bool | None = None,
+        pairs: bool = False,
+        pose_files: dict[str, str] | None = None,
     ) -> None:
         super().__init__(
             sources=sources, channel="range", scale=2, degradation="area", crop=crop,
             batch_size=batch_size, num_workers=num_workers, holdout=holdout,
             val_fraction=val_fraction, store_dir=store_dir, simulate=simulate, flip=flip,
-            crops_per_scan=crops_per_scan, source_weights=source_weights,
+            crops_per_scan=crops_per_scan, source_weights=source_weights, pairs=pairs,
+            pose_files=pose_files,
         )
         self.spec = spec
         self.multiple = (int(multiple[0]), int(multiple[1]))
@@ -263,15 +326,13 @@ class ColourDataModule(LidarImageDataModule):
         return bool(self.simulations) or super()._has_recordings()
 
     def make_dataset(self, split: str) -> ColourPairs:
-        return ColourPairs(
-            self.stores,
-            self.scans(split),
-            self.spec,
-            **self.crop_options(split),
-            multiple=self.multiple,
-            min_crop_valid=self.min_crop_valid,
-            augment=self.augment if split == "train" else None,
-        )
+        options = {**self.crop_options(split), "multiple": self.multiple,
+                   "min_crop_valid": self.min_crop_valid,
+                   "augment": self.augment if split == "train" else None}
+        if self.pairs and split == "train":
+            return ColourFramePairs(self.stores, self.scans(split), self.pair_poses(), self.spec,
+                                    **options)
+        return ColourPairs(self.stores, self.scans(split), self.spec, **options)
 
     @property
     def mean_chroma(self) -> torch.Tensor:
@@ -291,4 +352,4 @@ class ColourDataModule(LidarImageDataModule):
         return self._mean_chroma
 
 
-__all__ = ["ColourDataModule", "ColourPairs", "LuminanceAugment"]
+__all__ = ["ColourDataModule", "ColourFramePairs", "ColourPairs", "LuminanceAugment"]

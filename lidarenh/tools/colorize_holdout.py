@@ -109,7 +109,7 @@ def write_panel(folder: str, name: str, tensors: tuple) -> None:
     import cv2
     import numpy as np
 
-    from lidarenh.training.colorize import colour_panel
+    from lidarenh.training.colour_metrics import colour_panel
 
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)

@@ -10,7 +10,7 @@ rules of train/sr.py.
 
 Resume with ``--ckpt_path last`` (same config: the phase follows from the epoch); fine-tune
 with ``--model.init_from PATH`` (generator weights only) and freeze the encoder by adding the
-callback ``lidarenh.training.colorize.FreezeEncoder`` to ``trainer.callbacks``.
+callback ``lidarenh.training.finetune.FreezeEncoder`` to ``trainer.callbacks``.
 """
 
 from __future__ import annotations

@@ -35,7 +35,6 @@ import kornia
 import lightning as L
 import torch
 import torch.nn.functional as F
-from lightning.pytorch.callbacks import BaseFinetuning
 from lightning.pytorch.loggers import TensorBoardLogger
 from torch import nn
 from torchmetrics import MeanMetric
@@ -50,8 +49,19 @@ from lidarenh.preprocess.colour import (
     describe_spec,
     resolve_spec,
 )
-from lidarenh.training.colour_metrics import chroma_l1, chroma_roughness, noise_roughness
+from lidarenh.training.colour_metrics import (
+    chroma_l1,
+    chroma_roughness,
+    colour_panel,
+    noise_roughness,
+)
 from lidarenh.training.metrics import compute_over_ranks
+from lidarenh.training.repeatability_loss import (
+    COLOUR_PAIR_KEYS,
+    RepeatabilityObjective,
+    check_pair_batch,
+    colour_pair_terms,
+)
 
 PHASES = ("generator", "critic", "gan")
 STAGES = ("val", "test")
@@ -90,6 +100,12 @@ class ColorizeModule(L.LightningModule):
         init_from: weights-only initialisation of `net` from a checkpoint (fine-tuning);
             distinct from resuming with ``--ckpt_path``.
         image_panels: images in the TensorBoard input / prediction / target panel.
+        repeatability_weight: weight of the downstream-aware objective's corner-agreement term
+            (lidarenh.training.repeatability_loss) on the colorized sRGB of consecutive frames
+            (``data.pairs: true``), added to the generator's loss in the generator and gan
+            phases; 0 (the default) trains exactly as without it.
+        descriptor_weight: weight of its contrastive descriptor term.
+        objective: options of :class:`RepeatabilityObjective` (samples, patch, temperature).
     """
 
     def __init__(
@@ -106,6 +122,9 @@ class ColorizeModule(L.LightningModule):
         cosine: bool = False,
         init_from: str | None = None,
         image_panels: int = 2,
+        repeatability_weight: float = 0.0,
+        descriptor_weight: float = 0.0,
+        objective: dict | None = None,
     ) -> None:
         super().__init__()
         self.save_hyperparameters(ignore=["net", "critic"])
@@ -121,6 +140,10 @@ class ColorizeModule(L.LightningModule):
                 )
         if critic is None and any(p.name != "generator" for p in self.phases):
             raise ConfigError("phases 'critic' and 'gan' need a model.critic, found none")
+        if min(repeatability_weight, descriptor_weight) < 0:
+            raise ConfigError("repeatability_weight and descriptor_weight must be >= 0")
+        weighted = repeatability_weight > 0 or descriptor_weight > 0
+        self.objective = RepeatabilityObjective(**(objective or {})) if weighted else None
         # The mean-chroma baseline; filled from the datamodule, saved with the weights.
         self.register_buffer("mean_chroma", torch.zeros(2))
         self.spec: dict | None = None
@@ -190,9 +213,11 @@ class ColorizeModule(L.LightningModule):
         phase = self.phase
         logs = {}
         if phase == "generator":
-            loss = self.pixel_loss(self.net(seen), target, mask)
-            self._step(opt_g, loss)
+            pred = self.net(seen)
+            loss = self.pixel_loss(pred, target, mask)
             logs["train/pixel_loss"] = loss
+            loss = loss + self.objective_loss(batch, pred, logs)
+            self._step(opt_g, loss)
         else:
             if phase == "critic":
                 self.net.eval()  # frozen generator: fixed batch-norm statistics, no grads
@@ -213,12 +238,27 @@ class ColorizeModule(L.LightningModule):
                 pixel = self.pixel_loss(pred, target, mask)
                 hp = self.hparams
                 loss = hp.pixel_weight * pixel + hp.adversarial_weight * adversarial
+                loss = loss + self.objective_loss(batch, pred, logs)
                 self._step(opt_g, loss)
                 logs.update({"train/pixel_loss": pixel, "train/adversarial": adversarial})
         logs["train/loss"] = loss
         self.log_dict(logs, prog_bar=False, batch_size=lum.shape[0])
         self.log("phase", float(PHASES.index(phase)), prog_bar=True, batch_size=lum.shape[0])
         return loss
+
+    def objective_loss(self, batch: dict, pred: torch.Tensor, logs: dict) -> torch.Tensor:
+        """The weighted downstream-aware terms on frame t's predicted chroma `pred` and the
+        network's chroma for t + 1 (0 without weights); logs ``train/repeatability`` etc."""
+        if self.objective is None:
+            return pred.new_zeros(())
+        hp = self.hparams
+        check_pair_batch(batch, COLOUR_PAIR_KEYS)
+        pred_next = self.net(batch.get("net_input_next", batch["luminance_next"]))
+        terms = colour_pair_terms(self.objective, batch, pred, pred_next,
+                                  descriptors=hp.descriptor_weight > 0)
+        logs.update({f"train/{k}": v for k, v in terms.items()})
+        return (hp.repeatability_weight * terms["repeatability"]
+                + hp.descriptor_weight * terms.get("descriptor", pred.new_zeros(())))
 
     def _step(self, optimizer, loss: torch.Tensor) -> None:
         optimizer.zero_grad(set_to_none=True)
@@ -337,47 +377,3 @@ class ColorizeModule(L.LightningModule):
             phases=[asdict(p) for p in self.phases],
             **training_statistics(dm),
         )
-
-
-def colour_panel(lum, pred, target, mask) -> torch.Tensor:
-    """(3, n*H, 3*W) float image: rows of input (grey) | prediction | target, black holes."""
-    rows = []
-    for i in range(lum.shape[0]):
-        m = mask[i].to(lum.dtype)
-        grey = lum[i].expand(3, -1, -1) * m
-        rows.append(torch.cat([grey, compose_rgb(lum[i], pred[i]) * m,
-                               compose_rgb(lum[i], target[i]) * m], dim=-1))
-    return torch.cat(rows, dim=-2).detach().float().cpu().clamp(0, 1)
-
-
-class FreezeEncoder(BaseFinetuning):
-    """Freeze the colorizer's stem and encoder for fine-tuning; optionally thaw them later.
-
-    Args:
-        unfreeze_at_epoch: epoch at which the encoder joins training (at ``lr x
-            unfreeze_lr_factor``); None keeps it frozen.
-        train_bn: keep batch norm of the frozen encoder updating its statistics.
-    """
-
-    def __init__(self, unfreeze_at_epoch: int | None = None, unfreeze_lr_factor: float = 0.1,
-                 train_bn: bool = False) -> None:
-        super().__init__()
-        self.unfreeze_at_epoch = unfreeze_at_epoch
-        self.unfreeze_lr_factor = unfreeze_lr_factor
-        self.train_bn = train_bn
-
-    @staticmethod
-    def encoder(pl_module: L.LightningModule) -> list[nn.Module]:
-        net = pl_module.net
-        return [net.stem, net.encoder]
-
-    def freeze_before_training(self, pl_module: L.LightningModule) -> None:
-        self.freeze(self.encoder(pl_module), train_bn=self.train_bn)
-
-    def finetune_function(self, pl_module, current_epoch: int, optimizer) -> None:
-        if optimizer is not pl_module.trainer.optimizers[0]:
-            return  # the encoder belongs to the generator's optimiser, not the critic's
-        if self.unfreeze_at_epoch is not None and current_epoch == self.unfreeze_at_epoch:
-            lr = optimizer.param_groups[0]["lr"] * self.unfreeze_lr_factor
-            self.unfreeze_and_add_param_group(self.encoder(pl_module), optimizer, lr=lr,
-                                              train_bn=True)

@@ -1,4 +1,5 @@
-"""Colorization metrics over valid pixels: chroma error, colourfulness, spatial coherence.
+"""Colorization metrics over valid pixels: chroma error, colourfulness, spatial coherence;
+and :func:`colour_panel`, the input | prediction | target image of a batch.
 
 Chroma tensors are (B, 2, H, W) Lab (a, b) / 128 (lidarenh.preprocess.colour); the metrics
 report Lab units (x 128) so numbers read like colour science ones. Masks are (B, 1, H, W)
@@ -14,7 +15,7 @@ from __future__ import annotations
 
 import torch
 
-from lidarenh.preprocess.colour import AB_UNIT
+from lidarenh.preprocess.colour import AB_UNIT, compose_rgb
 
 
 def chroma_l1(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
@@ -58,3 +59,14 @@ def noise_roughness(chroma: torch.Tensor, mask: torch.Tensor, seed: int = 0) -> 
         values = chroma[i][:, idx[0], idx[1]]  # (2, N)
         shuffled[i][:, idx[0], idx[1]] = values[:, perm]
     return chroma_roughness(shuffled, mask)
+
+
+def colour_panel(lum, pred, target, mask) -> torch.Tensor:
+    """(3, n*H, 3*W) float image: rows of input (grey) | prediction | target, black holes."""
+    rows = []
+    for i in range(lum.shape[0]):
+        m = mask[i].to(lum.dtype)
+        grey = lum[i].expand(3, -1, -1) * m
+        rows.append(torch.cat([grey, compose_rgb(lum[i], pred[i]) * m,
+                               compose_rgb(lum[i], target[i]) * m], dim=-1))
+    return torch.cat(rows, dim=-2).detach().float().cpu().clamp(0, 1)

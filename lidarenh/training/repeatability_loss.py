@@ -33,6 +33,7 @@ from kornia.feature import harris_response
 from torch import nn
 
 from lidarenh.errors import ConfigError
+from lidarenh.preprocess.colour import compose_rgb
 from lidarenh.preprocess.paper import DEFAULT_GAMMA
 
 GAMMA = DEFAULT_GAMMA  # the detector's brightening
@@ -167,13 +168,18 @@ class RepeatabilityObjective(nn.Module):
     def forward(self, sr_a: torch.Tensor, sr_b: torch.Tensor, mask_a: torch.Tensor,
                 mask_b: torch.Tensor, match_xy: torch.Tensor, match_valid: torch.Tensor,
                 descriptors: bool = True, factors: tuple[int, int] = (1, 1),
-                ) -> dict[str, torch.Tensor]:
-        """{"repeatability": scalar, "descriptor": scalar} of enhanced images of t and t + 1."""
+                as_detected: bool = False) -> dict[str, torch.Tensor]:
+        """{"repeatability": scalar, "descriptor": scalar} of enhanced images of t and t + 1;
+        `as_detected`: the images are already in [0, 1] as the detector sees them (the
+        colorizer's sRGB), only masked, not scaled and brightened by :func:`detector_image`."""
         if sr_a.shape != sr_b.shape or match_xy.shape[-2:] != sr_a.shape[-2:]:
             raise ValueError(f"expected images and correspondences of one size, found "
                              f"{tuple(sr_a.shape)}, {tuple(sr_b.shape)}, {tuple(match_xy.shape)}")
-        img_a = detector_image(sr_a, mask_a, self.gamma)
-        img_b = detector_image(sr_b, mask_b, self.gamma)
+        if as_detected:
+            img_a, img_b = sr_a * mask_a, sr_b * mask_b
+        else:
+            img_a = detector_image(sr_a, mask_a, self.gamma)
+            img_b = detector_image(sr_b, mask_b, self.gamma)
         resp_a, resp_b = corner_map(img_a), corner_map(img_b)
         valid = match_valid & mask_a
         radius = (self.radius_px * factors[0], self.radius_px * factors[1])
@@ -186,12 +192,13 @@ class RepeatabilityObjective(nn.Module):
 
 
 PAIR_KEYS = ("lr_next", "hr_next", "match_xy", "match_valid")  # what FramePairs adds
+COLOUR_PAIR_KEYS = ("luminance_next", "mask_next", "match_xy", "match_valid")  # ColourFramePairs
 OBJECTIVE_SCALES = ("sampler", "training")  # the images the objective scores
 
 
-def check_pair_batch(batch: dict) -> None:
+def check_pair_batch(batch: dict, keys: tuple[str, ...] = PAIR_KEYS) -> None:
     """ConfigError when an objective weight is set but the batch is not a frame pair."""
-    missing = [k for k in PAIR_KEYS if k not in batch]
+    missing = [k for k in keys if k not in batch]
     if missing:
         raise ConfigError(
             "the repeatability / descriptor weights need consecutive-frame batches: set "
@@ -246,3 +253,16 @@ def enhanced_pair(enhance, batch: dict, factors: tuple[int, int], scale: str = "
     images = enhance(batch["lr"]), enhance(batch["lr_next"])
     masks = output_mask(batch["lr_mask"], factors), output_mask(batch["lr_mask_next"], factors)
     return images, masks, (batch["match_xy"], batch["match_valid"]), (1, 1)
+
+
+def colour_pair_terms(objective: RepeatabilityObjective, batch: dict, chroma_a: torch.Tensor,
+                      chroma_b: torch.Tensor, descriptors: bool = True) -> dict[str, torch.Tensor]:
+    """The objective on the colour images the sampler detects on, for a colour pair batch
+    (lidarenh.data.colour_pairs.ColourFramePairs): the sRGB of each frame's L and predicted
+    (B, 2, H, W) chroma, masked, whose R, G and B planes each get corners (the sampler's
+    detectors run on every plane of an 8-bit colour image, lidarenh.sampling.keypoints)."""
+    check_pair_batch(batch, COLOUR_PAIR_KEYS)
+    rgb_a = compose_rgb(batch["luminance"], chroma_a)
+    rgb_b = compose_rgb(batch["luminance_next"], chroma_b)
+    return objective(rgb_a, rgb_b, batch["mask"], batch["mask_next"], batch["match_xy"],
+                     batch["match_valid"], descriptors=descriptors, as_detected=True)

@@ -120,7 +120,7 @@ def test_init_from_with_frozen_encoder(store, tmp_path):
     source = torch.load(ckpt, map_location="cpu", weights_only=True)["state_dict"]
     cli = main(_args(store, tmp_path / "b", "[{name: generator, epochs: 1}]",
                      f"--model.init_from={ckpt}", "--trainer.fast_dev_run=1",
-                     "--trainer.callbacks+=lidarenh.training.colorize.FreezeEncoder", fit=False),
+                     "--trainer.callbacks+=lidarenh.training.finetune.FreezeEncoder", fit=False),
                 run=False)
     net = cli.model.net
     for k, v in net.state_dict().items():  # weights-only init copied every tensor
