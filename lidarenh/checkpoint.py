@@ -37,21 +37,13 @@ import torch
 from torch import nn
 
 from lidarenh.errors import fail
+from lidarenh.nets.spec import net_spec
 from lidarenh.preprocess.colour_convert import current_record
 
 FORMAT = 1
 # Only networks defined in this package are rebuilt from a checkpoint's class path, so a
 # checkpoint cannot make us import arbitrary code.
 TRUSTED_PACKAGE = "lidarenh."
-
-
-def net_spec(net: nn.Module) -> dict:
-    """``{"class_path", "init_args"}`` that rebuild `net`; needs a plain-dict ``net.config``."""
-    cls = type(net)
-    config = getattr(net, "config", None)
-    if not isinstance(config, dict):
-        raise TypeError(f"{cls.__name__} has no `config` dict of its constructor arguments")
-    return {"class_path": f"{cls.__module__}.{cls.__qualname__}", "init_args": dict(config)}
 
 
 def inference_spec(kind: str, net: nn.Module, state_prefix: str, **facts: Any) -> dict:
@@ -179,8 +171,11 @@ def build_net(spec: dict | None, path: str | Path) -> nn.Module:
         cls = getattr(importlib.import_module(module_name), name)
     except (ImportError, AttributeError):
         raise fail(path, "a network class this version of lidarenh has", class_path) from None
+    # a network inside a network (lidarenh.nets.scan_norm.ScanNormalized's `net`) is built first
+    args = {k: build_net(v, path) if isinstance(v, dict) and "class_path" in v else v
+            for k, v in spec.get("init_args", {}).items()}
     try:
-        return cls(**spec.get("init_args", {}))
+        return cls(**args)
     except (TypeError, ValueError) as exc:
         raise fail(path, f"arguments {class_path} accepts", f"{exc}") from None
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from lidarenh.nets.spec import net_spec
 from lidarenh.preprocess.normalize import DEFAULT_NORMS, denormalize, normalize
 
 LEVELS = ("geometric_mean", "mean")
@@ -71,17 +72,11 @@ class ScanNormalized(nn.Module):
                  norm_scale: float = DEFAULT_NORMS["signal"][1], reference: float = 100.0,
                  level: str = "geometric_mean"):
         super().__init__()
-        if isinstance(net, dict):  # rebuilt from a checkpoint's plain description
-            from lidarenh.checkpoint import build_net  # deferred: checkpoint imports nets lazily
-
-            net = build_net(net, "the scan-normalised network's inner net")
         if not reference > 0:
             raise ValueError(f"reference must be a positive level, found {reference}")
         if level not in LEVELS:
             raise ValueError(f"level must be one of {LEVELS}, got {level!r}")
         normalize(torch.zeros(1), transform, norm_scale)  # checks transform and norm_scale
-        from lidarenh.checkpoint import net_spec
-
         self.net = net
         # plain values, enough to rebuild the wrapper and its inner network from a checkpoint
         self.config = dict(net=net_spec(net), transform=transform, norm_scale=float(norm_scale),
