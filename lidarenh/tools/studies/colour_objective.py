@@ -91,8 +91,9 @@ def main(argv: list[str] | None = None) -> int:
     held = {}
     for item in args.held:
         scene, seed = item.split(":")
-        rec = open_recording(simulate_sequence(scene, 8, out=args.out / item.replace(":", "-"),
-                                               seed=int(seed), **SENSOR))
+        out = args.out / item.replace(":", "-")  # simulated once, read again on a rerun
+        rec = open_recording(out if out.exists() else simulate_sequence(
+            scene, 8, out=out, seed=int(seed), **SENSOR))
         frames = [rec[i] for i in range(len(rec))]
         held[item] = frames, rec.ground_truth.at([f.stamp_ns for f in frames])
     weights = {"plain": {}, "objective": {"repeatability_weight": args.repeatability_weight,
