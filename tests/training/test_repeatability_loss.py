@@ -12,6 +12,8 @@ from lidarenh.data.correspondence import pixel_correspondence
 from lidarenh.data.frame_pairs import FramePairs, recording_poses
 from lidarenh.data.store import PreparedStore, ScanRef, prepare_store
 from lidarenh.io.sources import open_recording
+from lidarenh.nets.carn import CARN, CARNM
+from lidarenh.nets.edge_sr import EdgeSR
 from lidarenh.nets.fast_sr import FastSR
 from lidarenh.odometry.repeatability import reproject
 from lidarenh.sim import simulate_sequence
@@ -112,6 +114,27 @@ def test_objective_gradient_is_finite_and_zero_weight_is_the_old_loss(hall):
     loss.backward()
     grads = [p.grad for p in net.parameters()]
     assert all(g is not None and torch.isfinite(g).all() for g in grads)
+    assert sum(float(g.abs().sum()) for g in grads) > 0
+
+
+@pytest.mark.parametrize("make", [
+    lambda: CARN(features=8, scale=2), lambda: CARNM(features=8, scale=2, groups=4),
+    lambda: EdgeSR(features=8), lambda: FastSR(features=8, blocks=1, groups=2, combine="gate"),
+], ids=["carn", "carn_m", "edge_sr", "fast_sr_gate"])
+def test_objective_trains_every_sr_network(hall, make):
+    _, store = hall
+    batch = _batch(store, store.recordings[0])
+    torch.manual_seed(0)
+    net = make()
+    module = SRModule(net, channel="signal", repeatability_weight=1.0, descriptor_weight=0.5)
+    plain = SRModule(net, channel="signal")
+    for m in (module, plain):
+        m.log = lambda *a, **k: None
+    loss = module.training_step(batch, 0)
+    assert loss > plain.training_step(batch, 0)  # the objective's terms are in the loss
+    loss.backward()
+    grads = [p.grad for p in net.parameters() if p.requires_grad]
+    assert torch.isfinite(loss) and all(g is not None and torch.isfinite(g).all() for g in grads)
     assert sum(float(g.abs().sum()) for g in grads) > 0
 
 
