@@ -9,34 +9,30 @@ import torch
 
 from lidarenh.data.colour_pairs import ColourFramePairs, ColourPairs, LuminanceAugment
 from lidarenh.data.frame_pairs import recording_poses
-from lidarenh.data.store import PreparedStore, ScanRef, prepare_store
+from lidarenh.data.store import ScanRef
 from lidarenh.errors import ConfigError
 from lidarenh.nets.colorizer import Colorizer
-from lidarenh.sim import simulate_sequence
 from lidarenh.training.colorize import ColorizeModule
 from tests.conftest import tool
 
 
 @pytest.fixture(scope="module")
-def hall(tmp_path_factory):
-    """Three simulated OS0-32 hall scans (512 columns) with ground truth: their store, poses."""
-    root = tmp_path_factory.mktemp("colour_hall")
-    bag = simulate_sequence("hall", 3, sensor="os0-32", columns=512, out=root / "hall",
-                            workers=1, seed=3)
-    store = PreparedStore(prepare_store([bag], root / "store", progress=False))
+def colour_hall(hall):
+    """The hall store (tests/training/conftest.py), its three scans and their poses."""
+    _, store = hall
     stored = store.recordings[0]
     poses, _ = recording_poses(stored)
     return store, [(0, ScanRef(stored.id, i)) for i in range(3)], {(0, stored.id): poses}
 
 
-def _pairs(hall, **options):
-    store, scans, poses = hall
+def _pairs(colour_hall, **options):
+    store, scans, poses = colour_hall
     return ColourFramePairs([store], scans, poses, "lab", **options)
 
 
-def test_colour_pairs_cut_both_frames_alike_and_match_the_same_surface(hall):
+def test_colour_pairs_cut_both_frames_alike_and_match_the_same_surface(colour_hall):
     torch.manual_seed(0)
-    ds = _pairs(hall, crop=(16, 128), flip=True, repeats=8)
+    ds = _pairs(colour_hall, crop=(16, 128), flip=True, repeats=8)
     assert len(ds) == 16  # first scans 0 and 1 (scan 2 has no next), 8 crops each
     near, far = [], []
     for item in range(len(ds)):
@@ -57,20 +53,20 @@ def test_colour_pairs_cut_both_frames_alike_and_match_the_same_surface(hall):
     assert np.mean(near) < 0.5 * np.mean(far), (near, far)
 
 
-def test_colour_pairs_share_the_augmentation_and_the_luminance_channel(hall):
+def test_colour_pairs_share_the_augmentation_and_the_luminance_channel(colour_hall):
     aug = LuminanceAugment(gain=(0.5, 0.5), gamma=(1.0, 1.0), noise=(0.0, 0.0), fallback_rate=1.0)
     torch.manual_seed(0)
-    s = _pairs(hall, augment=aug)[0]
-    store, scans, _ = hall
+    s = _pairs(colour_hall, augment=aug)[0]
+    store, scans, _ = colour_hall
     single = ColourPairs([store], scans, "lab")
     for key, scan in (("luminance", 0), ("luminance_next", 1)):
         fallback = single.fallback_luminance(0, scans[scan][1])[0][..., 0]  # reflectivity L
         np.testing.assert_allclose(s[key][0].numpy(), np.clip(fallback * 0.5, 0, 1), atol=1e-6)
 
 
-def _batch(hall):
+def _batch(colour_hall):
     torch.manual_seed(1)
-    ds = _pairs(hall, crop=(16, 128), repeats=2)
+    ds = _pairs(colour_hall, crop=(16, 128), repeats=2)
     return torch.utils.data.default_collate([ds[i] for i in range(4)])
 
 
@@ -79,8 +75,8 @@ def _net():
     return Colorizer(widths=[8, 16, 32, 32], blocks=[1, 1, 1, 1], stem=8)
 
 
-def test_colour_objective_has_finite_gradients_and_zero_weights_leave_no_term(hall):
-    batch = _batch(hall)
+def test_colour_objective_has_finite_gradients_and_zero_weights_leave_no_term(colour_hall):
+    batch = _batch(colour_hall)
     net = _net()
     off = ColorizeModule(net)
     zero = ColorizeModule(net, repeatability_weight=0.0, descriptor_weight=0.0)

@@ -10,25 +10,13 @@ import torch
 
 from lidarenh.data.correspondence import pixel_correspondence
 from lidarenh.data.frame_pairs import FramePairs, recording_poses
-from lidarenh.data.store import PreparedStore, ScanRef, prepare_store
-from lidarenh.io.sources import open_recording
+from lidarenh.data.store import ScanRef
 from lidarenh.nets.carn import CARN, CARNM
 from lidarenh.nets.edge_sr import EdgeSR
 from lidarenh.nets.fast_sr import FastSR
 from lidarenh.odometry.repeatability import reproject
-from lidarenh.sim import simulate_sequence
 from lidarenh.training.repeatability_loss import RepeatabilityObjective
 from lidarenh.training.sr import SRModule
-
-
-@pytest.fixture(scope="module")
-def hall(tmp_path_factory):
-    """Three simulated OS0-32 hall scans (512 columns) with ground truth, and their store."""
-    root = tmp_path_factory.mktemp("hall")
-    bag = simulate_sequence("hall", 3, sensor="os0-32", columns=512, out=root / "hall",
-                            workers=1, seed=3)
-    store = PreparedStore(prepare_store([bag], root / "store", progress=False))
-    return open_recording(bag), store
 
 
 def _relative(rec, i):
