@@ -246,7 +246,8 @@ def test_gain_augmentation_is_for_training_single_scans_only(store):
     dm = LidarImageDataModule([str(store)], channel="signal", crop=(16, 128), num_workers=0,
                               holdout=["a.bag:3"], val_fraction=0.0, skip_missing_channel=True,
                               gain_augment=100.0)
-    dm.setup("fit")
+    with pytest.warns(UserWarning, match="b.bag: left out, it lacks signal"):
+        dm.setup("fit")
     assert dm.train_dataloader().dataset.gain == 100.0
     assert dm.val_dataloader().dataset.gain == 1.0
     for bad in ({"gain_augment": 0.5}, {"gain_augment": 10.0, "pairs": True}):
