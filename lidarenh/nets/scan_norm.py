@@ -57,7 +57,8 @@ class ScanNormalized(nn.Module):
 
     Args:
         net: the inner SR network (FastSR, CARN, EdgeSR, ...), (B, 1, h, w) -> (B, 1, sy*h,
-            sx*w) in normalised units; or its ``{"class_path", "init_args"}`` (a checkpoint's).
+            sx*w) in normalised units (a checkpoint's description of it is built first by
+            :func:`lidarenh.checkpoint.build_net`).
         transform, norm_scale: the normalisation of input and output, as
             :func:`lidarenh.preprocess.normalize.normalize` (default: lidarenh's signal units).
         reference: the level (sensor units, > 0) every image is brought to before `net`: the
