@@ -57,10 +57,9 @@ from lidarenh.training.colour_metrics import (
 )
 from lidarenh.training.metrics import compute_over_ranks
 from lidarenh.training.repeatability_loss import (
-    COLOUR_PAIR_KEYS,
     RepeatabilityObjective,
-    check_pair_batch,
-    colour_pair_terms,
+    colourized_pair,
+    weighted_terms,
 )
 
 PHASES = ("generator", "critic", "gan")
@@ -252,13 +251,11 @@ class ColorizeModule(L.LightningModule):
         if self.objective is None:
             return pred.new_zeros(())
         hp = self.hparams
-        check_pair_batch(batch, COLOUR_PAIR_KEYS)
-        pred_next = self.net(batch.get("net_input_next", batch["luminance_next"]))
-        terms = colour_pair_terms(self.objective, batch, pred, pred_next,
-                                  descriptors=hp.descriptor_weight > 0)
+        images, masks, matches = colourized_pair(self.net, batch, pred)
+        terms = self.objective(*images, *masks, *matches, descriptors=hp.descriptor_weight > 0,
+                               as_detected=True)
         logs.update({f"train/{k}": v for k, v in terms.items()})
-        return (hp.repeatability_weight * terms["repeatability"]
-                + hp.descriptor_weight * terms.get("descriptor", pred.new_zeros(())))
+        return weighted_terms(terms, hp.repeatability_weight, hp.descriptor_weight)
 
     def _step(self, optimizer, loss: torch.Tensor) -> None:
         optimizer.zero_grad(set_to_none=True)

@@ -255,14 +255,28 @@ def enhanced_pair(enhance, batch: dict, factors: tuple[int, int], scale: str = "
     return images, masks, (batch["match_xy"], batch["match_valid"]), (1, 1)
 
 
-def colour_pair_terms(objective: RepeatabilityObjective, batch: dict, chroma_a: torch.Tensor,
-                      chroma_b: torch.Tensor, descriptors: bool = True) -> dict[str, torch.Tensor]:
-    """The objective on the colour images the sampler detects on, for a colour pair batch
-    (lidarenh.data.colour_pairs.ColourFramePairs): the sRGB of each frame's L and predicted
-    (B, 2, H, W) chroma, masked, whose R, G and B planes each get corners (the sampler's
-    detectors run on every plane of an 8-bit colour image, lidarenh.sampling.keypoints)."""
+def colourized_pair(net, batch: dict, chroma: torch.Tensor):
+    """The colour images the sampler detects on, for a colour pair batch
+    (lidarenh.data.colour_pairs.ColourFramePairs), as :func:`enhanced_pair` gives SR ones.
+
+    Args:
+        net: the colorizer, what it sees (B, 1, H, W) -> (B, 2, H, W) chroma.
+        chroma: its chroma of frame t (already computed for the pixel loss).
+
+    Returns:
+        (sRGB t, sRGB t + 1) of each frame's L and chroma, (mask t, mask t + 1) and
+        (match_xy, match_valid); score them with ``as_detected=True``: the sampler's detectors
+        run on every plane of the 8-bit colour image (lidarenh.sampling.keypoints).
+    """
     check_pair_batch(batch, COLOUR_PAIR_KEYS)
-    rgb_a = compose_rgb(batch["luminance"], chroma_a)
-    rgb_b = compose_rgb(batch["luminance_next"], chroma_b)
-    return objective(rgb_a, rgb_b, batch["mask"], batch["mask_next"], batch["match_xy"],
-                     batch["match_valid"], descriptors=descriptors, as_detected=True)
+    chroma_next = net(batch.get("net_input_next", batch["luminance_next"]))
+    images = (compose_rgb(batch["luminance"], chroma),
+              compose_rgb(batch["luminance_next"], chroma_next))
+    return images, (batch["mask"], batch["mask_next"]), (batch["match_xy"], batch["match_valid"])
+
+
+def weighted_terms(terms: dict[str, torch.Tensor], repeatability_weight: float,
+                   descriptor_weight: float) -> torch.Tensor:
+    """The objective's loss: its terms (:meth:`RepeatabilityObjective.forward`) weighted."""
+    return (repeatability_weight * terms["repeatability"]
+            + descriptor_weight * terms.get("descriptor", 0.0))

@@ -55,6 +55,7 @@ from lidarenh.training.repeatability_loss import (
     OBJECTIVE_SCALES,
     RepeatabilityObjective,
     enhanced_pair,
+    weighted_terms,
 )
 
 BASELINES = ("bicubic", "nearest")  # interpolations measured beside the network
@@ -218,8 +219,7 @@ class SRModule(L.LightningModule):
         size = sr.shape[0]
         for name, value in terms.items():
             self.log(f"train/{name}", value, batch_size=size)
-        return hp.repeatability_weight * terms["repeatability"] + hp.descriptor_weight * terms.get(
-            "descriptor", 0.0)
+        return weighted_terms(terms, hp.repeatability_weight, hp.descriptor_weight)
 
     def configure_optimizers(self):
         optimizer = self.optimizer_factory(self.parameters())
