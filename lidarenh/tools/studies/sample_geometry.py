@@ -24,19 +24,20 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
+from lidarenh.io.clouds.files import cloud_xyz
 from lidarenh.io.sources import open_recording
 from lidarenh.odometry.budgets import BudgetSampler
+from lidarenh.odometry.equal_budget import window_points
+from lidarenh.odometry.settings import OdometrySettings
 
 NEIGHBOURS = 12
 VOXEL_M = 1.0
-MAX_RANGE_M = 100.0  # the judge's KISS-ICP range window
+WINDOW = OdometrySettings(max_range=100.0)  # the judge's KISS-ICP range window (its configs')
 
 
-def xyz_of(cloud: np.ndarray) -> np.ndarray:
-    """(N, 3) float64 x, y, z of a structured cloud's finite returns within MAX_RANGE_M."""
-    xyz = np.stack([cloud[c] for c in ("x", "y", "z")], axis=1).astype(np.float64)
-    dist = np.linalg.norm(xyz, axis=1)
-    return xyz[np.isfinite(dist) & (dist > 0) & (dist <= MAX_RANGE_M)]
+def kept_xyz(path: Path) -> np.ndarray:
+    """(N, 3) float64 x, y, z of the points `lidarenh sample` kept in one .npz scan."""
+    return cloud_xyz(np.load(path)["points"], path)
 
 
 def normals(xyz: np.ndarray, tree: cKDTree, at: np.ndarray) -> np.ndarray:
@@ -74,13 +75,13 @@ def main(argv: list[str] | None = None) -> int:
         if len(files) != len(frames):
             raise SystemExit(f"{folder}: expected {len(frames)} scans, found {len(files)}")
         for i, (frame, file) in enumerate(zip(frames, files, strict=True)):
-            kept = xyz_of(np.load(file)["points"])
-            xyz = xyz_of(frame.points)
+            kept = kept_xyz(file)
+            xyz, _ = window_points(frame, WINDOW)  # the returns the judge's partners draw from
             tree, budget = cKDTree(xyz), BudgetSampler(xyz, frame=i)
             rows["keypoints"].append(geometry(xyz, tree, kept))
             for kind in ("fps", "random"):
                 rows[kind].append(geometry(xyz, tree, xyz[budget.sample(kind, len(kept))]))
-        points = np.mean([len(xyz_of(np.load(f)["points"])) for f in files])
+        points = np.mean([len(kept_xyz(f)) for f in files])
         for kind, values in rows.items():
             mean = {k: np.mean([v[k] for v in values]) for k in values[0]}
             print(f"| {folder.name} {kind} | {points:.0f} | {mean['median_m']:.3f} | "
